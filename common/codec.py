@@ -68,11 +68,14 @@ def parse_encoding(encoding: str) -> tuple[str, int]:
         raise SchemaError(f"schema version in {encoding!r} is not an integer") from None
 
 
+def pack(message: Model) -> bytes:
+    """Serialise any model to msgpack (no schema check; for storage of nested models)."""
+    return msgpack.packb(message.model_dump(mode="python"), default=_default, datetime=True)
+
+
 def encode(message: Model) -> tuple[bytes, str]:
     """Serialise a registered model; returns (payload, encoding)."""
-    encoding = encoding_for(type(message))
-    payload = msgpack.packb(message.model_dump(mode="python"), default=_default, datetime=True)
-    return payload, encoding
+    return pack(message), encoding_for(type(message))
 
 
 def unpack(payload: bytes) -> Any:

@@ -149,6 +149,10 @@ class Keys:
             "alive", check_chunk(service, "service name"), check_chunk(instance, "instance")
         )
 
+    def alive_instances(self, service: str) -> str:
+        """Liveliness selector for every instance of one service."""
+        return self._k("alive", check_chunk(service, "service name"), "*")
+
     def alive_all(self) -> str:
         """Liveliness selector for every service instance."""
         return self._k("alive", "*", "*")

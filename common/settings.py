@@ -67,6 +67,8 @@ class RoleSettings(BaseModel):
     timeout_s: float = Field(default=60.0, gt=0)
     max_retries: int = Field(default=4, ge=0, description="transport retries with backoff")
     max_reasks: int = Field(default=2, ge=0, description="re-asks after a schema violation")
+    backoff_s: float = Field(default=1.0, gt=0, description="first retry delay; doubles")
+    backoff_max_s: float = Field(default=30.0, gt=0, description="longest retry delay")
     replay_run: str | None = Field(default=None, description="run whose calls replay serves")
 
 
@@ -104,6 +106,26 @@ class ExecutorSettings(BaseModel):
     force_tolerance_n: float = 1.5
     telemetry_every: int = Field(default=5, ge=1, description="publish one sample in N ticks")
     robot_timeout_s: float = Field(default=5.0, gt=0)
+    # Task-axis control (common.control); gains are P gains: rate = gain · error.
+    position_gain_per_s: float = Field(default=4.0, gt=0, description="translational P gain")
+    rotation_gain_per_s: float = Field(default=4.0, gt=0, description="rotational P gain")
+    translational_stiffness_n_per_m: float = Field(default=1500.0, gt=0)
+    rotational_stiffness_nm_per_rad: float = Field(default=80.0, gt=0)
+    grip_force_n: float = Field(default=20.0, gt=0, description="squeeze when closing")
+    attach_radius_m: float = Field(
+        default=0.08, gt=0, description="a grasped object's keypoint lies this close to the TCP"
+    )
+    setpoint_lead_m: float = Field(
+        default=0.03, gt=0, description="max distance of the impedance set-point from the TCP"
+    )
+    setpoint_lead_rad: float = Field(
+        default=0.2, gt=0, description="max angle of the set-point from the TCP orientation"
+    )
+    settle_ticks: int = Field(default=3, ge=1, description="ticks an objective stays converged")
+    gripper_settle_s: float = Field(
+        default=0.3, gt=0, description="minimum wait after a gripper command before it counts"
+    )
+    safe_stop_s: float = Field(default=0.2, gt=0, description="hold time commanded on a stop")
 
 
 class VizSettings(BaseModel):
@@ -117,6 +139,9 @@ class StoreSettings(BaseModel):
     """The SQLite store."""
 
     filename: str = "store.sqlite3"
+    synchronous: Literal["FULL", "NORMAL"] = Field(
+        default="FULL", description="SQLite synchronous mode: FULL survives power loss too"
+    )
     announce_content_max_bytes: int = 256 * 1024
 
 

@@ -84,6 +84,10 @@ class ProviderCall(Model):
     """One call an agent made to its provider: what was asked, what came back, its cost.
 
     Image bytes in ``request`` are replaced by ``{"image_sha256": …}`` to keep artifacts small.
+    ``attempt`` numbers the calls of one completion from 1 (retries and re-asks included);
+    ``error`` says why a call's answer was not used; ``output`` is the JSON object a call
+    produced when it validated (what the replay provider serves); ``role`` names the asking
+    role (``task_decomposer``, ``pointing``…).
     """
 
     provider: str
@@ -95,6 +99,8 @@ class ProviderCall(Model):
     latency_s: float = 0.0
     attempt: int = 1
     error: str | None = None
+    role: str = ""
+    output: Any = None
 
 
 class Provenance(Model):

@@ -221,6 +221,8 @@ def _parse_function(text: str, original: str) -> AxisFeature:
     name, _, rest = text.partition("(")
     if not rest.endswith(")"):
         raise SchemaError(f"feature {original!r} must end with ')'")
+    if not name:
+        raise SchemaError(f"cannot parse feature {original!r}: '(' without a function name")
     if name not in _ARITY:
         raise SchemaError(
             f"unknown feature function {name!r} in {original!r}" + did_you_mean(name, _ARITY)

@@ -1,0 +1,5 @@
+import sys
+
+from services.store.main import main
+
+sys.exit(main())

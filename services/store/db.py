@@ -1,0 +1,480 @@
+"""The skill store's SQLite layer: runs, versioned artifacts with lineage, errors, feedback,
+skills. No Zenoh here — :mod:`services.store.main` wires it to the bus.
+
+SQLite in WAL mode; every write is one transaction, and a method returns only after it has
+committed. Schema migrations run by ``PRAGMA user_version``. Payloads are stored as the bus's
+msgpack encoding of their model.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import secrets
+import sqlite3
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from common import codec
+from common.errors import ConflictError, NotFoundError, ValidationFailedError, did_you_mean
+from common.schema.artifact import (
+    STAGES,
+    Artifact,
+    ArtifactCommit,
+    ArtifactHeader,
+    ErrorRecord,
+    Feedback,
+    Provenance,
+    Stage,
+    TaskRequest,
+    utc_now,
+)
+from common.schema.base import Model
+from common.schema.messages import RunInfo, Skill
+
+log = logging.getLogger(__name__)
+
+MIGRATIONS: tuple[str, ...] = (
+    # version 1
+    """
+    CREATE TABLE runs (
+        run_id TEXT PRIMARY KEY,
+        created_at TEXT NOT NULL,
+        robot_id TEXT NOT NULL,
+        request BLOB NOT NULL,
+        tags TEXT NOT NULL DEFAULT '{}'
+    );
+    CREATE TABLE artifacts (
+        run_id TEXT NOT NULL REFERENCES runs(run_id),
+        stage TEXT NOT NULL,
+        version INTEGER NOT NULL,
+        inputs TEXT NOT NULL,
+        feedback_id TEXT,
+        dedupe_key TEXT NOT NULL,
+        provenance BLOB NOT NULL,
+        content BLOB NOT NULL,
+        created_at TEXT NOT NULL,
+        PRIMARY KEY (run_id, stage, version),
+        UNIQUE (run_id, stage, dedupe_key)
+    );
+    CREATE TABLE errors (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        run_id TEXT NOT NULL REFERENCES runs(run_id),
+        stage TEXT NOT NULL,
+        inputs TEXT NOT NULL,
+        feedback_id TEXT,
+        body BLOB NOT NULL,
+        created_at TEXT NOT NULL
+    );
+    CREATE INDEX errors_by_run ON errors (run_id, stage);
+    CREATE TABLE feedback (
+        seq INTEGER PRIMARY KEY AUTOINCREMENT,
+        id TEXT NOT NULL UNIQUE,
+        run_id TEXT NOT NULL REFERENCES runs(run_id),
+        stage TEXT NOT NULL,
+        body BLOB NOT NULL,
+        created_at TEXT NOT NULL
+    );
+    CREATE INDEX feedback_by_run ON feedback (run_id, stage);
+    CREATE TABLE skills (
+        name TEXT PRIMARY KEY,
+        body BLOB NOT NULL,
+        created_at TEXT NOT NULL,
+        source_run TEXT
+    );
+    """,
+)
+SCHEMA_VERSION = len(MIGRATIONS)
+
+
+def canonical_inputs(inputs: dict[str, int]) -> str:
+    """Inputs as canonical JSON (sorted keys), the form stored and compared."""
+    return json.dumps(dict(sorted(inputs.items())), separators=(",", ":"))
+
+
+def _pack(model: Model) -> bytes:
+    return codec.pack(model)
+
+
+def _unpack(blob: bytes, model: type[Model]) -> Any:
+    return model.model_validate(codec.unpack(blob))
+
+
+def new_run_id(now: datetime) -> str:
+    """Sortable, unique run id: ``YYYYmmdd-HHMMSS-xxxxxx``."""
+    return f"{now:%Y%m%d-%H%M%S}-{secrets.token_hex(3)}"
+
+
+class StoreDB:
+    """All store operations on one SQLite file; thread-safe (one writer at a time)."""
+
+    def __init__(self, path: Path, *, synchronous: str = "FULL") -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._lock = threading.RLock()
+        self._db = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute(f"PRAGMA synchronous={synchronous}")
+        self._db.execute("PRAGMA foreign_keys=ON")
+        self._db.execute("PRAGMA busy_timeout=5000")
+        self._migrate()
+
+    def close(self) -> None:
+        """Close the connection."""
+        with self._lock:
+            self._db.close()
+
+    def _migrate(self) -> None:
+        current = self._db.execute("PRAGMA user_version").fetchone()[0]
+        if current > SCHEMA_VERSION:
+            raise ValidationFailedError(
+                f"store file {self.path} has schema version {current}, newer than this "
+                f"release's {SCHEMA_VERSION}",
+                hint="upgrade gta2 or use another data dir",
+            )
+        for version in range(current + 1, SCHEMA_VERSION + 1):
+            log.info("migrating store %s to schema version %d", self.path, version)
+            with self.transaction() as db:
+                for statement in MIGRATIONS[version - 1].split(";"):
+                    if statement.strip():
+                        db.execute(statement)
+                db.execute(f"PRAGMA user_version={version}")
+
+    @contextmanager
+    def transaction(self) -> Iterator[sqlite3.Connection]:
+        """One IMMEDIATE transaction, committed when the block ends without error."""
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                yield self._db
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+
+    def integrity_check(self) -> str:
+        """``PRAGMA integrity_check`` ("ok" when healthy)."""
+        with self._lock:
+            return self._db.execute("PRAGMA integrity_check").fetchone()[0]
+
+    # --- runs ---------------------------------------------------------------------------
+    def create_run(self, request: TaskRequest, producer: str = "store") -> tuple[str, Artifact]:
+        """Create a run and its ``request`` artifact (version 1)."""
+        now = utc_now()
+        run_id = new_run_id(now)
+        with self.transaction() as db:
+            db.execute(
+                "INSERT INTO runs (run_id, created_at, robot_id, request, tags) VALUES (?,?,?,?,?)",
+                (
+                    run_id,
+                    now.isoformat(),
+                    request.robot_id,
+                    _pack(request),
+                    json.dumps(request.tags, sort_keys=True),
+                ),
+            )
+            artifact = self._insert_artifact(
+                db,
+                ArtifactCommit(
+                    run_id=run_id,
+                    stage="request",
+                    provenance=Provenance(producer=producer),
+                    content=request,
+                ),
+                now,
+            )
+        return run_id, artifact
+
+    def run_info(self, run_id: str) -> RunInfo:
+        """The run's request and creation time (status is added by the caller)."""
+        with self._lock:
+            row = self._db.execute(
+                "SELECT request, created_at FROM runs WHERE run_id=?", (run_id,)
+            ).fetchone()
+        if row is None:
+            raise NotFoundError(f"unknown run {run_id!r}", hint="list runs with 'gta2 runs'")
+        return RunInfo(
+            run_id=run_id,
+            request=_unpack(row[0], TaskRequest),
+            created_at=datetime.fromisoformat(row[1]),
+        )
+
+    def run_ids(
+        self,
+        *,
+        limit: int = 50,
+        robot_id: str | None = None,
+        tags: dict[str, str] | None = None,
+        newest_first: bool = True,
+    ) -> list[str]:
+        """Run ids, filtered by robot and tags."""
+        sql, args = "SELECT run_id, tags FROM runs", []
+        if robot_id is not None:
+            sql, args = sql + " WHERE robot_id=?", [robot_id]
+        sql += " ORDER BY created_at " + ("DESC" if newest_first else "ASC") + ", run_id"
+        with self._lock:
+            rows = self._db.execute(sql, args).fetchall()
+        wanted = tags or {}
+        out = [r[0] for r in rows if all(json.loads(r[1]).get(k) == v for k, v in wanted.items())]
+        return out[:limit]
+
+    # --- artifacts ----------------------------------------------------------------------
+    def commit(self, commit: ArtifactCommit) -> tuple[Artifact, bool]:
+        """Commit a new version; a repeat of (inputs, feedback) returns the existing one.
+
+        Returns (artifact, created).
+        """
+        if commit.stage == "request":
+            raise ValidationFailedError("the request stage is created by task submission only")
+        with self.transaction() as db:
+            self._check_commit(db, commit)
+            key = canonical_inputs(commit.inputs) + "|" + (commit.feedback_id or "")
+            row = db.execute(
+                "SELECT version FROM artifacts WHERE run_id=? AND stage=? AND dedupe_key=?",
+                (commit.run_id, commit.stage, key),
+            ).fetchone()
+            if row is not None:
+                return self._read(db, commit.run_id, commit.stage, row[0]), False
+            return self._insert_artifact(db, commit, utc_now()), True
+
+    def _check_commit(self, db: sqlite3.Connection, commit: ArtifactCommit) -> None:
+        if db.execute("SELECT 1 FROM runs WHERE run_id=?", (commit.run_id,)).fetchone() is None:
+            raise NotFoundError(f"unknown run {commit.run_id!r}")
+        latest = self._latest_versions(db, commit.run_id)
+        for stage, version in commit.inputs.items():
+            if latest.get(stage, 0) < version:
+                raise ValidationFailedError(
+                    f"input {stage} v{version} of run {commit.run_id} does not exist "
+                    f"(latest: {latest.get(stage, 'none')})"
+                )
+
+    def _insert_artifact(
+        self, db: sqlite3.Connection, commit: ArtifactCommit, now: datetime
+    ) -> Artifact:
+        row = db.execute(
+            "SELECT COALESCE(MAX(version), 0) FROM artifacts WHERE run_id=? AND stage=?",
+            (commit.run_id, commit.stage),
+        ).fetchone()
+        version = row[0] + 1
+        key = canonical_inputs(commit.inputs) + "|" + (commit.feedback_id or "")
+        db.execute(
+            "INSERT INTO artifacts (run_id, stage, version, inputs, feedback_id, dedupe_key, "
+            "provenance, content, created_at) VALUES (?,?,?,?,?,?,?,?,?)",
+            (
+                commit.run_id,
+                commit.stage,
+                version,
+                canonical_inputs(commit.inputs),
+                commit.feedback_id,
+                key,
+                _pack(commit.provenance),
+                codec.pack(commit.content),
+                now.isoformat(),
+            ),
+        )
+        return Artifact(
+            run_id=commit.run_id,
+            stage=commit.stage,
+            version=version,
+            inputs=commit.inputs,
+            feedback_id=commit.feedback_id,
+            provenance=commit.provenance,
+            created_at=now,
+            content=commit.content,
+        )
+
+    def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
+        """One artifact; the latest version when ``version`` is None."""
+        with self._lock:
+            return self._read(self._db, run_id, stage, version)
+
+    def _read(
+        self, db: sqlite3.Connection, run_id: str, stage: Stage, version: int | None
+    ) -> Artifact:
+        if version is None:
+            row = db.execute(
+                "SELECT MAX(version) FROM artifacts WHERE run_id=? AND stage=?", (run_id, stage)
+            ).fetchone()
+            version = row[0] if row else None
+            if version is None:
+                self._raise_missing(db, run_id, stage)
+        row = db.execute(
+            "SELECT inputs, feedback_id, provenance, content, created_at FROM artifacts "
+            "WHERE run_id=? AND stage=? AND version=?",
+            (run_id, stage, version),
+        ).fetchone()
+        if row is None:
+            self._raise_missing(db, run_id, stage, version)
+        content = codec.unpack(row[3])
+        return Artifact.model_validate(
+            {
+                "run_id": run_id,
+                "stage": stage,
+                "version": version,
+                "inputs": json.loads(row[0]),
+                "feedback_id": row[1],
+                "provenance": codec.unpack(row[2]),
+                "created_at": datetime.fromisoformat(row[4]),
+                "content": content,
+            }
+        )
+
+    def _raise_missing(
+        self, db: sqlite3.Connection, run_id: str, stage: Stage, version: int | None = None
+    ) -> None:
+        if db.execute("SELECT 1 FROM runs WHERE run_id=?", (run_id,)).fetchone() is None:
+            raise NotFoundError(f"unknown run {run_id!r}", hint="list runs with 'gta2 runs'")
+        present = [
+            r[0]
+            for r in db.execute("SELECT DISTINCT stage FROM artifacts WHERE run_id=?", (run_id,))
+        ]
+        what = f"{stage} v{version}" if version else stage
+        raise NotFoundError(f"run {run_id} has no {what} yet" + did_you_mean(stage, present))
+
+    def headers(self, run_id: str) -> list[ArtifactHeader]:
+        """Every artifact header of a run, in pipeline then version order."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT stage, version, inputs, feedback_id, provenance, created_at FROM "
+                "artifacts WHERE run_id=?",
+                (run_id,),
+            ).fetchall()
+        headers = [
+            ArtifactHeader(
+                run_id=run_id,
+                stage=r[0],
+                version=r[1],
+                inputs=json.loads(r[2]),
+                feedback_id=r[3],
+                provenance=_unpack(r[4], Provenance),
+                created_at=datetime.fromisoformat(r[5]),
+            )
+            for r in rows
+        ]
+        return sorted(headers, key=lambda h: (STAGES.index(h.stage), h.version))
+
+    def latest_versions(self, run_id: str) -> dict[str, int]:
+        """Stage → latest version for a run."""
+        with self._lock:
+            return self._latest_versions(self._db, run_id)
+
+    @staticmethod
+    def _latest_versions(db: sqlite3.Connection, run_id: str) -> dict[str, int]:
+        rows = db.execute(
+            "SELECT stage, MAX(version) FROM artifacts WHERE run_id=? GROUP BY stage", (run_id,)
+        ).fetchall()
+        return {stage: version for stage, version in rows}
+
+    # --- errors and feedback ------------------------------------------------------------
+    def add_error(self, record: ErrorRecord) -> ErrorRecord:
+        """Store a stage failure; returns it with its id."""
+        with self.transaction() as db:
+            if db.execute("SELECT 1 FROM runs WHERE run_id=?", (record.run_id,)).fetchone() is None:
+                raise NotFoundError(f"unknown run {record.run_id!r}")
+            cursor = db.execute(
+                "INSERT INTO errors (run_id, stage, inputs, feedback_id, body, created_at) "
+                "VALUES (?,?,?,?,?,?)",
+                (
+                    record.run_id,
+                    record.stage,
+                    canonical_inputs(record.inputs),
+                    record.feedback_id,
+                    _pack(record),
+                    record.created_at.isoformat(),
+                ),
+            )
+        return record.model_copy(update={"id": cursor.lastrowid})
+
+    def errors(self, run_id: str) -> list[ErrorRecord]:
+        """A run's error records, oldest first."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT id, body FROM errors WHERE run_id=? ORDER BY id", (run_id,)
+            ).fetchall()
+        return [_unpack(body, ErrorRecord).model_copy(update={"id": rid}) for rid, body in rows]
+
+    def add_feedback(self, feedback: Feedback) -> Feedback:
+        """Store feedback with a new id; the stage must have an artifact or an error."""
+        with self.transaction() as db:
+            if (
+                db.execute("SELECT 1 FROM runs WHERE run_id=?", (feedback.run_id,)).fetchone()
+                is None
+            ):
+                raise NotFoundError(f"unknown run {feedback.run_id!r}")
+            produced = {
+                r[0]
+                for r in db.execute(
+                    "SELECT DISTINCT stage FROM artifacts WHERE run_id=? UNION "
+                    "SELECT DISTINCT stage FROM errors WHERE run_id=?",
+                    (feedback.run_id, feedback.run_id),
+                )
+            }
+            if feedback.stage not in produced:
+                raise ConflictError(
+                    f"run {feedback.run_id} has no {feedback.stage} output yet to give feedback "
+                    "on" + did_you_mean(feedback.stage, produced - {"request"}),
+                    retryable=False,
+                )
+            stored = feedback.model_copy(
+                update={"id": f"fb-{secrets.token_hex(4)}", "created_at": utc_now()}
+            )
+            db.execute(
+                "INSERT INTO feedback (id, run_id, stage, body, created_at) VALUES (?,?,?,?,?)",
+                (
+                    stored.id,
+                    stored.run_id,
+                    stored.stage,
+                    _pack(stored),
+                    stored.created_at.isoformat(),
+                ),
+            )
+        return stored
+
+    def feedback(self, run_id: str) -> list[Feedback]:
+        """A run's feedback, oldest first."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT body FROM feedback WHERE run_id=? ORDER BY seq", (run_id,)
+            ).fetchall()
+        return [_unpack(r[0], Feedback) for r in rows]
+
+    # --- skills -------------------------------------------------------------------------
+    def save_skill(self, skill: Skill, *, overwrite: bool) -> Skill:
+        """Store a named skill; an existing name is a conflict unless ``overwrite``."""
+        stored = skill.model_copy(update={"created_at": utc_now()})
+        with self.transaction() as db:
+            exists = db.execute("SELECT 1 FROM skills WHERE name=?", (skill.name,)).fetchone()
+            if exists and not overwrite:
+                raise ConflictError(
+                    f"a skill named {skill.name!r} exists",
+                    hint="choose another name or pass --overwrite",
+                    retryable=False,
+                )
+            db.execute(
+                "INSERT OR REPLACE INTO skills (name, body, created_at, source_run) "
+                "VALUES (?,?,?,?)",
+                (skill.name, _pack(stored), stored.created_at.isoformat(), skill.source_run),
+            )
+        return stored
+
+    def skill(self, name: str) -> Skill:
+        """A stored skill; an unknown name lists the stored ones."""
+        with self._lock:
+            row = self._db.execute("SELECT body FROM skills WHERE name=?", (name,)).fetchone()
+            names = [r[0] for r in self._db.execute("SELECT name FROM skills")] if not row else []
+        if row is None:
+            raise NotFoundError(
+                f"unknown skill {name!r}" + did_you_mean(name, names),
+                hint="save one with 'gta2 skills save RUN NAME'",
+            )
+        return _unpack(row[0], Skill)
+
+    def skills(self) -> list[Skill]:
+        """Every stored skill, by name."""
+        with self._lock:
+            rows = self._db.execute("SELECT body FROM skills ORDER BY name").fetchall()
+        return [_unpack(r[0], Skill) for r in rows]

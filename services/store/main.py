@@ -1,0 +1,240 @@
+"""Store service: the source of truth of gta2 (DESIGN §2–§4).
+
+Serves ``task/submit`` and ``store/**`` (commit, error, read, run, runs, pending, skills) and
+``run/*/feedback``. A commit is acknowledged only after its SQLite transaction commits, and only
+then announced on ``run/<id>/<stage>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from common import codec
+from common.bus import Bus
+from common.errors import NotFoundError, SchemaError, ValidationFailedError
+from common.schema.artifact import (
+    Artifact,
+    ArtifactCommit,
+    ErrorRecord,
+    Feedback,
+    Provenance,
+    TaskRequest,
+)
+from common.schema.messages import (
+    ArtifactAnnouncement,
+    ArtifactQuery,
+    ArtifactReply,
+    CommitReply,
+    Empty,
+    FeedbackReply,
+    PendingQuery,
+    PendingReply,
+    RunDetail,
+    RunInfo,
+    RunList,
+    RunListQuery,
+    RunQuery,
+    Skill,
+    SkillList,
+    SkillQuery,
+    SkillSave,
+    SubmitReply,
+    WorkItem,
+)
+from common.service import Service, run_service
+from common.settings import Settings
+from services.store.db import StoreDB
+from services.store.pending import RunRecords, pending_item, run_status
+
+
+class StoreService(Service):
+    """SQLite skill store: runs, versioned artifacts with lineage, errors, feedback, skills."""
+
+    name = "store"
+
+    def __init__(
+        self, settings: Settings, instance: str | None = None, path: Path | None = None
+    ) -> None:
+        super().__init__(settings, instance)
+        self.db = StoreDB(path or settings.store_path, synchronous=settings.store.synchronous)
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("--db", type=Path, help="SQLite file (default: <data_dir>/store...)")
+
+    @classmethod
+    def from_arguments(cls, settings: Settings, args: argparse.Namespace) -> StoreService:
+        return cls(settings, instance=args.instance, path=args.db)
+
+    def health_detail(self) -> dict[str, str]:
+        return {"db": str(self.db.path)}
+
+    def teardown(self) -> None:
+        self.db.close()
+
+    def setup(self, bus: Bus) -> None:
+        keys = bus.keys
+        bus.serve(keys.task_submit(), TaskRequest, self.submit)
+        bus.serve(keys.store("commit"), ArtifactCommit, self.commit)
+        bus.serve(keys.store("error"), ErrorRecord, self.error)
+        bus.serve(keys.store("read"), ArtifactQuery, self.read)
+        bus.serve(keys.store("run"), RunQuery, self.run_detail)
+        bus.serve(keys.store("runs"), RunListQuery, self.runs)
+        bus.serve(keys.store("pending"), PendingQuery, self.pending)
+        bus.serve(keys.store("skills/save"), SkillSave, self.save_skill)
+        bus.serve(keys.store("skills/get"), SkillQuery, lambda q, _k: self.db.skill(q.name))
+        bus.serve(
+            keys.store("skills/list"), Empty, lambda _q, _k: SkillList(skills=self.db.skills())
+        )
+        bus.serve(keys.run_feedback("*"), Feedback, self.feedback)
+
+    # --- announcements ------------------------------------------------------------------
+    def _announce(self, artifact: Artifact) -> None:
+        assert self.bus is not None
+        size = len(codec.pack(artifact.content))
+        small = size <= self.settings.store.announce_content_max_bytes
+        announcement = ArtifactAnnouncement(
+            header=artifact.header(), artifact=artifact if small else None
+        )
+        self.bus.put(self.bus.keys.run_stage(artifact.run_id, artifact.stage), announcement)
+
+    # --- handlers -----------------------------------------------------------------------
+    def submit(self, request: TaskRequest, _key: str) -> SubmitReply:
+        skill = self.db.skill(request.skill) if request.skill else None
+        run_id, artifact = self.db.create_run(request)
+        self._announce(artifact)
+        if skill is not None:
+            self._commit_skill(run_id, skill)
+        self.log.info(
+            "run %s submitted: %r on %s/%s seed %d",
+            run_id,
+            request.instruction,
+            request.robot_id,
+            request.scene,
+            request.seed,
+        )
+        return SubmitReply(run_id=run_id)
+
+    def _commit_skill(self, run_id: str, skill: Skill) -> None:
+        provenance = Provenance(
+            producer=f"store/{self.instance}", provider="skill", model=skill.name
+        )
+        decomposition, _ = self.db.commit(
+            ArtifactCommit(
+                run_id=run_id,
+                stage="decomposition",
+                inputs={"request": 1},
+                provenance=provenance,
+                content=skill.decomposition,
+            )
+        )
+        self._announce(decomposition)
+        lifted, _ = self.db.commit(
+            ArtifactCommit(
+                run_id=run_id,
+                stage="lifted_skill",
+                inputs={"decomposition": decomposition.version},
+                provenance=provenance,
+                content=skill.lifted_skill,
+            )
+        )
+        self._announce(lifted)
+
+    def commit(self, commit: ArtifactCommit, _key: str) -> CommitReply:
+        artifact, created = self.db.commit(commit)
+        if created:
+            self._announce(artifact)
+        return CommitReply(header=artifact.header(), created=created)
+
+    def error(self, record: ErrorRecord, _key: str) -> ErrorRecord:
+        stored = self.db.add_error(record)
+        assert self.bus is not None
+        self.bus.put(self.bus.keys.run_error(record.run_id, record.stage), stored)
+        return stored
+
+    def read(self, query: ArtifactQuery, _key: str) -> ArtifactReply:
+        return ArtifactReply(artifact=self.db.read(query.run_id, query.stage, query.version))
+
+    def _run_info(self, run_id: str, records: RunRecords) -> RunInfo:
+        info = self.db.run_info(run_id)
+        status = run_status(records)
+        success = None
+        if status == "completed":
+            success = bool(self.db.read(run_id, "evaluation").content.success)
+        return info.model_copy(update={"status": status, "success": success})
+
+    def run_detail(self, query: RunQuery, _key: str) -> RunDetail:
+        records = RunRecords.load(self.db, query.run_id)
+        return RunDetail(
+            run=self._run_info(query.run_id, records),
+            artifacts=records.headers,
+            errors=records.errors,
+            feedback=records.feedback,
+        )
+
+    def runs(self, query: RunListQuery, _key: str) -> RunList:
+        ids = self.db.run_ids(limit=query.limit, tags=query.tag)
+        return RunList(runs=[self._run_info(i, RunRecords.load(self.db, i)) for i in ids])
+
+    def pending(self, query: PendingQuery, _key: str) -> PendingReply:
+        if query.run_id is not None:
+            ids = [query.run_id]
+            info = self.db.run_info(query.run_id)
+            if query.robot_id is not None and info.request.robot_id != query.robot_id:
+                ids = []
+        else:
+            ids = self.db.run_ids(limit=1_000_000, robot_id=query.robot_id, newest_first=False)
+        items: list[WorkItem] = []
+        for run_id in ids:
+            work = pending_item(RunRecords.load(self.db, run_id), query.stage)
+            if work is None:
+                continue
+            items.append(
+                WorkItem(
+                    run_id=run_id,
+                    stage=query.stage,
+                    inputs=work.inputs,
+                    request=self.db.run_info(run_id).request,
+                    feedback=work.feedback,
+                )
+            )
+            if len(items) >= query.limit:
+                break
+        return PendingReply(items=items)
+
+    def feedback(self, feedback: Feedback, key: str) -> FeedbackReply:
+        run_key = self.bus.keys.parse_run(key) if self.bus else None
+        if run_key is None or run_key.run_id != feedback.run_id:
+            raise SchemaError(
+                f"feedback for run {feedback.run_id} was sent to {key}; send it to "
+                f"the run's own feedback key"
+            )
+        stored = self.db.add_feedback(feedback)
+        assert self.bus is not None
+        self.bus.put(self.bus.keys.run_feedback_announce(stored.run_id, stored.stage), stored)
+        self.log.info("feedback %s for %s/%s", stored.id, stored.run_id, stored.stage)
+        return FeedbackReply(feedback=stored)
+
+    def save_skill(self, save: SkillSave, _key: str) -> Skill:
+        try:
+            decomposition = self.db.read(save.run_id, "decomposition").content
+            lifted = self.db.read(save.run_id, "lifted_skill").content
+        except NotFoundError as exc:
+            raise ValidationFailedError(
+                f"run {save.run_id} has no decomposition and lifted skill to save ({exc.message})"
+            ) from exc
+        skill = Skill(
+            name=save.name,
+            description=save.description,
+            instruction=self.db.run_info(save.run_id).request.instruction,
+            decomposition=decomposition,
+            lifted_skill=lifted,
+            source_run=save.run_id,
+        )
+        return self.db.save_skill(skill, overwrite=save.overwrite)
+
+
+def main() -> int:
+    """``python -m services.store``."""
+    return run_service(StoreService)

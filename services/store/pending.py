@@ -1,0 +1,95 @@
+"""Which work is pending, and where a run stands — computed from the store's records.
+
+A stage S of a run is *pending* when every input stage of S has a version and
+
+* S has no version yet, or
+* S's latest version is stale (one of the inputs it recorded has a newer version), or
+* feedback addressed to S has not been consumed (no artifact or error of S carries its id),
+
+unless an error record of S already covers exactly these inputs and this feedback: a failed
+stage waits for ``gta2 retry`` (or new inputs) instead of failing again and again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from common.pipeline import STAGE_INPUTS
+from common.schema.artifact import STAGES, ArtifactHeader, ErrorRecord, Feedback, Stage
+from common.schema.messages import RunStatus
+from services.store.db import StoreDB
+
+
+@dataclass(frozen=True)
+class RunRecords:
+    """One run's headers, errors and feedback, as read in one go."""
+
+    headers: list[ArtifactHeader]
+    errors: list[ErrorRecord]
+    feedback: list[Feedback]
+
+    @classmethod
+    def load(cls, db: StoreDB, run_id: str) -> RunRecords:
+        return cls(db.headers(run_id), db.errors(run_id), db.feedback(run_id))
+
+    def latest(self) -> dict[Stage, ArtifactHeader]:
+        out: dict[Stage, ArtifactHeader] = {}
+        for header in self.headers:
+            if header.stage not in out or header.version > out[header.stage].version:
+                out[header.stage] = header
+        return out
+
+
+def _unconsumed_feedback(records: RunRecords, stage: Stage) -> Feedback | None:
+    used = {h.feedback_id for h in records.headers if h.stage == stage and h.feedback_id}
+    used |= {e.feedback_id for e in records.errors if e.stage == stage and e.feedback_id}
+    return next((f for f in records.feedback if f.stage == stage and f.id not in used), None)
+
+
+@dataclass(frozen=True)
+class Pending:
+    """Work to do for one stage of one run: the input versions and the feedback to apply."""
+
+    inputs: dict[Stage, int]
+    feedback: Feedback | None
+
+
+def pending_item(records: RunRecords, stage: Stage) -> Pending | None:
+    """The pending work of ``stage`` for one run, or None if nothing is to be done."""
+    latest = records.latest()
+    needed = STAGE_INPUTS[stage]
+    if not needed or any(s not in latest for s in needed):
+        return None
+    current = {s: latest[s].version for s in needed}
+    feedback = _unconsumed_feedback(records, stage)
+    if stage in latest and feedback is None:
+        recorded = latest[stage].inputs
+        stale = any(s in latest and latest[s].version > v for s, v in recorded.items())
+        if not stale:
+            return None
+    feedback_id = feedback.id if feedback else None
+    for error in records.errors:
+        if error.stage == stage and error.inputs == current and error.feedback_id == feedback_id:
+            return None
+    return Pending(inputs=current, feedback=feedback)
+
+
+def run_status(records: RunRecords) -> RunStatus:
+    """``completed`` once an up-to-date evaluation exists and nothing is pending, ``error``
+    when a stage failed and nothing else can move, otherwise ``running``."""
+    if any(pending_item(records, stage) is not None for stage in STAGES):
+        return "running"
+    latest = records.latest()
+    if "evaluation" in latest and not _stale_chain(latest, "evaluation"):
+        return "completed"
+    return "error" if records.errors else "running"
+
+
+def _stale_chain(latest: dict[Stage, ArtifactHeader], stage: Stage) -> bool:
+    header = latest[stage]
+    for input_stage, version in header.inputs.items():
+        if input_stage not in latest or latest[input_stage].version > version:
+            return True
+        if _stale_chain(latest, input_stage):
+            return True
+    return False

@@ -1,0 +1,128 @@
+"""Bus and store figures: request/reply latency through the project's helpers beside raw
+zenoh-python in the same run, and store commits per second.
+
+    MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_bus.py [--rounds 2000]
+
+Starts a private router and store (separate processes) on a free loopback port.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import zenoh
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from common import codec
+from common.bus import Bus
+from common.schema.artifact import ArtifactCommit, Provenance
+from common.schema.messages import Ack
+from common.schema.skill import Decomposition, Subtask
+from common.store_client import StoreClient
+from tests.support import samples
+from tests.support.deployment import Deployment, wait_alive
+
+
+def percentiles(values: list[float]) -> tuple[float, float]:
+    ordered = sorted(values)
+    return statistics.median(ordered), ordered[int(0.99 * (len(ordered) - 1))]
+
+
+def time_calls(call, rounds: int) -> list[float]:
+    for _ in range(min(50, rounds)):
+        call()
+    out = []
+    for _ in range(rounds):
+        start = time.perf_counter()
+        call()
+        out.append(time.perf_counter() - start)
+    return out
+
+
+def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int) -> None:
+    blob = "x" * size
+    message = Ack(detail=blob)
+    helper_key = f"{server.keys.prefix}/bench/helper/{size}"
+    raw_key = f"{server.keys.prefix}/bench/raw/{size}"
+    server.serve(helper_key, Ack, lambda request, _key: request)
+    raw_payload = bytes(size)
+
+    def raw_handler(query: zenoh.Query) -> None:
+        query.reply(query.key_expr, query.payload.to_bytes())
+
+    raw_queryable = server.session.declare_queryable(raw_key, raw_handler)
+    wait = time.monotonic() + 10
+    while time.monotonic() < wait:  # discovery of the two fresh queryables
+        try:
+            client.request(helper_key, message, Ack, timeout_s=0.5)
+            if list(client.session.get(raw_key, payload=raw_payload, timeout=0.5)):
+                break
+        except Exception:
+            continue
+
+    def helper_call() -> None:
+        client.request(helper_key, message, Ack)
+
+    def raw_call() -> None:
+        replies = list(client.session.get(raw_key, payload=raw_payload, timeout=5))
+        assert replies and replies[0].ok is not None
+
+    helper = time_calls(helper_call, rounds)
+    raw = time_calls(raw_call, rounds)
+    raw_queryable.undeclare()
+    (hm, hp), (rm, rp) = percentiles(helper), percentiles(raw)
+    label = f"{size // 1024} KiB" if size < 1 << 20 else f"{size >> 20} MiB"
+    print(f"request/reply {label:>6}: helpers median {hm * 1e6:8.0f} µs  p99 {hp * 1e6:8.0f} µs"
+          f" | raw zenoh median {rm * 1e6:8.0f} µs  p99 {rp * 1e6:8.0f} µs"
+          f" | ratio {hm / rm:5.2f}×")
+
+
+def bench_store(client: StoreClient, commits: int) -> None:
+    run_id = client.submit(samples.request())
+    client.commit(ArtifactCommit(run_id=run_id, stage="observation", inputs={"request": 1},
+                                 provenance=Provenance(producer="bench"),
+                                 content=samples.observation_sample()))
+    start = time.perf_counter()
+    for i in range(commits):
+        client.commit(ArtifactCommit(
+            run_id=run_id, stage="decomposition", inputs={"request": 1, "observation": 1},
+            feedback_id=f"bench-{i}", provenance=Provenance(producer="bench"),
+            content=Decomposition(subtasks=[Subtask(name="s", description="d")])))
+    elapsed = time.perf_counter() - start
+    print(f"store commits: {commits / elapsed:7.0f} /s sequential, acknowledged "
+          f"({elapsed / commits * 1e3:.2f} ms each, synchronous=FULL, WAL)")
+    reads = time_calls(lambda: client.read(run_id, "decomposition"), 300)
+    median, p99 = percentiles(reads)
+    print(f"store read latest: median {median * 1e6:.0f} µs  p99 {p99 * 1e6:.0f} µs")
+    size = len(codec.encode(samples.observation_sample(480, 640))[0])
+    print(f"(an Observation 640×480 is {size / 1e6:.1f} MB on the bus)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rounds", type=int, default=2000)
+    parser.add_argument("--commits", type=int, default=1000)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        deployment = Deployment(data_dir=Path(tmp))
+        deployment.start("router")
+        deployment.start("store")
+        try:
+            with deployment.bus("bench-server") as server, deployment.bus("bench") as client:
+                wait_alive(client, "store")
+                for size in (1024, 1 << 20):
+                    bench_request_reply(server, client, size,
+                                        args.rounds if size < 1 << 20 else args.rounds // 10)
+                bench_store(StoreClient(client), args.commits)
+        finally:
+            deployment.stop_all()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,144 @@
+"""The store's SQLite layer and pending-work rules, on real SQLite files."""
+
+from __future__ import annotations
+
+import sqlite3
+
+import pytest
+
+from common.errors import ConflictError, NotFoundError, ValidationFailedError
+from common.schema.artifact import ArtifactCommit, ErrorRecord, Feedback, Provenance
+from services.store.db import SCHEMA_VERSION, StoreDB
+from services.store.pending import RunRecords, pending_item, run_status
+from tests.support import samples
+
+
+@pytest.fixture
+def db(tmp_path):
+    store = StoreDB(tmp_path / "store.sqlite3")
+    yield store
+    store.close()
+
+
+def commit(db, run_id, stage, inputs, content, feedback_id=None):
+    artifact, _ = db.commit(ArtifactCommit(run_id=run_id, stage=stage, inputs=inputs,
+                                           feedback_id=feedback_id,
+                                           provenance=Provenance(producer="test"),
+                                           content=content))
+    return artifact
+
+
+def pending(db, run_id, stage):
+    return pending_item(RunRecords.load(db, run_id), stage)
+
+
+def advance_to_lifted_skill(db):
+    run_id, _ = db.create_run(samples.request())
+    commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
+    commit(db, run_id, "decomposition", {"request": 1, "observation": 1},
+           samples.decomposition())
+    commit(db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1},
+           samples.lifted_skill())
+    return run_id
+
+
+def test_schema_is_migrated_and_wal_is_on(db):
+    raw = sqlite3.connect(db.path)
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+
+
+def test_commit_then_read_latest_and_by_version(db):
+    run_id, request_artifact = db.create_run(samples.request())
+    assert request_artifact.version == 1
+    observation = commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
+    assert db.read(run_id, "observation") == observation
+    assert db.read(run_id, "observation", 1).content == samples.observation_sample()
+    assert db.read(run_id, "request").content == samples.request()
+
+
+def test_version_bump_keeps_older_versions(db):
+    run_id = advance_to_lifted_skill(db)
+    first = commit(db, run_id, "parameters", {"lifted_skill": 1, "observation": 1},
+                   samples.all_samples()["ParameterAssignment"])
+    feedback = db.add_feedback(Feedback(run_id=run_id, stage="parameters", text="higher"))
+    changed = first.content.model_copy(deep=True)
+    changed.values["hover_height"] = changed.values["hover_height"].model_copy(
+        update={"value": 20.0})
+    second = commit(db, run_id, "parameters", first.inputs, changed, feedback.id)
+    assert (first.version, second.version) == (1, 2)
+    assert db.read(run_id, "parameters", 1).content.values["hover_height"].value == 10
+    assert db.read(run_id, "parameters").content.values["hover_height"].value == 20
+    assert [h.version for h in db.headers(run_id) if h.stage == "parameters"] == [1, 2]
+
+
+def test_repeated_commit_is_idempotent(db):
+    run_id, _ = db.create_run(samples.request())
+    first = commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
+    artifact, created = db.commit(ArtifactCommit(
+        run_id=run_id, stage="observation", inputs={"request": 1},
+        provenance=Provenance(producer="again"), content=samples.observation_sample()))
+    assert not created and artifact.version == first.version == 1
+
+
+def test_commit_checks_run_and_inputs(db):
+    with pytest.raises(NotFoundError, match="unknown run 'nope'"):
+        commit(db, "nope", "observation", {"request": 1}, samples.observation_sample())
+    run_id, _ = db.create_run(samples.request())
+    with pytest.raises(ValidationFailedError, match=r"input observation v1 .* does not exist"):
+        commit(db, run_id, "decomposition", {"request": 1, "observation": 1},
+               samples.decomposition())
+
+
+def test_read_of_a_missing_stage_names_what_exists(db):
+    run_id, _ = db.create_run(samples.request())
+    with pytest.raises(NotFoundError, match="has no program yet; valid: request"):
+        db.read(run_id, "program")
+
+
+def test_pending_follows_inputs_staleness_feedback_and_errors(db):
+    run_id, _ = db.create_run(samples.request())
+    assert pending(db, run_id, "observation").inputs == {"request": 1}
+    assert pending(db, run_id, "decomposition") is None  # no observation yet
+    run_id = advance_to_lifted_skill(db)
+    assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 1, "observation": 1}
+    assert pending(db, run_id, "grounding") is not None
+    assert pending(db, run_id, "program") is None
+    assert pending(db, run_id, "decomposition") is None  # up to date
+
+    # a failure blocks the same inputs from being retried automatically …
+    db.add_error(ErrorRecord(run_id=run_id, stage="grounding",
+                             inputs={"lifted_skill": 1, "observation": 1}, code="grounding",
+                             reason="unknown object"))
+    assert pending(db, run_id, "grounding") is None
+    assert run_status(RunRecords.load(db, run_id)) == "running"  # parameters still pending
+    # … until someone asks for a retry
+    retry = db.add_feedback(Feedback(run_id=run_id, stage="grounding", retry=True))
+    item = pending(db, run_id, "grounding")
+    assert item is not None and item.feedback.id == retry.id
+
+    # a new lifted skill makes parameters stale once they exist
+    commit(db, run_id, "parameters", {"lifted_skill": 1, "observation": 1},
+           samples.all_samples()["ParameterAssignment"])
+    assert pending(db, run_id, "parameters") is None
+    feedback = db.add_feedback(Feedback(run_id=run_id, stage="lifted_skill", text="x"))
+    commit(db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1},
+           samples.lifted_skill(), feedback.id)
+    assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 2, "observation": 1}
+
+
+def test_feedback_needs_an_output_to_address(db):
+    run_id, _ = db.create_run(samples.request())
+    with pytest.raises(ConflictError, match="has no parameters output yet"):
+        db.add_feedback(Feedback(run_id=run_id, stage="parameters", text="higher"))
+
+
+def test_skills_save_get_list_and_conflict(db):
+    saved = db.save_skill(samples.skill_sample(), overwrite=False)
+    assert db.skill(saved.name).lifted_skill == samples.lifted_skill()
+    assert [s.name for s in db.skills()] == ["ball-into-basket"]
+    with pytest.raises(ConflictError, match="exists"):
+        db.save_skill(samples.skill_sample(), overwrite=False)
+    db.save_skill(samples.skill_sample(), overwrite=True)
+    with pytest.raises(NotFoundError, match="valid: ball-into-basket"):
+        db.skill("ball-in-basket")

@@ -1,0 +1,139 @@
+"""Test deployments: real service processes on a private loopback port, prefix and data dir.
+
+Nothing here mocks the bus: a test gets a router process, the services it asks for (each a
+separate ``python -m services.<name>`` process), and a bus session of its own.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from common.bus import Bus
+from common.settings import REPO_ROOT, Settings, load_settings
+
+
+def free_port() -> int:
+    """An unused TCP port on 127.0.0.1."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(condition, timeout_s: float, what: str, interval_s: float = 0.05):
+    """Poll ``condition`` until truthy; AssertionError naming ``what`` after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+        time.sleep(interval_s)
+
+
+@dataclass
+class ServiceProcess:
+    """One service process started by a test."""
+
+    name: str
+    popen: subprocess.Popen
+    log_path: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def kill(self, sig: int = signal.SIGKILL) -> None:
+        if self.alive():
+            self.popen.send_signal(sig)
+            self.popen.wait(timeout=30)
+
+    def stop(self) -> int:
+        if self.alive():
+            self.popen.terminate()
+            try:
+                self.popen.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(timeout=10)
+        return self.popen.returncode
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+
+@dataclass
+class Deployment:
+    """A private gta2 deployment for one test."""
+
+    data_dir: Path
+    port: int = field(default_factory=free_port)
+    prefix: str = field(default_factory=lambda: f"t{secrets.token_hex(4)}")
+    extra_env: dict[str, str] = field(default_factory=dict)
+    processes: list[ServiceProcess] = field(default_factory=list)
+
+    def env(self) -> dict[str, str]:
+        """Environment that points a process at this deployment."""
+        env = dict(os.environ)
+        endpoint = f'["tcp/127.0.0.1:{self.port}"]'
+        env.update({
+            "GTA2_DATA_DIR": str(self.data_dir),
+            "GTA2_BUS__PREFIX": self.prefix,
+            "GTA2_BUS__CONNECT": endpoint,
+            "GTA2_BUS__ROUTER_LISTEN": endpoint,
+            "GTA2_LOG_LEVEL": "INFO",
+            "MUJOCO_GL": env.get("MUJOCO_GL", "egl"),
+            "PYTHONUNBUFFERED": "1",
+        })
+        env.update(self.extra_env)
+        return env
+
+    def settings(self) -> Settings:
+        """Settings as a process of this deployment sees them."""
+        saved = dict(os.environ)
+        try:
+            os.environ.clear()
+            os.environ.update(self.env())
+            return load_settings()
+        finally:
+            os.environ.clear()
+            os.environ.update(saved)
+
+    def bus(self, name: str = "test") -> Bus:
+        """A bus session of the test process (use as a context manager)."""
+        return Bus(self.settings().bus, name=name)
+
+    def start(self, module: str, *args: str, name: str | None = None,
+              env: dict[str, str] | None = None) -> ServiceProcess:
+        """Start ``python -m services.<module> args…``; its output goes to a log file."""
+        name = name or module
+        logs = self.data_dir / "logs"
+        logs.mkdir(parents=True, exist_ok=True)
+        log_path = logs / f"{name}-{len(self.processes)}.log"
+        process_env = self.env() | (env or {})
+        with open(log_path, "wb") as log:
+            popen = subprocess.Popen(
+                [sys.executable, "-m", f"services.{module}", *args], cwd=REPO_ROOT,
+                env=process_env, stdout=log, stderr=subprocess.STDOUT,
+            )
+        process = ServiceProcess(name, popen, log_path)
+        self.processes.append(process)
+        return process
+
+    def stop_all(self) -> None:
+        for process in reversed(self.processes):
+            process.stop()
+
+
+def wait_alive(bus: Bus, service: str, timeout_s: float = 30.0, count: int = 1) -> list[str]:
+    """Wait until ``count`` instances of ``service`` hold liveliness tokens."""
+    selector = bus.keys.alive_instances(service) if service else bus.keys.alive_all()
+    return wait_for(lambda: (keys := bus.alive(selector)) and len(keys) >= count and keys,
+                    timeout_s, f"{count} live instance(s) of {service}")
