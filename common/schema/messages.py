@@ -15,7 +15,8 @@ from common.schema.artifact import (
     Stage,
     TaskRequest,
 )
-from common.schema.base import Model, NDArray
+from common.schema.base import Model
+from common.schema.outcome import Trajectory
 from common.schema.skill import Decomposition, LiftedSkill
 
 
@@ -183,23 +184,16 @@ class Health(Model):
 
 
 class TelemetryBatch(Model):
-    """Decimated executor samples for one run (robot time ``time_s``; arrays row per sample).
+    """A live slice of executor samples for one run (``samples`` rows since the last batch).
 
-    ``tcp_position`` (N, 3) m; ``force_measured``/``force_commanded`` (N, 3) N in base frame;
-    ``step_index`` (N,); ``errors`` controller label → (N,) error values.
+    Published on ``run/<id>/telemetry`` while a program runs; the whole decimated trajectory
+    also lands in the ``execution`` artifact.
     """
 
     run_id: str
-    execution_attempt: int = 1
+    attempt: int = Field(default=1, description="execution version being produced")
     step_names: list[str]
-    time_s: NDArray
-    step_index: NDArray
-    tcp_position: NDArray
-    tcp_quaternion: NDArray
-    force_measured: NDArray
-    force_commanded: NDArray
-    gripper_width_m: NDArray
-    errors: dict[str, NDArray] = Field(default_factory=dict)
+    samples: Trajectory
 
 
 class CommitReply(Model):

@@ -25,10 +25,12 @@ NOW = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 
 def robot_state() -> robot.RobotState:
     return robot.RobotState(
-        time_s=1.25, joint_positions=[0.0, -1.2, 1.5, -1.9, -1.57, 0.0],
-        joint_velocities=[0.0] * 6, tcp_pose=Pose(position=(0.35, 0.0, 0.4),
-                                                  quaternion=(0.0, 1.0, 0.0, 0.0)),
-        wrench=(0.0, 0.0, 5.0, 0.0, 0.0, 0.0), gripper_width_m=0.085,
+        time_s=1.25,
+        joint_positions=[0.0, -1.2, 1.5, -1.9, -1.57, 0.0],
+        joint_velocities=[0.0] * 6,
+        tcp_pose=Pose(position=(0.35, 0.0, 0.4), quaternion=(0.0, 1.0, 0.0, 0.0)),
+        wrench=(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+        gripper_width_m=0.085,
     )
 
 
@@ -48,25 +50,47 @@ def observation_sample(h: int = 48, w: int = 64) -> observation.Observation:
 def lifted_skill() -> skill.LiftedSkill:
     return skill.LiftedSkill(
         steps=[
-            skill.LiftedStep(subtask="approach", controllers=[
-                PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_z",
-                         offset="$hover_height"),
-                PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_x"),
-                AxisAlign(control="eef_z", reference="-world_z"),
-            ], duration="$approach_time"),
+            skill.LiftedStep(
+                subtask="approach",
+                controllers=[
+                    PosAlign(
+                        control="eef_tcp",
+                        reference="ball_body_center",
+                        axis="world_z",
+                        offset="$hover_height",
+                    ),
+                    PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_x"),
+                    AxisAlign(control="eef_z", reference="-world_z"),
+                ],
+                duration="$approach_time",
+            ),
             skill.LiftedStep(subtask="grasp", controllers=[GripperControl(state="close", time=1)]),
-            skill.LiftedStep(subtask="erase", controllers=[
-                ForceConstant(axis="-surface_normal(board_surface_center)", force="$force"),
-                PosDMPSpiral(center="board_surface_center",
-                             axis="surface_normal(board_surface_center)", radius=0.05),
-            ]),
-            skill.LiftedStep(subtask="misc", controllers=[
-                PosWaypoint(control="eef_tcp", reference="ball_body_center", axis="world_z",
-                            offsets=[0.1, (0.0, 0.05, 0.1)]),
-                AxisWaypoint(control="eef_x", reference="world_x", about="world_z",
-                             angles=[0.5, 1.0]),
-                PosDMPLetter(origin="board_surface_center", axis="world_z", letter="G"),
-            ]),
+            skill.LiftedStep(
+                subtask="erase",
+                controllers=[
+                    ForceConstant(axis="-surface_normal(board_surface_center)", force="$force"),
+                    PosDMPSpiral(
+                        center="board_surface_center",
+                        axis="surface_normal(board_surface_center)",
+                        radius=0.05,
+                    ),
+                ],
+            ),
+            skill.LiftedStep(
+                subtask="misc",
+                controllers=[
+                    PosWaypoint(
+                        control="eef_tcp",
+                        reference="ball_body_center",
+                        axis="world_z",
+                        offsets=[0.1, (0.0, 0.05, 0.1)],
+                    ),
+                    AxisWaypoint(
+                        control="eef_x", reference="world_x", about="world_z", angles=[0.5, 1.0]
+                    ),
+                    PosDMPLetter(origin="board_surface_center", axis="world_z", letter="G"),
+                ],
+            ),
         ],
         parameters=[
             skill.ParameterSpec(name="hover_height", quantity="length"),
@@ -79,50 +103,86 @@ def lifted_skill() -> skill.LiftedSkill:
 def grounding_sample() -> grounding.Grounding:
     ev = grounding.Evidence(method="geometric", pixel=(10.0, 20.0), segment_id=1, n_points=40)
     return grounding.Grounding(
-        keypoints={"ball_body_center": grounding.GroundedKeypoint(position=(0.5, 0.1, 0.03),
-                                                                  object="ball", evidence=ev)},
-        axes={"surface_normal(board_surface_center)": grounding.GroundedAxis(
-            vector=(0.0, 0.0, 1.0), object="whiteboard", evidence=ev)},
+        keypoints={
+            "ball_body_center": grounding.GroundedKeypoint(
+                position=(0.5, 0.1, 0.03), object="ball", evidence=ev
+            )
+        },
+        axes={
+            "surface_normal(board_surface_center)": grounding.GroundedAxis(
+                vector=(0.0, 0.0, 1.0), object="whiteboard", evidence=ev
+            )
+        },
     )
 
 
 def program_sample() -> program.Program:
     return program.Program(
-        steps=[program.ProgramStep(
-            name="approach", duration_s=2.0, timeout_s=8.0, max_speed_mps=0.25,
-            controllers=[PosAlign(control="eef_tcp", reference="ball_body_center",
-                                  axis="world_z", offset=0.1)])],
+        steps=[
+            program.ProgramStep(
+                name="approach",
+                duration_s=2.0,
+                timeout_s=8.0,
+                max_speed_mps=0.25,
+                controllers=[
+                    PosAlign(
+                        control="eef_tcp", reference="ball_body_center", axis="world_z", offset=0.1
+                    )
+                ],
+            )
+        ],
         features={
             "eef_tcp": program.ProgramFeature(definition="eef_tcp"),
-            "ball_body_center": program.ProgramFeature(definition="ball_body_center",
-                                                       value=(0.5, 0.1, 0.03), object="ball"),
+            "ball_body_center": program.ProgramFeature(
+                definition="ball_body_center", value=(0.5, 0.1, 0.03), object="ball"
+            ),
             "world_z": program.ProgramFeature(definition="world_z"),
         },
-        envelope=robot.SafetyEnvelope(), rendering="step 1 approach",
+        envelope=robot.SafetyEnvelope(),
+        rendering="step 1 approach",
     )
 
 
 def request() -> artifact.TaskRequest:
-    return artifact.TaskRequest(instruction="Put the ball into the basket", scene="ball_basket",
-                                seed=3, tags={"suite": "unit"})
+    return artifact.TaskRequest(
+        instruction="Put the ball into the basket",
+        scene="ball_basket",
+        seed=3,
+        tags={"suite": "unit"},
+    )
 
 
 def provenance() -> artifact.Provenance:
-    return artifact.Provenance(producer="agents/x", provider="heuristic", latency_s=0.1, calls=[
-        artifact.ProviderCall(provider="heuristic", model="rules", request={"role": "x"},
-                              response={"ok": True})])
+    return artifact.Provenance(
+        producer="agents/x",
+        provider="heuristic",
+        latency_s=0.1,
+        calls=[
+            artifact.ProviderCall(
+                provider="heuristic", model="rules", request={"role": "x"}, response={"ok": True}
+            )
+        ],
+    )
 
 
 def header(stage: str = "decomposition") -> artifact.ArtifactHeader:
-    return artifact.ArtifactHeader(run_id="r1", stage=stage, version=2,
-                                   inputs={"request": 1, "observation": 1},
-                                   provenance=provenance(), created_at=NOW)
+    return artifact.ArtifactHeader(
+        run_id="r1",
+        stage=stage,
+        version=2,
+        inputs={"request": 1, "observation": 1},
+        provenance=provenance(),
+        created_at=NOW,
+    )
 
 
 def decomposition() -> skill.Decomposition:
-    return skill.Decomposition(subtasks=[
-        skill.Subtask(name="approach_ball", description="move above the ball"),
-        skill.Subtask(name="grasp_ball", description="close on the ball")])
+    return skill.Decomposition(
+        subtasks=[
+            skill.Subtask(name="approach_ball", description="move above the ball"),
+            skill.Subtask(name="grasp_ball", description="close on the ball"),
+        ]
+    )
 
 
 def full_artifact() -> artifact.Artifact:
@@ -130,46 +190,98 @@ def full_artifact() -> artifact.Artifact:
 
 
 def work_item() -> messages.WorkItem:
-    return messages.WorkItem(run_id="r1", stage="parameters",
-                             inputs={"lifted_skill": 1, "observation": 1}, request=request())
+    return messages.WorkItem(
+        run_id="r1",
+        stage="parameters",
+        inputs={"lifted_skill": 1, "observation": 1},
+        request=request(),
+    )
 
 
 def skill_sample() -> messages.Skill:
-    return messages.Skill(name="ball-into-basket", instruction="put the ball into the basket",
-                          decomposition=decomposition(), lifted_skill=lifted_skill(),
-                          source_run="r1", created_at=NOW)
+    return messages.Skill(
+        name="ball-into-basket",
+        instruction="put the ball into the basket",
+        decomposition=decomposition(),
+        lifted_skill=lifted_skill(),
+        source_run="r1",
+        created_at=NOW,
+    )
+
+
+def trajectory(n: int = 7) -> outcome.Trajectory:
+    t = np.arange(n, dtype=np.float64) * 0.1
+    return outcome.Trajectory(
+        time_s=t,
+        step_index=np.minimum(np.arange(n) // 3, 1).astype(np.int32),
+        tcp_position=np.column_stack([0.4 + 0.01 * t, 0.0 * t, 0.3 - 0.02 * t]),
+        tcp_quaternion=np.tile([0.0, 1.0, 0.0, 0.0], (n, 1)),
+        force_measured=np.column_stack([0 * t, 0 * t, 5 + 0.1 * t]),
+        force_commanded=np.column_stack([0 * t, 0 * t, 5 + 0 * t]),
+        gripper_width_m=np.full(n, 0.085),
+        errors={"approach/0:PosAlign": np.exp(-t)},
+    )
 
 
 def _samples() -> dict[str, Model]:
-    feedback = artifact.Feedback(run_id="r1", stage="parameters", text="lift higher",
-                                 id="fb-1", created_at=NOW)
-    error = artifact.ErrorRecord(run_id="r1", stage="grounding", code="grounding",
-                                 reason="unknown object 'mug'; visible: cup", created_at=NOW)
-    command = robot.RobotCommand(tcp_target=Pose(position=(0.4, 0.0, 0.3)),
-                                 force_directions=[(0.0, 0.0, -1.0)], force_n=[5.0])
-    execution = outcome.Execution(status="completed", robot_id="sim0", steps=[
-        outcome.StepOutcome(index=0, name="approach", status="converged", duration_s=1.2,
-                            final_errors={"PosAlign[0]": 0.001})], sim_time_s=1.2, ticks=60)
-    evaluation = outcome.Evaluation(success=True, predicate="ball in basket",
-                                    metrics={"height": 0.02})
+    feedback = artifact.Feedback(
+        run_id="r1", stage="parameters", text="lift higher", id="fb-1", created_at=NOW
+    )
+    error = artifact.ErrorRecord(
+        run_id="r1",
+        stage="grounding",
+        code="grounding",
+        reason="unknown object 'mug'; visible: cup",
+        created_at=NOW,
+    )
+    command = robot.RobotCommand(
+        tcp_target=Pose(position=(0.4, 0.0, 0.3)),
+        force_directions=[(0.0, 0.0, -1.0)],
+        force_n=[5.0],
+    )
+    execution = outcome.Execution(
+        status="completed",
+        robot_id="sim0",
+        steps=[
+            outcome.StepOutcome(
+                index=0,
+                name="approach",
+                status="converged",
+                duration_s=1.2,
+                final_errors={"PosAlign[0]": 0.001},
+            )
+        ],
+        sim_time_s=1.2,
+        ticks=60,
+        trajectory=trajectory(),
+    )
+    evaluation = outcome.Evaluation(
+        success=True, predicate="ball in basket", metrics={"height": 0.02}
+    )
     info = messages.RunInfo(run_id="r1", request=request(), created_at=NOW)
     n = 7
     return {
         "TaskRequest": request(),
         "Artifact": full_artifact(),
         "ArtifactHeader": header(),
-        "ArtifactCommit": artifact.ArtifactCommit(run_id="r1", stage="program",
-                                                  inputs={"parameters": 1},
-                                                  provenance=provenance(),
-                                                  content=program_sample()),
+        "ArtifactCommit": artifact.ArtifactCommit(
+            run_id="r1",
+            stage="program",
+            inputs={"parameters": 1},
+            provenance=provenance(),
+            content=program_sample(),
+        ),
         "ErrorRecord": error,
         "Feedback": feedback,
         "Observation": observation_sample(),
         "Decomposition": decomposition(),
         "LiftedSkill": lifted_skill(),
-        "ParameterAssignment": skill.ParameterAssignment(values={
-            "hover_height": skill.ParameterValue(value=10, unit="cm"),
-            "offsets": skill.ParameterValue(value=[[0, 0, 0.1], [0, 0, 0.2]], unit="m")}),
+        "ParameterAssignment": skill.ParameterAssignment(
+            values={
+                "hover_height": skill.ParameterValue(value=10, unit="cm"),
+                "offsets": skill.ParameterValue(value=[[0, 0, 0.1], [0, 0, 0.2]], unit="m"),
+            }
+        ),
         "Grounding": grounding_sample(),
         "Program": program_sample(),
         "Execution": execution,
@@ -187,8 +299,9 @@ def _samples() -> dict[str, Model]:
         "SubmitReply": messages.SubmitReply(run_id="r1"),
         "ArtifactQuery": messages.ArtifactQuery(run_id="r1", stage="program"),
         "RunQuery": messages.RunQuery(run_id="r1"),
-        "RunDetail": messages.RunDetail(run=info, artifacts=[header()], errors=[error],
-                                        feedback=[feedback]),
+        "RunDetail": messages.RunDetail(
+            run=info, artifacts=[header()], errors=[error], feedback=[feedback]
+        ),
         "RunList": messages.RunList(runs=[info]),
         "RunListQuery": messages.RunListQuery(limit=5, tag={"suite": "unit"}),
         "PendingQuery": messages.PendingQuery(stage="grounding", robot_id="sim0"),
@@ -198,16 +311,20 @@ def _samples() -> dict[str, Model]:
         "SkillSave": messages.SkillSave(run_id="r1", name="ball-into-basket"),
         "SkillQuery": messages.SkillQuery(name="ball-into-basket"),
         "SkillList": messages.SkillList(skills=[skill_sample()]),
-        "ArtifactAnnouncement": messages.ArtifactAnnouncement(header=header(),
-                                                              artifact=full_artifact()),
-        "Health": messages.Health(service="store", instance="h-1", version="0.1.0", pid=1,
-                                  uptime_s=3.0, roles={"x": messages.RoleInfo(provider="h")}),
+        "ArtifactAnnouncement": messages.ArtifactAnnouncement(
+            header=header(), artifact=full_artifact()
+        ),
+        "Health": messages.Health(
+            service="store",
+            instance="h-1",
+            version="0.1.0",
+            pid=1,
+            uptime_s=3.0,
+            roles={"x": messages.RoleInfo(provider="h")},
+        ),
         "TelemetryBatch": messages.TelemetryBatch(
-            run_id="r1", step_names=["a"], time_s=np.arange(n, dtype=np.float64),
-            step_index=np.zeros(n, np.int32), tcp_position=np.zeros((n, 3)),
-            tcp_quaternion=np.zeros((n, 4)), force_measured=np.zeros((n, 3)),
-            force_commanded=np.zeros((n, 3)), gripper_width_m=np.zeros(n),
-            errors={"PosAlign[0]": np.ones(n)}),
+            run_id="r1", step_names=["a"], samples=trajectory(n)
+        ),
         "CommitReply": messages.CommitReply(header=header()),
         "ArtifactReply": messages.ArtifactReply(artifact=full_artifact()),
         "FeedbackReply": messages.FeedbackReply(feedback=feedback),
