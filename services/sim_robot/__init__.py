@@ -1,0 +1,1 @@
+"""Simulated UR5e-class robot: MuJoCo world, pinocchio controller, camera, task scenes."""

@@ -1,0 +1,341 @@
+"""``SimRobot``: the simulated UR5e-class arm, in process, implementing ``common.Robot``.
+
+Lockstep semantics (the executor relies on them):
+
+* ``reset``: build the scene for (scene, seed), settle it with the arm holding home, reset
+  the clock to 0 and the task monitors; bit-for-bit reproducible.
+* ``step``: apply the command for exactly ``round(duration_s / dt)`` physics steps, the
+  Cartesian controller running at every step; return the state at the end.
+* ``observe``: render the fixed camera without advancing time.
+* ``evaluate``: the scene's success predicate, from simulator state.
+
+The wrench sign convention is the controller's (see ``controller``): the environment's
+wrench on the tool at the TCP, base frame; pressing down with 5 N reads ``wrench[2] = +5``.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from common.errors import ConflictError
+from common.schema.base import Pose
+from common.schema.observation import Observation
+from common.schema.outcome import Evaluation
+from common.schema.robot import (
+    EvaluateRequest,
+    GripperCommand,
+    ResetReply,
+    ResetRequest,
+    RobotCommand,
+    RobotState,
+    StepRequest,
+)
+from services.sim_robot.camera import Camera, camera_pose, intrinsics_for
+from services.sim_robot.controller import CartesianController, ControlTarget
+from services.sim_robot.envelope import SetpointFilter, command_target
+from services.sim_robot.robot_model import (
+    ARM_ACTUATORS,
+    ARM_JOINTS,
+    FINGER_HALF_STROKE_M,
+    FINGER_JOINTS,
+    GRIPPER_ACTUATOR,
+    HOME_TCP_POSITION_M,
+    HOME_TCP_ROTATION,
+    ROBOT_ROOT_BODY,
+    RobotModel,
+)
+from services.sim_robot.scenes import Scene, scene_class
+from services.sim_robot.world import CAMERA_NAME, PhysicsOptions, base_world_spec
+
+log = logging.getLogger(__name__)
+
+OPEN_FORCE_N = 30.0  # per jaw, when opening
+HOLD_MIN_WIDTH_M = 0.004  # narrower than this the jaws closed on nothing
+HOLD_MAX_FINGER_SPEED = 0.01  # m/s: still closing freely above this
+SETTLE_MIN_S = 0.3
+SETTLE_MAX_S = 2.0
+SETTLE_SPEED_MPS = 2e-3
+FT_FILTER_TAU_S = 0.03  # F/T sensor low-pass (≈5 Hz): the raw contact force chatters when sliding
+
+
+def home_command(gripper: GripperCommand | None = None) -> RobotCommand:
+    """Hold the home pose (TCP at (0.35, 0, 0.40) m, approach down)."""
+    return RobotCommand(
+        tcp_target=Pose.from_matrix(_pose_matrix(HOME_TCP_POSITION_M, HOME_TCP_ROTATION)),
+        gripper=gripper or GripperCommand(action="open"),
+    )
+
+
+def _pose_matrix(position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation
+    matrix[:3, 3] = position
+    return matrix
+
+
+class SimRobot:
+    """A simulated robot with its world; construct cheaply, ``reset`` to load a scene."""
+
+    def __init__(
+        self,
+        robot_id: str = "sim0",
+        physics: PhysicsOptions | None = None,
+        width: int = 640,
+        height: int = 480,
+    ) -> None:
+        self.robot_id = robot_id
+        self.physics = physics or PhysicsOptions()
+        self.width, self.height = width, height
+        self.q_home = RobotModel().home_configuration()
+        self._scene: Scene | None = None
+        self._camera: Camera | None = None
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+
+    # --- context management -----------------------------------------------------------
+    def __enter__(self) -> SimRobot:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the renderer."""
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
+
+    @property
+    def scene(self) -> Scene:
+        """The current scene (after ``reset``)."""
+        if self._scene is None:
+            raise ConflictError("no scene loaded", hint="reset the robot to a scene first")
+        return self._scene
+
+    # --- Robot protocol ---------------------------------------------------------------
+    def reset(self, request: ResetRequest) -> ResetReply:
+        """Build ``request.scene`` for ``request.seed``, settle it, start the episode."""
+        scene = scene_class(request.scene)(request.seed)
+        spec = base_world_spec(self.physics, self.width, self.height)
+        scene.build(spec)
+        model = spec.compile()
+        if scene.noslip_iterations is not None:
+            model.opt.noslip_iterations = scene.noslip_iterations
+        data = mujoco.MjData(model)
+        self.close()
+        self.model, self.data, self._scene = model, data, scene
+        self._bind_robot(scene)
+        scene.bind(model, data)
+        scene.prepare()
+        mujoco.mj_forward(model, data)
+        self._settle(scene)
+        data.time = 0.0
+        scene.start_episode()
+        self._violations = []
+        log.info("robot %s reset to %s seed %d", self.robot_id, request.scene, request.seed)
+        return ResetReply(robot_state=self.state(), scene=request.scene, seed=request.seed)
+
+    def observe(self) -> Observation:
+        """Render RGB, depth and segmentation of the fixed camera (time does not advance)."""
+        model, data = self._loaded()
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_camlight(model, data)
+        if self._camera is None:
+            self._camera = Camera(model, CAMERA_NAME, self.width, self.height)
+        rgb, depth, segmentation = self._camera.render(data, self._geom_segment)
+        return Observation(
+            rgb=rgb,
+            depth_m=depth,
+            segmentation=segmentation,
+            labels=dict(self._labels),
+            intrinsics=intrinsics_for(model, self._camera.camera_id, self.width, self.height),
+            camera_pose=camera_pose(data, self._camera.camera_id),
+            robot_state=self.state(),
+            camera_name=CAMERA_NAME,
+        )
+
+    def step(self, request: StepRequest) -> RobotState:
+        """Apply ``request.command`` for ``request.duration_s`` of simulated time."""
+        model = self._loaded()[0]
+        self._apply(request.command, request.duration_s)
+        for _ in range(max(1, round(request.duration_s / model.opt.timestep))):
+            self._physics_step()
+        return self.state()
+
+    def evaluate(self, request: EvaluateRequest | None = None) -> Evaluation:
+        """The current scene's success predicate (simulator state)."""
+        self._loaded()
+        return self.scene.evaluate()
+
+    # --- state ------------------------------------------------------------------------
+    def state(self) -> RobotState:
+        """The robot's state now; drains the violations collected since the last state."""
+        data = self._loaded()[1]
+        q, dq = data.qpos[self._qadr].copy(), data.qvel[self._dadr].copy()
+        tcp, twist, wrench = self._measure(q, dq)
+        finger_q = float(data.qpos[self._finger_qadr])
+        width = 2.0 * finger_q
+        finger_speed = abs(float(data.qvel[self._finger_dadr]))
+        holding = (
+            self._grip_action == "close"
+            and width > HOLD_MIN_WIDTH_M
+            and finger_speed < HOLD_MAX_FINGER_SPEED
+        )
+        violations, self._violations = self._violations, []
+        return RobotState(
+            time_s=float(data.time),
+            joint_positions=q.tolist(),
+            joint_velocities=dq.tolist(),
+            tcp_pose=Pose.from_matrix(tcp),
+            tcp_twist=tuple(float(v) for v in twist),
+            wrench=tuple(float(v) for v in wrench),
+            gripper_width_m=width,
+            holding=holding,
+            violations=violations,
+            mode="lockstep",
+        )
+
+    # --- internals --------------------------------------------------------------------
+    def _loaded(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        if self.model is None or self.data is None:
+            raise ConflictError(
+                f"robot {self.robot_id} has no scene loaded", hint="call reset(scene, seed) first"
+            )
+        return self.model, self.data
+
+    def _bind_robot(self, scene: Scene) -> None:
+        model, data = self.model, self.data
+        self._qadr = np.array([model.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self._dadr = np.array([model.joint(n).dofadr[0] for n in ARM_JOINTS])
+        self._act = np.array([model.actuator(n).id for n in ARM_ACTUATORS])
+        self._grip_act = model.actuator(GRIPPER_ACTUATOR).id
+        self._finger_qadr = model.joint(FINGER_JOINTS[0]).qposadr[0]
+        self._finger_dadr = model.joint(FINGER_JOINTS[0]).dofadr[0]
+        finger_qadr = [model.joint(n).qposadr[0] for n in FINGER_JOINTS]
+        self._fs = model.sensor("wrist_force").adr[0]
+        self._ts = model.sensor("wrist_torque").adr[0]
+        dt = model.opt.timestep
+        self._ft_alpha = dt / (FT_FILTER_TAU_S + dt)
+        self._ft = np.zeros(6)
+        tool = scene.tool
+        self.robot = RobotModel(payload=tool.payload if tool else None)
+        self.controller = CartesianController(self.robot, model.opt.timestep, self.q_home)
+        data.qpos[self._qadr] = self.q_home
+        grip_q = tool.grip_half_width_m if tool else FINGER_HALF_STROKE_M
+        data.qpos[finger_qadr] = grip_q
+        self._setpoint = SetpointFilter(HOME_TCP_POSITION_M, HOME_TCP_ROTATION)
+        grip = GripperCommand(action="close", force_n=20.0) if tool else None
+        self._violations: list[str] = []
+        self._apply(home_command(grip), 1.0)
+        self._segments(scene)
+
+    def _segments(self, scene: Scene) -> None:
+        """geom id → segment id, one segment per label (table, robot, scene objects)."""
+        model = self.model
+        label_of_body = {model.body("table").id: "table", model.body(ROBOT_ROOT_BODY).id: "robot"}
+        for obj in scene.objects:
+            label_of_body[model.body(obj.body).id] = obj.label
+        ids: dict[str, int] = {}
+        for label in ["table", "robot", *[o.label for o in scene.objects]]:
+            ids.setdefault(label, len(ids))
+        lookup = np.full(model.ngeom, -1, dtype=np.int32)
+        for g in range(model.ngeom):
+            body = int(model.geom_bodyid[g])
+            while body != 0 and body not in label_of_body:
+                body = int(model.body_parentid[body])
+            if body in label_of_body:
+                lookup[g] = ids[label_of_body[body]]
+        self._geom_segment = lookup
+        self._labels = {i: label for label, i in ids.items()}
+
+    def _apply(self, command: RobotCommand, duration_s: float) -> None:
+        target, grip_force, notes = command_target(command, self._setpoint, duration_s)
+        self._goal = target
+        self._goal_position = target.position_m.copy()
+        self._goal_rotation = target.rotation.copy()
+        # The set-point travels to the target evenly over the command's duration (the
+        # executor's 50 Hz increments become a smooth motion), never faster than the envelope.
+        span = max(duration_s, self.model.opt.timestep)
+        dist = float(np.linalg.norm(target.position_m - self._setpoint.position_m))
+        turn = float(np.linalg.norm(pin.log3(target.rotation @ self._setpoint.rotation.T)))
+        self._speed = min(command.envelope.max_speed_mps, dist / span)
+        self._angular = min(command.envelope.max_angular_speed_radps, turn / span)
+        self._grip_action = command.gripper.action
+        ctrl = -2.0 * grip_force if command.gripper.action == "close" else 2.0 * OPEN_FORCE_N
+        self._grip_ctrl = ctrl  # coupled jaws: actuator force = the two jaw forces together
+        self._note(notes)
+
+    def _note(self, notes: list[str]) -> None:
+        for note in notes:
+            if note not in self._violations:
+                self._violations.append(note)
+
+    def _physics_step(self) -> None:
+        model, data, goal = self.model, self.data, self._goal
+        sp = self._setpoint
+        sp.advance(
+            self._goal_position, self._goal_rotation, self._speed, self._angular, model.opt.timestep
+        )
+        goal.position_m, goal.rotation = sp.position_m, sp.rotation
+        goal.velocity_mps, goal.angular_velocity_radps = sp.velocity_mps, sp.angular_velocity_radps
+        tau, report = self.controller.compute(
+            data.qpos[self._qadr], data.qvel[self._dadr], self._ft[:3], self._ft[3:], goal
+        )
+        if report.force_clamped_n:
+            self._note(
+                [
+                    f"force {report.force_clamped_n:.1f} > {goal.max_force_n:.1f} N "
+                    "(impedance clamped)"
+                ]
+            )
+        if report.speed_governed_mps:
+            self._note(
+                [
+                    f"tcp speed {report.speed_governed_mps:.2f} > "
+                    f"{goal.max_speed_mps:.2f} m/s (braked)"
+                ]
+            )
+        data.ctrl[self._act] = tau
+        data.ctrl[self._grip_act] = self._grip_ctrl
+        mujoco.mj_step(model, data)
+        fs, ts = self._fs, self._ts
+        raw = np.concatenate([data.sensordata[fs : fs + 3], data.sensordata[ts : ts + 3]])
+        self._ft += self._ft_alpha * (raw - self._ft)
+        scene = self._scene
+        if scene.monitor_every and self._ticks_mod(scene.monitor_every):
+            scene.monitor()
+
+    def _ticks_mod(self, every: int) -> bool:
+        step = round(self.data.time / self.model.opt.timestep)
+        return step % every == 0
+
+    def _measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        robot = self.robot
+        pin.computeJointJacobians(robot.model, robot.data, q)
+        pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame)
+        jac = pin.getFrameJacobian(
+            robot.model, robot.data, robot.tcp_frame, pin.LOCAL_WORLD_ALIGNED
+        )
+        tcp = robot.data.oMf[robot.tcp_frame]
+        wrench = self.controller.external_wrench(self._ft[:3], self._ft[3:], tcp)
+        return tcp.homogeneous.copy(), jac @ dq, wrench
+
+    def _settle(self, scene: Scene) -> None:
+        model, data = self.model, self.data
+        bodies = scene.free_bodies()
+        dofs = [model.jnt_dofadr[model.body_jntadr[b]] for b in bodies]
+        steps_min = round(SETTLE_MIN_S / model.opt.timestep)
+        steps_max = round(SETTLE_MAX_S / model.opt.timestep)
+        for i in range(steps_max):
+            self._physics_step()
+            if i >= steps_min and i % 25 == 0:
+                speeds = [np.linalg.norm(data.qvel[d : d + 3]) for d in dofs]
+                if not speeds or max(speeds) < SETTLE_SPEED_MPS:
+                    break
+
+
+__all__ = ["ControlTarget", "SimRobot", "home_command"]

@@ -1,0 +1,113 @@
+"""The MuJoCo world around the robot: physics options, table, light, the fixed camera.
+
+A scene adds its objects to the spec returned by :func:`base_world_spec`; the robot part
+comes unchanged from the one description file (``robot_model.ROBOT_XML``).
+
+Collision groups: world objects use ``contype=1, conaffinity=1``; robot geoms
+``contype=2, conaffinity=1`` — the robot touches objects and the table, never itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from services.sim_robot.robot_model import load_robot_spec
+
+TABLE_HALF_SIZE_M = (0.65, 0.6, 0.02)
+TABLE_CENTER_XY_M = (0.35, 0.0)
+CAMERA_NAME = "scene_camera"
+CAMERA_POSITION_M = np.array([1.25, 0.45, 0.85])
+CAMERA_LOOK_AT_M = np.array([0.52, -0.02, 0.04])
+CAMERA_FOVY_DEG = 50.0
+
+# Contact settings measured to make grasps hold (LIBRARY-NOTES: elliptic cone, impratio 10,
+# stiff contacts); objects use them through :func:`contact_kwargs`.
+OBJECT_SOLREF = (0.004, 1.0)
+OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class PhysicsOptions:
+    """Integrator settings shared by every scene."""
+
+    timestep_s: float = 0.002
+    noslip_iterations: int = 4
+    impratio: float = 10.0
+
+
+def look_at_quat(position: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """MuJoCo camera quaternion (w, x, y, z) looking from ``position`` at ``target``, z up.
+
+    MuJoCo cameras look along their −z axis with +y up in the image.
+    """
+    forward = target - position
+    forward = forward / np.linalg.norm(forward)
+    right = np.cross(forward, np.array([0.0, 0.0, 1.0]))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rotation = np.column_stack([right, up, -forward])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rotation.flatten())
+    return quat
+
+
+def contact_kwargs(friction: float = 1.0, condim: int = 4) -> dict:
+    """Geom attributes for a graspable/contacting object (stiff, high-friction contact)."""
+    return {
+        "contype": 1,
+        "conaffinity": 1,
+        "condim": condim,
+        "friction": [friction, 0.01, 0.0005],
+        "solref": list(OBJECT_SOLREF),
+        "solimp": list(OBJECT_SOLIMP),
+    }
+
+
+def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480) -> mujoco.MjSpec:
+    """Robot + table + light + calibrated camera, with the physics options set."""
+    spec = load_robot_spec()
+    spec.modelname = "gta2_world"
+    opt = spec.option
+    opt.timestep = options.timestep_s
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = options.impratio
+    opt.noslip_iterations = options.noslip_iterations
+    spec.visual.global_.offwidth = max(width, 640)
+    spec.visual.global_.offheight = max(height, 480)
+    spec.visual.quality.shadowsize = 1024
+    spec.visual.map.znear = 0.01
+    spec.visual.map.zfar = 50.0
+    world = spec.worldbody
+    table = world.add_body(name="table", pos=[*TABLE_CENTER_XY_M, -TABLE_HALF_SIZE_M[2]])
+    table.add_geom(
+        name="table_top",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(TABLE_HALF_SIZE_M),
+        rgba=[0.62, 0.5, 0.38, 1.0],
+        **contact_kwargs(friction=0.8, condim=3),
+    )
+    world.add_light(
+        name="key_light",
+        pos=[0.6, -0.4, 2.0],
+        dir=[-0.1, 0.2, -1.0],
+        castshadow=True,
+        diffuse=[0.7, 0.7, 0.7],
+    )
+    world.add_light(
+        name="fill_light",
+        pos=[1.5, 0.5, 1.5],
+        dir=[-1.0, -0.3, -1.0],
+        castshadow=False,
+        diffuse=[0.35, 0.35, 0.35],
+    )
+    world.add_camera(
+        name=CAMERA_NAME,
+        pos=CAMERA_POSITION_M.tolist(),
+        quat=look_at_quat(CAMERA_POSITION_M, CAMERA_LOOK_AT_M).tolist(),
+        fovy=CAMERA_FOVY_DEG,
+    )
+    return spec
