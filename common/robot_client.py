@@ -7,6 +7,7 @@ configured timeout; the executor turns that into a safe stop.
 
 from __future__ import annotations
 
+import threading
 import time
 
 from common.bus import Bus
@@ -60,3 +61,43 @@ class RemoteRobot:
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.1)
+
+
+class StreamingRobot(RemoteRobot):
+    """A robot in real-time mode: commands are streamed, states arrive on their own clock.
+
+    ``step`` publishes the command on ``robot/<id>/command`` and returns the first state
+    published at least ``duration_s`` of robot time after the previous one; everything else is
+    the same as :class:`RemoteRobot`.
+    """
+
+    def __init__(self, bus: Bus, robot_id: str, *, timeout_s: float = 5.0,
+                 reset_timeout_s: float = 60.0) -> None:
+        super().__init__(bus, robot_id, timeout_s=timeout_s, reset_timeout_s=reset_timeout_s)
+        self._latest: RobotState | None = None
+        self._arrived = threading.Condition()
+        bus.subscribe(self._key("state"), self._on_state, RobotState)
+
+    def _on_state(self, state: RobotState, _key: str) -> None:
+        with self._arrived:
+            self._latest = state
+            self._arrived.notify_all()
+
+    def step(self, request: StepRequest) -> RobotState:
+        """Stream the command, then wait for the state ``duration_s`` later."""
+        with self._arrived:
+            start = self._latest.time_s if self._latest is not None else None
+        self.bus.put(self._key("command"), request.command)
+        deadline = time.monotonic() + self.timeout_s
+        with self._arrived:
+            while True:
+                latest = self._latest
+                if latest is not None and (start is None
+                                           or latest.time_s >= start + request.duration_s - 1e-9):
+                    return latest
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise PeerUnavailableError(
+                        f"robot {self.robot_id} published no state for {self.timeout_s:.1f} s",
+                        hint="is the robot running in real-time mode?")
+                self._arrived.wait(remaining)

@@ -1,0 +1,5 @@
+import sys
+
+from services.sim_robot.main import main
+
+sys.exit(main())

@@ -1,0 +1,85 @@
+"""The simulated robot as a separate process over real Zenoh: a second process (this test)
+resets, observes and steps it; it commits observations for runs and evaluates them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.errors import RemoteError
+from common.robot_client import RemoteRobot
+from common.schema.artifact import ArtifactCommit, Provenance, TaskRequest
+from common.schema.base import Pose
+from common.schema.outcome import Execution
+from common.schema.robot import EvaluateRequest, ResetRequest, RobotCommand, StepRequest
+from common.store_client import StoreClient
+from services.sim_robot.sim import SimRobot
+from tests.support.deployment import wait_alive, wait_for
+
+
+@pytest.fixture
+def robot_service(deployment):
+    deployment.start("store")
+    process = deployment.start("sim_robot", "--robot-id", "simA")
+    with deployment.bus() as bus:
+        wait_alive(bus, "store")
+        wait_alive(bus, "sim_robot")
+    return process
+
+
+def commands():
+    for i in range(20):
+        target = Pose(position=(0.35 + 0.004 * i, 0.02, 0.38), quaternion=(0.0, 1.0, 0.0, 0.0))
+        yield StepRequest(command=RobotCommand(tcp_target=target), duration_s=0.02)
+
+
+def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_service):
+    with deployment.bus() as bus, SimRobot("local") as local:
+        robot = RemoteRobot(bus, "simA", timeout_s=10)
+        reply = robot.reset(ResetRequest(scene="ball_basket", seed=4))
+        assert reply.robot_state.time_s == 0.0
+        local.reset(ResetRequest(scene="ball_basket", seed=4))
+        observation = robot.observe()
+        assert set(observation.labels.values()) >= {"ball", "basket", "table"}
+        assert observation.depth_m.shape == (480, 640)
+        for request in commands():
+            remote_state = robot.step(request)
+            local_state = local.step(request)
+        assert remote_state.time_s == pytest.approx(0.4)
+        # the same scene, seed and commands give the same state in another process, bit for bit
+        assert remote_state.joint_positions == local_state.joint_positions
+        assert remote_state.tcp_pose == local_state.tcp_pose
+        with pytest.raises(RemoteError, match="unknown scene 'ball_bascket'; valid: .*ball_basket"):
+            robot.reset(ResetRequest(scene="ball_bascket"))
+
+
+def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
+        deployment, robot_service):
+    with deployment.bus() as bus, SimRobot("local") as local:
+        store = StoreClient(bus)
+        run_id = store.submit(TaskRequest(instruction="put the ball into the basket",
+                                          scene="ball_basket", seed=2, robot_id="simA"))
+        other = store.submit(TaskRequest(instruction="x", scene="ball_basket", robot_id="simB"))
+        wait_for(lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts), 60,
+                 "the observation of the run")
+        observation = store.read(run_id, "observation").content
+        local.reset(ResetRequest(scene="ball_basket", seed=2))
+        expected = local.observe()
+        assert np.array_equal(observation.depth_m, expected.depth_m)
+        assert observation.labels == expected.labels
+        assert store.pending("observation", run_id=other)  # another robot's run is left alone
+
+        robot = RemoteRobot(bus, "simA")
+        robot.reset(ResetRequest(scene="ball_basket", seed=2, run_id=run_id))
+        # evaluation needs an execution to refer to
+        program_free = Execution(status="completed", robot_id="simA")
+        commit = store.commit(ArtifactCommit(
+            run_id=run_id, stage="execution", inputs={}, provenance=Provenance(producer="t"),
+            content=program_free))
+        evaluation = robot.evaluate(EvaluateRequest(run_id=run_id,
+                                                    execution_version=commit.header.version))
+        assert evaluation.success is False  # the ball is still on the table
+        stored = store.read(run_id, "evaluation")
+        assert stored.content == evaluation and stored.inputs == {"execution": 1}
+        with pytest.raises(RemoteError, match="is on run"):
+            robot.evaluate(EvaluateRequest(run_id=other, execution_version=1))
