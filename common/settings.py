@@ -133,6 +133,15 @@ class VizSettings(BaseModel):
 
     enabled: bool = True
     stream_to: str | None = Field(default=None, description="rerun gRPC URL of a live viewer")
+    debounce_s: float = Field(
+        default=0.3, gt=0, description="a run's recording is rewritten once it is quiet this long"
+    )
+    max_delay_s: float = Field(
+        default=2.0, gt=0, description="…and at the latest this long after its first change"
+    )
+    point_cloud_max_points: int = Field(
+        default=100_000, gt=0, description="depth pixels back-projected into scene/points"
+    )
 
 
 class StoreSettings(BaseModel):

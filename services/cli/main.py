@@ -5,6 +5,7 @@
     gta2 runs | show RUN | feedback RUN --stage S "text" | edit RUN --stage S k=v
     gta2 retry RUN --stage S
     gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
+    gta2 view RUN [--web] | view --live [--web]
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from common.client import Gta2Client
 from common.errors import Gta2Error
 from common.settings import Settings, load_settings
 from services.cli import runs, supervisor, system
+from services.viz import view
 
 
 def _add_wait(parser: argparse.ArgumentParser) -> None:
@@ -82,6 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     reuse.add_argument("--instruction", help="default: the skill's instruction")
     _add_scene(reuse)
     _add_wait(reuse)
+
+    view.add_arguments(sub.add_parser("view", help="rerun viewer on a run's recording, or live"))
     return parser
 
 
@@ -109,12 +113,16 @@ def _down(settings: Settings, _args: argparse.Namespace) -> int:
     return 0
 
 
+def _view(settings: Settings, args: argparse.Namespace) -> int:
+    return view.cmd_view(settings, args, print)
+
+
 CLIENT_COMMANDS = {
     "submit": runs.cmd_submit, "reuse": runs.cmd_reuse, "runs": runs.cmd_runs,
     "show": runs.cmd_show, "feedback": runs.cmd_feedback, "edit": runs.cmd_edit,
     "retry": runs.cmd_retry, "skills": runs.cmd_skills,
 }
-SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status}
+SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,1 @@
+"""The visualization service: one rerun recording per run, rebuilt from the store."""

@@ -1,0 +1,5 @@
+import sys
+
+from services.viz.main import main
+
+sys.exit(main())

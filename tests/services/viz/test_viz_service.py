@@ -1,0 +1,213 @@
+"""The viz as a process beside a real store: recordings follow commits, and a viz killed with
+kill -9 catches up from the store when it comes back."""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+
+import pytest
+
+from common.schema.artifact import ArtifactCommit, ErrorRecord, Provenance
+from common.schema.messages import Empty, Health, TelemetryBatch
+from common.store_client import StoreClient
+from services.viz import entities as ent
+from services.viz import view
+from services.viz.files import recording_path
+from tests.services.viz.builders import ball_grounding, execution, rows_of, table_observation
+from tests.services.viz.readback import p, read
+from tests.support import samples
+from tests.support.deployment import free_port, wait_alive, wait_for
+
+FAST = {"GTA2_VIZ__DEBOUNCE_S": "0.1", "GTA2_VIZ__MAX_DELAY_S": "0.5"}
+
+
+@pytest.fixture
+def store(deployment):
+    process = deployment.start("store")
+    with deployment.bus() as bus:
+        wait_alive(bus, "store")
+    return process
+
+
+def start_viz(deployment):
+    process = deployment.start("viz", env=FAST)
+    with deployment.bus() as bus:
+        wait_alive(bus, "viz")
+    return process
+
+
+def commit(client, run_id, stage, inputs, content):
+    return client.commit(
+        ArtifactCommit(
+            run_id=run_id,
+            stage=stage,
+            inputs=inputs,
+            provenance=Provenance(producer="test"),
+            content=content,
+        )
+    )
+
+
+def holds(path, *entities):
+    """The recording at ``path`` exists and holds every entity."""
+    if not path.exists():
+        return False
+    found = read(path).entities
+    return all(p(e) in found for e in entities)
+
+
+def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store):
+    directory = deployment.settings().recordings_dir
+    viz = start_viz(deployment)
+    with deployment.bus() as bus:
+        client = StoreClient(bus)
+        run_id = client.submit(samples.request())
+        path = recording_path(directory, run_id)
+        commit(client, run_id, "observation", {"request": 1}, table_observation())
+        commit(
+            client,
+            run_id,
+            "decomposition",
+            {"request": 1, "observation": 1},
+            samples.decomposition(),
+        )
+        wait_for(
+            lambda: holds(path, ent.RGB, ent.POINTS, ent.stage_document("decomposition", 1)),
+            30,
+            "the recording with the observation and the decomposition",
+        )
+        health = bus.request(bus.keys.health("viz"), Empty(), Health)
+        assert health.detail["recordings"] == str(directory)
+
+        viz.kill(signal.SIGKILL)
+        commit(
+            client,
+            run_id,
+            "lifted_skill",
+            {"decomposition": 1, "observation": 1},
+            samples.lifted_skill(),
+        )
+        commit(client, run_id, "grounding", {"lifted_skill": 1, "observation": 1}, ball_grounding())
+        client.commit_error(
+            ErrorRecord(
+                run_id=run_id, stage="parameters", code="agent", reason="no value for $hover_height"
+            )
+        )
+        assert not holds(path, ent.stage_document("lifted_skill", 1))  # nobody wrote it
+
+        second = client.submit(samples.request())  # a run the viz never heard of
+        start_viz(deployment)
+        wait_for(
+            lambda: holds(
+                path,
+                ent.stage_document("lifted_skill", 1),
+                ent.keypoint("ball_body_center"),
+                ent.image_keypoint("ball_body_center"),
+                ent.stage_errors("parameters"),
+            ),
+            30,
+            "the caught-up recording",
+        )
+        wait_for(
+            lambda: holds(recording_path(directory, second), ent.stage_document("request", 1)),
+            30,
+            "the second run's recording",
+        )
+    back = read(path)
+    assert back.recording_id == run_id and back.blueprints == 1
+    assert "no value for $hover_height" in back.text(p(ent.stage_errors("parameters")))
+
+
+def test_a_viz_started_before_the_store_catches_up_once_it_answers(deployment, store):
+    with deployment.bus() as bus:
+        client = StoreClient(bus)
+        run_id = client.submit(samples.request())
+        commit(client, run_id, "observation", {"request": 1}, table_observation())
+    assert store.stop() == 0
+    start_viz(deployment)  # its first catch-up finds no store
+    deployment.start("store")
+    path = recording_path(deployment.settings().recordings_dir, run_id)
+    wait_for(
+        lambda: holds(path, ent.RGB, ent.stage_document("observation", 1)),
+        60,
+        "the recording written by a retried catch-up",
+    )
+
+
+@pytest.fixture
+def live_viewer(tmp_path):
+    """A headless rerun viewer server on loopback that saves what it receives."""
+    port, saved = free_port(), tmp_path / "live.rrd"
+    command = [
+        str(view.rerun_binary()),
+        "--bind",
+        "127.0.0.1",
+        "--port",
+        str(port),
+        "--save",
+        str(saved),
+    ]
+    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: _listening(port), 30, "the rerun server")
+        yield view.grpc_url(port), server, saved
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait(timeout=10)
+
+
+def _listening(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # a live save has no footer
+def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_viewer):
+    url, server, saved = live_viewer
+    viz = deployment.start("viz", env=FAST | {"GTA2_VIZ__STREAM_TO": url})
+    n = 40
+    with deployment.bus() as bus:
+        wait_alive(bus, "viz")
+        client = StoreClient(bus)
+        run_id = client.submit(samples.request())
+        commit(client, run_id, "observation", {"request": 1}, table_observation())
+
+        def health() -> Health:
+            return bus.request(bus.keys.health("viz"), Empty(), Health)
+
+        wait_for(lambda: int(health().detail["live_sent"]) >= 1, 30, "the first live update")
+        full = samples.trajectory(n)
+        for start in (0, 10):  # the first half of the execution, live
+            bus.put(
+                bus.keys.run_telemetry(run_id),
+                TelemetryBatch(
+                    run_id=run_id,
+                    attempt=1,
+                    step_names=["approach", "grasp"],
+                    samples=rows_of(full, start, start + 10),
+                ),
+            )
+        wait_for(lambda: int(health().detail["live_sent"]) >= 3, 30, "the telemetry sent")
+        commit(client, run_id, "execution", {}, execution(n))
+        path = recording_path(deployment.settings().recordings_dir, run_id)
+        wait_for(lambda: holds(path, ent.stage_document("execution", 1)), 30, "the recording")
+        wait_for(
+            lambda: health().queue_depth == 0 and int(health().detail["live_sent"]) >= 4,
+            30,
+            "the execution sent live",
+        )
+        assert health().detail["live_dropped"] == "0"
+    assert viz.stop() == 0  # a clean stop flushes the live streams
+    server.send_signal(signal.SIGINT)
+    server.wait(timeout=20)
+    back = read(saved)
+    assert back.recording_id == run_id
+    for entity in (ent.RGB, ent.POINTS, ent.stage_document("execution", 1), ent.TCP):
+        assert p(entity) in back.entities, entity
+    assert back.rows(p(f"{ent.FORCE_MEASURED}/x"), static=False) == n  # telemetry + rest, once
