@@ -6,6 +6,7 @@
     gta2 retry RUN --stage S
     gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
     gta2 view RUN [--web] | view --live [--web]
+    gta2 bench --tasks all --seeds 1000-1019 [--parallel 2] [--refine 3] [--reuse]
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from common.bus import Bus
 from common.client import Gta2Client
 from common.errors import Gta2Error
 from common.settings import Settings, load_settings
+from services.bench import cli as bench_cli
 from services.cli import runs, supervisor, system
 from services.viz import view
 
@@ -86,6 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_wait(reuse)
 
     view.add_arguments(sub.add_parser("view", help="rerun viewer on a run's recording, or live"))
+    bench_cli.add_parser(sub)
     return parser
 
 
@@ -122,7 +125,11 @@ CLIENT_COMMANDS = {
     "show": runs.cmd_show, "feedback": runs.cmd_feedback, "edit": runs.cmd_edit,
     "retry": runs.cmd_retry, "skills": runs.cmd_skills,
 }
-SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view}
+def _bench(_settings: Settings, args: argparse.Namespace) -> int:
+    return bench_cli.run(args)
+
+
+SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view, "bench": _bench}
 
 
 def main(argv: list[str] | None = None) -> int:
