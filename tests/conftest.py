@@ -8,7 +8,7 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from tests.support.deployment import Deployment, wait_alive  # noqa: E402
+from tests.support.deployment import Deployment, wait_alive
 
 
 @pytest.fixture

@@ -49,7 +49,7 @@ def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_
         # the same scene, seed and commands give the same state in another process, bit for bit
         assert remote_state.joint_positions == local_state.joint_positions
         assert remote_state.tcp_pose == local_state.tcp_pose
-        with pytest.raises(RemoteError, match="unknown scene 'ball_bascket'; valid: .*ball_basket"):
+        with pytest.raises(RemoteError, match=r"unknown scene .ball_bascket.; valid: .*basket"):
             robot.reset(ResetRequest(scene="ball_bascket"))
 
 

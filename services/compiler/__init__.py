@@ -1,0 +1,1 @@
+"""The compiler: grounded skill → validated, fully numeric program (never code)."""

@@ -1,0 +1,5 @@
+import sys
+
+from services.compiler.main import main
+
+sys.exit(main())

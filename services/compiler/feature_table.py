@@ -1,0 +1,167 @@
+"""The program's feature table: every feature a skill reads, with its grounded value.
+
+Rules:
+
+* every feature a controller reads is in the table, and so is every input of a derived
+  feature (``along``'s keypoints, ``crossprod``'s axes, the axis under ``-a``), because the
+  executor recomputes derived features every tick;
+* ``eef_tcp``, ``eef_x|y|z`` and ``world_x|y|z`` carry no value (the robot state and the
+  base frame give them);
+* object keypoints and object-fixed axes (``surface_normal``, ``edge_tangent``) take their
+  value from the grounding — a missing one is an error that names every missing feature and
+  lists the grounded ones; axes must be unit vectors, positions finite;
+* derived axes get the value computed from their inputs when those are fixed (a degenerate
+  one — coinciding points, parallel axes — is an error), else no value;
+* the ``object`` of an object-fixed axis is its grounding's object, else its keypoint's.
+
+Values are rounded (:data:`services.compiler.parameters.DECIMALS`); keys are sorted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from common.errors import ValidationFailedError
+from common.schema.features import (
+    Along,
+    CrossProd,
+    EdgeTangent,
+    EefAxis,
+    EefTcp,
+    Feature,
+    FeatureBase,
+    Negated,
+    ObjectKeypoint,
+    SurfaceNormal,
+    WorldAxis,
+)
+from common.schema.grounding import Grounding
+from common.schema.program import ProgramFeature
+from common.schema.skill import LiftedSkill
+from services.compiler.parameters import rounded
+
+UNIT_TOLERANCE = 1e-3
+"""An axis is a unit vector when | |v| − 1 | ≤ this."""
+
+MIN_ALONG_M = 1e-3
+"""``along(k1, k2)`` needs its points at least this far apart (m)."""
+
+
+def _inputs(feature: FeatureBase) -> tuple[Feature, ...]:
+    if isinstance(feature, Along):
+        return (feature.start, feature.end)
+    if isinstance(feature, CrossProd):
+        return (feature.first, feature.second)
+    if isinstance(feature, Negated):
+        return (feature.axis,)
+    return ()
+
+
+def required_features(lifted: LiftedSkill) -> list[Feature]:
+    """Every feature read by the skill plus the inputs of derived ones, sorted by text."""
+    found: dict[str, Feature] = {}
+    pending = list(lifted.features())
+    while pending:
+        feature = pending.pop()
+        if str(feature) not in found:
+            found[str(feature)] = feature  # type: ignore[assignment]
+            pending.extend(_inputs(feature))
+    return [found[text] for text in sorted(found)]
+
+
+def _vec(values: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, z = rounded(tuple(float(v) for v in values))
+    return (x, y, z)
+
+
+def _grounded_entry(feature: Feature, grounding: Grounding) -> ProgramFeature | None:
+    text = str(feature)
+    if isinstance(feature, ObjectKeypoint):
+        keypoint = grounding.keypoints.get(text)
+        if keypoint is None:
+            return None
+        if not all(math.isfinite(c) for c in keypoint.position):
+            raise ValidationFailedError(
+                f"keypoint {text}: position {keypoint.position} is not finite"
+            )
+        return ProgramFeature(
+            definition=text, value=_vec(keypoint.position), object=keypoint.object
+        )
+    axis = grounding.axes.get(text)
+    if axis is None:
+        return None
+    norm = float(np.linalg.norm(axis.vector))
+    if not math.isfinite(norm) or abs(norm - 1.0) > UNIT_TOLERANCE:
+        raise ValidationFailedError(
+            f"axis {text}: vector {tuple(axis.vector)} has norm {norm:.4f}; axes must be unit "
+            "vectors"
+        )
+    owner = axis.object
+    if owner is None and isinstance(feature, SurfaceNormal | EdgeTangent):
+        at = grounding.keypoints.get(str(feature.at))
+        owner = at.object if at is not None else None
+    return ProgramFeature(definition=text, value=_vec(axis.vector), object=owner)
+
+
+def _derived_value(
+    feature: Feature, table: dict[str, ProgramFeature]
+) -> tuple[float, float, float] | None:
+    def value(f: Feature) -> np.ndarray | None:
+        if isinstance(f, WorldAxis):
+            return np.eye(3)["xyz".index(f.axis)]
+        entry = table.get(str(f))
+        return None if entry is None or entry.value is None else np.array(entry.value)
+
+    inputs = [value(f) for f in _inputs(feature)]
+    if any(v is None for v in inputs):
+        return None
+    if isinstance(feature, Negated):
+        return _vec(tuple(-inputs[0]))  # type: ignore[operator]
+    if isinstance(feature, Along):
+        vector = inputs[1] - inputs[0]  # type: ignore[operator]
+        if float(np.linalg.norm(vector)) < MIN_ALONG_M:
+            raise ValidationFailedError(
+                f"{feature} is degenerate: its keypoints are {np.linalg.norm(vector) * 1e3:.2f} "
+                f"mm apart (need ≥ {MIN_ALONG_M * 1e3:.0f} mm)"
+            )
+    else:
+        vector = np.cross(inputs[0], inputs[1])  # type: ignore[arg-type]
+        if float(np.linalg.norm(vector)) < 1e-6:
+            raise ValidationFailedError(f"{feature} is degenerate: its two axes are parallel")
+    return _vec(tuple(vector / np.linalg.norm(vector)))
+
+
+def build_feature_table(lifted: LiftedSkill, grounding: Grounding) -> dict[str, ProgramFeature]:
+    """The sorted feature table of a skill under a grounding (see the module docstring)."""
+    features = required_features(lifted)
+    table: dict[str, ProgramFeature] = {}
+    missing: list[str] = []
+    for feature in features:
+        text = str(feature)
+        if isinstance(feature, EefTcp | EefAxis | WorldAxis):
+            table[text] = ProgramFeature(definition=text)
+        elif isinstance(feature, ObjectKeypoint | SurfaceNormal | EdgeTangent):
+            entry = _grounded_entry(feature, grounding)
+            if entry is None:
+                missing.append(text)
+            else:
+                table[text] = entry
+    if missing:
+        grounded = sorted(set(grounding.keypoints) | set(grounding.axes))
+        raise ValidationFailedError(
+            "features not in the grounding: "
+            + ", ".join(missing)
+            + "; grounded: "
+            + (", ".join(grounded) or "nothing")
+        )
+    # Derived features after their inputs: inputs of a derived feature are shorter texts.
+    for feature in sorted(
+        (f for f in features if isinstance(f, Along | CrossProd | Negated)),
+        key=lambda f: (len(str(f)), str(f)),
+    ):
+        table[str(feature)] = ProgramFeature(
+            definition=str(feature), value=_derived_value(feature, table)
+        )
+    return {text: table[text] for text in sorted(table)}

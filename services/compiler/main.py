@@ -1,0 +1,65 @@
+"""Compiler service: lifted skill + parameters + grounding → program (DESIGN §2, §9).
+
+Deterministic and without any model: for every pending ``program`` work item it reads the
+three input artifacts at the versions the store names, compiles them with
+:func:`~services.compiler.compile.compile_program` against the settings' safety envelope, and
+commits the program. A program the compiler rejects becomes an error record naming the
+controller, the value and the limit.
+"""
+
+from __future__ import annotations
+
+from common.bus import Bus
+from common.schema.grounding import Grounding
+from common.schema.messages import RoleInfo, WorkItem
+from common.schema.skill import LiftedSkill, ParameterAssignment
+from common.service import Service, run_service
+from common.stage_worker import StageOutput, StageWorker
+from common.store_client import StoreClient
+from services.compiler.compile import compile_program
+
+
+class CompilerService(Service):
+    """Compiles grounded skills into validated, fully numeric programs."""
+
+    name = "compiler"
+
+    def setup(self, bus: Bus) -> None:
+        self.store = StoreClient(bus)
+        self.worker = StageWorker(
+            stage="program",
+            bus=bus,
+            store=self.store,
+            process=self.compile,
+            producer=f"compiler/{self.instance}",
+            attempts=1,
+        )
+        self.worker.start()
+
+    def catch_up(self) -> None:
+        self.worker.catch_up()
+
+    def teardown(self) -> None:
+        self.worker.stop()
+
+    def queue_depth(self) -> int:
+        return self.worker.queue_depth()
+
+    def roles(self) -> dict[str, RoleInfo]:
+        return {"compiler": RoleInfo(provider="deterministic")}
+
+    def compile(self, item: WorkItem) -> StageOutput:
+        read = self.store.read
+        lifted = read(item.run_id, "lifted_skill", item.inputs["lifted_skill"]).content
+        parameters = read(item.run_id, "parameters", item.inputs["parameters"]).content
+        grounding = read(item.run_id, "grounding", item.inputs["grounding"]).content
+        assert isinstance(lifted, LiftedSkill)
+        assert isinstance(parameters, ParameterAssignment)
+        assert isinstance(grounding, Grounding)
+        program = compile_program(lifted, parameters, grounding, self.settings.safety)
+        return StageOutput(content=program, provider="compiler")
+
+
+def main() -> int:
+    """``python -m services.compiler``."""
+    return run_service(CompilerService)

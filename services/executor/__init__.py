@@ -1,0 +1,1 @@
+"""The executor: runs a compiled program on a robot through the robot interface."""

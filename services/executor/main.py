@@ -1,0 +1,150 @@
+"""Executor service: runs each run's latest program on its robot (DESIGN §3, §5).
+
+For every pending ``execution`` work item it resets the run's robot to the run's scene and
+seed (re-execution after feedback starts from the same scene configuration), runs the program
+with :class:`~services.executor.runner.ProgramRunner` through the robot interface only,
+streams decimated telemetry, commits the ``execution`` artifact (with the whole decimated
+trajectory), then asks the robot to evaluate the task, which commits ``evaluation``. Work is
+partitioned by robot: one program per robot at a time, robots in parallel.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from common.bus import Bus
+from common.errors import Gta2Error, RemoteError
+from common.robot_client import RemoteRobot, StreamingRobot
+from common.schema.artifact import ErrorRecord
+from common.schema.messages import CommitReply, RoleInfo, WorkItem
+from common.schema.program import Program
+from common.schema.robot import EvaluateRequest, ResetRequest
+from common.service import Service, run_service
+from common.stage_worker import StageOutput, StageWorker
+from common.store_client import StoreClient
+from services.executor.runner import ProgramRunner
+from services.executor.telemetry import TrajectoryRecorder
+
+
+class ExecutorService(Service):
+    """Runs compiled programs on robots through the robot interface."""
+
+    name = "executor"
+
+    def setup(self, bus: Bus) -> None:
+        self.store = StoreClient(bus)
+        self._runners: dict[str, ProgramRunner] = {}
+        self._robots: dict[str, RemoteRobot] = {}
+        self._lock = threading.Lock()
+        self.worker = StageWorker(
+            stage="execution",
+            bus=bus,
+            store=self.store,
+            process=self.execute,
+            producer=f"executor/{self.instance}",
+            partition=lambda item: item.request.robot_id,
+            on_committed=self.evaluate,
+            attempts=1,
+        )
+        self.worker.start()
+
+    def catch_up(self) -> None:
+        self.worker.catch_up()
+
+    def teardown(self) -> None:
+        self.worker.stop()
+
+    def queue_depth(self) -> int:
+        return self.worker.queue_depth()
+
+    def roles(self) -> dict[str, RoleInfo]:
+        mode = self.settings.robot.mode
+        return {"executor": RoleInfo(provider=f"{mode}@{self.settings.executor.rate_hz:g}Hz")}
+
+    def _robot(self, robot_id: str) -> RemoteRobot:
+        """The robot client (lockstep queries, or streams in real-time mode), one per id."""
+        assert self.bus is not None
+        with self._lock:
+            if robot_id not in self._robots:
+                kind = StreamingRobot if self.settings.robot.mode == "realtime" else RemoteRobot
+                self._robots[robot_id] = kind(
+                    self.bus, robot_id, timeout_s=self.settings.executor.robot_timeout_s
+                )
+            return self._robots[robot_id]
+
+    def _runner(self, robot_id: str) -> ProgramRunner:
+        robot = self._robot(robot_id)
+        with self._lock:
+            if robot_id not in self._runners:
+                # a streaming robot paces the loop itself (its states come on the wall clock)
+                self._runners[robot_id] = ProgramRunner(robot, self.settings.executor)
+            return self._runners[robot_id]
+
+    def execute(self, item: WorkItem) -> StageOutput:
+        assert self.bus is not None
+        program = self.store.read(item.run_id, "program", item.inputs["program"]).content
+        assert isinstance(program, Program)
+        request = item.request
+        robot = self._robot(request.robot_id)
+        reset = robot.reset(
+            ResetRequest(scene=request.scene, seed=request.seed, run_id=item.run_id)
+        )
+        key = self.bus.keys.run_telemetry(item.run_id)
+        recorder = TrajectoryRecorder(
+            item.run_id,
+            [s.name for s in program.steps],
+            attempt=item.inputs["program"],
+            publish=lambda batch: self.bus.put(key, batch),
+        )
+        runner = self._runner(request.robot_id)
+        runner.telemetry = recorder
+        try:
+            execution = runner.run(program, initial_state=reset.robot_state)
+        finally:
+            runner.telemetry = None
+        recorder.flush()
+        execution = execution.model_copy(update={"trajectory": recorder.trajectory()})
+        self.log.info(
+            "run %s on %s: %s (%.1f s robot, %.1f s wall) %s",
+            item.run_id,
+            request.robot_id,
+            execution.status,
+            execution.sim_time_s,
+            execution.wall_time_s,
+            execution.reason,
+        )
+        return StageOutput(content=execution, provider=f"robot/{request.robot_id}")
+
+    def evaluate(self, item: WorkItem, reply: CommitReply) -> None:
+        """Ask the robot to measure the task's success before anything else moves it."""
+        robot = self._robot(item.request.robot_id)
+        try:
+            robot.evaluate(
+                EvaluateRequest(run_id=item.run_id, execution_version=reply.header.version)
+            )
+        except RemoteError as exc:
+            if exc.code == "unsupported":
+                return
+            self._evaluation_failed(item, reply, exc)
+        except Gta2Error as exc:
+            self._evaluation_failed(item, reply, exc)
+
+    def _evaluation_failed(self, item: WorkItem, reply: CommitReply, exc: Gta2Error) -> None:
+        self.log.warning("evaluation of %s failed: %s", item.run_id, exc)
+        self.store.commit_error(
+            ErrorRecord(
+                run_id=item.run_id,
+                stage="evaluation",
+                inputs={"execution": reply.header.version},
+                code=exc.code,
+                reason=f"the robot could not evaluate the task: {exc.message}",
+                retryable=False,
+                producer=f"executor/{self.instance}",
+                hint=f"re-run the execution with 'gta2 retry {item.run_id} --stage execution'",
+            )
+        )
+
+
+def main() -> int:
+    """``python -m services.executor``."""
+    return run_service(ExecutorService)

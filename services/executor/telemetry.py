@@ -1,0 +1,88 @@
+"""Collect the runner's decimated samples into a :class:`Trajectory` and stream them in
+batches on ``run/<id>/telemetry`` (a few messages per second, never one per control tick)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+
+from common.schema.messages import TelemetryBatch
+from common.schema.outcome import Trajectory
+from services.executor.runner import TelemetrySample
+
+log = logging.getLogger(__name__)
+
+
+class TrajectoryRecorder:
+    """Receives :class:`TelemetrySample`s; ``trajectory()`` returns them as arrays.
+
+    ``publish`` (optional) receives a :class:`TelemetryBatch` every ``batch_size`` samples.
+    """
+
+    def __init__(
+        self,
+        run_id: str,
+        step_names: list[str],
+        attempt: int = 1,
+        publish: Callable[[TelemetryBatch], None] | None = None,
+        batch_size: int = 10,
+    ) -> None:
+        self.run_id = run_id
+        self.step_names = step_names
+        self.attempt = attempt
+        self.publish = publish
+        self.batch_size = batch_size
+        self.samples: list[TelemetrySample] = []
+        self._published = 0
+
+    def __call__(self, sample: TelemetrySample) -> None:
+        self.samples.append(sample)
+        if self.publish is not None and len(self.samples) - self._published >= self.batch_size:
+            self.flush()
+
+    def flush(self) -> None:
+        """Publish the samples not yet sent."""
+        if self.publish is None or self._published == len(self.samples):
+            return
+        batch = TelemetryBatch(
+            run_id=self.run_id,
+            attempt=self.attempt,
+            step_names=self.step_names,
+            samples=to_trajectory(self.samples[self._published :]),
+        )
+        self._published = len(self.samples)
+        try:
+            self.publish(batch)
+        except Exception:
+            log.exception("telemetry publish failed; the run goes on")
+
+    def trajectory(self) -> Trajectory:
+        """Every sample so far as one trajectory."""
+        return to_trajectory(self.samples)
+
+
+def to_trajectory(samples: list[TelemetrySample]) -> Trajectory:
+    """Stack samples into arrays; controllers absent from a sample get NaN there."""
+    labels = list(dict.fromkeys(label for s in samples for label in s.errors))
+    errors = {
+        label: np.array([s.errors.get(label, np.nan) for s in samples], dtype=np.float64)
+        for label in labels
+    }
+    return Trajectory(
+        time_s=np.array([s.time_s for s in samples], dtype=np.float64),
+        step_index=np.array([s.step_index for s in samples], dtype=np.int32),
+        tcp_position=np.array([s.tcp_position for s in samples], dtype=np.float64).reshape(-1, 3),
+        tcp_quaternion=np.array([s.tcp_quaternion for s in samples], dtype=np.float64).reshape(
+            -1, 4
+        ),
+        force_measured=np.array([s.force_measured for s in samples], dtype=np.float64).reshape(
+            -1, 3
+        ),
+        force_commanded=np.array([s.force_commanded for s in samples], dtype=np.float64).reshape(
+            -1, 3
+        ),
+        gripper_width_m=np.array([s.gripper_width_m for s in samples], dtype=np.float64),
+        errors=errors,
+    )

@@ -1,0 +1,156 @@
+"""Task-axis control figures: composition tick time for 1–6 controllers, and the executor's
+lockstep real-time factor on the simulated robot, in process and over Zenoh.
+
+    MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_control.py [--ticks 2000] [--no-sim]
+
+* ``compose``: :func:`common.control.composition.compose` alone, on N objectives.
+* ``step tick``: one :meth:`common.control.step.StepRun.tick` with N controllers — every
+  controller's objective plus the composition, i.e. the executor's per-tick control cost.
+* ``runner``: a force + spiral program (5 N on the table, 4 cm spiral) run by
+  :class:`services.executor.runner.ProgramRunner` on ``SimRobot`` in process, then through
+  :class:`common.robot_client.RemoteRobot` against the ``sim_robot`` service running as a
+  separate process behind a private router (lockstep: one ``step`` query per tick).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from common.control.composition import compose
+from common.control.features import FeatureState
+from common.control.step import StepRun
+from common.geometry import arrays_to_pose
+from common.robot_client import RemoteRobot
+from common.schema.controllers import (
+    AxisAlign,
+    AxisWaypoint,
+    ForceConstant,
+    GripperControl,
+    PosAlign,
+    PosDMPSpiral,
+)
+from common.schema.outcome import Execution
+from common.schema.program import ProgramFeature, ProgramStep
+from common.schema.robot import ResetRequest, RobotState, SafetyEnvelope
+from common.settings import ExecutorSettings
+from services.executor.runner import ProgramRunner
+from services.sim_robot.sim import SimRobot
+from tests.services.executor.hybrid import hybrid_program
+from tests.support.deployment import Deployment, wait_alive
+
+SPECS = [
+    ForceConstant(axis="-world_z", force=5.0),
+    PosDMPSpiral(center="board_surface_center", axis="world_z", radius=0.04),
+    AxisAlign(control="eef_z", reference="-world_z"),
+    PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_x", offset=0.01),
+    AxisWaypoint(control="eef_x", reference="world_x", about="world_z", angles=[0.5, 1.0]),
+    GripperControl(state="close", time=0.5),
+]
+TABLE = {
+    "board_surface_center": ProgramFeature(
+        definition="board_surface_center", value=(0.5, 0.0, 0.0), object="board"
+    ),
+    "ball_body_center": ProgramFeature(
+        definition="ball_body_center", value=(0.6, 0.1, 0.03), object="ball"
+    ),
+    **{t: ProgramFeature(definition=t) for t in ("eef_tcp", "eef_x", "eef_z", "world_x")},
+    **{t: ProgramFeature(definition=t) for t in ("world_z", "-world_z")},
+}
+
+
+def _state(time_s: float) -> RobotState:
+    pose = arrays_to_pose(np.array([0.5, 0.0, 0.01]), np.diag([-1.0, 1.0, -1.0]))
+    return RobotState(
+        time_s=time_s,
+        joint_positions=[0.0] * 6,
+        joint_velocities=[0.0] * 6,
+        tcp_pose=pose,
+        wrench=(0.0, 0.0, 4.0, 0.0, 0.0, 0.0),
+        gripper_width_m=0.04,
+    )
+
+
+def bench_ticks(ticks: int) -> None:
+    settings = ExecutorSettings()
+    for count in range(1, len(SPECS) + 1):
+        features = FeatureState(TABLE)
+        state = _state(0.0)
+        features.update(state.tcp_pose)
+        step = ProgramStep(
+            name="bench",
+            controllers=SPECS[:count],
+            duration_s=1e6,
+            timeout_s=1e6,
+            max_speed_mps=0.25,
+        )
+        run = StepRun(step, features, settings, SafetyEnvelope(), "open")
+        objectives = run.tick(state, 0.0, 0.02).objectives
+        compose_times, tick_times = [], []
+        for i in range(ticks):
+            start = time.perf_counter()
+            compose(objectives)
+            compose_times.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            run.tick(state, 0.02 * i, 0.02)
+            tick_times.append(time.perf_counter() - start)
+        kinds = ", ".join(s.type for s in SPECS[:count])
+        print(
+            f"{count} controller(s): compose median {statistics.median(compose_times) * 1e6:6.1f}"
+            f" µs | step tick median {statistics.median(tick_times) * 1e6:6.1f} µs"
+            f" p99 {sorted(tick_times)[int(0.99 * (ticks - 1))] * 1e6:6.1f} µs  ({kinds})"
+        )
+
+
+def _report(where: str, execution: Execution) -> None:
+    print(
+        f"runner {where}: {execution.status}, {execution.ticks} ticks, sim "
+        f"{execution.sim_time_s:.2f} s in wall {execution.wall_time_s:.2f} s → real-time factor "
+        f"{execution.sim_time_s / execution.wall_time_s:5.1f}× "
+        f"({execution.wall_time_s / execution.ticks * 1e3:.2f} ms per tick)"
+    )
+
+
+def bench_runner() -> None:
+    program = hybrid_program()
+    settings = ExecutorSettings()
+    with SimRobot() as sim:
+        state = sim.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
+        _report("in process       ", ProgramRunner(sim, settings).run(program, state))
+    with tempfile.TemporaryDirectory() as tmp:
+        deployment = Deployment(data_dir=Path(tmp))
+        deployment.start("router")
+        deployment.start("store")
+        deployment.start("sim_robot", "--robot-id", "bench0")
+        try:
+            with deployment.bus("bench") as bus:
+                wait_alive(bus, "sim_robot")
+                remote = RemoteRobot(bus, "bench0", timeout_s=10.0)
+                state = remote.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
+                _report(
+                    "over Zenoh (2 processes)", ProgramRunner(remote, settings).run(program, state)
+                )
+        finally:
+            deployment.stop_all()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--ticks", type=int, default=2000)
+    parser.add_argument("--no-sim", action="store_true", help="only the composition figures")
+    args = parser.parse_args()
+    bench_ticks(args.ticks)
+    if not args.no_sim:
+        bench_runner()
+
+
+if __name__ == "__main__":
+    main()
