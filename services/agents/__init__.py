@@ -1,0 +1,1 @@
+"""The language-agent roles: prompts, request building, provider selection."""

@@ -1,0 +1,234 @@
+"""Build each role's CompletionRequest from its inputs and its prompt file.
+
+A prompt file (``prompts/<role>.md``) has sections marked ``<!-- system -->``,
+``<!-- user -->`` and ``<!-- refinement -->``; text above the first marker documents the file
+and is not sent. Sections hold ``{{slot}}`` markers, filled here; ``{{image}}`` in the user
+section is where the scene image goes. ``prompts/library.md`` supplies the shared
+``{{controller_library}}`` (Table II) and ``{{feature_vocabulary}}`` (Table I).
+
+On refinement (``previous`` and ``feedback`` given) the refinement section is appended to the
+user message, carrying the role's previous output and the user's text feedback.
+
+The request's ``context`` holds the same inputs as objects for the heuristic provider:
+``instruction`` (str), ``observation`` (Observation), ``labels`` (sorted visible labels),
+``decomposition``, ``lifted_skill``, ``previous`` (or None) and ``feedback`` (str or None).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from common.errors import AgentError, ConfigError, did_you_mean
+from common.providers.base import CompletionRequest, ImagePart, Message, TextPart
+from common.providers.images import observation_png
+from common.schema.base import Model
+from common.schema.observation import Observation
+from common.schema.robot import SafetyEnvelope
+from common.schema.skill import Decomposition, LiftedSkill
+from common.units import UNIT_FACTORS
+from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
+
+_MARKER = re.compile(r"^<!--\s*([a-z_]+)\s*-->\s*$", re.MULTILINE)
+_SLOT = re.compile(r"\{\{\s*([a-z_]+)\s*\}\}")
+_IMAGE_SLOT = "image"
+_SECTIONS = ("system", "user", "refinement")
+
+
+@dataclass(frozen=True)
+class AgentInputs:
+    """Everything a role may read to produce its output.
+
+    ``previous`` is the role's earlier output and ``feedback`` the user's text about it
+    (refinement: give both). The Skill Generator needs ``decomposition``, the Parameter
+    Setter ``lifted_skill``; ``safety`` is the envelope the Parameter Setter must respect.
+    """
+
+    instruction: str
+    observation: Observation
+    decomposition: Decomposition | None = None
+    lifted_skill: LiftedSkill | None = None
+    previous: Model | None = None
+    feedback: str | None = None
+    safety: SafetyEnvelope = field(default_factory=SafetyEnvelope)
+
+
+def read_sections(path: Path) -> dict[str, str]:
+    """The marked sections of a prompt file (marker name → text, stripped)."""
+    text = path.read_text(encoding="utf-8")
+    pieces = _MARKER.split(text)
+    # pieces = [preamble, name1, body1, name2, body2, ...]
+    sections = {name: body.strip() for name, body in zip(pieces[1::2], pieces[2::2], strict=True)}
+    if not sections:
+        raise ConfigError(f"prompt file {path} has no <!-- section --> markers")
+    return sections
+
+
+def fill(text: str, slots: dict[str, str], *, where: str) -> str:
+    """Replace every ``{{slot}}``; a slot with no value is a ConfigError naming it."""
+
+    def value(match: re.Match[str]) -> str:
+        name = match.group(1)
+        if name not in slots:
+            raise ConfigError(
+                f"{where}: unknown prompt slot {{{{{name}}}}}" + did_you_mean(name, slots)
+            )
+        return slots[name]
+
+    return _SLOT.sub(value, text)
+
+
+def split_at_image(template: str, *, where: str) -> tuple[str, str]:
+    """The user template's text before and after its one ``{{image}}`` slot."""
+    pieces = re.split(r"\{\{\s*" + _IMAGE_SLOT + r"\s*\}\}", template)
+    if len(pieces) != 2:
+        raise ConfigError(f"{where}: the user section must hold {{{{image}}}} exactly once")
+    return pieces[0].rstrip(), pieces[1].lstrip()
+
+
+# --- renderings of the inputs -----------------------------------------------------------------
+
+
+def scene_labels(observation: Observation) -> list[str]:
+    """The distinct segment labels the camera reports, sorted."""
+    return sorted(set(observation.labels.values()))
+
+
+def robot_summary(observation: Observation) -> str:
+    """The robot state at capture, in one line (base frame)."""
+    state = observation.robot_state
+    x, y, z = state.tcp_pose.position
+    width = state.gripper_width_m * 100
+    return f"gripper (TCP) at x={x:.3f} m, y={y:.3f} m, z={z:.3f} m, finger opening {width:.1f} cm"
+
+
+def render_decomposition(decomposition: Decomposition) -> str:
+    """Numbered subtasks: ``1. approach_ball: Move above the ball.``."""
+    return "\n".join(
+        f"{i}. {s.name}: {s.description}" for i, s in enumerate(decomposition.subtasks, 1)
+    )
+
+
+def render_lifted_skill(skill: LiftedSkill) -> str:
+    """Each step with its controllers in the paper's notation, highest priority first."""
+    lines = []
+    for i, step in enumerate(skill.steps, 1):
+        timing = [
+            f"{name}={value}"
+            for name in ("duration", "speed")
+            if (value := getattr(step, name)) is not None
+        ]
+        lines.append(f"{i}. {step.subtask}" + (f" ({', '.join(timing)})" if timing else ""))
+        lines.extend(f"   [{j}] {c.render()}" for j, c in enumerate(step.controllers, 1))
+    return "\n".join(lines)
+
+
+def render_parameters(skill: LiftedSkill) -> str:
+    """One line per placeholder: quantity, shape, accepted units, description."""
+    lines = []
+    for spec in skill.parameters:
+        units = ", ".join(u for u in UNIT_FACTORS[spec.quantity] if u != "n")
+        if spec.shape == "letter":
+            units = '"letter"'
+        text = f"- ${spec.name}: {spec.quantity}, {spec.shape}; units: {units}"
+        lines.append(text + (f" — {spec.description}" if spec.description else ""))
+    return "\n".join(lines) if lines else "(none)"
+
+
+def render_limits(safety: SafetyEnvelope) -> str:
+    """The safety envelope in words."""
+    lo, hi = safety.workspace_min_m, safety.workspace_max_m
+    box = ", ".join(
+        f"{a} in [{low:g}, {high:g}] m" for a, low, high in zip("xyz", lo, hi, strict=True)
+    )
+    return (
+        f"- the gripper stays inside the workspace box {box}\n"
+        f"- contact force at most {safety.max_force_n:g} N, grip force at most "
+        f"{safety.max_grip_force_n:g} N\n"
+        f"- speed at most {safety.max_speed_mps:g} m/s, turning at most "
+        f"{safety.max_angular_speed_radps:g} rad/s"
+    )
+
+
+# --- the request ------------------------------------------------------------------------------
+
+
+def _role_slots(spec: RoleSpec, inputs: AgentInputs) -> dict[str, str]:
+    if spec.name == "skill_generator":
+        if inputs.decomposition is None:
+            raise AgentError("the Skill Generator needs the decomposition; none was given")
+        return {"decomposition": render_decomposition(inputs.decomposition)}
+    if spec.name == "parameter_setter":
+        if inputs.lifted_skill is None:
+            raise AgentError("the Parameter Setter needs the lifted skill; none was given")
+        return {
+            "lifted_skill": render_lifted_skill(inputs.lifted_skill),
+            "parameters": render_parameters(inputs.lifted_skill),
+            "limits": render_limits(inputs.safety),
+        }
+    return {}
+
+
+def _refinement_slots(spec: RoleSpec, inputs: AgentInputs) -> dict[str, str] | None:
+    if inputs.previous is None and not inputs.feedback:
+        return None
+    if inputs.previous is None or not inputs.feedback:
+        raise AgentError(
+            f"refining the {spec.title} needs both its previous output and the feedback text"
+        )
+    if not isinstance(inputs.previous, spec.schema):
+        raise AgentError(
+            f"the {spec.title}'s previous output must be a {spec.schema.__name__}, "
+            f"got {type(inputs.previous).__name__}"
+        )
+    previous = json.dumps(inputs.previous.model_dump(mode="json"), indent=1)
+    return {"previous_output": previous, "feedback": inputs.feedback.strip()}
+
+
+def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
+    """The CompletionRequest of ``role`` for ``inputs`` (see the module docstring)."""
+    spec = role_spec(role)
+    sections = read_sections(spec.prompt_file)
+    library = read_sections(LIBRARY_FILE)
+    missing = [name for name in _SECTIONS if name not in sections]
+    if missing:
+        raise ConfigError(f"prompt file {spec.prompt_file} lacks section(s) {', '.join(missing)}")
+    png = observation_png(inputs.observation)
+    width, height = inputs.observation.rgb.shape[1], inputs.observation.rgb.shape[0]
+    labels = scene_labels(inputs.observation)
+    slots = {
+        "controller_library": library["controller_library"],
+        "feature_vocabulary": library["feature_vocabulary"],
+        "instruction": inputs.instruction.strip(),
+        "scene_labels": ", ".join(labels) or "(none)",
+        "robot_state": robot_summary(inputs.observation),
+        "image_size": f"{width}×{height}",
+        **_role_slots(spec, inputs),
+    }
+    where = str(spec.prompt_file)
+    system = fill(sections["system"], slots, where=where)
+    before, after = (
+        fill(t, slots, where=where) for t in split_at_image(sections["user"], where=where)
+    )
+    refinement = _refinement_slots(spec, inputs)
+    if refinement is not None:
+        after += "\n\n" + fill(sections["refinement"], {**slots, **refinement}, where=where)
+    context = {
+        "instruction": inputs.instruction,
+        "observation": inputs.observation,
+        "labels": labels,
+        "decomposition": inputs.decomposition,
+        "lifted_skill": inputs.lifted_skill,
+        "previous": inputs.previous,
+        "feedback": inputs.feedback,
+    }
+    return CompletionRequest(
+        role=spec.name,
+        system=system,
+        messages=(Message("user", (TextPart(before), ImagePart(png), TextPart(after))),),
+        schema=spec.schema,
+        context=context,
+    )
