@@ -85,6 +85,18 @@ class GroundingSettings(BaseModel):
 
     backend: Literal["geometric", "vlm"] = "geometric"
     pointing: RoleSettings = RoleSettings()
+    marks: bool = Field(
+        default=True, description="draw numbered segment marks on the image sent for pointing"
+    )
+    window_px: int = Field(
+        default=3, ge=0, le=20, description="half-size of the mask-aware depth median window"
+    )
+    snap_radius_px: float = Field(
+        default=12.0, ge=0, description="a pointed pixel this close to its object's mask snaps"
+    )
+    cache_observations: int = Field(
+        default=8, ge=1, description="observations (per run and version) kept in memory"
+    )
 
 
 class RobotSettings(BaseModel):

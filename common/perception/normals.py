@@ -1,0 +1,174 @@
+"""Planes and surface normals with open3d, estimated only where they are asked for.
+
+open3d's normal estimation costs ~1.4 µs per point here (LIBRARY-NOTES: 380 ms for a whole
+640×480 cloud), so :func:`local_normal` runs it on the neighbourhood of one point only.
+Normals are oriented toward the camera: a surface the camera sees faces it, so "toward the
+camera" is "out of the surface".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+NORMAL_RADIUS_M = 0.01
+"""Neighbourhood radius of open3d's per-point normal estimation."""
+NORMAL_MAX_NN = 30
+AGREEMENT_DEG = 20.0
+"""Per-point normals within this angle of each other count as the same surface."""
+MODE_CANDIDATES = 200
+SLAB_M = 0.002
+"""Agreeing points within ±1.5 slabs of the heaviest offset are one plane (a handle's face
+parallel to the panel behind it is another)."""
+MIN_NEIGHBOURS = 50
+"""The neighbourhood of a normal widens (2×, 4×) until it holds this many points."""
+
+
+@dataclass(frozen=True)
+class NormalEstimate:
+    """A surface normal and the evidence behind it."""
+
+    normal: np.ndarray  # (3,) unit, toward the camera
+    n_points: int  # points in the neighbourhood
+    n_agreeing: int  # of which have a normal within AGREEMENT_DEG of the result
+    spread_deg: float  # mean angle of the agreeing normals to the result
+
+
+def _cloud(points: np.ndarray) -> o3d.geometry.PointCloud:
+    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
+
+
+def point_normals(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
+    """(N, 3) open3d normals of every point (hybrid radius/k-NN search), facing the camera."""
+    cloud = _cloud(points)
+    cloud.estimate_normals(
+        o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS_M, max_nn=NORMAL_MAX_NN)
+    )
+    cloud.orient_normals_towards_camera_location(np.asarray(camera, dtype=float))
+    return np.asarray(cloud.normals).copy()
+
+
+def dominant_direction(
+    vectors: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The direction most of the unit ``vectors`` agree on, and the mask of those that do.
+
+    Mode seeking, so that a minority on another face (an edge, a handle, the top of a
+    protrusion) does not tilt the result: the candidate (one of the vectors) with the most
+    weight within :data:`AGREEMENT_DEG` of it wins, then the agreeing vectors are averaged
+    (twice, re-selecting). None when no vector is finite or they cancel out.
+    """
+    v = np.asarray(vectors, dtype=float)
+    w = np.ones(len(v)) if weights is None else np.asarray(weights, dtype=float)
+    finite = np.isfinite(v).all(axis=1)
+    if not finite.any():
+        return None
+    v, w = v[finite], w[finite]
+    cos_limit = np.cos(np.radians(AGREEMENT_DEG))
+    step = max(1, len(v) // MODE_CANDIDATES)
+    candidates = v[::step]
+    support = ((candidates @ v.T) >= cos_limit) @ w
+    direction = candidates[int(np.argmax(support))]
+    agreeing = np.zeros(len(v), dtype=bool)
+    for _ in range(2):
+        agreeing = v @ direction >= cos_limit
+        mean = (v[agreeing] * w[agreeing, None]).sum(axis=0)
+        norm = float(np.linalg.norm(mean))
+        if norm < 1e-9:
+            return None
+        direction = mean / norm
+    keep = np.zeros(len(finite), dtype=bool)
+    keep[np.flatnonzero(finite)[agreeing]] = True
+    return direction, keep
+
+
+def local_normal(
+    points: np.ndarray, at: np.ndarray, camera: np.ndarray, *, radius_m: float = 0.02
+) -> NormalEstimate | None:
+    """The surface normal near ``at`` from the (N, 3) ``points`` of one surface or object.
+
+    Takes the points within ``radius_m`` of ``at`` (widening up to 4× until at least
+    :data:`MIN_NEIGHBOURS` are found), estimates per-point normals with open3d, finds the
+    direction most of them agree on (weighted toward the points nearest ``at``), and returns
+    the normal of the plane through the agreeing points of the most populated slab along it.
+    None when too few points are near.
+    """
+    pts = np.asarray(points, dtype=float)
+    distance = np.linalg.norm(pts - np.asarray(at, dtype=float), axis=1)
+    near = np.zeros(len(pts), dtype=bool)
+    for scale in (1.0, 2.0, 4.0):
+        near = distance <= radius_m * scale
+        if near.sum() >= MIN_NEIGHBOURS:
+            break
+    if near.sum() < 3:
+        return None
+    normals = point_normals(pts[near], camera)
+    closeness = 1.0 / (1.0 + (distance[near] / radius_m) ** 2)
+    found = dominant_direction(normals, closeness)
+    if found is None:
+        return None
+    direction, agreeing = found
+    surface = pts[near][agreeing]
+    offsets = surface @ direction
+    bins = np.round(offsets / SLAB_M).astype(int)
+    values, inverse = np.unique(bins, return_inverse=True)
+    heaviest = values[int(np.argmax(np.bincount(inverse, weights=closeness[agreeing])))]
+    direction = _plane_normal(surface[np.abs(bins - heaviest) <= 1], direction)
+    angles = np.degrees(np.arccos(np.clip(normals[agreeing] @ direction, -1.0, 1.0)))
+    return NormalEstimate(
+        normal=direction,
+        n_points=int(near.sum()),
+        n_agreeing=int(agreeing.sum()),
+        spread_deg=float(angles.mean()) if len(angles) else 0.0,
+    )
+
+
+def _plane_normal(points: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """The normal of the plane through the points of one surface (their covariance's least
+    direction), which per-point normals blurred near edges do not tilt; ``guess`` when the
+    points are too few or the plane disagrees with it by more than AGREEMENT_DEG."""
+    if len(points) < 3:
+        return guess
+    centred = points - points.mean(axis=0)
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    normal = vectors[:, 0]
+    if normal @ guess < 0:
+        normal = -normal
+    if normal @ guess < np.cos(np.radians(AGREEMENT_DEG)):
+        return guess
+    return normal
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A plane ``normal · p = offset`` (unit normal toward the camera) and its inliers."""
+
+    normal: np.ndarray
+    offset: float
+    inliers: np.ndarray  # indices into the fitted points
+
+
+def fit_plane(
+    points: np.ndarray, camera: np.ndarray, *, tolerance_m: float = 0.003, iterations: int = 200
+) -> Plane | None:
+    """The dominant plane of (N, 3) points (open3d RANSAC), its normal facing the camera.
+
+    Seeds open3d's random generator first, so the same points give the same plane.
+    """
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 3:
+        return None
+    o3d.utility.random.seed(0)
+    model, inliers = _cloud(pts).segment_plane(
+        distance_threshold=tolerance_m, ransac_n=3, num_iterations=iterations
+    )
+    normal = np.asarray(model[:3], dtype=float)
+    norm = float(np.linalg.norm(normal))
+    if norm < 1e-12 or len(inliers) < 3:
+        return None
+    normal, offset = normal / norm, -float(model[3]) / norm
+    if normal @ (np.asarray(camera, dtype=float) - pts[inliers].mean(axis=0)) < 0:
+        normal, offset = -normal, -offset
+    return Plane(normal=normal, offset=offset, inliers=np.asarray(inliers, dtype=int))

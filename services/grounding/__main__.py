@@ -1,0 +1,5 @@
+import sys
+
+from services.grounding.main import main
+
+sys.exit(main())

@@ -1,0 +1,250 @@
+"""Containers and their parts: rim, inside (floor), lip (the open side), handle.
+
+A container is seen as walls around a floor. Seen from straight above (a height map of 5 mm
+cells, see :func:`common.perception.extents.height_map`), its walls are the high cells; its
+*rim height* is the most common height of those cells (a taller front panel or a lower
+handle cover fewer cells than the walls); its *rim* is every point of the cells at or above
+that height; the *opening* is the minimum-area rectangle of the rim, and the rim centre is
+the opening's centre at rim height. The *floor* is the most common height of the low cells
+inside the opening.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from common.errors import GroundingError
+from common.perception.extents import HeightMap, height_map
+from common.perception.shapes import OrientedRect, fit_circle, min_area_rect
+from services.grounding.objects import ObjectView
+from services.grounding.parts import PartPoint
+
+RIM_BIN_M = 0.004
+RIM_SEARCH_FRACTION = 0.4
+"""Wall tops are looked for above this fraction of the object's height."""
+RIM_BELOW_M = 0.005
+"""Upward points down to this far below the rim height still belong to the rim."""
+MIN_RIM_CELLS = 6
+MIN_FLOOR_CELLS = 4
+HEIGHT_CELL_M = 0.005
+FLOOR_NEIGHBOUR_CELLS = 2
+"""Wall cells within this many cells of a visible floor cell bound the opening."""
+COVER_ABOVE_M = 0.01
+NEVER_COVER = frozenset({"robot", "table"})
+"""The arm hovering over a container does not cover its rim."""
+RIM_FLOOR_FRACTION = 0.3
+"""Cells inside the rim lower than this fraction of its depth below it are the floor."""
+LIP_BAND_M = 0.015
+LIP_BIN_M = 0.01
+OPEN_SIDE_COVERAGE = 0.5
+HANDLE_CLEARANCE_M = 0.004
+MIN_HANDLE_POINTS = 10
+ROUND_RMS_FRACTION = 0.1
+
+
+def _codes(cells: np.ndarray) -> np.ndarray:
+    return cells[:, 0] * 1_000_003 + cells[:, 1]
+
+
+def _lookup(hmap: HeightMap, cells: np.ndarray) -> np.ndarray:
+    """The height map's top height at each of ``cells`` (−inf where it has none)."""
+    codes = _codes(hmap.cells)
+    order = np.argsort(codes)
+    sorted_codes = codes[order]
+    wanted = _codes(cells)
+    at = np.clip(np.searchsorted(sorted_codes, wanted), 0, max(len(codes) - 1, 0))
+    found = sorted_codes[at] == wanted if len(codes) else np.zeros(len(cells), dtype=bool)
+    return np.where(found, hmap.top_z[order][at] if len(codes) else 0.0, -np.inf)
+
+
+def _near(cells: np.ndarray, targets: np.ndarray, reach: int) -> np.ndarray:
+    """Mask of ``cells`` with one of ``targets`` within ``reach`` cells (either axis)."""
+    if len(targets) == 0:
+        return np.zeros(len(cells), dtype=bool)
+    target_codes = _codes(targets)
+    near = np.zeros(len(cells), dtype=bool)
+    for dx in range(-reach, reach + 1):
+        for dy in range(-reach, reach + 1):
+            near |= np.isin(_codes(cells + np.array([dx, dy])), target_codes)
+    return near
+
+
+def _scene_height_map(view: ObjectView, label: str) -> HeightMap | None:
+    key = ("height_map", label, HEIGHT_CELL_M)
+    memo = view.scene.memo
+    if key not in memo:
+        try:
+            memo[key] = height_map(view.scene.object(label).points, HEIGHT_CELL_M)
+        except GroundingError:
+            memo[key] = None
+    result = memo[key]
+    return result if isinstance(result, HeightMap) else None
+
+
+def _weighted_mode(values: np.ndarray, weights: np.ndarray, bin_m: float) -> float:
+    """The weighted mean of the values in the heaviest ±1 bin around the heaviest bin."""
+    bins = np.floor(values / bin_m).astype(int)
+    labels, inverse = np.unique(bins, return_inverse=True)
+    totals = np.bincount(inverse, weights=weights)
+    best = labels[int(np.argmax(totals))]
+    near = np.abs(bins - best) <= 1
+    return float(np.average(values[near], weights=weights[near]))
+
+
+@dataclass(frozen=True)
+class Opening:
+    """A container's rim: its height, points and the rectangle they span."""
+
+    rim_z: float
+    rim: np.ndarray  # mask over the object's points
+    rect: OrientedRect
+
+
+class Container:
+    """Container geometry of one object view (computed on first use)."""
+
+    def __init__(self, view: ObjectView) -> None:
+        self.view = view
+
+    @cached_property
+    def heights(self) -> HeightMap:
+        return height_map(self.view.points, HEIGHT_CELL_M)
+
+    @cached_property
+    def opening(self) -> Opening:
+        view, hmap = self.view, self.heights
+        bottom, top = view.extents.bottom_z, view.extents.top_z
+        open_cells = ~self._covered(hmap.cells, hmap.top_z)
+        high = open_cells & (hmap.top_z >= bottom + RIM_SEARCH_FRACTION * (top - bottom))
+        if high.sum() < MIN_RIM_CELLS:
+            raise GroundingError(
+                f"{view.label!r} shows no rim: only {int(high.sum())} high cells seen from above",
+                hint="is it a container? rim/inside/lip are parts of open containers",
+            )
+        low = open_cells & (hmap.top_z <= bottom + RIM_FLOOR_FRACTION * (top - bottom))
+        beside_floor = high & _near(hmap.cells, hmap.cells[low], FLOOR_NEIGHBOUR_CELLS)
+        walls = beside_floor if beside_floor.sum() >= MIN_RIM_CELLS else high
+        cell_z = hmap.top_z[walls]
+        rim_z = _weighted_mode(cell_z, np.ones(len(cell_z)), RIM_BIN_M)
+        z = view.points[:, 2]
+        keys = np.floor(view.points[:, :2] / HEIGHT_CELL_M).astype(np.int64)
+        rim = (hmap.point_top() >= rim_z - RIM_BELOW_M) & (z >= rim_z - RIM_BELOW_M)
+        rim &= ~self._covered(keys, z)
+        rect = min_area_rect(view.points[rim, :2])
+        if rect is None:
+            raise GroundingError(f"{view.label!r}: the rim points span no area")
+        return Opening(rim_z=rim_z, rim=rim, rect=rect)
+
+    def _covered(self, cells: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Which (cell, height) pairs lie under another object (a cabinet's top over its
+        drawer, a lid): the part of a rim under something is not part of the opening."""
+        view = self.view
+        covered = np.zeros(len(cells), dtype=bool)
+        for other in sorted(set(view.scene.labels.values()) - {view.label, *NEVER_COVER}):
+            other_map = _scene_height_map(view, other)
+            if other_map is not None:
+                above = _lookup(other_map, cells)
+                covered |= above > z + COVER_ABOVE_M
+        return covered
+
+    @cached_property
+    def floor_z(self) -> tuple[float, int]:
+        """Height of the inside floor (m) and the number of floor cells seen."""
+        view, opening, hmap = self.view, self.opening, self.heights
+        inside = np.all(
+            np.abs(opening.rect.local(hmap.cell_centers())) <= opening.rect.half - 0.005, axis=1
+        )
+        depth = opening.rim_z - view.extents.bottom_z
+        low = inside & (hmap.top_z < opening.rim_z - RIM_FLOOR_FRACTION * depth)
+        if low.sum() < MIN_FLOOR_CELLS:
+            return view.extents.support_z, 0
+        z = hmap.top_z[low]
+        return _weighted_mode(z, np.ones(len(z)), RIM_BIN_M), int(low.sum())
+
+    def rim_center(self) -> PartPoint:
+        opening = self.opening
+        c = opening.rect.center
+        return PartPoint(
+            np.array([c[0], c[1], opening.rim_z]),
+            int(opening.rim.sum()),
+            f"centre of the rim's rectangle {2 * opening.rect.half[0] * 100:.1f} × "
+            f"{2 * opening.rect.half[1] * 100:.1f} cm at rim height {opening.rim_z:.3f} m",
+        )
+
+    def inside_center(self) -> PartPoint:
+        c = self.opening.rect.center
+        floor, n = self.floor_z
+        note = "opening centre on the inside floor" if n else "opening centre at support height"
+        return PartPoint(np.array([c[0], c[1], floor]), n, note)
+
+    def _side_coverage(self, k: int, sign: float) -> float:
+        rect = self.opening.rect
+        local = rect.local(self.view.points[self.opening.rim, :2])
+        along = local[:, 1 - k]
+        near = np.abs(local[:, k] - sign * rect.half[k]) <= LIP_BAND_M
+        span = rect.half[1 - k] - LIP_BAND_M
+        if span <= LIP_BIN_M:
+            return 1.0
+        edges = np.arange(-span, span + 1e-9, LIP_BIN_M)
+        hit = np.histogram(along[near], bins=edges)[0] > 0
+        return float(hit.mean()) if len(hit) else 1.0
+
+    def lip_center(self) -> PartPoint:
+        """The middle of the open side (the side without a wall), at floor height."""
+        rect = self.opening.rect
+        sides = [(k, s) for k in (0, 1) for s in (1.0, -1.0)]
+        coverage = [self._side_coverage(k, s) for k, s in sides]
+        best = int(np.argmin(coverage))
+        if coverage[best] >= OPEN_SIDE_COVERAGE:
+            raise GroundingError(
+                f"{self.view.label!r} has no open side: every side of its rim is walled "
+                f"(least covered side {coverage[best]:.0%})",
+                hint="a lip is the open edge of a dustpan or scoop",
+            )
+        k, s = sides[best]
+        xy = rect.center + s * rect.half[k] * rect.axes[k]
+        floor, n = self.floor_z
+        return PartPoint(
+            np.array([xy[0], xy[1], floor]),
+            n,
+            f"middle of the open side of the rim (wall coverage {coverage[best]:.0%})",
+        )
+
+    def handle_center(self) -> PartPoint:
+        """The centre of what sticks out of the body below the rim: a cup's handle, a
+        drawer's. The body is the rim's circle when the rim is round (RMS off the circle
+        under 10% of its radius), else the rim's rectangle."""
+        view, opening = self.view, self.opening
+        rim_xy = view.points[opening.rim, :2]
+        circle = fit_circle(rim_xy)
+        below = view.points[:, 2] < opening.rim_z - RIM_BELOW_M
+        if circle is not None and _round(rim_xy, *circle):
+            centre, radius = circle
+            radial = np.linalg.norm(view.points[:, :2] - centre, axis=1)
+            outside = radial > radius + HANDLE_CLEARANCE_M
+            body = f"round body r = {radius * 100:.1f} cm"
+        else:
+            local = np.abs(opening.rect.local(view.points[:, :2]))
+            outside = np.any(local > opening.rect.half + HANDLE_CLEARANCE_M, axis=1)
+            body = "the rim's rectangle"
+        keys = np.floor(view.points[:, :2] / HEIGHT_CELL_M).astype(np.int64)
+        handle = outside & below & ~self._covered(keys, view.points[:, 2])
+        if handle.sum() < MIN_HANDLE_POINTS:
+            raise GroundingError(
+                f"no handle visible on {view.label!r}: {int(handle.sum())} points below its "
+                f"rim stick out of its body ({body})"
+            )
+        point = np.average(view.points[handle], axis=0, weights=view.cloud.weights[handle])
+        return PartPoint(
+            point,
+            int(handle.sum()),
+            f"area-weighted centre of the points outside the {body}, below the rim",
+        )
+
+
+def _round(xy: np.ndarray, centre: np.ndarray, radius: float) -> bool:
+    residual = np.linalg.norm(xy - centre, axis=1) - radius
+    return bool(np.sqrt(np.mean(residual**2)) <= ROUND_RMS_FRACTION * radius)

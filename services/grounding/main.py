@@ -1,0 +1,159 @@
+"""Grounding service (the Vision Module, DESIGN §2–§3): lifted skill + observation → grounding.
+
+For every pending ``grounding`` work item it reads the run's lifted skill and its
+``observation`` artifact (the one every stage of the run shares; cached per run and version),
+grounds the requested features with the configured backend (``grounding.backend``:
+``geometric`` or ``vlm``), and commits the ``grounding`` artifact — or an error record naming
+the features that failed (unknown objects list the visible labels). Feedback addressed to the
+grounding stage is applied as described in :mod:`services.grounding.vision`.
+
+Keys: subscribes to ``run/*/*`` announcements and feedback through
+:class:`~common.stage_worker.StageWorker`; serves ``svc/grounding/health``.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
+
+from common.bus import Bus
+from common.errors import NotFoundError
+from common.providers.base import Provider
+from common.providers.config import POINTING_ROLE
+from common.providers.registry import make_provider
+from common.providers.replay import calls_in
+from common.schema.artifact import ProviderCall
+from common.schema.grounding import Grounding
+from common.schema.messages import RoleInfo, WorkItem
+from common.schema.observation import Observation
+from common.schema.skill import LiftedSkill
+from common.service import Service, run_service
+from common.stage_worker import StageOutput, StageWorker
+from common.store_client import StoreClient
+from services.grounding.grounder import GroundingContext
+from services.grounding.pointing import heuristic_pointing
+from services.grounding.vision import VisionModule
+
+
+class StoreCalls:
+    """Replay's call source: the provider calls recorded in a run's grounding artifacts."""
+
+    def __init__(self, store: StoreClient) -> None:
+        self.store = store
+
+    def provider_calls(self, run_id: str) -> Sequence[ProviderCall]:
+        headers = self.store.headers(run_id, "grounding")
+        artifacts = [self.store.read(run_id, "grounding", h.version) for h in headers]
+        return calls_in(artifacts)
+
+
+class ObservationCache:
+    """The last few observations' grounding contexts, by (run id, observation version)."""
+
+    def __init__(self, store: StoreClient, size: int) -> None:
+        self.store = store
+        self.size = size
+        self._items: OrderedDict[tuple[str, int], GroundingContext] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def context(self, run_id: str, version: int) -> GroundingContext:
+        """A fresh context (no feedback overrides) sharing the cached cloud."""
+        key = (run_id, version)
+        with self._lock:
+            cached = self._items.get(key)
+            if cached is not None:
+                self._items.move_to_end(key)
+        if cached is None:
+            observation = self.store.read(run_id, "observation", version).content
+            assert isinstance(observation, Observation)
+            cached = GroundingContext(observation)
+            with self._lock:
+                self._items[key] = cached
+                while len(self._items) > self.size:
+                    self._items.popitem(last=False)
+        return cached.fresh()
+
+
+class GroundingService(Service):
+    """Vision Module: grounds the features of lifted skills in the run's observation."""
+
+    name = "grounding"
+
+    def setup(self, bus: Bus) -> None:
+        self.store = StoreClient(bus)
+        config = self.settings.grounding
+        provider: Provider | None = None
+        if config.backend == "vlm":
+            provider = make_provider(
+                config.pointing,
+                role=POINTING_ROLE,
+                heuristic=heuristic_pointing,
+                calls=StoreCalls(self.store),
+            )
+        self.vision = VisionModule(config, provider)
+        self.cache = ObservationCache(self.store, config.cache_observations)
+        self.worker = StageWorker(
+            stage="grounding",
+            bus=bus,
+            store=self.store,
+            process=self.process,
+            producer=f"grounding/{self.instance}",
+        )
+        self.worker.start()
+
+    def catch_up(self) -> None:
+        self.worker.catch_up()
+
+    def teardown(self) -> None:
+        self.worker.stop()
+        if self.vision.provider is not None:
+            self.vision.provider.close()
+
+    def queue_depth(self) -> int:
+        return self.worker.queue_depth()
+
+    def roles(self) -> dict[str, RoleInfo]:
+        provider = self.vision.provider
+        if provider is None:
+            return {"vision_module": RoleInfo(provider="geometric")}
+        return {"vision_module": RoleInfo(provider="vlm"), POINTING_ROLE: provider.info()}
+
+    def health_detail(self) -> dict[str, str]:
+        return {"backend": self.vision.backend}
+
+    def _previous(self, run_id: str) -> Grounding | None:
+        try:
+            content = self.store.read(run_id, "grounding").content
+        except NotFoundError:
+            return None
+        return content if isinstance(content, Grounding) else None
+
+    def process(self, item: WorkItem) -> StageOutput:
+        """Ground one work item (with its feedback, if any)."""
+        lifted = self.store.read(item.run_id, "lifted_skill", item.inputs["lifted_skill"]).content
+        assert isinstance(lifted, LiftedSkill)
+        context = self.cache.context(item.run_id, item.inputs["observation"])
+        feedback = item.feedback
+        previous = None
+        if feedback is not None and not feedback.retry:
+            previous = self._previous(item.run_id)
+        result = self.vision.ground(lifted, context, feedback=feedback, previous=previous)
+        self.log.info(
+            "grounded %d keypoints, %d axes for %s (%s)",
+            len(result.grounding.keypoints),
+            len(result.grounding.axes),
+            item.run_id,
+            result.provider,
+        )
+        return StageOutput(
+            content=result.grounding,
+            provider=result.provider,
+            model=result.model,
+            calls=result.calls,
+        )
+
+
+def main() -> int:
+    """``python -m services.grounding``."""
+    return run_service(GroundingService)

@@ -1,0 +1,220 @@
+"""Where a part of an object is: body centre, top, faces, ends, surfaces (base frame, m).
+
+Each function takes an :class:`~services.grounding.objects.ObjectView` and returns a
+:class:`PartPoint`: the point, how many visible points decided it, and a note saying how it
+was computed (the evidence a person reads). Containers and tools live in
+:mod:`services.grounding.containers` and :mod:`services.grounding.tools`.
+
+Directions: ``left``/``right`` are the robot's (world +y / −y); ``front``/``back`` are the
+camera's (the side of the object facing the camera / facing away).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.errors import GroundingError
+from common.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
+from services.grounding.objects import ObjectView
+from services.grounding.vocabulary import SideWord as Side
+
+SPHERE_TOLERANCE_M = 0.002
+SPHERE_MIN_INLIERS = 0.5
+SPHERE_MAX_RMS_M = 0.0007
+"""A body is taken for a sphere when ≥ half its visible points lie within 2 mm of one *and*
+those points scatter less than 0.7 mm RMS about it: points of a box or an ellipsoid that the
+tolerance lets in spread evenly over it (RMS ≈ 1.15 mm)."""
+TOP_SEARCH_RADII_M = (0.01, 0.02, 0.04, 0.08)
+"""Radii around the footprint centre searched, in order, for the object's top surface."""
+TOP_MIN_POINTS = 8
+TOP_BAND_M = 0.01
+TOP_BAND_FRACTION = 0.25
+"""The top region of an object: points within 1 cm (or a quarter of its height) of its top."""
+STANDING_GAP_FRACTION = 0.3
+"""A lowest visible point less than 30% of the height above the support is the support."""
+FACE_BIN_M = 0.005
+FACE_NORMAL_COS = float(np.cos(np.radians(35.0)))
+SURFACE_COS = float(np.cos(np.radians(45.0)))
+
+SIDES: tuple[Side, ...] = ("left", "right", "front", "back")
+
+
+@dataclass(frozen=True)
+class PartPoint:
+    """A computed keypoint with its evidence."""
+
+    position: np.ndarray
+    n_points: int
+    note: str
+
+
+def side_direction(view: ObjectView, side: Side, at: np.ndarray) -> np.ndarray:
+    """Unit horizontal direction (base xy) of ``side`` as seen from ``at``."""
+    if side == "left":
+        return np.array([0.0, 1.0])
+    if side == "right":
+        return np.array([0.0, -1.0])
+    toward = view.toward_camera_xy(at)
+    if side == "front":
+        return toward
+    if side == "back":
+        return -toward
+    raise GroundingError(f"unknown side {side!r}; valid: {', '.join(SIDES)}")
+
+
+def body_center(view: ObjectView) -> PartPoint:
+    """The centre of the object's bulk: a sphere's centre when the visible points are
+    mostly one sphere; an ellipsoid's when they all lie on one upright ellipsoid; else the
+    centre of its top region seen from above (a single view shows the whole top of a box, a
+    can or a lying fruit, but not its far side), halfway between its underside
+    (:func:`standing_bottom`) and its top."""
+    extents = view.extents
+    largest = float(2.0 * extents.footprint.half.max())
+    sphere = fit_sphere(
+        view.points, tolerance_m=SPHERE_TOLERANCE_M, max_radius_m=0.75 * largest + 1e-3
+    )
+    if (
+        sphere is not None
+        and sphere.inlier_fraction >= SPHERE_MIN_INLIERS
+        and sphere.rms <= SPHERE_MAX_RMS_M
+    ):
+        return PartPoint(
+            sphere.center,
+            int(sphere.inliers.sum()),
+            f"sphere fit: r = {sphere.radius * 100:.1f} cm, "
+            f"{sphere.inlier_fraction:.0%} of points within 2 mm (RMS {sphere.rms * 1e3:.2f} mm)",
+        )
+    ellipsoid = fit_upright_ellipsoid(view.points)
+    if (
+        ellipsoid is not None
+        and ellipsoid.rms <= SPHERE_MAX_RMS_M
+        and ellipsoid.semi_axes.max() <= largest
+    ):
+        a, b, c = ellipsoid.semi_axes * 100
+        return PartPoint(
+            ellipsoid.center,
+            len(view.cloud),
+            f"ellipsoid fit: {a:.1f} × {b:.1f} × {c:.1f} cm, RMS {ellipsoid.rms * 1e3:.2f} mm",
+        )
+    top_band = min(TOP_BAND_M, TOP_BAND_FRACTION * max(extents.height_m, 1e-3))
+    top = view.points[:, 2] >= extents.top_z - top_band
+    rect = min_area_rect(view.points[top, :2]) if top.sum() >= TOP_MIN_POINTS else None
+    centre = rect.center if rect is not None else extents.footprint.center
+    bottom = standing_bottom(view)
+    return PartPoint(
+        np.array([centre[0], centre[1], 0.5 * (bottom + extents.top_z)]),
+        len(view.cloud),
+        f"centre of the top {top_band * 100:.1f} cm seen from above, halfway between bottom "
+        f"({bottom:.3f} m) and top ({extents.top_z:.3f} m)",
+    )
+
+
+def standing_bottom(view: ObjectView) -> float:
+    """Height (m) of the object's underside: the surface it stands on when its lowest
+    visible point is close to it (a round body's underside is hidden), else that point
+    (an object held up by a smaller part, a handset on its cradle)."""
+    extents = view.extents
+    gap = extents.bottom_z - extents.support_z
+    if gap <= STANDING_GAP_FRACTION * max(extents.height_m, 1e-3):
+        return min(extents.support_z, extents.bottom_z)
+    return extents.bottom_z
+
+
+def top_center(view: ObjectView) -> PartPoint:
+    """The top surface above the footprint centre: the highest points near the vertical
+    through the centre (the search widens when something lies on the object there)."""
+    centre = view.extents.footprint.center
+    distance = np.linalg.norm(view.points[:, :2] - centre, axis=1)
+    for radius in TOP_SEARCH_RADII_M:
+        near = distance <= radius
+        if near.sum() >= TOP_MIN_POINTS:
+            z = float(np.percentile(view.points[near, 2], 95))
+            return PartPoint(
+                np.array([centre[0], centre[1], z]),
+                int(near.sum()),
+                f"footprint centre, top of the points within {radius * 100:.0f} cm of it",
+            )
+    z = view.extents.top_z
+    return PartPoint(
+        np.array([centre[0], centre[1], z]), len(view.cloud), "footprint centre at top height"
+    )
+
+
+def _face_offset(view: ObjectView, normal_xy: np.ndarray, fallback: float) -> tuple[float, int]:
+    """Offset along ``normal_xy`` of the dominant vertical face facing that way: the most
+    populated 5 mm slab of points whose pixel normals face that way (a handle in front of a
+    panel is a smaller slab)."""
+    normals = view.cloud.normals
+    facing = np.isfinite(normals[:, 0]) & (normals[:, :2] @ normal_xy >= FACE_NORMAL_COS)
+    if facing.sum() < TOP_MIN_POINTS:
+        return fallback, 0
+    offsets = view.points[facing, :2] @ normal_xy
+    weights = view.cloud.weights[facing]
+    bins = np.floor(offsets / FACE_BIN_M).astype(int)
+    labels, inverse = np.unique(bins, return_inverse=True)
+    totals = np.bincount(inverse, weights=weights)
+    best = labels[int(np.argmax(totals))]
+    slab = np.abs(bins - best) <= 1
+    return float(np.average(offsets[slab], weights=weights[slab])), int(slab.sum())
+
+
+def face_center(view: ObjectView, side: Side) -> PartPoint:
+    """The centre of the object's vertical face on ``side``: the footprint side facing that
+    way, moved onto the dominant visible face plane, at the object's mid-height."""
+    rect = view.extents.footprint
+    direction = side_direction(view, side, np.array([*rect.center, 0.0]))
+    midpoint, normal = rect.side_midpoint(direction)
+    offset = float(midpoint @ normal)
+    plane, n = _face_offset(view, normal, offset)
+    xy = midpoint + normal * (plane - offset)
+    note = f"{side} face of the footprint" + (
+        f", on the visible face plane ({n} points)" if n else " (face not visible)"
+    )
+    return PartPoint(np.array([xy[0], xy[1], view.mid_height()]), n or len(view.cloud), note)
+
+
+def end_point(view: ObjectView, side: Side) -> PartPoint:
+    """The end of the object on ``side``: along the footprint axis closest to that
+    direction, at the footprint's middle across and the object's mid-height."""
+    rect = view.extents.footprint
+    direction = side_direction(view, side, np.array([*rect.center, 0.0]))
+    midpoint, _ = rect.side_midpoint(direction)
+    return PartPoint(
+        np.array([midpoint[0], midpoint[1], view.mid_height()]),
+        len(view.cloud),
+        f"{side} end of the footprint along its {'long' if _is_long(rect, direction) else 'short'}"
+        " axis",
+    )
+
+
+def _is_long(rect, direction: np.ndarray) -> bool:
+    k = int(np.argmax(np.abs(rect.axes @ direction)))
+    return bool(rect.half[k] >= rect.half[1 - k])
+
+
+def surface_center(view: ObjectView) -> PartPoint:
+    """The area-weighted centre of the object's upward-facing surface (flat things: a tie,
+    a scribble on a board); all visible points when nothing faces up."""
+    normals = view.cloud.normals
+    up = np.isfinite(normals[:, 2]) & (normals[:, 2] >= SURFACE_COS)
+    mask = up if up.sum() >= TOP_MIN_POINTS else np.ones(len(view.cloud), dtype=bool)
+    centre = np.average(view.points[mask], axis=0, weights=view.cloud.weights[mask])
+    return PartPoint(
+        centre,
+        int(mask.sum()),
+        "area-weighted centre of the upward-facing surface"
+        if up.sum() >= TOP_MIN_POINTS
+        else "area-weighted centre of the visible points (nothing faces up)",
+    )
+
+
+def bottom_center(view: ObjectView) -> PartPoint:
+    """The centre of the object's underside: the footprint centre at the height it stands
+    at (:func:`standing_bottom`)."""
+    centre = view.extents.footprint.center
+    z = standing_bottom(view)
+    return PartPoint(
+        np.array([centre[0], centre[1], z]), len(view.cloud), "footprint centre at the bottom"
+    )

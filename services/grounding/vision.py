@@ -1,0 +1,160 @@
+"""The Vision Module without the bus: backend choice and targeted feedback (DESIGN §2).
+
+* no feedback, or ``retry``: ground the skill's features from scratch;
+* ``edit``: apply the structured edit to the previous grounding (:func:`common.edits.apply_edit`),
+  nothing is recomputed;
+* ``text``: the geometric backend applies the phrases of :mod:`services.grounding.feedback`
+  to the previous grounding (recomputing only what they touch); the VLM backend asks its
+  provider again with the previous answer and the text.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from common.edits import apply_edit
+from common.errors import ConfigError, GroundingError
+from common.providers.base import Provider
+from common.schema.artifact import Feedback
+from common.schema.features import Along, CrossProd, Negated, parse_feature
+from common.schema.grounding import Evidence, GroundedKeypoint, Grounding
+from common.schema.observation import Observation
+from common.schema.skill import LiftedSkill
+from common.settings import GroundingSettings
+from services.grounding.feedback import Shift, UseOther, other_label, parse_feedback, shifted
+from services.grounding.grounder import (
+    GeometricLocator,
+    GroundingContext,
+    GroundingResult,
+    KeypointLocator,
+    feature_closure,
+    ground_features,
+)
+from services.grounding.pointing import PointingLocator
+
+
+@dataclass
+class VisionModule:
+    """Grounds lifted skills against observations with the configured backend."""
+
+    settings: GroundingSettings
+    provider: Provider | None = None
+
+    def __post_init__(self) -> None:
+        if self.settings.backend == "vlm" and self.provider is None:
+            raise ConfigError(
+                "grounding backend 'vlm' needs a pointing provider",
+                hint="set grounding.pointing.provider (GTA2_GROUNDING__POINTING__PROVIDER)",
+            )
+
+    @property
+    def backend(self) -> str:
+        return self.settings.backend
+
+    def locator(self, feedback: str | None = None, previous: Grounding | None = None):
+        """The keypoint locator of the configured backend."""
+        if self.settings.backend == "geometric":
+            return GeometricLocator()
+        assert self.provider is not None
+        return PointingLocator(
+            self.provider,
+            marks=self.settings.marks,
+            window_px=self.settings.window_px,
+            snap_radius_px=self.settings.snap_radius_px,
+            feedback=feedback,
+            previous=previous,
+        )
+
+    def ground(
+        self,
+        lifted: LiftedSkill,
+        observation: Observation | GroundingContext,
+        *,
+        feedback: Feedback | None = None,
+        previous: Grounding | None = None,
+    ) -> GroundingResult:
+        """The grounding of ``lifted`` in ``observation`` after ``feedback`` (if any)."""
+        context = (
+            observation
+            if isinstance(observation, GroundingContext)
+            else GroundingContext(observation)
+        )
+        features = lifted.features()
+        if feedback is None or feedback.retry:
+            return ground_features(features, context, self.locator())
+        if feedback.edit:
+            base = previous or ground_features(features, context, self.locator()).grounding
+            edited = apply_edit(base, feedback.edit)
+            assert isinstance(edited, Grounding)
+            return GroundingResult(edited, provider="edit", model="structured edit")
+        text = feedback.text or ""
+        if self.settings.backend == "vlm":
+            return ground_features(features, context, self.locator(text, previous))
+        base = previous or ground_features(features, context, self.locator()).grounding
+        return apply_text(lifted, context, base, text, self.locator())
+
+
+def _dependents(lifted: LiftedSkill, keypoints: set[str], derived_only: bool) -> set[str]:
+    """Axis texts that depend on any of ``keypoints`` (only along/crossprod/-a if asked)."""
+    out = set()
+    for feature in feature_closure(lifted.features()):
+        if derived_only and not isinstance(feature, Along | CrossProd | Negated):
+            continue
+        if {str(k) for k in feature.keypoints()} & keypoints and str(feature) not in keypoints:
+            out.add(str(feature))
+    return out
+
+
+def apply_text(
+    lifted: LiftedSkill,
+    context: GroundingContext,
+    previous: Grounding,
+    text: str,
+    locator: KeypointLocator,
+) -> GroundingResult:
+    """Apply geometric text feedback to ``previous``; only what it touches is recomputed."""
+    corrections = parse_feedback(text)
+    keypoints = dict(previous.keypoints)
+    changed: set[str] = set()
+    for correction in corrections:
+        if isinstance(correction, UseOther):
+            current = {kp.object for kp in keypoints.values() if kp.object}
+            used, other = other_label(correction.phrase, current, context.labels)
+            moved = {name for name, kp in keypoints.items() if kp.object == used}
+            context.overrides.update(dict.fromkeys(moved, other))
+            for name in moved:
+                del keypoints[name]
+            changed |= moved
+            continue
+        assert isinstance(correction, Shift)
+        name = str(parse_feature(correction.keypoint))
+        if name not in keypoints:
+            raise GroundingError(
+                f"feedback {correction.text!r}: {name} is not in the grounding; grounded: "
+                + ", ".join(sorted(keypoints))
+            )
+        old = keypoints[name]
+        new_position = shifted(old.position, correction)
+        keypoints[name] = GroundedKeypoint(
+            position=new_position,
+            object=old.object,
+            evidence=Evidence(
+                method="edit",
+                pixel=context.pixel_of(new_position),  # type: ignore[arg-type]
+                segment_id=old.evidence.segment_id,
+                segment_label=old.evidence.segment_label,
+                n_points=old.evidence.n_points,
+                note=f"moved by feedback {correction.text!r} from "
+                + ", ".join(f"{c:.3f}" for c in old.position),
+            ),
+        )
+        changed.add(name)
+    relocated = {n for n in changed if n not in keypoints}
+    stale = _dependents(lifted, changed - relocated, True) | _dependents(lifted, relocated, False)
+    known = Grounding(
+        keypoints=keypoints,
+        axes={k: v for k, v in previous.axes.items() if k not in stale},
+    )
+    result = ground_features(lifted.features(), context, locator, known=known)
+    result.provider, result.model = "geometric", "text feedback"
+    return result
