@@ -127,6 +127,9 @@ class ExecutorSettings(BaseModel):
     attach_radius_m: float = Field(
         default=0.08, gt=0, description="a grasped object's keypoint lies this close to the TCP"
     )
+    tool_attach_radius_m: float = Field(
+        default=0.2, gt=0, description="a tool held at the start has a keypoint this close"
+    )
     setpoint_lead_m: float = Field(
         default=0.03, gt=0, description="max distance of the impedance set-point from the TCP"
     )

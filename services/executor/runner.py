@@ -17,7 +17,7 @@ It interprets a typed program; it never evaluates code.
 * **Telemetry.** Every ``telemetry_every`` ticks the callback gets a :class:`TelemetrySample`;
   a failing callback is logged and never stops the run.
 * **Tools in hand.** If the robot reports ``holding`` at the start, the object with a keypoint
-  nearest the TCP (within ``attach_radius_m``) is attached from the first step on.
+  nearest the TCP (within ``tool_attach_radius_m``) is attached from the first step on.
 
 The result is an :class:`~common.schema.outcome.Execution` with one outcome per step.
 """
@@ -198,7 +198,9 @@ class _Run:
         self.setpoint = SetPoint.at(self.state.tcp_pose)
         self.gripper = "close" if self.state.holding else "open"
         if self.state.holding:
-            owner = self.features.nearest_object(self.settings.attach_radius_m)
+            # A tool in hand can be long (a brush's bristles sit ~10 cm past the TCP): look
+            # further than for a grasp closing on an object.
+            owner = self.features.nearest_object(self.settings.tool_attach_radius_m)
             if owner is not None:
                 self.features.attach(owner, "grasp")
 

@@ -23,7 +23,8 @@ TRUTH = Evidence(method="edit", note="simulator ground truth (test only)")
 
 def _owner(name: str, labels: list[str]) -> str | None:
     """The scene label whose words start the keypoint name (longest match)."""
-    matches = [label for label in labels if name.startswith(label.replace(" ", "_") + "_")]
+    matches = [label for label in labels
+               if name.startswith(label.lower().replace(" ", "_") + "_")]
     return max(matches, key=len) if matches else None
 
 
