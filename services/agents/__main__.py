@@ -1,0 +1,5 @@
+import sys
+
+from services.agents.main import main
+
+sys.exit(main())

@@ -1,0 +1,317 @@
+"""The heuristic Task Decomposer: the instruction's family → an ordered list of subtasks.
+
+Each family has a plan (below) that names its phases with the actions of
+:data:`.subtasks.ACTIONS` and the objects' labels, so that the Skill Generator — or a person
+reading ``gta2 show`` — can tell what each phase does and to what. Objects come from the
+instruction's words resolved against the visible labels (:mod:`.binding`); what only the
+view can tell (which letter is wrong, which trash piece lies furthest out, whether a wall
+stands in the way, which tool is in hand) comes from the observation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from common.errors import AgentError
+from common.providers.base import CompletionRequest
+from common.schema.observation import Observation
+from common.schema.skill import Decomposition, Subtask
+from services.agents.heuristic.binding import Binding
+from services.agents.heuristic.context import is_container
+from services.agents.heuristic.families import recognise
+from services.agents.heuristic.feedback import refine_decomposition
+from services.agents.heuristic.language import slug, words_of
+from services.agents.heuristic.measure import SceneMeasure
+from services.agents.heuristic.typo import find_typo, letter_of
+
+UNSCREW_STROKES = 5
+"""Strokes (grasp, turn, let go and turn back) the unscrewing plan uses."""
+
+
+class Plan:
+    """Subtasks being listed, with unique snake_case names."""
+
+    def __init__(self) -> None:
+        self.subtasks: list[Subtask] = []
+
+    def add(self, name: str, description: str) -> None:
+        """Append a subtask; a repeated name gets a numeric suffix."""
+        base, names, n = slug(name), {s.name for s in self.subtasks}, 2
+        unique = base
+        while unique in names:
+            unique, n = f"{base}_{n}", n + 1
+        self.subtasks.append(Subtask(name=unique, description=description))
+
+    def pick(self, label: str, lift: str | None = None) -> None:
+        """Approach, descend, grasp and lift ``label``."""
+        s = slug(label)
+        self.add(f"approach_{s}", f"Move the open gripper above the {label}.")
+        self.add(f"descend_to_{s}", f"Lower the open gripper around the {label}.")
+        self.add(f"grasp_{s}", f"Close the gripper on the {label}.")
+        self.add(f"lift_{s}", lift or f"Lift the {label} off the table.")
+
+    def place(self, label: str, target: str, obstacle: str | None = None) -> None:
+        """Carry ``label`` over ``target`` (clearing ``obstacle``), lower, release, retreat."""
+        s, t = slug(label), slug(target)
+        if obstacle is not None:
+            self.add(
+                f"lift_{s}_over_{slug(obstacle)}",
+                f"Raise the {label} higher than the top of the {obstacle}.",
+            )
+        over = f" above the {obstacle}" if obstacle is not None else ""
+        self.add(f"move_{s}_over_{t}", f"Carry the {label} over the {target}{over}.")
+        self.add(f"lower_{s}_into_{t}", f"Lower the {label} into the {target}.")
+        self.add(f"release_{s}", f"Open the gripper to let go of the {label}.")
+        self.add(f"retreat_from_{t}", f"Move the gripper straight up, away from the {target}.")
+
+
+def _place(b: Binding, plan: Plan) -> str:
+    moved = b.moved_object()
+    target = b.destination(moved)
+    obstacle = b.obstacle()
+    plan.pick(moved)
+    plan.place(moved, target, obstacle)
+    wall = f", lifting it over the {obstacle}" if obstacle else ""
+    return f"Pick the {moved} up, carry it over the {target}{wall} and let it go inside."
+
+
+def _pick_up(b: Binding, plan: Plan) -> str:
+    moved = b.moved_object()
+    plan.pick(moved, f"Lift the {moved} well up and hold it there.")
+    return f"Grasp the {moved} and lift it clear of where it rests."
+
+
+def _sort(b: Binding, plan: Plan) -> str:
+    category, mine, other = b.category_split()
+    items = [o for o in b.objects if not is_container(o) and o != b.tool]
+    if not items:
+        raise b.fail("which objects to sort")
+    ordered = sorted(items, key=lambda o: (not b.in_category(o, category), o))
+    for item in ordered:
+        target = mine if b.in_category(item, category) else other
+        plan.pick(item)
+        plan.place(item, target)
+    return (
+        f"Each {category} goes into the {mine}, every other object into the {other}, "
+        "one pick-and-place at a time."
+    )
+
+
+def _close_drawer(b: Binding, plan: Plan) -> str:
+    drawer = (b.with_words({"drawer"}) or [None])[0]
+    if drawer is None:
+        raise b.fail("which drawer to close")
+    plan.add(
+        f"approach_{slug(drawer)}_front",
+        f"Move the closed gripper above and in front of the {drawer}'s front, beside its handle.",
+    )
+    plan.add(f"lower_in_front_of_{slug(drawer)}", f"Lower the gripper in front of the {drawer}.")
+    plan.add(f"push_{slug(drawer)}_closed", f"Push the {drawer} in until it is shut.")
+    plan.add("back_off", f"Move the gripper back, away from the {drawer}.")
+    return f"Push the {drawer}'s front with the closed fingers until the {drawer} is shut."
+
+
+def _press_button(b: Binding, plan: Plan) -> str:
+    button = (b.with_words({"button", "switch"}) or [None])[0]
+    if button is None:
+        raise b.fail("which button to press")
+    appliance = next((o for o in b.mentioned() if o != button), None)
+    of = f" of the {appliance}" if appliance else ""
+    s = slug(button)
+    plan.add(
+        f"approach_{s}",
+        f"Point the closed gripper at the {button}{of} from in front of it.",
+    )
+    plan.add(f"press_{s}", f"Push the {button} in until it stops.")
+    plan.add("back_off", f"Move the gripper back from the {button}.")
+    return f"Starting means pressing the {button}{of} with the closed fingers."
+
+
+def _tool(b: Binding, needed: str) -> str:
+    if b.tool is None:
+        raise AgentError(
+            f"{needed} needs a tool in the gripper, but the camera shows none in hand",
+            hint="mount the tool in the gripper before submitting the task",
+        )
+    return b.tool
+
+
+def _erase(b: Binding, plan: Plan) -> str:
+    tool = _tool(b, "erasing")
+    marks = [o for o in b.mentioned((tool,)) if "scribble" in words_of(o)]
+    marks = marks or b.with_words({"scribble"})
+    if not marks:
+        raise b.fail("which scribble to erase")
+    mark = marks[0]
+    board = next((o for o in b.with_words({"whiteboard", "board"}) if o != mark), "board")
+    plan.add(f"approach_{slug(mark)}", f"Hold the {tool} above the {mark}, facing the {board}.")
+    plan.add(
+        f"contact_{slug(board)}",
+        f"Lower the {tool} onto the {board} over the {mark} until it presses on it.",
+    )
+    plan.add(
+        f"erase_{slug(mark)}",
+        f"Rub the {tool} over the {mark} in a spiral while pressing on the {board}.",
+    )
+    plan.add(f"lift_{slug(tool)}", f"Lift the {tool} off the {board}.")
+    return f"Press the {tool} on the {board} and spiral over the {mark} until it is gone."
+
+
+def _iron(b: Binding, plan: Plan) -> str:
+    tool = _tool(b, "ironing")
+    strips = [o for o in b.mentioned((tool,))] or [o for o in b.objects if o != tool]
+    if not strips:
+        raise b.fail("what to iron")
+    strip = strips[0]
+    s = slug(strip)
+    plan.add(f"approach_{s}", f"Hold the {tool} above the left end of the {strip}.")
+    plan.add(
+        f"lower_{slug(tool)}_onto_{s}",
+        f"Lower the {tool} onto the left end of the {strip} until it presses on it.",
+    )
+    plan.add(f"iron_{s}", f"Slide the {tool} along the {strip} to its right end, pressing on it.")
+    plan.add(f"lift_{slug(tool)}", f"Lift the {tool} off the {strip}.")
+    return f"Press the {tool} on the {strip} and run it from one end to the other."
+
+
+def _cut(b: Binding, plan: Plan) -> str:
+    tool = _tool(b, "cutting")
+    items = [o for o in b.mentioned((tool,)) if "board" not in words_of(o)]
+    if not items:
+        raise b.fail("what to cut")
+    item = items[0]
+    board = next((o for o in b.objects if "board" in words_of(o)), "table")
+    s = slug(item)
+    plan.add(f"approach_{s}", f"Hold the {tool} above the {item}, its blade across the {item}.")
+    plan.add(f"cut_{s}", f"Push the {tool} down through the {item} onto the {board}.")
+    plan.add(f"lift_{slug(tool)}", f"Lift the {tool} out of the {item}.")
+    return f"One straight cut: the {tool}'s blade across the {item}, pushed down to the {board}."
+
+
+def _sweep(b: Binding, plan: Plan) -> str:
+    tool = _tool(b, "sweeping")
+    pans = b.with_words({"dustpan"})
+    if not pans:
+        raise b.fail("where to sweep to")
+    pan = pans[0]
+    pieces = [o for o in b.with_words({"trash"}) if o not in (pan, tool)]
+    if not pieces:
+        raise b.fail("what to sweep")
+    # the piece furthest from the dustpan first: later strokes start where earlier ones passed
+    pieces.sort(key=lambda o: (-b.measure.distance_xy(o, pan), o))
+    for piece in pieces:
+        s = slug(piece)
+        plan.add(
+            f"approach_behind_{s}",
+            f"Hold the {tool} above the table behind {piece}, on its far side from the {pan}.",
+        )
+        plan.add(
+            f"lower_{slug(tool)}_behind_{s}", f"Lower the {tool} onto the table behind {piece}."
+        )
+        plan.add(f"sweep_{s}_into_{slug(pan)}", f"Sweep {piece} along the table into the {pan}.")
+        plan.add(f"lift_{slug(tool)}_after_{s}", f"Lift the {tool} off the {pan}.")
+    return f"Sweep each piece into the {pan}, the one furthest out first."
+
+
+def _unscrew(b: Binding, plan: Plan) -> str:
+    nuts = [o for o in b.mentioned() if "nut" in words_of(o)] or b.with_words({"nut"})
+    if not nuts:
+        raise b.fail("which nut to unscrew")
+    nut = nuts[0]
+    s = slug(nut)
+    plan.add(f"approach_{s}", f"Move the open gripper above the {nut}.")
+    plan.add(f"descend_to_{s}", f"Lower the open gripper around the {nut}.")
+    for stroke in range(1, UNSCREW_STROKES + 1):
+        plan.add(f"grasp_{s}_{stroke}", f"Close the gripper on the {nut}.")
+        plan.add(f"turn_{s}_{stroke}", f"Turn the {nut} counter-clockwise, seen from above.")
+        if stroke < UNSCREW_STROKES:
+            plan.add(
+                f"release_and_turn_back_{stroke}",
+                f"Let go of the {nut} and turn the open gripper back clockwise.",
+            )
+    plan.add(f"release_{s}", f"Open the gripper to let go of the {nut}.")
+    plan.add("retreat", f"Move the gripper straight up, away from the {nut}.")
+    return f"Unscrew the {nut} in {UNSCREW_STROKES} counter-clockwise strokes, regrasping between."
+
+
+def _pour(b: Binding, plan: Plan) -> str:
+    cup = b.moved_object(prefer=is_container)
+    target = b.destination(cup)
+    c, t = slug(cup), slug(target)
+    plan.add(f"approach_{c}_handle", f"Move the open gripper above the {cup}'s handle.")
+    plan.add(f"descend_to_{c}_handle", f"Lower the open gripper around the {cup}'s handle.")
+    plan.add(f"grasp_{c}_handle", f"Close the gripper on the {cup}'s handle.")
+    plan.add(f"lift_{c}", f"Lift the {cup} off the table, keeping it upright.")
+    plan.add(f"move_{c}_over_{t}", f"Carry the {cup} over the {target}, keeping it upright.")
+    plan.add(
+        f"pour_into_{t}", f"Tilt the {cup} slowly so that its contents pour into the {target}."
+    )
+    plan.add(f"return_{c}_upright", f"Turn the {cup} back upright over the {target}.")
+    return f"Hold the {cup} by its handle, tip it over the {target}, then set it upright."
+
+
+def _fix_typo(b: Binding, plan: Plan) -> str:
+    typo = find_typo(b.measure, b.instruction)
+    wrong, spare, neighbour = typo.wrong, typo.spare, typo.neighbour
+    plan.pick(wrong)
+    plan.add(
+        f"move_{slug(wrong)}_aside",
+        f"Carry {wrong} out of the row, toward the robot, beside {neighbour}.",
+    )
+    plan.add(f"lower_{slug(wrong)}", f"Lower {wrong} onto the table next to {neighbour}.")
+    plan.add(f"release_{slug(wrong)}", f"Open the gripper to let go of {wrong}.")
+    plan.add(f"retreat_from_{slug(wrong)}", "Move the gripper straight up.")
+    plan.pick(spare)
+    plan.add(
+        f"move_{slug(spare)}_into_row",
+        f"Carry {spare} into the row, to the {typo.neighbour_side} of {neighbour}, where "
+        "the wrong letter stood.",
+    )
+    plan.add(f"lower_{slug(spare)}", f"Lower {spare} onto the table beside {neighbour}.")
+    plan.add(f"release_{slug(spare)}", f"Open the gripper to let go of {spare}.")
+    plan.add(f"retreat_from_{slug(spare)}", "Move the gripper straight up.")
+    shown = "".join(letter_of(label) for label in typo.row)
+    return (
+        f"The row reads {shown}; replacing {letter_of(wrong)} with the spare "
+        f"{letter_of(spare)} spells {typo.word}."
+    )
+
+
+PLANS: dict[str, Callable[[Binding, Plan], str]] = {
+    "place": _place,
+    "pick_up": _pick_up,
+    "sort": _sort,
+    "close_drawer": _close_drawer,
+    "press_button": _press_button,
+    "erase": _erase,
+    "iron": _iron,
+    "cut": _cut,
+    "sweep": _sweep,
+    "unscrew": _unscrew,
+    "pour": _pour,
+    "fix_typo": _fix_typo,
+}
+"""Task family → its plan (returns the decomposition's rationale)."""
+
+
+def decompose(instruction: str, observation: Observation) -> Decomposition:
+    """The subtasks of ``instruction`` in the scene of ``observation``."""
+    measure = SceneMeasure(observation)
+    recognised = recognise(instruction, measure.labels, role="task_decomposer")
+    binding = Binding(instruction, recognised.tokens, measure)
+    plan = Plan()
+    rationale = PLANS[recognised.family.name](binding, plan)
+    return Decomposition(
+        subtasks=plan.subtasks,
+        rationale=f"{recognised.family.name} task: {rationale}",
+    )
+
+
+def task_decomposer(request: CompletionRequest[Any]) -> Decomposition:
+    """The heuristic provider callable of the ``task_decomposer`` role."""
+    context = request.context
+    previous, feedback = context.get("previous"), context.get("feedback")
+    if previous is not None and feedback:
+        return refine_decomposition(previous, feedback, context["observation"])
+    return decompose(context["instruction"], context["observation"])

@@ -1,0 +1,302 @@
+"""Parameter rules for picking, carrying and placing, from the measured objects.
+
+The gripper's geometry sets the margins: the fingertips reach :data:`FINGER_BELOW_TCP` below
+the TCP and the palm starts :data:`PALM_ABOVE_TCP` above it, so a grasp keeps the fingertips
+off the support and the palm above the object's top. Every rule returns
+``(value, unit, rationale)`` with SI values in base-frame metres, radians, newtons, seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from services.agents.heuristic.measure import pinch_angle
+from services.agents.heuristic.rules_contact import POUR_CLEARANCE
+from services.agents.heuristic.scene_facts import Rule, SceneFacts
+from services.agents.heuristic.typo import find_typo
+
+FINGER_BELOW_TCP = 0.015
+"""The fingertips reach this far below the TCP (m)."""
+PALM_ABOVE_TCP = 0.035
+"""The palm starts this far above the TCP (m)."""
+MARGIN = 0.004
+"""Extra clearance on the gripper geometry (m)."""
+CLEARANCE = 0.04
+"""A carried object's bottom passes this far above what it crosses (m)."""
+HOVER = 0.06
+"""The fingertips wait this far above an object's top before descending (m)."""
+ROUND_RATIO = 0.92
+"""A footprint whose narrow/wide ratio exceeds this is round: the pinch need not turn."""
+SPREAD_M = 0.03
+"""Objects put into one container are spread this far apart from its centre (m)."""
+
+
+def _object(facts: SceneFacts, name: str) -> str | None:
+    return facts.object_in(name)
+
+
+def _vector(z: float, x: float = 0.0, y: float = 0.0) -> list[float]:
+    return [round(x, 4), round(y, 4), round(z, 4)]
+
+
+HANDLE_PALM_MARGIN = 0.015
+"""A handle stands beside a wide top (a cup's rim) that the palm passes over: more room."""
+
+
+def grasp_tcp_z(facts: SceneFacts, label: str, handle: bool = False) -> float | None:
+    """Where the TCP closes on ``label`` (m): mid height, fingertips off the support, palm
+    above the top."""
+    size = facts.size(label)
+    if size is None:
+        return None
+    palm = HANDLE_PALM_MARGIN if handle else MARGIN
+    return max(
+        size.mid_z,
+        size.support_z + FINGER_BELOW_TCP + MARGIN,
+        size.top_z - PALM_ABOVE_TCP + palm,
+    )
+
+
+def approach_offset(facts: SceneFacts, name: str) -> Rule:
+    """TCP above the grasp point: fingertips :data:`HOVER` above the object's top."""
+    label = _object(facts, name)
+    control = facts.control_of(name)
+    if label is None or (control is not None and control != "eef_tcp"):
+        return _vector(0.05), "m", "tool face 5 cm above the start point"
+    size = facts.size(label)
+    reference = facts.reference_of(name)
+    kp_z = facts.keypoint_z(reference) if reference else None
+    if size is None or kp_z is None:
+        return _vector(0.12), "m", f"the {label} is hard to measure: hover 12 cm above it"
+    z = size.top_z + FINGER_BELOW_TCP + HOVER - kp_z
+    return _vector(z), "m", f"fingertips {HOVER * 100:.0f} cm above the {label}'s top"
+
+
+def grasp_offset(facts: SceneFacts, name: str) -> Rule:
+    """TCP relative to the grasp point when closing (see :func:`grasp_tcp_z`)."""
+    label = _object(facts, name)
+    reference = facts.reference_of(name)
+    if label is None or reference is None:
+        return _vector(0.0), "m", "close at the grasp point"
+    handle = "handle" in reference
+    tcp_z, kp_z = grasp_tcp_z(facts, label, handle), facts.keypoint_z(reference)
+    if tcp_z is None or kp_z is None:
+        return _vector(0.0), "m", f"the {label} is hard to measure: close at its keypoint"
+    return (
+        _vector(tcp_z - kp_z),
+        "m",
+        f"TCP {tcp_z * 100:.1f} cm high: fingertips clear of what the {label} stands on, "
+        "palm above its top",
+    )
+
+
+OPEN_PAD_OFFSET_M = 0.0475
+"""Open fingers: each pad's centre lies this far from the TCP along the pinch (m)."""
+MAX_PINCH_WIDTH_M = 0.07
+"""Widest footprint the open gripper closes on with room to spare (m)."""
+
+
+def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
+    """Pinch across the object's narrowest width — of the pinches that fit, the one whose
+    open fingers come down on free table (nothing else under the pads); round objects keep
+    the pinch as it is unless something is in the way."""
+    label = _object(facts, name)
+    current = facts.measure.pinch_yaw
+    size = facts.size(label) if label else None
+    if size is None or size.length_m <= 0:
+        return round(current, 4), "rad", "keep the pinch as it is"
+    round_footprint = size.width_m / size.length_m > ROUND_RATIO
+    base = current if round_footprint else size.width_yaw
+    options = [base + k * np.pi / 4 for k in range(4)] if round_footprint else [base]
+    if not round_footprint:
+        across = facts.measure.width_along(label, base + np.pi / 2)
+        if across <= MAX_PINCH_WIDTH_M:
+            options.append(base + np.pi / 2)
+    centre = size.centre[:2]
+    offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
+
+    def blocked(yaw: float) -> float:
+        return facts.measure.obstacle_height(label, centre, yaw, offsets)
+
+    def turn(yaw: float) -> float:
+        return abs(pinch_angle(yaw, current) - current)
+
+    best = min(options, key=lambda yaw: (round(blocked(yaw), 2), turn(yaw)))
+    angle = pinch_angle(best, current)
+    why = (
+        "round: keep the pinch"
+        if round_footprint and best == base
+        else (f"pinch across the {label} ({facts.measure.width_along(label, best) * 100:.1f} cm)")
+    )
+    if blocked(best) > 0.005:
+        why += f"; something {blocked(best) * 100:.0f} cm tall is near the fingers"
+    return round(angle, 4), "rad", why
+
+
+MIN_LIFT = 0.12
+"""A grasped object is lifted at least this far (m)."""
+
+
+def lift_height(facts: SceneFacts, name: str) -> Rule:
+    """Up until the held object's bottom clears the tallest other object by CLEARANCE."""
+    held = None
+    for usage in facts.usages(name):
+        held = held or facts.held_at(usage.step_index)
+    size = facts.size(held) if held else None
+    if size is None:
+        return MIN_LIFT, "m", f"{MIN_LIFT * 100:.0f} cm up"
+    others = [
+        facts.size(label)
+        for label in facts.measure.labels
+        if label not in ("table", "robot", held, facts.tool)
+    ]
+    tallest = max((o.top_z for o in others if o is not None), default=0.0)
+    lift = max(MIN_LIFT, tallest + CLEARANCE - size.bottom_z)
+    return round(lift, 4), "m", f"its bottom {CLEARANCE * 100:.0f} cm above the tallest object"
+
+
+def pickup_height(facts: SceneFacts, name: str) -> Rule:
+    del facts, name
+    return 0.2, "m", "20 cm: well clear of where it rested"
+
+
+def _held_below_keypoint(facts: SceneFacts, label: str, keypoint: str | None) -> float:
+    """How far the held object (and the fingertips) reach below its keypoint (m)."""
+    size = facts.size(label)
+    kp_z = facts.keypoint_z(keypoint) if keypoint else None
+    if size is None or kp_z is None:
+        return 0.05
+    fingertips = FINGER_BELOW_TCP
+    tcp_z = grasp_tcp_z(facts, label)
+    if tcp_z is not None:
+        fingertips = kp_z - (tcp_z - FINGER_BELOW_TCP)
+    return max(kp_z - size.bottom_z, fingertips, 0.0)
+
+
+def wall_clearance(facts: SceneFacts, name: str) -> Rule:
+    """Held object's keypoint above the wall's top: its lowest point clears by CLEARANCE."""
+    held, control = _carried(facts, name)
+    below = _held_below_keypoint(facts, held, control) if held else 0.05
+    return round(below + CLEARANCE + 0.01, 4), "m", "the ball and fingertips pass 5 cm over it"
+
+
+def _carried(facts: SceneFacts, name: str) -> tuple[str | None, str | None]:
+    control = facts.control_of(name)
+    held = facts.object_in(control) if control and control != "eef_tcp" else None
+    return held, control
+
+
+def place_offset(facts: SceneFacts, name: str) -> Rule:
+    """Carry height over the target; several objects into one target are spread apart."""
+    held, control = _carried(facts, name)
+    reference = facts.reference_of(name)
+    target = facts.object_in(reference) if reference else None
+    below = _held_below_keypoint(facts, held, control) if held else 0.05
+    ref_z = facts.keypoint_z(reference) if reference else None
+    target_size = facts.size(target) if target else None
+    top = target_size.top_z if target_size else (ref_z or 0.0)
+    z = top - (ref_z if ref_z is not None else top) + below + CLEARANCE
+    why = f"its bottom {CLEARANCE * 100:.0f} cm above the {target}'s top"
+    obstacle = next((o for o in facts.measure.labels if o in ("wall", "barrier", "obstacle")), None)
+    obstacle_size = facts.size(obstacle) if obstacle else None
+    if obstacle_size is not None and ref_z is not None:
+        over = obstacle_size.top_z - ref_z + below + CLEARANCE + 0.01
+        if over > z:
+            z, why = over, f"high enough to pass over the {obstacle}"
+    if facts.family == "pour":
+        z, why = max(z, POUR_CLEARANCE), "as high as it will be held while pouring"
+    x, y = _spread(facts, name, target)
+    return _vector(z, x, y), "m", why
+
+
+def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, float]:
+    names = facts.targets_of("place_offset").get(target or "", [name])
+    if len(names) < 2 or name not in names:
+        return 0.0, 0.0
+    index = names.index(name) - (len(names) - 1) / 2
+    return 0.0, index * 2 * SPREAD_M / max(len(names) - 1, 1)
+
+
+def release_height(facts: SceneFacts, name: str) -> Rule:
+    """Let go just above the target: into a container at its rim, onto a support at rest."""
+    held, control = _carried(facts, name)
+    reference = facts.reference_of(name)
+    target = facts.object_in(reference) if reference else None
+    held_size = facts.size(held) if held else None
+    target_size = facts.size(target) if target else None
+    ref_z = facts.keypoint_z(reference) if reference else None
+    kp_z = facts.keypoint_z(control) if control else None
+    if held_size is None or target_size is None or ref_z is None or kp_z is None:
+        return 0.03, "m", "let go 3 cm above the target"
+    below = kp_z - held_size.bottom_z
+    if reference and reference.endswith(("rim_center", "inside_center")):
+        z = target_size.top_z - ref_z + below + 0.01
+        return round(z, 4), "m", f"its bottom 1 cm above the {target}'s rim"
+    # beside an object standing on the same support: at rest height, 4 mm above it
+    z = target_size.support_z - ref_z + below + MARGIN
+    return round(z, 4), "m", "its bottom 4 mm above the table"
+
+
+def _row_offset(facts: SceneFacts, name: str, extra_x: float) -> Rule:
+    reference = facts.reference_of(name)
+    neighbour = facts.object_in(reference) if reference else None
+    held, control = _carried(facts, name)
+    typo = find_typo(facts.measure)
+    slot = facts.measure.size(typo.wrong).centre
+    anchor = facts.measure.size(neighbour or typo.neighbour).centre
+    below = _held_below_keypoint(facts, held, control) if held else 0.03
+    top = max(facts.measure.size(label).top_z for label in typo.row)
+    ref_z = facts.keypoint_z(reference) if reference else anchor[2]
+    z = top - ref_z + below + 0.02
+    dx, dy = (slot - anchor)[:2]
+    return _vector(z, float(dx) + extra_x, float(dy)), "m", "over the wrong block's place"
+
+
+def slot_offset(facts: SceneFacts, name: str) -> Rule:
+    """Over the place the wrong letter block leaves in the row (measured from its neighbour)."""
+    value, unit, _ = _row_offset(facts, name, 0.0)
+    return value, unit, "over the place the wrong block leaves in the row"
+
+
+def aside_offset(facts: SceneFacts, name: str) -> Rule:
+    """Out of the row toward the robot, 10 cm from the slot it came from."""
+    value, unit, _ = _row_offset(facts, name, -0.10)
+    return value, unit, "10 cm toward the robot from its place in the row"
+
+
+def retreat_height(facts: SceneFacts, name: str) -> Rule:
+    del facts, name
+    return 0.1, "m", "10 cm straight up"
+
+
+def slow_speed(facts: SceneFacts, name: str) -> Rule:
+    del name
+    speed = 0.04 if facts.gentle else 0.06
+    return speed, "m/s", "slow near objects" + (" (gently)" if facts.gentle else "")
+
+
+def carry_speed(facts: SceneFacts, name: str) -> Rule:
+    """Moderate with an object in hand; slow with an open container of contents or when
+    asked to be gentle."""
+    del name
+    if facts.gentle or facts.family == "pour":
+        return 0.06, "m/s", "slow: an open container with contents (or asked to be gentle)"
+    return 0.12, "m/s", "moderate: the grasped object does not swing"
+
+
+PICK_RULES = {
+    "carry_speed": carry_speed,
+    "approach_offset": approach_offset,
+    "grasp_offset": grasp_offset,
+    "grasp_yaw": grasp_yaw,
+    "lift_height": lift_height,
+    "pickup_height": pickup_height,
+    "wall_clearance": wall_clearance,
+    "place_offset": place_offset,
+    "release_height": release_height,
+    "slot_offset": slot_offset,
+    "aside_offset": aside_offset,
+    "retreat_height": retreat_height,
+    "slow_speed": slow_speed,
+}
+"""Placeholder stem → rule."""

@@ -1,0 +1,241 @@
+"""Step templates for contact tasks: pushing a drawer shut, pressing a button, erasing with
+the eraser in hand (ironing, cutting and sweeping are in :mod:`.steps_tools`).
+
+Contact is made and kept with ForceConstant: a step that moves into contact converges when
+the measured push reaches the commanded force, so no surface height has to be known exactly.
+"""
+
+from __future__ import annotations
+
+from services.agents.heuristic.context import SkillContext
+from services.agents.heuristic.draft import (
+    align,
+    gripper,
+    keypoint,
+    pinch_along,
+    point_along,
+    point_down,
+    push,
+    spiral,
+)
+from services.agents.heuristic.language import words_of
+from services.agents.heuristic.subtasks import ReadSubtask
+from services.agents.heuristic.vocabulary import COLOURS
+
+
+def contact_force(ctx: SkillContext) -> str:
+    """The light push a step moving into contact converges on (a hard push would hit)."""
+    return ctx.draft.param(
+        "contact_force", "force", "light push that makes contact without an impact"
+    )
+
+
+def _normal(point: str) -> str:
+    return f"surface_normal({point})"
+
+
+def across(axis: str) -> str:
+    """The horizontal direction perpendicular to ``axis``."""
+    return f"crossprod(world_z,{axis})"
+
+
+# --- close a drawer ---------------------------------------------------------------------------
+
+
+def _drawer(ctx: SkillContext, sub: ReadSubtask) -> str:
+    drawers = [o for o in sub.objects + ctx.labels if "drawer" in words_of(o)]
+    return ctx.require(sub, "drawer", drawers)
+
+
+def _drawer_rows(front: str, standoff: str, beside: str) -> list:
+    normal = _normal(front)
+    return [
+        align("eef_tcp", front, normal, standoff),
+        align("eef_tcp", front, across(normal), beside),
+    ]
+
+
+def drawer_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Closed gripper above and in front of the drawer face, beside its handle."""
+    front = keypoint(_drawer(ctx, sub), "front_center")
+    d = ctx.draft
+    standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
+    beside = d.param(
+        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
+    )
+    above = d.param("above_drawer", "length", "TCP above the drawer front's centre on the way in")
+    d.add(
+        sub.name,
+        [
+            *_drawer_rows(front, standoff, beside),
+            align("eef_tcp", front, "world_z", above),
+            point_down(),
+            pinch_along(_normal(front)),
+            gripper("close"),
+        ],
+    )
+
+
+def drawer_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Down to pushing height in front of the drawer face."""
+    front = keypoint(_drawer(ctx, sub), "front_center")
+    d = ctx.draft
+    standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
+    beside = d.param(
+        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
+    )
+    height = d.param("push_height", "length", "TCP above the drawer front's centre while pushing")
+    d.add(
+        sub.name,
+        [
+            align("eef_tcp", front, "world_z", height),
+            *_drawer_rows(front, standoff, beside),
+            point_down(),
+            pinch_along(_normal(front)),
+        ],
+    )
+
+
+def drawer_push(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Push into the face until the drawer stops (shut): converges on the push force."""
+    front = keypoint(_drawer(ctx, sub), "front_center")
+    d = ctx.draft
+    beside = d.param(
+        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
+    )
+    height = d.param("push_height", "length", "TCP above the drawer front's centre while pushing")
+    force = d.param("push_force", "force", "force pushing the drawer shut")
+    normal = _normal(front)
+    d.add(
+        sub.name,
+        [
+            push(f"-{normal}", force),
+            align("eef_tcp", front, across(normal), beside),
+            align("eef_tcp", front, "world_z", height),
+            point_down(),
+            pinch_along(normal),
+        ],
+    )
+
+
+def drawer_back_off(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Away from the drawer face, out along its normal."""
+    front = keypoint(_drawer(ctx, sub), "front_center")
+    distance = ctx.draft.param("back_off", "length", "how far to move back from the drawer face")
+    ctx.draft.add(sub.name, [align("eef_tcp", "eef_tcp", _normal(front), distance), point_down()])
+
+
+# --- press a button ---------------------------------------------------------------------------
+
+
+def _button(ctx: SkillContext, sub: ReadSubtask) -> str:
+    buttons = [o for o in sub.objects + ctx.labels if {"button", "switch"} & set(words_of(o))]
+    return keypoint(ctx.require(sub, "button", buttons), "front_center")
+
+
+def _button_rows(front: str) -> list:
+    normal = _normal(front)
+    return [align("eef_tcp", front, across(normal), 0.0), align("eef_tcp", front, "world_z", 0.0)]
+
+
+def button_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Closed gripper pointing at the button from in front of it."""
+    front = _button(ctx, sub)
+    normal = _normal(front)
+    standoff = ctx.draft.param("button_standoff", "length", "TCP in front of the button face")
+    ctx.draft.add(
+        sub.name,
+        [
+            align("eef_tcp", front, normal, standoff),
+            *_button_rows(front),
+            point_along(f"-{normal}"),
+            gripper("close"),
+        ],
+    )
+
+
+def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Push the button in: converges when it bottoms out at the press force."""
+    front = _button(ctx, sub)
+    normal = _normal(front)
+    force = ctx.draft.param("press_force", "force", "force pressing the button in")
+    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    ctx.draft.add(
+        sub.name,
+        [push(f"-{normal}", force), *_button_rows(front), point_along(f"-{normal}")],
+        speed=speed,
+    )
+
+
+def button_back_off(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Back out along the button's normal."""
+    front = _button(ctx, sub)
+    normal = _normal(front)
+    standoff = ctx.draft.param("button_standoff", "length", "TCP in front of the button face")
+    ctx.draft.add(
+        sub.name,
+        [
+            align("eef_tcp", front, normal, standoff),
+            *_button_rows(front),
+            point_along(f"-{normal}"),
+        ],
+    )
+
+
+# --- erase a scribble -------------------------------------------------------------------------
+
+
+def _scribble(ctx: SkillContext, sub: ReadSubtask) -> str:
+    marks = [o for o in sub.objects if o not in (ctx.tool,) and "scribble" in words_of(o)]
+    if not marks:
+        wanted = {w for w in ctx.instruction if w in COLOURS}
+        marks = [
+            o
+            for o in ctx.labels
+            if "scribble" in words_of(o) and (not wanted or wanted & set(words_of(o)))
+        ]
+    return keypoint(ctx.require(sub, "scribble", marks), "surface_center")
+
+
+def over(tool: str, target: str) -> list:
+    """Two rows that keep ``tool`` straight above (or below) ``target`` (world x and y)."""
+    return [align(tool, target, "world_x", 0.0), align(tool, target, "world_y", 0.0)]
+
+
+def erase_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Tool face above the scribble, square to the board."""
+    tool, mark = ctx.tool_point(), _scribble(ctx, sub)
+    normal = _normal(mark)
+    hover = ctx.draft.param("hover_height", "length", "tool face above the surface before contact")
+    ctx.draft.add(
+        sub.name,
+        [align(tool, mark, normal, hover), *over(tool, mark), point_along(f"-{normal}")],
+    )
+
+
+def erase_contact(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Onto the board over the scribble until pressing with the contact force."""
+    tool, mark = ctx.tool_point(), _scribble(ctx, sub)
+    normal = _normal(mark)
+    force = contact_force(ctx)
+    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    ctx.draft.add(
+        sub.name,
+        [push(f"-{normal}", force), *over(tool, mark), point_along(f"-{normal}")],
+        speed=speed,
+    )
+
+
+def erase_wipe(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Spiral over the scribble while pressing on the board (the paper's erasing step)."""
+    tool, mark = ctx.tool_point(), _scribble(ctx, sub)
+    normal = _normal(mark)
+    d = ctx.draft
+    force = d.param("press_force", "force", "force pressing the tool on the surface")
+    radius = d.param("spiral_radius", "length", "outer radius of the wiping spiral")
+    duration = d.param("wipe_duration", "time", "how long the wiping spiral takes")
+    d.add(
+        sub.name,
+        [push(f"-{normal}", force), spiral(mark, normal, radius, tool), point_along(f"-{normal}")],
+        duration=duration,
+    )

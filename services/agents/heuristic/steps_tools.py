@@ -1,0 +1,272 @@
+"""Step templates for the tools in hand: ironing, cutting and sweeping (and lifting a tool).
+
+The tool's working face (its keypoint, see :meth:`.context.SkillContext.tool_point`) is the
+controlled point; contact is made with a light ForceConstant (:func:`.steps_contact.
+contact_force`) or, where a surface edge could catch the tool, held by position just above
+the surface.
+"""
+
+from __future__ import annotations
+
+from common.schema.controllers import AxisAlign
+from services.agents.heuristic.context import SkillContext
+from services.agents.heuristic.draft import align, keypoint, pinch_along, point_down, push
+from services.agents.heuristic.language import mentioned_labels, slug, words_of
+from services.agents.heuristic.steps_contact import across, contact_force, over
+from services.agents.heuristic.subtasks import ReadSubtask
+
+# --- iron along a strip -----------------------------------------------------------------------
+
+
+def _strip_ends(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, str]:
+    strips = [o for o in sub.objects if o != ctx.tool] or [
+        o for o in ctx.labels if o not in ("table", "robot", ctx.tool)
+    ]
+    strip = ctx.require(sub, "cloth", strips)
+    return keypoint(strip, "left_end"), keypoint(strip, "right_end")
+
+
+def _along_stroke(start: str, end: str) -> AxisAlign:
+    """The tool's long axis (eef x) along the stroke, like a hand-held iron."""
+    return AxisAlign(control="eef_x", reference=f"along({start},{end})", about="world_z")
+
+
+def iron_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Iron above the cloth's left end (as the camera sees it), turned along the cloth."""
+    start, end = _strip_ends(ctx, sub)
+    offset = ctx.draft.param(
+        "approach_offset_iron", "length", "tool face above the start of the stroke", "vector3"
+    )
+    ctx.draft.add(
+        sub.name,
+        [align(ctx.tool_point(), start, offset=offset), point_down(), _along_stroke(start, end)],
+    )
+
+
+def iron_contact(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Down onto the cloth's left end until pressing with the ironing force."""
+    start, end = _strip_ends(ctx, sub)
+    force = contact_force(ctx)
+    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    ctx.draft.add(
+        sub.name,
+        [
+            push("-world_z", force),
+            *over(ctx.tool_point(), start),
+            point_down(),
+            _along_stroke(start, end),
+        ],
+        speed=speed,
+    )
+
+
+def iron_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Slide to the other end along the cloth while pressing."""
+    start, end = _strip_ends(ctx, sub)
+    line = f"along({start},{end})"
+    tool = ctx.tool_point()
+    d = ctx.draft
+    force = d.param("iron_force", "force", "force pressing the iron on the cloth")
+    speed = d.param("iron_speed", "speed", "speed of the ironing stroke")
+    d.add(
+        sub.name,
+        [
+            push("-world_z", force),
+            align(tool, end, line, 0.0),
+            align(tool, end, across(line), 0.0),
+            point_down(),
+            _along_stroke(start, end),
+        ],
+        speed=speed,
+    )
+
+
+# --- cut --------------------------------------------------------------------------------------
+
+
+def _cut_target(ctx: SkillContext, sub: ReadSubtask) -> str:
+    def cuttable(label: str) -> bool:
+        return label != ctx.tool and "board" not in words_of(label)
+
+    items = [o for o in sub.objects if cuttable(o)]
+    items = items or [o for o in mentioned_labels(ctx.instruction, ctx.labels) if cuttable(o)]
+    return ctx.require(sub, "object to cut", items)
+
+
+def _blade(tool: str, target: str) -> AxisAlign:
+    """The blade's edge turned across the target (from its right end to its left end)."""
+    across = f"along({keypoint(target, 'right_end')},{keypoint(target, 'left_end')})"
+    return AxisAlign(control=f"edge_tangent({tool})", reference=across, about="world_z")
+
+
+def cut_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Blade above the object's top, turned across its width."""
+    target = _cut_target(ctx, sub)
+    offset = ctx.draft.param(
+        f"approach_offset_{slug(target)}",
+        "length",
+        "blade edge above the top before cutting",
+        "vector3",
+    )
+    tool = ctx.tool_point()
+    ctx.draft.add(
+        sub.name,
+        [
+            align(tool, keypoint(target, "top_center"), offset=offset),
+            point_down(),
+            _blade(tool, target),
+        ],
+    )
+
+
+def cut_through(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Move the blade's edge down through the object to just below its bottom: the board
+    stops the blade, and the small remaining error is inside the position tolerance."""
+    target = _cut_target(ctx, sub)
+    tool, top = ctx.tool_point(), keypoint(target, "top_center")
+    depth = ctx.draft.param(
+        "cut_depth", "length", f"blade edge relative to the {target}'s top at the end of the cut"
+    )
+    speed = ctx.draft.param("cut_speed", "speed", "speed of the blade through the object")
+    ctx.draft.add(
+        sub.name,
+        [align(tool, top, "world_z", depth), *over(tool, top), point_down(), _blade(tool, target)],
+        speed=speed,
+    )
+
+
+# --- sweep ------------------------------------------------------------------------------------
+
+
+def _pan(ctx: SkillContext, sub: ReadSubtask) -> str:
+    pans = [o for o in ctx.labels if "dustpan" in words_of(o) or "pan" in words_of(o)]
+    return ctx.require(sub, "dustpan", pans)
+
+
+def _sweep_objects(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, str]:
+    pan = _pan(ctx, sub)
+    pieces = [o for o in sub.objects if o not in (ctx.tool, pan)]
+    piece = ctx.require(sub, "piece to sweep", pieces)
+    return keypoint(piece, "body_center"), keypoint(pan, "inside_center")
+
+
+def _sweep_frame(piece: str, inside: str) -> tuple[str, str]:
+    away = f"along({inside},{piece})"
+    return away, across(away)
+
+
+def _square_to_pan(ctx: SkillContext, sub: ReadSubtask) -> object:
+    """The brush's length along the dustpan's lip (pinch along the dustpan's axis), so that it
+    enters the dustpan square even when the piece comes in at an angle."""
+    pan = _pan(ctx, sub)
+    return pinch_along(f"along({keypoint(pan, 'inside_center')},{keypoint(pan, 'lip_center')})")
+
+
+def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Brush above the table behind the piece (on its far side from the dustpan)."""
+    piece, inside = _sweep_objects(ctx, sub)
+    away, across = _sweep_frame(piece, inside)
+    tool, d = ctx.tool_point(), ctx.draft
+    behind = d.param(
+        f"behind_{slug(piece.removesuffix('_body_center'))}",
+        "length",
+        "brush behind the piece, on the far side from the dustpan",
+    )
+    hover = d.param("hover_height", "length", "tool face above the surface before contact")
+    d.add(
+        sub.name,
+        [
+            align(tool, piece, away, behind),
+            align(tool, piece, across, 0.0),
+            align(tool, piece, "world_z", hover),
+            point_down(),
+            _square_to_pan(ctx, sub),
+        ],
+    )
+
+
+def _sweep_height(ctx: SkillContext, inside: str) -> object:
+    height = ctx.draft.param(
+        "sweep_height",
+        "length",
+        "brush face above the dustpan's floor while sweeping (clears its lip and ramp)",
+    )
+    return align(ctx.tool_point(), inside, "world_z", height)
+
+
+def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Brush down behind the piece to just above the table (held by position, so that it
+    glides over the dustpan's lip instead of catching on it)."""
+    piece, inside = _sweep_objects(ctx, sub)
+    away, across = _sweep_frame(piece, inside)
+    tool, d = ctx.tool_point(), ctx.draft
+    behind = d.param(
+        f"behind_{slug(piece.removesuffix('_body_center'))}",
+        "length",
+        "brush behind the piece, on the far side from the dustpan",
+    )
+    speed = d.param("slow_speed", "speed", "speed of slow moves near objects")
+    d.add(
+        sub.name,
+        [
+            _sweep_height(ctx, inside),
+            align(tool, piece, away, behind),
+            align(tool, piece, across, 0.0),
+            point_down(),
+            _square_to_pan(ctx, sub),
+        ],
+        speed=speed,
+    )
+
+
+def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Push the piece along the table toward the dustpan, the brush just above the surface:
+    up to the dustpan's lip when the subtask says so (the piece then enters straight in the
+    next step), else straight into the dustpan."""
+    piece, inside = _sweep_objects(ctx, sub)
+    tool, d = ctx.tool_point(), ctx.draft
+    speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
+    if sub.mentions("lip"):
+        lip = keypoint(_pan(ctx, sub), "lip_center")
+        away, across = _sweep_frame(piece, lip)
+        end = d.param("lip_stop", "length", "where the brush stops before the dustpan's lip")
+        goal = [align(tool, lip, away, end), align(tool, lip, across, 0.0)]
+    else:
+        away, across = _sweep_frame(piece, inside)
+        end = d.param(
+            "sweep_end", "length", "where the brush stops, from the dustpan's inside centre"
+        )
+        goal = [align(tool, inside, away, end), align(tool, inside, across, 0.0)]
+    d.add(
+        sub.name,
+        [_sweep_height(ctx, inside), *goal, point_down(), _square_to_pan(ctx, sub)],
+        speed=speed,
+    )
+
+
+def sweep_push_in(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Push straight into the dustpan along its axis (lip to inside), brush square to it."""
+    pan = _pan(ctx, sub)
+    inside, lip = keypoint(pan, "inside_center"), keypoint(pan, "lip_center")
+    axis = f"along({inside},{lip})"
+    tool, d = ctx.tool_point(), ctx.draft
+    end = d.param("sweep_end", "length", "where the brush stops, from the dustpan's inside centre")
+    speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
+    d.add(
+        sub.name,
+        [
+            _sweep_height(ctx, inside),
+            align(tool, inside, axis, end),
+            align(tool, inside, across(axis), 0.0),
+            point_down(),
+            pinch_along(axis),
+        ],
+        speed=speed,
+    )
+
+
+def tool_lift(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Tool face straight up off the surface."""
+    tool = ctx.tool_point()
+    height = ctx.draft.param("retreat_height", "length", "how far to move straight up when done")
+    ctx.draft.add(sub.name, [align(tool, tool, "world_z", height), point_down()])

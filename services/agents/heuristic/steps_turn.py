@@ -1,0 +1,92 @@
+"""Step templates that turn the gripper: unscrewing (turn, let go and turn back) and pouring
+(tilt the held cup over the target, then back upright).
+
+Turns are relative to where the gripper is when the step starts (``AxisWaypoint`` with the
+control axis as its own reference); positive angles about world z are counter-clockwise seen
+from above, which unscrews a right-hand thread.
+"""
+
+from __future__ import annotations
+
+from common.schema.controllers import AxisWaypoint
+from services.agents.heuristic.context import SkillContext
+from services.agents.heuristic.draft import align, gripper, keypoint, point_down, turn
+from services.agents.heuristic.subtasks import ReadSubtask
+
+
+def unscrew_turn(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Turn the grasped nut counter-clockwise (seen from above), gripper pointing down."""
+    d = ctx.draft
+    angles = d.param(
+        "turn_angles",
+        "angle",
+        "turn of the gripper per unscrewing stroke (counter-clockwise)",
+        "scalar_list",
+    )
+    duration = d.param("turn_duration", "time", "how long one unscrewing stroke takes")
+    d.add(sub.name, [turn("world_z", angles), point_down()], duration=duration)
+
+
+def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Let go and turn back (clockwise) to grasp again for the next stroke."""
+    d = ctx.draft
+    angles = d.param(
+        "turn_back_angles",
+        "angle",
+        "turn back between strokes (clockwise: negative)",
+        "scalar_list",
+    )
+    duration = d.param("turn_duration", "time", "how long one unscrewing stroke takes")
+    ctx.held = None
+    d.add(sub.name, [gripper("open"), turn("world_z", angles), point_down()], duration=duration)
+
+
+def _over_target(ctx: SkillContext, sub: ReadSubtask):
+    offset = ctx.draft.param(
+        "pour_offset",
+        "length",
+        "the cup's rim centre relative to the target's rim centre while pouring (x, y, z)",
+        "vector3",
+    )
+    rim = keypoint(ctx.held or ctx.object_of(sub), "rim_center")
+    return align(rim, ctx.place_point(ctx.target_of(sub)), offset=offset)
+
+
+def pour_tilt(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Tip the held cup over the target, its mouth kept over the target's middle.
+
+    The gripper pinches the handle across, so eef x runs from the handle toward the cup's
+    axis: turning about it tips the cup sideways about its own diameter. The cup's rim
+    centre (attached to the gripper since the grasp) is held over the target meanwhile;
+    the executor moves the TCP around it through the lever arm.
+    """
+    d = ctx.draft
+    angles = d.param("pour_angles", "angle", "tilt of the cup while pouring", "scalar_list")
+    duration = d.param("pour_duration", "time", "how long tilting the cup takes")
+    d.add(
+        sub.name,
+        [_tilt(angles), _over_target(ctx, sub)],
+        duration=duration,
+    )
+
+
+def _tilt(angles: str) -> AxisWaypoint:
+    """The approach axis tilted from straight down about eef x through ``angles``."""
+    return AxisWaypoint(control="eef_z", reference="-world_z", about="eef_x", angles=angles)
+
+
+def pour_upright(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Turn the cup back upright over the target, as smoothly as it was tilted."""
+    d = ctx.draft
+    angles = d.param(
+        "upright_angles",
+        "angle",
+        "tilt from straight down to end at (0: upright)",
+        "scalar_list",
+    )
+    duration = d.param("pour_duration", "time", "how long tilting the cup takes")
+    d.add(
+        sub.name,
+        [_tilt(angles), _over_target(ctx, sub)],
+        duration=duration,
+    )

@@ -1,0 +1,103 @@
+"""Reading a word of letter blocks and finding its typo, from the observation.
+
+Letter blocks are labelled ``letter block <X>``. The blocks standing in a row (their footprint
+centres within :data:`ROW_TOLERANCE_M` of the row's line across world y) spell a word read
+left to right as the camera sees it — along world +y; the block lying away from the row is
+the spare. The typo is the row letter whose replacement by the spare's letter gives a word
+of :file:`data/words.txt`; when several replacements give words, the more common word wins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from common.errors import AgentError
+from services.agents.heuristic.measure import SceneMeasure
+
+WORDS_FILE = Path(__file__).resolve().parent / "data" / "words.txt"
+ROW_TOLERANCE_M = 0.035
+LETTER_LABEL = "letter block "
+
+
+@cache
+def word_ranks() -> dict[str, int]:
+    """Word (upper case) → its rank in the word list (0 = most common)."""
+    ranks: dict[str, int] = {}
+    for line in WORDS_FILE.read_text(encoding="utf-8").splitlines():
+        word = line.strip().upper()
+        if word and not word.startswith("#") and word.isalpha():
+            ranks.setdefault(word, len(ranks))
+    return ranks
+
+
+@dataclass(frozen=True)
+class Typo:
+    """The row's labels in reading order, the wrong block, the spare and the word meant."""
+
+    row: tuple[str, ...]
+    wrong: str
+    spare: str
+    word: str
+
+    @property
+    def index(self) -> int:
+        """Position of the wrong block in the row."""
+        return self.row.index(self.wrong)
+
+    @property
+    def neighbour(self) -> str:
+        """The row block next to the wrong one (the left one unless the typo comes first)."""
+        i = self.index
+        return self.row[i - 1] if i > 0 else self.row[i + 1]
+
+    @property
+    def neighbour_side(self) -> str:
+        """Where the wrong block stands relative to its neighbour, as the camera sees it."""
+        return "right" if self.index > 0 else "left"
+
+
+def letter_of(label: str) -> str:
+    """``"letter block t"`` → ``"T"``."""
+    return label[len(LETTER_LABEL) :].strip().upper()
+
+
+def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
+    """The typo of the word of letter blocks in view (see the module docstring)."""
+    blocks = [label for label in measure.labels if label.lower().startswith(LETTER_LABEL)]
+    if len(blocks) < 3:
+        raise AgentError(
+            f"fixing a typo needs a word of letter blocks; visible letter blocks: "
+            f"{', '.join(blocks) or 'none'}"
+        )
+    centres = {label: measure.size(label).centre for label in blocks}
+    xs = np.array([centres[label][0] for label in blocks])
+    line_x = float(np.median(xs))
+    row = [label for label in blocks if abs(centres[label][0] - line_x) <= ROW_TOLERANCE_M]
+    spares = [label for label in blocks if label not in row]
+    if len(spares) != 1:
+        raise AgentError(
+            f"expected one letter block lying aside from the row, found {len(spares)}: "
+            f"{', '.join(spares) or 'none'} (row: {', '.join(row)})"
+        )
+    row.sort(key=lambda label: centres[label][1])
+    spare = spares[0]
+    shown = "".join(letter_of(label) for label in row)
+    ranks = word_ranks()
+    candidates = []
+    for i in range(len(row)):
+        word = shown[:i] + letter_of(spare) + shown[i + 1 :]
+        if word in ranks:
+            candidates.append((ranks[word], i, word))
+    if not candidates:
+        raise AgentError(
+            f"the row reads {shown!r} and the spare block is {letter_of(spare)!r}, but no "
+            f"single swap gives a word I know{' for ' + repr(instruction) if instruction else ''}",
+            hint="add the intended word to services/agents/heuristic/data/words.txt, or use an "
+            "LLM provider for the Task Decomposer",
+        )
+    _, index, word = min(candidates)
+    return Typo(row=tuple(row), wrong=row[index], spare=spare, word=word)

@@ -1,0 +1,223 @@
+"""Agents service: the Task Decomposer, Skill Generator and Parameter Setter (DESIGN §2–§3).
+
+Each hosted role is a :class:`~common.stage_worker.StageWorker` producing its stage from its
+input artifacts with its own provider (``settings.agents.<role>``: heuristic, anthropic,
+openai or replay), so one process can host every role or one role only (``--roles``). Per
+work item:
+
+* no feedback, or ``retry`` → the role's provider computes the output from scratch;
+* ``text`` feedback → the provider revises the role's latest output with the text
+  (:func:`services.agents.prompting.build_request` with ``previous`` and ``feedback``);
+* ``edit`` feedback → :func:`common.edits.apply_edit` patches the latest output; no
+  provider call.
+
+Observations are cached per (run, version). Keys: subscribes to ``run/*/*`` announcements
+and feedback through the workers; serves ``svc/agents/health`` (with each role's provider).
+"""
+
+from __future__ import annotations
+
+import argparse
+import threading
+from collections import OrderedDict
+
+from common.bus import Bus
+from common.edits import apply_edit
+from common.errors import ConfigError, did_you_mean
+from common.providers.base import Provider
+from common.providers.config import role_settings
+from common.schema.base import Model
+from common.schema.messages import RoleInfo, WorkItem
+from common.schema.observation import Observation
+from common.schema.skill import LiftedSkill
+from common.service import Service, run_service
+from common.settings import Settings
+from common.stage_worker import StageOutput, StageWorker
+from common.store_client import StoreClient
+from services.agents.calls import StoreCallSource
+from services.agents.heuristic import HEURISTICS
+from services.agents.prompting import AgentInputs, build_request
+from services.agents.roles import ROLES, RoleSpec, role_provider
+
+OBSERVATIONS_CACHED = 8
+
+
+class ObservationCache:
+    """The last few observations, by (run id, observation version)."""
+
+    def __init__(self, store: StoreClient, size: int = OBSERVATIONS_CACHED) -> None:
+        self.store = store
+        self.size = size
+        self._items: OrderedDict[tuple[str, int], Observation] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, run_id: str, version: int) -> Observation:
+        """The observation artifact's content (read from the store once)."""
+        key = (run_id, version)
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return self._items[key]
+        observation = self.store.read(run_id, "observation", version).content
+        assert isinstance(observation, Observation)
+        with self._lock:
+            self._items[key] = observation
+            while len(self._items) > self.size:
+                self._items.popitem(last=False)
+        return observation
+
+
+def parse_roles(text: str | None) -> tuple[str, ...]:
+    """``"task_decomposer,parameter_setter"`` → those roles (all when empty)."""
+    if not text:
+        return tuple(ROLES)
+    roles = tuple(dict.fromkeys(r.strip() for r in text.split(",") if r.strip()))
+    unknown = [r for r in roles if r not in ROLES]
+    if unknown:
+        raise ConfigError(f"unknown role(s) {', '.join(unknown)}" + did_you_mean(unknown[0], ROLES))
+    return roles
+
+
+class AgentRole:
+    """One hosted role: its provider and how it turns a work item into its stage output."""
+
+    def __init__(self, spec: RoleSpec, provider: Provider, service: AgentsService) -> None:
+        self.spec = spec
+        self.provider = provider
+        self.service = service
+
+    def _read(self, item: WorkItem, stage: str) -> Model:
+        return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
+
+    def _inputs(self, item: WorkItem) -> AgentInputs:
+        observation = self.service.observations.get(item.run_id, item.inputs["observation"])
+        decomposition = lifted = None
+        if "decomposition" in item.inputs:
+            decomposition = self._read(item, "decomposition")
+        if "lifted_skill" in item.inputs:
+            lifted = self._read(item, "lifted_skill")
+        return AgentInputs(
+            instruction=item.request.instruction,
+            observation=observation,
+            decomposition=decomposition,  # type: ignore[arg-type]
+            lifted_skill=lifted,  # type: ignore[arg-type]
+            safety=self.service.settings.safety,
+        )
+
+    def process(self, item: WorkItem) -> StageOutput:
+        """The stage output for one work item (see the module docstring)."""
+        feedback = item.feedback
+        inputs = self._inputs(item)
+        if feedback is not None and feedback.edit:
+            previous = self.service.store.read(item.run_id, self.spec.stage).content
+            lifted = inputs.lifted_skill if isinstance(inputs.lifted_skill, LiftedSkill) else None
+            edited = apply_edit(previous, feedback.edit, lifted=lifted)
+            return StageOutput(content=edited, provider="edit", model="structured edit")
+        if feedback is not None and feedback.text:
+            previous = self.service.store.read(item.run_id, self.spec.stage).content
+            inputs = AgentInputs(
+                instruction=inputs.instruction,
+                observation=inputs.observation,
+                decomposition=inputs.decomposition,
+                lifted_skill=inputs.lifted_skill,
+                previous=previous,
+                feedback=feedback.text,
+                safety=inputs.safety,
+            )
+        completion = self.provider.complete(build_request(self.spec.name, inputs))
+        return StageOutput(
+            content=completion.value,
+            provider=completion.provider,
+            model=completion.model,
+            calls=completion.calls,
+        )
+
+
+class AgentsService(Service):
+    """Hosts the language-agent roles, each with its own provider."""
+
+    name = "agents"
+
+    def __init__(
+        self, settings: Settings, instance: str | None = None, roles: tuple[str, ...] = ()
+    ) -> None:
+        super().__init__(settings, instance)
+        self.role_names = roles or tuple(ROLES)
+        self.hosted: dict[str, AgentRole] = {}
+        self.workers: dict[str, StageWorker] = {}
+        self.providers: dict[str, Provider] = {}
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--roles",
+            help="comma-separated roles to host (default: all of "
+            + ", ".join(ROLES)
+            + "); run one process per role with one role each",
+        )
+
+    @classmethod
+    def from_arguments(cls, settings: Settings, args: argparse.Namespace) -> AgentsService:
+        roles = parse_roles(args.roles)
+        service = cls(settings, instance=args.instance, roles=roles)
+        service.build_providers(calls=None)
+        return service
+
+    def build_providers(self, calls: StoreCallSource | None) -> None:
+        """Build every hosted role's provider; a misconfigured one is a ConfigError now.
+
+        Replay roles need the store (``calls``): without it they are only checked."""
+        for role in self.role_names:
+            if role in self.providers:
+                continue
+            config = role_settings(self.settings, role)
+            if config.provider == "replay" and calls is None:
+                if not config.replay_run:
+                    role_provider(role, self.settings, heuristic=HEURISTICS[role])  # raises
+                continue
+            self.providers[role] = role_provider(
+                role, self.settings, heuristic=HEURISTICS[role], calls=calls
+            )
+
+    def setup(self, bus: Bus) -> None:
+        self.store = StoreClient(bus)
+        self.observations = ObservationCache(self.store)
+        self.build_providers(calls=StoreCallSource(self.store))
+        for role in self.role_names:
+            spec = ROLES[role]
+            hosted = AgentRole(spec, self.providers[role], self)
+            worker = StageWorker(
+                stage=spec.stage,
+                bus=bus,
+                store=self.store,
+                process=hosted.process,
+                producer=f"agents/{role}/{self.instance}",
+            )
+            self.hosted[role] = hosted
+            self.workers[role] = worker
+            worker.start()
+        self.log.info(
+            "hosting %s",
+            ", ".join(f"{r} ({h.provider.info().provider})" for r, h in self.hosted.items()),
+        )
+
+    def catch_up(self) -> None:
+        for worker in self.workers.values():
+            worker.catch_up()
+
+    def teardown(self) -> None:
+        for worker in self.workers.values():
+            worker.stop()
+        for hosted in self.hosted.values():
+            hosted.provider.close()
+
+    def queue_depth(self) -> int:
+        return sum(worker.queue_depth() for worker in self.workers.values())
+
+    def roles(self) -> dict[str, RoleInfo]:
+        return {role: hosted.provider.info() for role, hosted in self.hosted.items()}
+
+
+def main() -> int:
+    """``python -m services.agents``."""
+    return run_service(AgentsService)

@@ -1,0 +1,179 @@
+"""The heuristic agents on rendered views of the 14 task scenes.
+
+For every task, the paper's instruction and five paraphrases go through the three roles as
+the agents service runs them (build_request → heuristic provider → validated schema); the
+resulting skill must compile against the scene's grounding (every placeholder assigned with
+a unit, every feature one the scene grounds). Ground truth is read by the test only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.errors import AgentError
+from common.providers.base import CompletionRequest, Message, TextPart
+from common.providers.heuristic import HeuristicProvider
+from common.schema.skill import Decomposition, LiftedSkill, ParameterAssignment
+from services.agents.heuristic import HEURISTICS
+from services.agents.heuristic.families import recognise
+from services.agents.heuristic.measure import SceneMeasure
+from services.agents.heuristic.typo import find_typo, letter_of
+from services.agents.prompting import AgentInputs, build_request
+from services.agents.roles import ROLES
+from services.compiler.compile import compile_program
+from services.sim_robot.scenes import SCENES
+from services.sim_robot.sim import SimRobot
+from tests.services.agents.scenes import FAMILY_OF, RenderedScene, render
+from tests.services.agents.sim_truth import truth_grounding
+
+
+@pytest.fixture(scope="module")
+def scenes() -> dict[str, RenderedScene]:
+    with SimRobot() as robot:
+        return {task: render(robot, task, seed=0) for task in SCENES}
+
+
+def light_request(role: str, inputs: AgentInputs) -> CompletionRequest:
+    """The request ``build_request`` makes, without the prompt text and image (which the
+    heuristic provider does not read): the same ``context``, cheaper to build."""
+    return CompletionRequest(
+        role=role,
+        system="",
+        messages=(Message("user", (TextPart(inputs.instruction),)),),
+        schema=ROLES[role].schema,
+        context={
+            "instruction": inputs.instruction,
+            "observation": inputs.observation,
+            "labels": sorted(set(inputs.observation.labels.values())),
+            "decomposition": inputs.decomposition,
+            "lifted_skill": inputs.lifted_skill,
+            "previous": inputs.previous,
+            "feedback": inputs.feedback,
+        },
+    )
+
+
+def run_roles(instruction: str, scene: RenderedScene, request=light_request):
+    """The three heuristic roles in pipeline order, through their providers."""
+    providers = {role: HeuristicProvider(role, fn) for role, fn in HEURISTICS.items()}
+    inputs = AgentInputs(instruction, scene.observation)
+    decomposition = providers["task_decomposer"].complete(request("task_decomposer", inputs))
+    inputs = AgentInputs(instruction, scene.observation, decomposition=decomposition.value)
+    skill = providers["skill_generator"].complete(request("skill_generator", inputs))
+    inputs = AgentInputs(instruction, scene.observation, lifted_skill=skill.value)
+    parameters = providers["parameter_setter"].complete(request("parameter_setter", inputs))
+    return decomposition.value, skill.value, parameters.value
+
+
+def test_build_request_carries_what_the_heuristics_read(scenes):
+    """The full prompt request works as the light one does (the service sends the full one)."""
+    scene = scenes["ball_basket"]
+    full = run_roles(scene.instructions[0], scene, request=build_request)
+    light = run_roles(scene.instructions[0], scene)
+    assert full == light
+
+
+@pytest.mark.parametrize("task", list(SCENES))
+def test_every_instruction_and_paraphrase_gives_a_compilable_skill(task, scenes):
+    scene = scenes[task]
+    assert len(scene.instructions) >= 4  # the paper's instruction + at least 3 paraphrases
+    grounding = truth_grounding(scene.truth, scene.state)
+    signatures = set()
+    for instruction in scene.instructions:
+        labels = sorted(set(scene.observation.labels.values()))
+        assert recognise(instruction, labels).family.name == FAMILY_OF[task], instruction
+        decomposition, skill, parameters = run_roles(instruction, scene)
+        assert isinstance(decomposition, Decomposition) and len(decomposition.subtasks) >= 2
+        assert isinstance(skill, LiftedSkill) and isinstance(parameters, ParameterAssignment)
+        assert [s.subtask for s in skill.steps] == [s.name for s in decomposition.subtasks]
+        assert set(parameters.values) == set(skill.placeholders()), instruction
+        program = compile_program(skill, parameters, grounding)
+        assert len(program.steps) == len(skill.steps)
+        signatures.add(tuple(str(c.render()) for step in skill.steps for c in step.controllers))
+    # paraphrases of one task get the same skill
+    assert len(signatures) == 1, task
+
+
+def test_an_unknown_instruction_lists_the_families_and_how_to_use_an_llm(scenes):
+    scene = scenes["ball_basket"]
+    provider = HeuristicProvider("task_decomposer", HEURISTICS["task_decomposer"])
+    request = build_request("task_decomposer", AgentInputs("Sing me a song", scene.observation))
+    with pytest.raises(AgentError) as caught:
+        provider.complete(request)
+    message = str(caught.value)
+    assert "'Sing me a song'" in message
+    for family in ("place", "pour", "unscrew", "sweep", "fix_typo", "press_button"):
+        assert f"- {family}:" in message
+    assert "GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER=anthropic" in message
+    assert "ANTHROPIC_API_KEY" in message and "OPENAI_API_KEY" in message
+    assert "BASE_URL" in message
+
+
+def test_an_instruction_about_objects_not_in_view_names_the_visible_ones(scenes):
+    scene = scenes["ball_basket"]
+    with pytest.raises(AgentError, match="visible objects: ball, basket"):
+        run_roles("Put the banana into the bowl", scene)
+
+
+def test_the_sort_plan_sends_each_object_to_its_container(scenes):
+    scene = scenes["separate_objects"]
+    decomposition, _, _ = run_roles(scene.instructions[0], scene)
+    fruit = {"apple", "orange", "lemon", "banana", "pear"}
+    moves = [s for s in decomposition.subtasks if s.name.startswith("move_")]
+    assert len(moves) == 4
+    for move in moves:
+        target = "white_bowl" if any(f in move.name for f in fruit) else "pink_container"
+        assert move.name.endswith(f"over_{target}"), move.name
+
+
+def test_a_wall_in_view_adds_a_lift_over_it(scenes):
+    plain, _, _ = run_roles("Put the ball into the basket", scenes["ball_basket"])
+    walled, _skill, params = run_roles(
+        "Put the ball into the basket", scenes["ball_basket_obstacle"]
+    )
+    assert "lift_ball_over_wall" in [s.name for s in walled.subtasks]
+    assert "lift_ball_over_wall" not in [s.name for s in plain.subtasks]
+    truth = scenes["ball_basket_obstacle"].truth.ground_truth_keypoints()
+    over = params.values["place_offset_ball"].value[2] + truth["basket_rim_center"][2]
+    assert over > truth["wall_top_center"][2] + 0.03  # carried well above the wall
+
+
+def test_the_typo_is_found_from_the_view(scenes):
+    scene = scenes["fix_typo"]
+    typo = find_typo(SceneMeasure(scene.observation))
+    truth = scene.truth
+    assert typo.word == truth.word
+    assert letter_of(typo.wrong) == truth.wrong
+    assert letter_of(typo.spare) == truth.word[truth.typo_index]
+
+
+def test_measured_sizes_match_the_scene(scenes):
+    ball = SceneMeasure(scenes["ball_basket"].observation).size("ball")
+    truth = scenes["ball_basket"].truth
+    assert ball.top_z == pytest.approx(2 * truth.ball_r, abs=0.006)
+    assert ball.support_z == pytest.approx(0.0, abs=0.005)
+    handset = SceneMeasure(scenes["phone_call"].observation).size("handset")
+    assert handset.length_m > 3 * handset.width_m  # a bar: pinch across it
+
+
+def test_the_tool_in_hand_is_seen(scenes):
+    for task, tool in (("iron_tie", "iron"), ("cut", "knife"), ("sweep", "brush")):
+        assert SceneMeasure(scenes[task].observation).in_hand() == tool
+    assert SceneMeasure(scenes["ball_basket"].observation).in_hand() is None
+
+
+def test_grasp_heights_keep_fingers_off_the_support(scenes):
+    _, _, params = run_roles("Unscrew the black nut", scenes["unscrew_nut"])
+    truth = scenes["unscrew_nut"].truth.ground_truth_keypoints()
+    tcp_z = truth["black_nut_top_center"][2] + params.values["grasp_offset_black_nut"].value[2]
+    plate_top = 0.01
+    assert tcp_z - 0.015 > plate_top  # fingertips above the bolt's plate
+    assert tcp_z - 0.015 < truth["black_nut_top_center"][2] - 0.008  # and around the nut
+
+
+def test_gently_slows_the_pour(scenes):
+    _, _, gentle = run_roles("Gently pour the cup's contents into the box", scenes["pour"])
+    _, _, plain = run_roles("Empty the cup into the box", scenes["pour"])
+    assert gentle.values["slow_speed"].value < plain.values["slow_speed"].value
+    assert np.isfinite(gentle.values["pour_angles"].value).all()

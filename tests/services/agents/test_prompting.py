@@ -1,0 +1,172 @@
+"""Role prompts: what each role's request carries, and the shared library's fidelity."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from common.errors import AgentError, ConfigError
+from common.providers.base import ImagePart, TextPart
+from common.providers.images import observation_png
+from common.schema import controllers
+from common.schema.controllers import CONTROLLER_TYPES
+from common.schema.skill import Decomposition, LiftedSkill, ParameterAssignment
+from services.agents import prompting
+from services.agents.prompting import AgentInputs, build_request, fill, read_sections
+from services.agents.roles import LIBRARY_FILE, ROLES
+from tests.support.samples import decomposition, lifted_skill, observation_sample
+
+INSTRUCTION = "Put the ball into the basket"
+
+
+def inputs(**extra) -> AgentInputs:
+    return AgentInputs(
+        instruction=INSTRUCTION,
+        observation=observation_sample(),
+        decomposition=decomposition(),
+        lifted_skill=lifted_skill(),
+        **extra,
+    )
+
+
+@pytest.mark.parametrize("role", list(ROLES))
+def test_every_role_request_carries_library_instruction_labels_and_image(role):
+    request = build_request(role, inputs())
+    assert request.role == role and request.schema is ROLES[role].schema
+    assert ROLES[role].title in request.system
+    for controller in CONTROLLER_TYPES:
+        assert controller in request.system
+    assert "surface_normal(k)" in request.system and "eef_tcp" in request.system
+    assert "{{" not in request.system
+
+    (message,) = request.messages
+    before, image, after = message.parts
+    assert isinstance(image, ImagePart) and isinstance(before, TextPart)
+    assert image.png == observation_png(observation_sample())
+    assert f'"{INSTRUCTION}"' in before.text
+    assert "ball, basket, table" in before.text
+    assert "64×48" in before.text
+    assert "{{" not in before.text + after.text
+    assert "previous" not in after.text.lower()
+    assert request.context["instruction"] == INSTRUCTION
+    assert request.context["labels"] == ["ball", "basket", "table"]
+    assert request.context["observation"] is not None
+
+
+def test_skill_generator_reads_the_subtasks():
+    request = build_request("skill_generator", inputs())
+    text = request.messages[0].text()
+    for i, subtask in enumerate(decomposition().subtasks, 1):
+        assert f"{i}. {subtask.name}: {subtask.description}" in text
+
+
+def test_parameter_setter_reads_the_skill_placeholders_units_and_limits():
+    request = build_request("parameter_setter", inputs())
+    text = request.messages[0].text()
+    assert "PosAlign(eef_tcp, ball_body_center, axis=world_z, offset=$hover_height)" in text
+    assert "- $hover_height: length, scalar; units: m, cm, mm" in text
+    assert "- $force: force, scalar; units: N" in text
+    assert "- $approach_time: time, scalar; units: s, ms" in text
+    assert "at most 30 N" in request.system
+
+
+def test_refinement_adds_previous_output_and_feedback():
+    previous = ParameterAssignment.model_validate(
+        {"values": {"hover_height": {"value": 5, "unit": "cm"}}}
+    )
+    feedback = "lift the ball higher before moving"
+    request = build_request("parameter_setter", inputs(previous=previous, feedback=feedback))
+    after = request.messages[0].parts[-1].text
+    assert f'"{feedback}"' in after
+    assert json.dumps(previous.model_dump(mode="json"), indent=1) in after
+    assert after.index("The placeholders to fill") < after.index("Your previous assignment")
+
+
+@pytest.mark.parametrize(
+    "extra, problem",
+    [
+        ({"feedback": "higher"}, "both its previous output and the feedback"),
+        ({"previous": decomposition()}, "both its previous output and the feedback"),
+        ({"previous": decomposition(), "feedback": "x"}, "must be a ParameterAssignment"),
+    ],
+)
+def test_refinement_inputs_are_checked(extra, problem):
+    with pytest.raises(AgentError, match=problem):
+        build_request("parameter_setter", inputs(**extra))
+
+
+def test_missing_upstream_input_is_an_agent_error():
+    bare = AgentInputs(instruction=INSTRUCTION, observation=observation_sample())
+    with pytest.raises(AgentError, match="needs the decomposition"):
+        build_request("skill_generator", bare)
+    with pytest.raises(AgentError, match="needs the lifted skill"):
+        build_request("parameter_setter", bare)
+
+
+def test_braces_in_user_text_are_not_slots():
+    request = build_request(
+        "task_decomposer",
+        AgentInputs(instruction="write {{image}} on the board", observation=observation_sample()),
+    )
+    assert len(request.messages[0].images()) == 1
+    assert "write {{image}} on the board" in request.messages[0].text()
+
+
+def test_unknown_slot_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"unknown prompt slot \{\{colour\}\}"):
+        fill("pick the {{colour}} one", {"instruction": "x"}, where="test")
+
+
+def test_library_names_every_controller_field_and_feature_form():
+    library = read_sections(LIBRARY_FILE)
+    table = library["controller_library"]
+    for type_name in CONTROLLER_TYPES:
+        fields = [f for f in getattr(controllers, type_name).model_fields if f != "type"]
+        assert f"`{type_name}({', '.join(fields)})`" in table, type_name
+    vocabulary = library["feature_vocabulary"]
+    for form in (
+        "eef_tcp",
+        "eef_x",
+        "world_z",
+        "surface_normal(k)",
+        "edge_tangent(k)",
+        "along(k1,k2)",
+        "crossprod(a1,a2)",
+        "`-a`",
+        "<object>_<part>_<location>",
+    ):
+        assert form in vocabulary, form
+
+
+def test_library_examples_are_valid_skill_json():
+    library = LIBRARY_FILE.read_text() + "".join(
+        spec.prompt_file.read_text() for spec in ROLES.values()
+    )
+    blocks = re.findall(r"```json\n(.*?)```", library, re.DOTALL)
+    assert len(blocks) >= 2
+    for block in blocks:
+        step = json.loads(block)
+        names = {p.lstrip("$") for p in re.findall(r'"(\$[a-z_]+)"', block)}
+        skill = LiftedSkill.model_validate(
+            {"steps": [step], "parameters": [{"name": n, "quantity": "length"} for n in names]}
+        )
+        assert skill.steps[0].controllers
+
+
+def test_role_table_follows_the_pipeline():
+    assert ROLES["task_decomposer"].schema is Decomposition
+    assert ROLES["task_decomposer"].inputs == ("request", "observation")
+    assert ROLES["skill_generator"].inputs == ("decomposition", "observation")
+    assert ROLES["parameter_setter"].stage == "parameters"
+    assert all(spec.prompt_file.is_file() for spec in ROLES.values())
+
+
+def test_the_image_is_the_observation_rgb_exactly():
+    observation = observation_sample()
+    observation.rgb[:] = (np.arange(observation.rgb.size) % 251).reshape(observation.rgb.shape)
+    request = build_request("task_decomposer", AgentInputs(INSTRUCTION, observation))
+    assert request.images()[0].png == observation_png(observation)
+    assert prompting.scene_labels(observation) == ["ball", "basket", "table"]
