@@ -1,13 +1,20 @@
 """`make demo`: start the services, run one real task end to end, print the result, stop.
 
 Runs `gta2 up`, submits "Put the ball into the basket" in the ball_basket scene, follows the
-run stage by stage with timings, prints the verdict, and always runs `gta2 down`.
+run stage by stage with per-stage timings, prints the verdict and the path of the run's rerun
+recording, and always runs `gta2 down`.
 """
 
 from __future__ import annotations
 
 import subprocess
 import sys
+import time
+
+from common.bus import Bus
+from common.client import Gta2Client
+from common.settings import load_settings
+from services.viz.files import recording_path
 
 INSTRUCTION = "Put the ball into the basket"
 
@@ -16,15 +23,42 @@ def gta2(*args: str) -> int:
     return subprocess.call([sys.executable, "-m", "services.cli.main", *args])
 
 
+def wait_for_recording(run_id: str, timeout_s: float = 30.0) -> str:
+    settings = load_settings()
+    path = recording_path(settings.recordings_dir, run_id)
+    with Bus(settings.bus, name="demo") as bus:
+        client = Gta2Client(bus)
+        newest = client.store.run(run_id).artifacts[-1].created_at.timestamp()
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if path.exists() and path.stat().st_mtime >= newest - 1e-3:
+            return str(path)
+        time.sleep(0.2)
+    return f"{path} (not written yet; see the viz log)"
+
+
 def main() -> int:
     if gta2("up") != 0:
         gta2("down")
         return 1
     try:
-        run = subprocess.run([sys.executable, "-m", "services.cli.main", "submit", INSTRUCTION,
-                              "--scene", "ball_basket", "--seed", "1"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-        return gta2("show", run)
+        started = time.monotonic()
+        print(f"submitting {INSTRUCTION!r} (scene ball_basket, seed 1)", flush=True)
+        with subprocess.Popen(
+            [sys.executable, "-m", "services.cli.main", "submit", INSTRUCTION, "--scene",
+             "ball_basket", "--seed", "1", "--wait", "--timeout", "900"],
+            stdout=subprocess.PIPE, text=True) as submitted:
+            assert submitted.stdout is not None
+            lines = []
+            for line in submitted.stdout:  # stage summaries as they are committed
+                print(line, end="", flush=True)
+                lines.append(line.strip())
+        run_id = lines[0] if lines else ""
+        if run_id:
+            print(f"recording: {wait_for_recording(run_id)}")
+            print(f"view it with: gta2 view {run_id}   (demo took "
+                  f"{time.monotonic() - started:.0f} s)")
+        return submitted.returncode
     finally:
         gta2("down")
 

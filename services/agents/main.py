@@ -85,6 +85,7 @@ class AgentRole:
         self.spec = spec
         self.provider = provider
         self.service = service
+        self.completions = 0  # provider completions made by this role (shown in health)
 
     def _read(self, item: WorkItem, stage: str) -> Model:
         return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
@@ -124,6 +125,7 @@ class AgentRole:
                 feedback=feedback.text,
                 safety=inputs.safety,
             )
+        self.completions += 1
         completion = self.provider.complete(build_request(self.spec.name, inputs))
         return StageOutput(
             content=completion.value,
@@ -216,6 +218,10 @@ class AgentsService(Service):
 
     def roles(self) -> dict[str, RoleInfo]:
         return {role: hosted.provider.info() for role, hosted in self.hosted.items()}
+
+    def health_detail(self) -> dict[str, str]:
+        """``calls.<role>``: provider completions since start (edits make none)."""
+        return {f"calls.{role}": str(h.completions) for role, h in self.hosted.items()}
 
 
 def main() -> int:

@@ -1,0 +1,36 @@
+"""One supervised deployment (every service a separate process) shared by the e2e tests."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from tests.support.deployment import Deployment
+
+
+def gta2(deployment: Deployment, *args: str, timeout: float = 900,
+         check: bool = True) -> subprocess.CompletedProcess:
+    """Run the ``gta2`` command line against ``deployment``."""
+    result = subprocess.run([sys.executable, "-m", "services.cli.main", *args],
+                            env=deployment.env(), capture_output=True, text=True,
+                            timeout=timeout, check=False)
+    if check and result.returncode not in (0, 1):
+        raise AssertionError(f"gta2 {' '.join(args)} failed ({result.returncode}):\n"
+                             f"{result.stdout}\n{result.stderr}")
+    return result
+
+
+@pytest.fixture(scope="module")
+def system(tmp_path_factory):
+    """``gta2 up`` on a private port, prefix and data dir; ``gta2 down`` afterwards."""
+    deployment = Deployment(data_dir=tmp_path_factory.mktemp("e2e") / "data")
+    up = gta2(deployment, "up", "--timeout", "240", check=False)
+    if up.returncode != 0:
+        gta2(deployment, "down", check=False)
+        raise AssertionError(f"gta2 up failed:\n{up.stdout}\n{up.stderr}")
+    try:
+        yield deployment
+    finally:
+        gta2(deployment, "down", check=False)

@@ -1,0 +1,145 @@
+"""The whole pipeline with every service a separate process under the supervisor (issue #7):
+any Zenoh client can run tasks; targeted feedback recomputes only downstream; stored skills
+are re-grounded without the language agents; services killed mid-run are restarted and the
+run completes; the run's recording holds every stage."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from common.client import Gta2Client
+from common.schema.artifact import Feedback, TaskRequest
+from common.schema.messages import Empty, Health, SkillSave
+from services.viz.files import recording_path
+from tests.e2e.conftest import gta2
+from tests.services.viz.readback import read
+from tests.support.deployment import wait_for
+
+pytestmark = pytest.mark.slow
+CLIENT = Path(__file__).with_name("minimal_client.py")
+
+
+def versions(client: Gta2Client, run_id: str) -> dict[str, int]:
+    return {h.stage: h.version for h in client.store.run(run_id).artifacts}
+
+
+def test_a_plain_zenoh_msgpack_client_completes_runs_on_three_tasks(system):
+    endpoint = f"tcp/127.0.0.1:{system.port}"
+    for scene, instruction in (("ball_basket", "Put the ball into the basket"),
+                               ("close_drawer", "Close the drawer"),
+                               ("microwave", "Start the microwave")):
+        result = subprocess.run(
+            [sys.executable, str(CLIENT), endpoint, system.prefix, scene, "7", instruction],
+            capture_output=True, text=True, timeout=900, check=False)
+        assert result.returncode == 0, result.stderr
+        assert re.match(r"^\S+ (SUCCESS|FAILURE) ", result.stdout), result.stdout
+
+
+def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        run_id = client.submit(TaskRequest(instruction="Put the ball into the basket",
+                                           scene="ball_basket", seed=11))
+        detail = client.wait(run_id, timeout_s=900)
+        assert detail.run.status == "completed"
+        before = versions(client, run_id)
+
+        client.feedback(Feedback(run_id=run_id, stage="parameters",
+                                 text="lift the ball higher before moving"))
+        client.wait(run_id, timeout_s=900, since=detail)
+        after = versions(client, run_id)
+        for stage in ("request", "observation", "decomposition", "lifted_skill", "grounding"):
+            assert after[stage] == before[stage], stage
+        for stage in ("parameters", "program", "execution", "evaluation"):
+            assert after[stage] == before[stage] + 1, stage
+        old, new = (client.store.read(run_id, "parameters", v).content
+                    for v in (before["parameters"], after["parameters"]))
+        assert new.values["lift_height"].value != old.values["lift_height"].value
+
+        detail = client.store.run(run_id)
+        client.feedback(Feedback(run_id=run_id, stage="decomposition", text="skip retreat"))
+        client.wait(run_id, timeout_s=900, since=detail)
+        final = versions(client, run_id)
+        assert final["observation"] == after["observation"]
+        for stage in ("decomposition", "lifted_skill", "parameters", "grounding", "program",
+                      "execution", "evaluation"):
+            assert final[stage] == after[stage] + 1, stage
+
+        client.store.save_skill(SkillSave(run_id=run_id, name="e2e-ball", overwrite=True))
+        calls_before = agent_calls(bus)
+        reused = client.submit(TaskRequest(instruction="Put the ball into the basket",
+                                           scene="ball_basket", seed=12, skill="e2e-ball"))
+        reuse_detail = client.wait(reused, timeout_s=900)
+        assert reuse_detail.run.status == "completed"
+        calls_after = agent_calls(bus)
+        assert calls_after["task_decomposer"] == calls_before["task_decomposer"]
+        assert calls_after["skill_generator"] == calls_before["skill_generator"]
+        assert calls_after["parameter_setter"] == calls_before["parameter_setter"] + 1
+        providers = {h.stage: h.provenance.provider for h in reuse_detail.artifacts}
+        assert providers["decomposition"] == providers["lifted_skill"] == "skill"
+
+
+def agent_calls(bus) -> dict[str, int]:
+    health = bus.request(bus.keys.health("agents"), Empty(), Health)
+    return {role: int(health.detail.get(f"calls.{role}", "0"))
+            for role in ("task_decomposer", "skill_generator", "parameter_setter")}
+
+
+def _pid(system, service: str) -> int:
+    with system.bus() as bus:
+        keys = wait_for(lambda: bus.alive(bus.keys.alive_instances(service)), 30, service)
+    return int(keys[0].rsplit("-", 1)[1])
+
+
+def test_services_killed_mid_run_are_restarted_and_the_run_completes(system):
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        run_id = client.submit(TaskRequest(instruction="Close the drawer", scene="close_drawer",
+                                           seed=13))
+        wait_for(lambda: "lifted_skill" in versions(client, run_id), 300, "the lifted skill")
+        grounding_pid = _pid(system, "grounding")
+        os.kill(grounding_pid, signal.SIGKILL)
+        wait_for(lambda: "execution" not in versions(client, run_id)
+                 and _pid(system, "grounding") != grounding_pid, 120, "grounding restart")
+        wait_for(lambda: "program" in versions(client, run_id), 300, "the program")
+        executor_pid = _pid(system, "executor")
+        os.kill(executor_pid, signal.SIGKILL)
+        committed = versions(client, run_id)
+        detail = client.wait(run_id, timeout_s=900)
+        assert detail.run.status == "completed"
+        assert _pid(system, "executor") != executor_pid
+        final = versions(client, run_id)
+        assert all(final[stage] >= version for stage, version in committed.items())
+        for header in client.store.run(run_id).artifacts:  # every committed artifact readable
+            client.store.read(run_id, header.stage, header.version)
+
+
+def test_the_runs_recording_holds_every_stage(system):
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        runs = [r for r in client.store.runs(limit=50).runs if r.status == "completed"]
+        assert runs, "an earlier test completes runs"
+        run_id = runs[0].run_id
+        path = recording_path(system.settings().recordings_dir, run_id)
+        wait_for(lambda: path.exists() and "evaluation" in " ".join(read(path).entities), 60,
+                 "the recording with the evaluation")
+        paths = " ".join(read(path).entities)
+        for entity in ("scene/camera/rgb", "scene/camera/depth", "scene/camera/segmentation",
+                       "scene/points", "grounding/keypoints", "grounding/axes",
+                       "stages/decomposition", "stages/lifted_skill", "stages/parameters",
+                       "stages/program", "robot/tcp", "execution/force", "evaluation"):
+            assert entity in paths, entity
+
+
+def test_cli_show_lists_versions_and_feedback(system):
+    with system.bus() as bus:
+        run_id = Gta2Client(bus).store.runs(limit=50).runs[-1].run_id
+    shown = gta2(system, "show", run_id)
+    assert shown.returncode == 0 and "== request v1" in shown.stdout
