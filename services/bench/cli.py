@@ -100,6 +100,19 @@ def run(args: argparse.Namespace) -> int:
     print(f"bench {bench}: {len(trials)} trials ({len(trials) - len(todo)} already done), "
           f"{args.parallel} robot(s), output {out}")
     started = time.monotonic()
+    if todo or args.reuse:
+        _run_trials(args, out, bench, trials, todo=todo, results_log=results_log)
+    results = [r for r in results_log.load().values()
+               if r.task in {t.scene for t in tasks}]
+    report = write_report(results, out, rounds=args.refine, title=f"gta2 benchmark — {bench}")
+    print(report.read_text())
+    print(f"\nreport: {report}  chart: {out / 'success.png'}  trials: {results_log.path}  "
+          f"({time.monotonic() - started:.0f} s)")
+    return 0
+
+
+def _run_trials(args: argparse.Namespace, out: Path, bench: str, trials: list[Trial], *,
+                todo: list[Trial], results_log: ResultLog) -> None:
     with _deployment(args, out) as settings, Bus(settings.bus, name="bench") as bus:
         client = Gta2Client(bus)
         robots = settings.robot.ids[: args.parallel]
@@ -119,10 +132,3 @@ def run(args: argparse.Namespace) -> int:
                 bar.total += len(reuse)
                 runner.refine_rounds = 0
                 runner.run([t for t, _ in reuse], kind="reuse", skill=lambda t: skills[t.key])
-    results = [r for r in results_log.load().values()
-               if r.task in {t.scene for t in tasks}]
-    report = write_report(results, out, rounds=args.refine, title=f"gta2 benchmark — {bench}")
-    print(report.read_text())
-    print(f"\nreport: {report}  chart: {out / 'success.png'}  trials: {results_log.path}  "
-          f"({time.monotonic() - started:.0f} s)")
-    return 0

@@ -166,7 +166,8 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
     ax.set_ylim(0, 110)
     ax.set_ylabel("success rate (%)")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=len(series),
+              frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

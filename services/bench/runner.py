@@ -36,6 +36,12 @@ def _latest(detail: RunDetail, stage: str) -> ArtifactHeader | None:
     return headers[-1] if headers else None
 
 
+def critical_path_s(latency: dict[str, float]) -> float:
+    """Processing time on the run's critical path: parameters and grounding run side by side."""
+    serial = sum(v for stage, v in latency.items() if stage not in ("parameters", "grounding"))
+    return serial + max(latency.get("parameters", 0.0), latency.get("grounding", 0.0))
+
+
 def _seconds(later: datetime, earlier: datetime) -> float:
     return (later - earlier).total_seconds()
 
@@ -161,7 +167,7 @@ class BenchRunner:
             result.submit_to_program_s = _seconds(program.created_at, request.created_at)
         if request is not None and evaluation is not None:
             result.wall_s = _seconds(evaluation.created_at, request.created_at)
-            result.overhead_s = max(0.0, result.wall_s - sum(latency.values()))
+            result.overhead_s = max(0.0, result.wall_s - critical_path_s(latency))
         execution_header = _first(detail, "execution")
         if execution_header is not None:
             execution = self.client.store.read(run_id, "execution",
