@@ -13,10 +13,12 @@ import sys
 from pathlib import Path
 
 import pytest
+import zenoh
 
+from common import codec
 from common.client import Gta2Client
 from common.schema.artifact import Feedback, TaskRequest
-from common.schema.messages import Empty, Health, SkillSave
+from common.schema.messages import Empty, ErrorReply, Health, SkillSave
 from services.viz.files import recording_path
 from tests.e2e.conftest import gta2
 from tests.services.viz.readback import read
@@ -143,3 +145,30 @@ def test_cli_show_lists_versions_and_feedback(system):
         run_id = Gta2Client(bus).store.runs(limit=50).runs[-1].run_id
     shown = gta2(system, "show", run_id)
     assert shown.returncode == 0 and "== request v1" in shown.stdout
+
+
+SERVICE_QUERYABLES = {
+    "robot/sim0/observe": "Empty", "robot/sim0/reset": "ResetRequest",
+    "robot/sim0/step": "StepRequest", "robot/sim0/evaluate": "EvaluateRequest",
+    **{f"svc/{name}/health": "Empty" for name in (
+        "router", "store", "agents", "grounding", "compiler", "executor", "sim_robot", "viz")},
+}
+
+
+def test_every_service_answers_bad_input_with_an_error_and_keeps_serving(system):
+    with system.bus() as bus:
+        for suffix, schema in SERVICE_QUERYABLES.items():
+            key = f"{system.prefix}/{suffix}"
+            for payload, encoding, expected in (
+                (b"\xc1\xff", f"application/msgpack;gta2.{schema}/1", "not valid msgpack"),
+                (b"\x80", f"application/msgpack;gta2.{schema}/42", "version 42"),
+                (b"\x80", "text/plain", "unsupported encoding"),
+            ):
+                replies = wait_for(lambda k=key, p=payload, e=encoding: list(bus.session.get(
+                    k, payload=p, encoding=zenoh.Encoding(e), timeout=5)), 30, key)
+                error = replies[0].err
+                assert error is not None, f"{key} accepted {payload!r}"
+                reply = codec.decode(error.payload.to_bytes(), str(error.encoding), ErrorReply)
+                assert expected in reply.message, (key, reply.message)
+            service = suffix.split("/")[1] if suffix.startswith("svc/") else "sim_robot"
+            assert bus.request(bus.keys.health(service), Empty(), Health).pid > 0
