@@ -17,13 +17,16 @@ import socket
 import sys
 import threading
 import time
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from common import __version__
 from common.bus import Bus
 from common.errors import Gta2Error
-from common.schema.messages import Empty, Health, RoleInfo
+from common.schema.artifact import Stage
+from common.schema.messages import Empty, Health, RoleInfo, WorkItem
 from common.settings import Settings, load_settings
+from common.stage_worker import StageOutput, StageWorker
+from common.store_client import StoreClient
 
 LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s[%(process)d]: %(message)s"
 
@@ -124,6 +127,49 @@ class Service:
             self.log.info("%s %s stopping", self.name, self.instance)
             self.teardown()
         self.bus = None
+
+
+class StageService(Service):
+    """A service that produces one stage of every run.
+
+    Subclasses set ``stage`` and implement :meth:`process`; :meth:`prepare` builds what
+    ``process`` needs (providers, caches) before work starts. The :class:`StageWorker` finds
+    the work, commits outputs and error records, and catches up after a restart.
+    """
+
+    stage: ClassVar[Stage]
+
+    def worker_options(self) -> dict[str, Any]:
+        """Extra :class:`StageWorker` options (``partition``, ``robot_id``, ``attempts``…)."""
+        return {}
+
+    def prepare(self, bus: Bus) -> None:
+        """Build what :meth:`process` needs; ``self.store`` is ready."""
+
+    def process(self, item: WorkItem) -> StageOutput:
+        """The stage output of one work item."""
+        raise NotImplementedError
+
+    def release(self) -> None:
+        """Free what :meth:`prepare` built (after the worker stopped)."""
+
+    def setup(self, bus: Bus) -> None:
+        self.store = StoreClient(bus)
+        self.prepare(bus)
+        self.worker = StageWorker(stage=self.stage, bus=bus, store=self.store,
+                                  process=self.process, producer=f"{self.name}/{self.instance}",
+                                  **self.worker_options())
+        self.worker.start()
+
+    def catch_up(self) -> None:
+        self.worker.catch_up()
+
+    def teardown(self) -> None:
+        self.worker.stop()
+        self.release()
+
+    def queue_depth(self) -> int:
+        return self.worker.queue_depth()
 
 
 def run_service(service_cls: type[Service], argv: list[str] | None = None) -> int:

@@ -14,12 +14,14 @@ from typing import TypeVar
 
 from common.bus import Bus
 from common.errors import PeerUnavailableError
+from common.lru import LruCache
 from common.schema.artifact import (
     Artifact,
     ArtifactCommit,
     ArtifactHeader,
     ErrorRecord,
     Feedback,
+    ProviderCall,
     Stage,
     TaskRequest,
 )
@@ -51,11 +53,14 @@ T = TypeVar("T")
 class StoreClient:
     """The store's queryables as methods."""
 
-    def __init__(self, bus: Bus, *, patience_s: float = 30.0, timeout_s: float | None = None):
+    def __init__(self, bus: Bus, *, patience_s: float = 30.0, timeout_s: float | None = None,
+                 cache_size: int = 8):
         self.bus = bus
         self.keys = bus.keys
         self.patience_s = patience_s
         self.timeout_s = timeout_s
+        # A committed version never changes: reads of an explicit version are cached.
+        self._versions: LruCache[tuple[str, str, int], Artifact] = LruCache(cache_size)
 
     def _call(self, key: str, message: Model, reply_type: type[T]) -> T:
         deadline = time.monotonic() + self.patience_s
@@ -84,9 +89,20 @@ class StoreClient:
         return self._call(self.keys.store("error"), error, ErrorRecord)
 
     def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
-        """One artifact (latest version when ``version`` is None)."""
+        """One artifact (latest version when ``version`` is None; explicit versions cached)."""
         query = ArtifactQuery(run_id=run_id, stage=stage, version=version)
-        return self._call(self.keys.store("read"), query, ArtifactReply).artifact
+        if version is None:
+            return self._call(self.keys.store("read"), query, ArtifactReply).artifact
+        return self._versions.get_or_create(
+            (run_id, stage, version),
+            lambda: self._call(self.keys.store("read"), query, ArtifactReply).artifact)
+
+    def provider_calls(self, run_id: str) -> list[ProviderCall]:
+        """Every provider call recorded in a run's artifacts, in commit order — the
+        :class:`common.providers.replay.CallSource` that replay providers read."""
+        headers = sorted(self.run(run_id).artifacts,
+                         key=lambda h: (h.created_at, h.stage, h.version))
+        return [call for header in headers for call in header.provenance.calls]
 
     def run(self, run_id: str) -> RunDetail:
         """Everything recorded about a run (headers, errors, feedback)."""

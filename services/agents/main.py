@@ -18,14 +18,13 @@ and feedback through the workers; serves ``svc/agents/health`` (with each role's
 from __future__ import annotations
 
 import argparse
-import threading
-from collections import OrderedDict
 
 from common.bus import Bus
 from common.edits import apply_edit
 from common.errors import ConfigError, did_you_mean
 from common.providers.base import Provider
 from common.providers.config import role_settings
+from common.providers.replay import CallSource
 from common.schema.base import Model
 from common.schema.messages import RoleInfo, WorkItem
 from common.schema.observation import Observation
@@ -34,37 +33,9 @@ from common.service import Service, run_service
 from common.settings import Settings
 from common.stage_worker import StageOutput, StageWorker
 from common.store_client import StoreClient
-from services.agents.calls import StoreCallSource
 from services.agents.heuristic import HEURISTICS
 from services.agents.prompting import AgentInputs, build_request
 from services.agents.roles import ROLES, RoleSpec, role_provider
-
-OBSERVATIONS_CACHED = 8
-
-
-class ObservationCache:
-    """The last few observations, by (run id, observation version)."""
-
-    def __init__(self, store: StoreClient, size: int = OBSERVATIONS_CACHED) -> None:
-        self.store = store
-        self.size = size
-        self._items: OrderedDict[tuple[str, int], Observation] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, run_id: str, version: int) -> Observation:
-        """The observation artifact's content (read from the store once)."""
-        key = (run_id, version)
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                return self._items[key]
-        observation = self.store.read(run_id, "observation", version).content
-        assert isinstance(observation, Observation)
-        with self._lock:
-            self._items[key] = observation
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
-        return observation
 
 
 def parse_roles(text: str | None) -> tuple[str, ...]:
@@ -91,7 +62,9 @@ class AgentRole:
         return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
 
     def _inputs(self, item: WorkItem) -> AgentInputs:
-        observation = self.service.observations.get(item.run_id, item.inputs["observation"])
+        observation = self.service.store.read(item.run_id, "observation",
+                                              item.inputs["observation"]).content
+        assert isinstance(observation, Observation)
         decomposition = lifted = None
         if "decomposition" in item.inputs:
             decomposition = self._read(item, "decomposition")
@@ -165,7 +138,7 @@ class AgentsService(Service):
         service.build_providers(calls=None)
         return service
 
-    def build_providers(self, calls: StoreCallSource | None) -> None:
+    def build_providers(self, calls: CallSource | None) -> None:
         """Build every hosted role's provider; a misconfigured one is a ConfigError now.
 
         Replay roles need the store (``calls``): without it they are only checked."""
@@ -183,8 +156,7 @@ class AgentsService(Service):
 
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
-        self.observations = ObservationCache(self.store)
-        self.build_providers(calls=StoreCallSource(self.store))
+        self.build_providers(calls=self.store)
         for role in self.role_names:
             spec = ROLES[role]
             hosted = AgentRole(spec, self.providers[role], self)

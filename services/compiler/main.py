@@ -9,46 +9,29 @@ controller, the value and the limit.
 
 from __future__ import annotations
 
-from common.bus import Bus
+from typing import Any
+
 from common.schema.grounding import Grounding
 from common.schema.messages import RoleInfo, WorkItem
 from common.schema.skill import LiftedSkill, ParameterAssignment
-from common.service import Service, run_service
-from common.stage_worker import StageOutput, StageWorker
-from common.store_client import StoreClient
+from common.service import StageService, run_service
+from common.stage_worker import StageOutput
 from services.compiler.compile import compile_program
 
 
-class CompilerService(Service):
+class CompilerService(StageService):
     """Compiles grounded skills into validated, fully numeric programs."""
 
     name = "compiler"
+    stage = "program"
 
-    def setup(self, bus: Bus) -> None:
-        self.store = StoreClient(bus)
-        self.worker = StageWorker(
-            stage="program",
-            bus=bus,
-            store=self.store,
-            process=self.compile,
-            producer=f"compiler/{self.instance}",
-            attempts=1,
-        )
-        self.worker.start()
-
-    def catch_up(self) -> None:
-        self.worker.catch_up()
-
-    def teardown(self) -> None:
-        self.worker.stop()
-
-    def queue_depth(self) -> int:
-        return self.worker.queue_depth()
+    def worker_options(self) -> dict[str, Any]:
+        return {"attempts": 1}  # deterministic: a failure would fail again
 
     def roles(self) -> dict[str, RoleInfo]:
         return {"compiler": RoleInfo(provider="deterministic")}
 
-    def compile(self, item: WorkItem) -> StageOutput:
+    def process(self, item: WorkItem) -> StageOutput:
         read = self.store.read
         lifted = read(item.run_id, "lifted_skill", item.inputs["lifted_skill"]).content
         parameters = read(item.run_id, "parameters", item.inputs["parameters"]).content

@@ -11,6 +11,7 @@ partitioned by robot: one program per robot at a time, robots in parallel.
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 from common.bus import Bus
 from common.errors import Gta2Error, RemoteError
@@ -19,43 +20,28 @@ from common.schema.artifact import ErrorRecord
 from common.schema.messages import CommitReply, RoleInfo, WorkItem
 from common.schema.program import Program
 from common.schema.robot import EvaluateRequest, ResetRequest
-from common.service import Service, run_service
-from common.stage_worker import StageOutput, StageWorker
-from common.store_client import StoreClient
+from common.service import StageService, run_service
+from common.stage_worker import StageOutput
 from services.executor.runner import ProgramRunner
 from services.executor.telemetry import TrajectoryRecorder
 
 
-class ExecutorService(Service):
+class ExecutorService(StageService):
     """Runs compiled programs on robots through the robot interface."""
 
     name = "executor"
+    stage = "execution"
 
-    def setup(self, bus: Bus) -> None:
-        self.store = StoreClient(bus)
+    def worker_options(self) -> dict[str, Any]:
+        # one thread per robot: one program per robot at a time, robots in parallel; a
+        # re-run moves the robot again, so failures are not retried automatically
+        return {"partition": lambda item: item.request.robot_id, "on_committed": self.evaluate,
+                "attempts": 1}
+
+    def prepare(self, bus: Bus) -> None:
         self._runners: dict[str, ProgramRunner] = {}
         self._robots: dict[str, RemoteRobot] = {}
         self._lock = threading.Lock()
-        self.worker = StageWorker(
-            stage="execution",
-            bus=bus,
-            store=self.store,
-            process=self.execute,
-            producer=f"executor/{self.instance}",
-            partition=lambda item: item.request.robot_id,
-            on_committed=self.evaluate,
-            attempts=1,
-        )
-        self.worker.start()
-
-    def catch_up(self) -> None:
-        self.worker.catch_up()
-
-    def teardown(self) -> None:
-        self.worker.stop()
-
-    def queue_depth(self) -> int:
-        return self.worker.queue_depth()
 
     def roles(self) -> dict[str, RoleInfo]:
         mode = self.settings.robot.mode
@@ -80,7 +66,7 @@ class ExecutorService(Service):
                 self._runners[robot_id] = ProgramRunner(robot, self.settings.executor)
             return self._runners[robot_id]
 
-    def execute(self, item: WorkItem) -> StageOutput:
+    def process(self, item: WorkItem) -> StageOutput:
         assert self.bus is not None
         program = self.store.read(item.run_id, "program", item.inputs["program"]).content
         assert isinstance(program, Program)

@@ -13,105 +13,60 @@ Keys: subscribes to ``run/*/*`` announcements and feedback through
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
-from collections.abc import Sequence
-
 from common.bus import Bus
 from common.errors import NotFoundError
+from common.lru import LruCache
 from common.providers.base import Provider
 from common.providers.config import POINTING_ROLE
 from common.providers.registry import make_provider
-from common.providers.replay import calls_in
-from common.schema.artifact import ProviderCall
 from common.schema.grounding import Grounding
 from common.schema.messages import RoleInfo, WorkItem
 from common.schema.observation import Observation
 from common.schema.skill import LiftedSkill
-from common.service import Service, run_service
-from common.stage_worker import StageOutput, StageWorker
+from common.service import StageService, run_service
+from common.stage_worker import StageOutput
 from common.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
 from services.grounding.pointing import heuristic_pointing
 from services.grounding.vision import VisionModule
 
 
-class StoreCalls:
-    """Replay's call source: the provider calls recorded in a run's grounding artifacts."""
-
-    def __init__(self, store: StoreClient) -> None:
-        self.store = store
-
-    def provider_calls(self, run_id: str) -> Sequence[ProviderCall]:
-        headers = self.store.headers(run_id, "grounding")
-        artifacts = [self.store.read(run_id, "grounding", h.version) for h in headers]
-        return calls_in(artifacts)
-
-
-class ObservationCache:
-    """The last few observations' grounding contexts, by (run id, observation version)."""
+class ObservationContexts:
+    """Grounding contexts (observation + its point cloud), by (run id, observation version)."""
 
     def __init__(self, store: StoreClient, size: int) -> None:
         self.store = store
-        self.size = size
-        self._items: OrderedDict[tuple[str, int], GroundingContext] = OrderedDict()
-        self._lock = threading.Lock()
+        self._cache: LruCache[tuple[str, int], GroundingContext] = LruCache(size)
 
     def context(self, run_id: str, version: int) -> GroundingContext:
         """A fresh context (no feedback overrides) sharing the cached cloud."""
-        key = (run_id, version)
-        with self._lock:
-            cached = self._items.get(key)
-            if cached is not None:
-                self._items.move_to_end(key)
-        if cached is None:
+
+        def build() -> GroundingContext:
             observation = self.store.read(run_id, "observation", version).content
             assert isinstance(observation, Observation)
-            cached = GroundingContext(observation)
-            with self._lock:
-                self._items[key] = cached
-                while len(self._items) > self.size:
-                    self._items.popitem(last=False)
-        return cached.fresh()
+            return GroundingContext(observation)
+
+        return self._cache.get_or_create((run_id, version), build).fresh()
 
 
-class GroundingService(Service):
+class GroundingService(StageService):
     """Vision Module: grounds the features of lifted skills in the run's observation."""
 
     name = "grounding"
+    stage = "grounding"
 
-    def setup(self, bus: Bus) -> None:
-        self.store = StoreClient(bus)
+    def prepare(self, bus: Bus) -> None:
         config = self.settings.grounding
         provider: Provider | None = None
         if config.backend == "vlm":
-            provider = make_provider(
-                config.pointing,
-                role=POINTING_ROLE,
-                heuristic=heuristic_pointing,
-                calls=StoreCalls(self.store),
-            )
+            provider = make_provider(config.pointing, role=POINTING_ROLE,
+                                     heuristic=heuristic_pointing, calls=self.store)
         self.vision = VisionModule(config, provider)
-        self.cache = ObservationCache(self.store, config.cache_observations)
-        self.worker = StageWorker(
-            stage="grounding",
-            bus=bus,
-            store=self.store,
-            process=self.process,
-            producer=f"grounding/{self.instance}",
-        )
-        self.worker.start()
+        self.cache = ObservationContexts(self.store, config.cache_observations)
 
-    def catch_up(self) -> None:
-        self.worker.catch_up()
-
-    def teardown(self) -> None:
-        self.worker.stop()
+    def release(self) -> None:
         if self.vision.provider is not None:
             self.vision.provider.close()
-
-    def queue_depth(self) -> int:
-        return self.worker.queue_depth()
 
     def roles(self) -> dict[str, RoleInfo]:
         provider = self.vision.provider
