@@ -19,7 +19,7 @@ from services.executor.runner import ProgramRunner
 from services.grounding.grounder import GroundingContext
 from services.grounding.vision import VisionModule
 from services.sim_robot.sim import SimRobot
-from tests.services.agents.sim_truth import truth_grounding
+from tests.support.sim_truth import truth_grounding
 
 
 def run_one(robot: SimRobot, task: str, seed: int, instruction: int, truth: bool) -> dict:

@@ -25,7 +25,7 @@ from services.compiler.compile import compile_program
 from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import FAMILY_OF, RenderedScene, render
-from tests.services.agents.sim_truth import truth_grounding
+from tests.support.sim_truth import truth_grounding
 
 
 @pytest.fixture(scope="module")

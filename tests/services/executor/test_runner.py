@@ -14,9 +14,9 @@ from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.sim_support import (
     compile_fixture,
-    ground_truth_grounding,
     load_fixture,
 )
+from tests.support.sim_truth import truth_grounding
 
 SETTINGS = ExecutorSettings()
 
@@ -155,7 +155,7 @@ def test_a_tool_in_hand_is_attached_from_the_start():
     with SimRobot() as robot:
         state = robot.reset(ResetRequest(scene="erase_scribble", seed=1)).robot_state
         assert state.holding
-        grounding = ground_truth_grounding(robot.scene, state)
+        grounding = truth_grounding(robot.scene, state)
         program = compile_fixture(load_fixture("erase_scribble"), robot.scene, state)
         normal = "surface_normal(red_scribble_surface_center)"
         steps = [
