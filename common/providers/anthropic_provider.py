@@ -13,7 +13,6 @@ sent to Anthropic (the model's default applies).
 
 from __future__ import annotations
 
-import json
 import logging
 import re
 from dataclasses import dataclass
@@ -29,10 +28,15 @@ from common.providers.retry import (
     ChatProvider,
     Reply,
     RetryPolicy,
+    SdkErrors,
     TransientError,
-    http_failure,
+    send_json,
 )
 from common.settings import RoleSettings
+
+ANTHROPIC_ERRORS = SdkErrors(
+    anthropic.APITimeoutError, anthropic.APIConnectionError, anthropic.APIStatusError
+)
 
 log = logging.getLogger(__name__)
 
@@ -163,24 +167,9 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
 
     def send(self, conversation: AnthropicConversation) -> Reply:
         body = self.request_body(conversation)
-        try:
-            raw = self._client.messages.with_raw_response.create(**body)
-        except anthropic.APITimeoutError as exc:
-            raise TransientError(f"timed out after {self.timeout_s:g} s") from exc
-        except anthropic.APIConnectionError as exc:
-            raise TransientError(f"connection failed: {exc.message}") from exc
-        except anthropic.APIStatusError as exc:
-            raise http_failure(
-                exc.status_code,
-                exc.body,
-                exc.response.headers.get("retry-after"),
-                auth_hint=f"check the API key in {self.key_variable}",
-            ) from exc
-        text = raw.http_response.text
-        try:
-            payload = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise TransientError(f"response body is not JSON: {text[:200]!r}") from exc
+        payload = send_json(lambda: self._client.messages.with_raw_response.create(**body),
+                            ANTHROPIC_ERRORS, timeout_s=self.timeout_s,
+                            key_variable=self.key_variable)
         return parse_reply(payload, conversation.tool["name"], self.max_tokens)
 
     def reask(self, conversation: AnthropicConversation, reply: Reply, text: str) -> None:

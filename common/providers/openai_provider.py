@@ -12,7 +12,6 @@ as ``max_tokens`` to other servers, which is the field they all understand.
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass
 from typing import Any
@@ -27,10 +26,13 @@ from common.providers.retry import (
     ChatProvider,
     Reply,
     RetryPolicy,
+    SdkErrors,
     TransientError,
-    http_failure,
+    send_json,
 )
 from common.settings import RoleSettings
+
+OPENAI_ERRORS = SdkErrors(openai.APITimeoutError, openai.APIConnectionError, openai.APIStatusError)
 
 log = logging.getLogger(__name__)
 
@@ -139,24 +141,9 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
 
     def send(self, conversation: OpenAIConversation) -> Reply:
         body = self.request_body(conversation)
-        try:
-            raw = self._client.chat.completions.with_raw_response.create(**body)
-        except openai.APITimeoutError as exc:
-            raise TransientError(f"timed out after {self.timeout_s:g} s") from exc
-        except openai.APIConnectionError as exc:
-            raise TransientError(f"connection failed: {exc.message}") from exc
-        except openai.APIStatusError as exc:
-            raise http_failure(
-                exc.status_code,
-                exc.body,
-                exc.response.headers.get("retry-after"),
-                auth_hint=f"check the API key in {self.key_variable}",
-            ) from exc
-        text = raw.http_response.text
-        try:
-            payload = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise TransientError(f"response body is not JSON: {text[:200]!r}") from exc
+        payload = send_json(
+            lambda: self._client.chat.completions.with_raw_response.create(**body),
+            OPENAI_ERRORS, timeout_s=self.timeout_s, key_variable=self.key_variable)
         return parse_reply(payload, self.max_tokens)
 
     def reask(self, conversation: OpenAIConversation, reply: Reply, text: str) -> None:

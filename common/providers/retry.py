@@ -15,6 +15,7 @@ last problem.
 
 from __future__ import annotations
 
+import json
 import logging
 import random
 import time
@@ -122,6 +123,39 @@ def http_failure(
         else "the server refused the request; check the model name, base_url and max_tokens"
     )
     return RefusedError(message, hint=hint, response=response)
+
+
+@dataclass(frozen=True)
+class SdkErrors:
+    """An SDK's exception classes for a timeout, a failed connection and an HTTP status."""
+
+    timeout: type[Exception]
+    connection: type[Exception]
+    status: type[Exception]
+
+
+def send_json(create: Callable[[], Any], errors: SdkErrors, *, timeout_s: float,
+              key_variable: str) -> Any:
+    """Call an SDK's ``with_raw_response.create`` and return the response body as JSON,
+    turning the SDK's failures into :class:`TransientError` (retry) or :class:`RefusedError`."""
+    try:
+        raw = create()
+    except errors.timeout as exc:
+        raise TransientError(f"timed out after {timeout_s:g} s") from exc
+    except errors.connection as exc:
+        raise TransientError(f"connection failed: {getattr(exc, 'message', exc)}") from exc
+    except errors.status as exc:
+        response = getattr(exc, "response", None)
+        raise http_failure(
+            getattr(exc, "status_code", 0), getattr(exc, "body", None),
+            response.headers.get("retry-after") if response is not None else None,
+            auth_hint=f"check the API key in {key_variable}",
+        ) from exc
+    text = raw.http_response.text
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TransientError(f"response body is not JSON: {text[:200]!r}") from exc
 
 
 def parse_retry_after(value: str | None) -> float | None:
