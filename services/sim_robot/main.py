@@ -45,8 +45,9 @@ class SimRobotService(Service):
 
     name = "sim_robot"
 
-    def __init__(self, settings: Settings, instance: str | None = None,
-                 robot_id: str | None = None) -> None:
+    def __init__(
+        self, settings: Settings, instance: str | None = None, robot_id: str | None = None
+    ) -> None:
         self.robot_id = robot_id or settings.robot.ids[0]
         super().__init__(settings, instance or self.robot_id)
         width, height = settings.robot.render_width, settings.robot.render_height
@@ -60,8 +61,11 @@ class SimRobotService(Service):
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--robot-id", help="robot id (default: the first of robot.ids)")
-        parser.add_argument("--robot-index", type=int,
-                            help="use robot.ids[N] (the supervisor numbers its processes)")
+        parser.add_argument(
+            "--robot-index",
+            type=int,
+            help="use robot.ids[N] (the supervisor numbers its processes)",
+        )
 
     @classmethod
     def from_arguments(cls, settings: Settings, args: argparse.Namespace) -> SimRobotService:
@@ -69,14 +73,16 @@ class SimRobotService(Service):
         if robot_id is None and args.robot_index is not None:
             ids = settings.robot.ids
             if not 0 <= args.robot_index < len(ids):
-                raise ValidationFailedError(f"--robot-index {args.robot_index} is outside "
-                                            f"robot.ids {ids}")
+                raise ValidationFailedError(
+                    f"--robot-index {args.robot_index} is outside robot.ids {ids}"
+                )
             robot_id = ids[args.robot_index]
         return cls(settings, instance=args.instance, robot_id=robot_id)
 
     def roles(self) -> dict[str, RoleInfo]:
-        return {"robot": RoleInfo(provider=f"mujoco/{self.settings.robot.mode}",
-                                  model=self.robot_id)}
+        return {
+            "robot": RoleInfo(provider=f"mujoco/{self.settings.robot.mode}", model=self.robot_id)
+        }
 
     def health_detail(self) -> dict[str, str]:
         scene = f"{self._episode[0]} seed {self._episode[1]}" if self._episode else "none"
@@ -93,9 +99,14 @@ class SimRobotService(Service):
         if self._realtime:
             bus.subscribe(keys.robot(self.robot_id, "command"), self._on_command, RobotCommand)
             threading.Thread(target=self._realtime_loop, name="realtime", daemon=True).start()
-        self.worker = StageWorker(stage="observation", bus=bus, store=self.store,
-                                  process=self.capture, robot_id=self.robot_id,
-                                  producer=f"sim_robot/{self.robot_id}")
+        self.worker = StageWorker(
+            stage="observation",
+            bus=bus,
+            store=self.store,
+            process=self.capture,
+            robot_id=self.robot_id,
+            producer=f"sim_robot/{self.robot_id}",
+        )
         self.worker.start()
 
     def catch_up(self) -> None:
@@ -115,11 +126,13 @@ class SimRobotService(Service):
         """Render the run's scene in the scratch world; the live world is left alone."""
         request = item.request
         scene_class(request.scene)  # unknown scene → a clear error before any work
-        self.scratch.reset(ResetRequest(scene=request.scene, seed=request.seed,
-                                        run_id=item.run_id))
+        self.scratch.reset(ResetRequest(scene=request.scene, seed=request.seed, run_id=item.run_id))
         observation = self.scratch.observe()
-        return StageOutput(content=observation, provider=f"mujoco/{self.robot_id}",
-                           model=f"{request.scene}#{request.seed}")
+        return StageOutput(
+            content=observation,
+            provider=f"mujoco/{self.robot_id}",
+            model=f"{request.scene}#{request.seed}",
+        )
 
     # --- robot interface ----------------------------------------------------------------
     def observe(self, _request: Empty, _key: str) -> Observation:
@@ -139,7 +152,8 @@ class SimRobotService(Service):
             raise ConflictError(
                 f"robot {self.robot_id} runs in real time; stream commands on "
                 f"{self.bus.keys.robot(self.robot_id, 'command') if self.bus else 'command'}",
-                retryable=False)
+                retryable=False,
+            )
         with self._world:
             return self.robot.step(request)
 
@@ -149,16 +163,24 @@ class SimRobotService(Service):
                 current = self._episode[2] if self._episode else "none"
                 raise ConflictError(
                     f"robot {self.robot_id} is on run {current}, not {request.run_id}; the "
-                    "scene state of that run is gone", retryable=False)
+                    "scene state of that run is gone",
+                    retryable=False,
+                )
             evaluation = self.robot.evaluate(request)
-        self.store.commit(ArtifactCommit(
-            run_id=request.run_id, stage="evaluation",
-            inputs={"execution": request.execution_version},
-            provenance=Provenance(producer=f"sim_robot/{self.robot_id}",
-                                  provider=f"mujoco/{self.robot_id}"),
-            content=evaluation))
-        self.log.info("run %s evaluated: %s", request.run_id,
-                      "success" if evaluation.success else "failure")
+        self.store.commit(
+            ArtifactCommit(
+                run_id=request.run_id,
+                stage="evaluation",
+                inputs={"execution": request.execution_version},
+                provenance=Provenance(
+                    producer=f"sim_robot/{self.robot_id}", provider=f"mujoco/{self.robot_id}"
+                ),
+                content=evaluation,
+            )
+        )
+        self.log.info(
+            "run %s evaluated: %s", request.run_id, "success" if evaluation.success else "failure"
+        )
         return evaluation
 
     # --- real-time mode -----------------------------------------------------------------
@@ -173,13 +195,16 @@ class SimRobotService(Service):
             if command is not None and self.bus is not None:
                 with self._world:
                     try:
-                        state = self.robot.step(StepRequest(command=command,
-                                                            duration_s=REALTIME_PERIOD_S))
+                        state = self.robot.step(
+                            StepRequest(command=command, duration_s=REALTIME_PERIOD_S)
+                        )
                     except ConflictError:
                         state = None  # no scene loaded yet
                 if state is not None:
-                    self.bus.put(self.bus.keys.robot(self.robot_id, "state"),
-                                 state.model_copy(update={"mode": "realtime"}))
+                    self.bus.put(
+                        self.bus.keys.robot(self.robot_id, "state"),
+                        state.model_copy(update={"mode": "realtime"}),
+                    )
             delay = next_tick - time.monotonic()
             if delay > 0:
                 time.sleep(delay)

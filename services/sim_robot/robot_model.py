@@ -94,16 +94,15 @@ class RobotModel:
         self.upper_limits = model.upperPositionLimit.copy()
         self.tcp_in_flange = model.frames[self.tcp_frame].placement.copy()
         self.ft_in_flange = model.frames[self.ft_frame].placement.copy()
-
-    @property
-    def tool_mass_kg(self) -> float:
+        self.tool_mass_kg = float(self.tool_inertia.mass)
         """Mass beyond the wrist F/T sensor (gripper, fingers, payload), kg."""
-        return float(self.tool_inertia.mass)
-
-    @property
-    def tool_com_flange_m(self) -> np.ndarray:
+        self.tool_com_flange_m = np.array(self.tool_inertia.lever)
         """Centre of mass of everything beyond the F/T sensor, flange frame, m."""
-        return np.array(self.tool_inertia.lever)
+        # The same in the sensor frame, and the sensor's orientation relative to the TCP (the
+        # controller has the TCP pose at hand every tick).
+        self.tool_com_in_ft_m = self.ft_in_flange.actInv(self.tool_com_flange_m)
+        self.tcp_in_ft_m = self.ft_in_flange.actInv(self.tcp_in_flange.translation)
+        self.ft_in_tcp_rotation = self.tcp_in_flange.rotation.T @ self.ft_in_flange.rotation
 
     def tcp_pose(self, q: np.ndarray) -> pin.SE3:
         """Forward kinematics of the TCP (base frame) at joint positions ``q`` (rad)."""

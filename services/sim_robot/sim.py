@@ -35,7 +35,7 @@ from common.schema.robot import (
     StepRequest,
 )
 from services.sim_robot.camera import Camera, camera_pose, intrinsics_for
-from services.sim_robot.controller import CartesianController, ControlTarget
+from services.sim_robot.controller import CartesianController, ControlReport, ControlTarget
 from services.sim_robot.envelope import SetpointFilter, command_target
 from services.sim_robot.robot_model import (
     ARM_ACTUATORS,
@@ -59,7 +59,7 @@ HOLD_MAX_FINGER_SPEED = 0.01  # m/s: still closing freely above this
 SETTLE_MIN_S = 0.3
 SETTLE_MAX_S = 2.0
 SETTLE_SPEED_MPS = 2e-3
-FT_FILTER_TAU_S = 0.03  # F/T sensor low-pass (≈5 Hz): the raw contact force chatters when sliding
+FT_FILTER_TAU_S = 0.01  # F/T sensor low-pass (first order, ≈16 Hz), a real sensor's modest filter
 
 
 def home_command(gripper: GripperCommand | None = None) -> RobotCommand:
@@ -134,6 +134,7 @@ class SimRobot:
         mujoco.mj_forward(model, data)
         self._settle(scene)
         data.time = 0.0
+        self._tick = 0  # monitors run on multiples of monitor_every steps of episode time
         scene.start_episode()
         self._violations = []
         log.info("robot %s reset to %s seed %d", self.robot_id, request.scene, request.seed)
@@ -175,8 +176,8 @@ class SimRobot:
     def state(self) -> RobotState:
         """The robot's state now; drains the violations collected since the last state."""
         data = self._loaded()[1]
-        q, dq = data.qpos[self._qadr].copy(), data.qvel[self._dadr].copy()
-        tcp, twist, wrench = self._measure(q, dq)
+        q, dq = data.qpos[self._q].copy(), data.qvel[self._dq].copy()
+        tcp_pose, twist, wrench = self._measure(q, dq)
         finger_q = float(data.qpos[self._finger_qadr])
         width = 2.0 * finger_q
         finger_speed = abs(float(data.qvel[self._finger_dadr]))
@@ -190,7 +191,7 @@ class SimRobot:
             time_s=float(data.time),
             joint_positions=q.tolist(),
             joint_velocities=dq.tolist(),
-            tcp_pose=Pose.from_matrix(tcp),
+            tcp_pose=tcp_pose,
             tcp_twist=tuple(float(v) for v in twist),
             wrench=tuple(float(v) for v in wrench),
             gripper_width_m=width,
@@ -209,22 +210,24 @@ class SimRobot:
 
     def _bind_robot(self, scene: Scene) -> None:
         model, data = self.model, self.data
-        self._qadr = np.array([model.joint(n).qposadr[0] for n in ARM_JOINTS])
-        self._dadr = np.array([model.joint(n).dofadr[0] for n in ARM_JOINTS])
-        self._act = np.array([model.actuator(n).id for n in ARM_ACTUATORS])
+        self._q = _index(model.joint(n).qposadr[0] for n in ARM_JOINTS)
+        self._dq = _index(model.joint(n).dofadr[0] for n in ARM_JOINTS)
+        self._act = _index(model.actuator(n).id for n in ARM_ACTUATORS)
         self._grip_act = model.actuator(GRIPPER_ACTUATOR).id
         self._finger_qadr = model.joint(FINGER_JOINTS[0]).qposadr[0]
         self._finger_dadr = model.joint(FINGER_JOINTS[0]).dofadr[0]
         finger_qadr = [model.joint(n).qposadr[0] for n in FINGER_JOINTS]
-        self._fs = model.sensor("wrist_force").adr[0]
-        self._ts = model.sensor("wrist_torque").adr[0]
+        force, torque = model.sensor("wrist_force").adr[0], model.sensor("wrist_torque").adr[0]
+        self._ft_index = _index([*range(force, force + 3), *range(torque, torque + 3)])
         dt = model.opt.timestep
         self._ft_alpha = dt / (FT_FILTER_TAU_S + dt)
         self._ft = np.zeros(6)
+        self._ft_change = np.zeros(6)
+        self._tick = 0
         tool = scene.tool
         self.robot = RobotModel(payload=tool.payload if tool else None)
         self.controller = CartesianController(self.robot, model.opt.timestep, self.q_home)
-        data.qpos[self._qadr] = self.q_home
+        data.qpos[self._q] = self.q_home
         grip_q = tool.grip_half_width_m if tool else FINGER_HALF_STROKE_M
         data.qpos[finger_qadr] = grip_q
         self._setpoint = SetpointFilter(HOME_TCP_POSITION_M, HOME_TCP_ROTATION)
@@ -253,17 +256,22 @@ class SimRobot:
         self._labels = {i: label for label, i in ids.items()}
 
     def _apply(self, command: RobotCommand, duration_s: float) -> None:
-        target, grip_force, notes = command_target(command, self._setpoint, duration_s)
-        self._goal = target
-        self._goal_position = target.position_m.copy()
-        self._goal_rotation = target.rotation.copy()
+        sp = self._setpoint
+        target, grip_force, notes, travel = command_target(command, sp, duration_s)
         # The set-point travels to the target evenly over the command's duration (the
         # executor's 50 Hz increments become a smooth motion), never faster than the envelope.
-        span = max(duration_s, self.model.opt.timestep)
-        dist = float(np.linalg.norm(target.position_m - self._setpoint.position_m))
-        turn = float(np.linalg.norm(pin.log3(target.rotation @ self._setpoint.rotation.T)))
-        self._speed = min(command.envelope.max_speed_mps, dist / span)
-        self._angular = min(command.envelope.max_angular_speed_radps, turn / span)
+        dt = self.model.opt.timestep
+        span = max(duration_s, dt)
+        speed = min(command.envelope.max_speed_mps, travel.dist_m / span)
+        angular = min(command.envelope.max_angular_speed_radps, travel.turn_rad / span)
+        sp.plan(target.position_m, target.rotation, speed, angular, dt, rotvec=travel.rotvec)
+        # the controller tracks the moving set-point: the target refers to its arrays
+        target.position_m, target.rotation = sp.position_m, sp.rotation
+        target.velocity_mps, target.angular_velocity_radps = (
+            sp.velocity_mps,
+            sp.angular_velocity_radps,
+        )
+        self._goal = target
         self._grip_action = command.gripper.action
         ctrl = -2.0 * grip_force if command.gripper.action == "close" else 2.0 * OPEN_FORCE_N
         self._grip_ctrl = ctrl  # coupled jaws: actuator force = the two jaw forces together
@@ -276,15 +284,26 @@ class SimRobot:
 
     def _physics_step(self) -> None:
         model, data, goal = self.model, self.data, self._goal
-        sp = self._setpoint
-        sp.advance(
-            self._goal_position, self._goal_rotation, self._speed, self._angular, model.opt.timestep
-        )
-        goal.position_m, goal.rotation = sp.position_m, sp.rotation
-        goal.velocity_mps, goal.angular_velocity_radps = sp.velocity_mps, sp.angular_velocity_radps
-        tau, report = self.controller.compute(
-            data.qpos[self._qadr], data.qvel[self._dadr], self._ft[:3], self._ft[3:], goal
-        )
+        self._setpoint.advance()
+        controller = self.controller
+        tau = controller.compute(data.qpos[self._q], data.qvel[self._dq], self._ft[:3], goal)
+        report = controller.report
+        if report.force_clamped_n or report.speed_governed_mps:
+            self._note_limits(report)
+        data.ctrl[self._act] = tau
+        data.ctrl[self._grip_act] = self._grip_ctrl
+        mujoco.mj_step(model, data)
+        ft, change = self._ft, self._ft_change
+        np.subtract(data.sensordata[self._ft_index], ft, out=change)
+        change *= self._ft_alpha
+        ft += change
+        self._tick += 1
+        every = self._scene.monitor_every
+        if every and self._tick % every == 0:
+            self._scene.monitor()
+
+    def _note_limits(self, report: ControlReport) -> None:
+        goal = self._goal
         if report.force_clamped_n:
             self._note(
                 [
@@ -299,21 +318,9 @@ class SimRobot:
                     f"{goal.max_speed_mps:.2f} m/s (braked)"
                 ]
             )
-        data.ctrl[self._act] = tau
-        data.ctrl[self._grip_act] = self._grip_ctrl
-        mujoco.mj_step(model, data)
-        fs, ts = self._fs, self._ts
-        raw = np.concatenate([data.sensordata[fs : fs + 3], data.sensordata[ts : ts + 3]])
-        self._ft += self._ft_alpha * (raw - self._ft)
-        scene = self._scene
-        if scene.monitor_every and self._ticks_mod(scene.monitor_every):
-            scene.monitor()
 
-    def _ticks_mod(self, every: int) -> bool:
-        step = round(self.data.time / self.model.opt.timestep)
-        return step % every == 0
-
-    def _measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[Pose, np.ndarray, np.ndarray]:
+        """TCP pose, twist and the filtered F/T wrench at the TCP (base frame)."""
         robot = self.robot
         pin.computeJointJacobians(robot.model, robot.data, q)
         pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame)
@@ -322,7 +329,15 @@ class SimRobot:
         )
         tcp = robot.data.oMf[robot.tcp_frame]
         wrench = self.controller.external_wrench(self._ft[:3], self._ft[3:], tcp)
-        return tcp.homogeneous.copy(), jac @ dq, wrench
+        x, y, z, w = pin.Quaternion(tcp.rotation).coeffs()
+        if w < 0.0:
+            x, y, z, w = -x, -y, -z, -w
+        p = tcp.translation
+        pose = Pose(
+            position=(float(p[0]), float(p[1]), float(p[2])),
+            quaternion=(float(w), float(x), float(y), float(z)),
+        )
+        return pose, jac @ dq, wrench
 
     def _settle(self, scene: Scene) -> None:
         model, data = self.model, self.data
@@ -336,6 +351,14 @@ class SimRobot:
                 speeds = [np.linalg.norm(data.qvel[d : d + 3]) for d in dofs]
                 if not speeds or max(speeds) < SETTLE_SPEED_MPS:
                     break
+
+
+def _index(values) -> slice | np.ndarray:
+    """A slice when the indices are consecutive (numpy views, no copy), else an index array."""
+    indices = [int(v) for v in values]
+    if indices == list(range(indices[0], indices[0] + len(indices))):
+        return slice(indices[0], indices[0] + len(indices))
+    return np.array(indices)
 
 
 __all__ = ["ControlTarget", "SimRobot", "home_command"]

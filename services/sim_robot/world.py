@@ -5,6 +5,8 @@ comes unchanged from the one description file (``robot_model.ROBOT_XML``).
 
 Collision groups: world objects use ``contype=1, conaffinity=1``; robot geoms
 ``contype=2, conaffinity=1`` — the robot touches objects and the table, never itself.
+Contacts that slide under a light press (fingertips on the table, tool faces on their work
+surface) are explicit pairs made by :func:`add_sliding_pair`.
 """
 
 from __future__ import annotations
@@ -27,6 +29,30 @@ CAMERA_FOVY_DEG = 50.0
 # stiff contacts); objects use them through :func:`contact_kwargs`.
 OBJECT_SOLREF = (0.004, 1.0)
 OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+# Sliding contacts under a light press (fingertips on the table, a tool's face on its work
+# surface) are explicit pairs with their own settings. MuJoCo's convex contact model trades
+# normal force against slip: a contact sliding at v separates at about mu * v / tau_f per
+# step (tau_f: time constant of the friction rows), and a 5 N press on an arm of ~8 kg
+# effective mass cannot pull it back within a step, so with the grasp settings above the
+# fingertips hopped (a pressed 8 kg block sliding at 5 cm/s was off the table 97% of the
+# steps; the fingertips 80-90%). A long friction time constant keeps the Coulomb limit
+# (mu * N while sliding) but makes friction resist slip *acceleration* instead of removing
+# the slip velocity within a step, which removes the separation; a compliant normal (the
+# fingertip sinks 0.24 mm at 5 N, 0.55 mm at 20 N, like a rubber pad) rides out the ~30 um
+# the arm rises when a slide starts.
+SLIDING_SOLREF = (0.04, 1.0)
+SLIDING_SOLREFFRICTION = (0.5, 1.0)
+"""0.5 s: below 0.2 s the fingertips hop again; a longer constant lets a sub-limit sideways
+load creep (at 60% of the Coulomb limit: 0.6 mm/s at 0.5 s, 6 mm/s at 5 s)."""
+TOOL_FACE_FRICTION_TIMECONST_S = 5.0
+"""Tool faces (iron sole, eraser felt, ...) are large flat boxes that need the longer constant
+to glide without dropouts; their creep does not matter (the arm holds the tool)."""
+FINGERTIP_TABLE_FRICTION = 0.5
+"""Fingertip on the table top. At 0.8-1.2 (the pads' rubber) the drag of a slide along +x,
+-y or the diagonal lifts the fingertips through the arm's inertia coupling while the slide
+starts: the 5 N press swung by 1.7-4 N with every controller variant tried (x = 0.42 m)."""
+FINGERTIPS = ("finger_left_tip", "finger_right_tip")
 
 
 @dataclass(frozen=True)
@@ -66,6 +92,31 @@ def contact_kwargs(friction: float = 1.0, condim: int = 4) -> dict:
     }
 
 
+def add_sliding_pair(  # noqa: PLR0917 - a contact is its two geoms and its coefficients
+    spec: mujoco.MjSpec,
+    geom1: str,
+    geom2: str,
+    friction: float,
+    torsion: float = 0.005,
+    friction_timeconst_s: float = SLIDING_SOLREFFRICTION[0],
+) -> None:
+    """Declare the contact of two geoms as a sliding contact (see ``SLIDING_SOLREF``).
+
+    ``friction`` is the sliding coefficient; ``torsion`` (m) the torsional one;
+    ``friction_timeconst_s`` the time constant of the friction rows. An explicit pair
+    replaces the geoms' automatic contact.
+    """
+    spec.add_pair(
+        geomname1=geom1,
+        geomname2=geom2,
+        condim=4,
+        friction=[friction, friction, torsion, 0.0001, 0.0001],
+        solref=list(SLIDING_SOLREF),
+        solreffriction=[friction_timeconst_s, SLIDING_SOLREFFRICTION[1]],
+        solimp=list(OBJECT_SOLIMP),
+    )
+
+
 def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480) -> mujoco.MjSpec:
     """Robot + table + light + calibrated camera, with the physics options set."""
     spec = load_robot_spec()
@@ -90,6 +141,8 @@ def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480
         rgba=[0.62, 0.5, 0.38, 1.0],
         **contact_kwargs(friction=0.8, condim=3),
     )
+    for tip in FINGERTIPS:
+        add_sliding_pair(spec, tip, "table_top", FINGERTIP_TABLE_FRICTION)
     world.add_light(
         name="key_light",
         pos=[0.6, -0.4, 2.0],

@@ -14,8 +14,22 @@
   finger_left_joint q in [0, 0.0425] m is half the jaw opening (85 mm stroke). Frames of the
   TCP site: z = approach (out of the gripper), y = pinch (the fingers close along ±y),
   x = y × z. Finger joint damping (200 N·s/m, integrated implicitly) sets the closing speed:
-  about 0.1 m/s per finger at a 20 N grip. The F/T sensor site "ft_sensor"
+  about 0.1 m/s per finger at a 20 N grip. The finger joints carry the gearbox's reflected
+  inertia (armature 0.1 kg): with the bare 0.06 kg of a finger the damping removed in one
+  2 ms step ~7 times the finger's momentum (h·d/m ≈ 6.7), which the contact solver does not
+  see (it works with the undamped inertia), so a finger squeezing a face it met at an angle
+  (hex corners, a handle turned by a few degrees) sank 0.6 mm in, was pushed out, lost the
+  contact and snapped back in: a 1.4 mm, 25 Hz chatter of the jaw width. With h·d/m ≈ 2.7
+  the ripple is < 0.03 mm. The F/T sensor site "ft_sensor"
   sits at the flange, in the gripper body, measuring what the wrist transmits to the tool.
+
+  Fingers: a flat grip face (box "finger_*_pad", 45.5 mm) ending in a rounded fingertip
+  (capsule "finger_*_tip" along the pad's width, r = 4.5 mm, its inner side 1 mm behind the
+  grip face so that a grasped object touches the face only: two contacts with different
+  normals on one finger made the fingers chatter); the fingertips end 15 mm below the TCP.
+  A flat box end would rest on two edges and rock from one to the other while it slides
+  (the contact opens and closes); a rounded tip keeps one smooth contact line.
+  Fingertip-table contacts get their own parameters (world.FINGERTIP_TABLE_CONTACT).
 -->
 <mujoco model="ur5e_gripper">
   <compiler angle="radian" autolimits="true"/>
@@ -81,20 +95,30 @@
                     <body name="finger_left" pos="0 0 0.1">
                       <inertial pos="0 0.006 0.025" mass="0.05" diaginertia="1.2e-5 1.2e-5 3e-6"/>
                       <joint name="finger_left_joint" type="slide" axis="0 1 0" range="0 0.0425"
-                             armature="0.01" damping="200" solreflimit="0.004 1"/>
-                      <geom name="finger_left_pad" type="box" size="0.011 0.005 0.025"
-                            pos="0 0.005 0.025" rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1"
+                             armature="0.1" damping="200" solreflimit="0.004 1"/>
+                      <geom name="finger_left_pad" type="box" size="0.011 0.005 0.02275"
+                            pos="0 0.005 0.02275" rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1"
                             condim="4" friction="1.2 0.02 0.001" solref="0.004 1"
                             solimp="0.95 0.99 0.001" mass="0"/>
+                      <geom name="finger_left_tip" type="capsule" size="0.0045 0.0065"
+                            pos="0 0.0055 0.0455" quat="0.70710678 0 0.70710678 0"
+                            rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1" condim="4"
+                            friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"
+                            mass="0"/>
                     </body>
                     <body name="finger_right" pos="0 0 0.1">
                       <inertial pos="0 -0.006 0.025" mass="0.05" diaginertia="1.2e-5 1.2e-5 3e-6"/>
                       <joint name="finger_right_joint" type="slide" axis="0 -1 0" range="0 0.0425"
-                             armature="0.01" damping="200" solreflimit="0.004 1"/>
-                      <geom name="finger_right_pad" type="box" size="0.011 0.005 0.025"
-                            pos="0 -0.005 0.025" rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1"
+                             armature="0.1" damping="200" solreflimit="0.004 1"/>
+                      <geom name="finger_right_pad" type="box" size="0.011 0.005 0.02275"
+                            pos="0 -0.005 0.02275" rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1"
                             condim="4" friction="1.2 0.02 0.001" solref="0.004 1"
                             solimp="0.95 0.99 0.001" mass="0"/>
+                      <geom name="finger_right_tip" type="capsule" size="0.0045 0.0065"
+                            pos="0 -0.0055 0.0455" quat="0.70710678 0 0.70710678 0"
+                            rgba="0.2 0.2 0.2 1" contype="2" conaffinity="1" condim="4"
+                            friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"
+                            mass="0"/>
                     </body>
                   </body>
                 </body>

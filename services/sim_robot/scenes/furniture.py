@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from common.errors import RobotError
 from common.schema.outcome import Evaluation
 from services.sim_robot.robot_model import ROBOT_ROOT_BODY
 from services.sim_robot.scenes import parts
@@ -16,6 +17,7 @@ from services.sim_robot.scenes.base import Scene
 CAB_D, CAB_W, CAB_H = 0.28, 0.26, 0.15  # cabinet outer depth (local x), width, height (m)
 TRAY_D, TRAY_W, TRAY_H = 0.25, 0.21, 0.085  # drawer tray outer size
 PLATE = 0.01  # panel thickness
+FRONT_CLEARANCE = 0.002  # gap between the drawer front and the cabinet's side walls
 TRAY_FLOOR_Z = 0.02  # drawer floor bottom above the table (local)
 DRAWER_TRAVEL_M = 0.20
 CABINET_COLOURS = {
@@ -40,7 +42,8 @@ class _DrawerScene(Scene):
         self.opening = float(rng.uniform(*self.open_range))
         pos = [float(rng.uniform(0.5, 0.6)), float(rng.uniform(-0.30, -0.24)), 0.0]
         _, rgba = parts.pick_colour(rng, CABINET_COLOURS)
-        cab = parts.static_body(spec, "cabinet", pos, parts.yaw_quat(_front_yaw(rng)))
+        self.cabinet_xy, self.cabinet_yaw = np.array(pos[:2]), _front_yaw(rng)
+        cab = parts.static_body(spec, "cabinet", pos, parts.yaw_quat(self.cabinet_yaw))
         hd, hw = CAB_D / 2, CAB_W / 2
         parts.geom(
             cab, "cabinet_floor", parts.BOX, [hd, hw, PLATE / 2], rgba, pos=[0, 0, PLATE / 2]
@@ -105,11 +108,13 @@ class _DrawerScene(Scene):
                 pos=[0, side * (tw - PLATE / 2), TRAY_H / 2],
                 mass=0.05,
             )
+        # The front fits into the opening between the side walls: closed (joint at 0) it is
+        # flush with the cabinet's front face.
         parts.geom(
             drawer,
             "drawer_front",
             parts.BOX,
-            [PLATE / 2, hw - 0.004, (CAB_H - 0.03) / 2],
+            [PLATE / 2, hw - PLATE - FRONT_CLEARANCE, (CAB_H - 0.03) / 2],
             rgba,
             pos=[td - PLATE / 2, 0, (CAB_H - 0.03) / 2 - 0.005],
             mass=0.1,
@@ -195,7 +200,7 @@ class CubeDrawer(_DrawerScene):
     def build(self, spec) -> None:
         super().build(spec)
         self.cube_half = float(self.rng.uniform(0.02, 0.025))
-        xy = [float(self.rng.uniform(0.42, 0.58)), float(self.rng.uniform(0.02, 0.2))]
+        xy = self._clear_of_drawer(lambda: self.rng.uniform([0.42, 0.02], [0.58, 0.2]))
         colours = {"red": (0.85, 0.1, 0.1), "blue": (0.1, 0.3, 0.85), "green": (0.1, 0.65, 0.2)}
         _, rgba = parts.pick_colour(self.rng, colours)
         cube = parts.free_body(
@@ -203,6 +208,23 @@ class CubeDrawer(_DrawerScene):
         )
         parts.geom(cube, "cube_geom", parts.BOX, [self.cube_half] * 3, rgba, mass=0.1)
         self.add_object("cube", "cube")
+
+    def _clear_of_drawer(self, draw, tries: int = 100) -> list[float]:
+        """The first xy from ``draw()`` whose cube stands clear of cabinet and open drawer."""
+        c, s = np.cos(self.cabinet_yaw), np.sin(self.cabinet_yaw)
+        margin = self.cube_half * np.sqrt(2.0) + 0.01
+        front = CAB_D / 2 + self.opening + 0.02  # the pulled-out front and its handle
+        for _ in range(tries):
+            xy = np.asarray(draw(), dtype=float)
+            dx, dy = xy - self.cabinet_xy
+            local_x, local_y = c * dx + s * dy, -s * dx + c * dy
+            inside_x = -CAB_D / 2 - margin <= local_x <= front + margin
+            if not (inside_x and abs(local_y) <= CAB_W / 2 + margin):
+                return [float(xy[0]), float(xy[1])]
+        raise RobotError(
+            f"cube_drawer seed {self.seed}: no cube position clear of the drawer in {tries} tries",
+            hint="widen the cube's placement range",
+        )
 
     def bind(self, model, data) -> None:
         super().bind(model, data)
@@ -297,6 +319,7 @@ class Microwave(Scene):
             springref=0.0,
             damping=3.0,
             armature=0.01,
+            solref_limit=[0.004, 1.0],
         )
         parts.geom(
             button,
@@ -307,6 +330,9 @@ class Microwave(Scene):
             pos=[BUTTON_HALF[0], 0, 0],
             mass=0.02,
         )
+        # the button slides into the body behind its face: the parent filter does not drop
+        # this pair (the microwave is static, i.e. part of the world), so exclude it
+        spec.add_exclude(bodyname1="microwave", bodyname2="start_button")
         self.add_object("microwave", "microwave")
         self.add_object("start_button", "start button")
 

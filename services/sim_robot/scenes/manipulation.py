@@ -18,6 +18,7 @@ BEAD_R = 0.006
 N_BEADS = 16
 BOX_HALF = (0.075, 0.075)
 BOX_H = 0.06
+BOX_FLOOR = 0.02
 
 
 class Pour(Scene):
@@ -67,7 +68,8 @@ class Pour(Scene):
         box = parts.static_body(
             spec, "box", [*box_xy, 0.0], parts.yaw_quat(float(rng.uniform(-0.4, 0.4)))
         )
-        parts.open_box(box, "box", BOX_HALF, BOX_H, 0.006, [0.6, 0.45, 0.3, 1])
+        # a 2 cm floor: a bead falling 20 cm (2 m/s) must not tunnel through it in one step
+        parts.open_box(box, "box", BOX_HALF, BOX_H, 0.006, [0.6, 0.45, 0.3, 1], floor=BOX_FLOOR)
         self.add_object("cup", "cup")
         self.add_object("box", "box")
         bead_rgba = [0.1, 0.7, 0.3, 1] if rgba[1] < 0.5 else [0.9, 0.3, 0.1, 1]
@@ -78,11 +80,14 @@ class Pour(Scene):
             z = 0.004 + BEAD_R + 0.0125 * (i // 4) + 0.001
             name = f"bead_{i}"
             bead = parts.free_body(spec, name, [cup_xy[0] + dx, cup_xy[1] + dy, z])
-            bead.add_geom(
-                name=f"{name}_geom",
-                type=parts.SPHERE,
-                size=[BEAD_R, 0, 0],
-                rgba=bead_rgba,
+            # stiff, critically damped contacts (the house settings): a bead that lands in the
+            # box stops within a few mm instead of sinking into its floor
+            parts.geom(
+                bead,
+                f"{name}_geom",
+                parts.SPHERE,
+                [BEAD_R],
+                bead_rgba,
                 mass=0.003,
                 condim=6,
                 friction=[0.4, 0.005, 0.002],
@@ -128,7 +133,7 @@ class Pour(Scene):
 
     def script_success(self) -> None:
         for i, bead in enumerate(self.beads):
-            local = [-0.05 + 0.025 * (i % 5), -0.04 + 0.025 * (i // 5), 0.012]
+            local = [-0.05 + 0.025 * (i % 5), -0.04 + 0.025 * (i // 5), BOX_FLOOR + BEAD_R]
             parts.teleport(
                 self.model, self.data, bead, parts.local_to_world(self.data, "box", local)
             )

@@ -99,21 +99,24 @@ def open_box(  # noqa: PLR0917 - a container is its footprint, height, wall, col
     rgba,
     open_side: str | None = None,
     mass: float | None = None,
+    floor: float | None = None,
 ) -> None:
     """A container: floor plus walls around an inner ``2·hx × 2·hy`` footprint.
 
-    The floor's top is at ``wall`` above the body origin; walls reach ``height``.
-    ``open_side`` in {"+x", "-x", "+y", "-y"} leaves that wall out (a dustpan's lip).
+    The floor's top is at ``floor`` (default: ``wall``) above the body origin; walls reach
+    ``height``. ``open_side`` in {"+x", "-x", "+y", "-y"} leaves that wall out (a dustpan's
+    lip).
     """
     hx, hy = inner_half_xy
+    floor = wall if floor is None else floor
     part_mass = None if mass is None else mass / 5.0
     geom(
         body,
         f"{prefix}_floor",
         BOX,
-        [hx + wall, hy + wall, wall / 2],
+        [hx + wall, hy + wall, floor / 2],
         rgba,
-        pos=[0, 0, wall / 2],
+        pos=[0, 0, floor / 2],
         mass=part_mass,
     )
     walls = {

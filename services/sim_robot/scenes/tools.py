@@ -16,10 +16,12 @@ from common.schema.outcome import Evaluation
 from services.sim_robot.robot_model import GRIPPER_BODY, TOOL_MOUNT_SITE, Payload
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene, Tool
+from services.sim_robot.world import TOOL_FACE_FRICTION_TIMECONST_S, add_sliding_pair
 
 HANDLE_HALF = (0.015, 0.012, 0.02)  # handle box between the finger pads (x, pinch y, z)
 HANDLE_GEOM = {"contype": 0, "conaffinity": 0}  # touches only the fingers, through pairs
 FINGER_PADS = ("finger_left_pad", "finger_right_pad")
+ERASER_BOARD_FRICTION = 0.4  # felt on a whiteboard
 
 
 def mount_tool(spec: mujoco.MjSpec, name: str, rgba) -> mujoco.MjsBody:
@@ -203,6 +205,14 @@ class IronTie(_StripTask):
             pos=[0, 0, 0.002],
             friction=0.3,
         )
+        for surface in ("tie_geom", "table_top"):  # the sole glides (world.SLIDING_SOLREF)
+            add_sliding_pair(
+                spec,
+                "iron_sole",
+                surface,
+                friction=0.3,
+                friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
+            )
         n = 40
         xs = (np.arange(n) + 0.5) / n * self.length - self.length / 2
         self.cells_local = np.column_stack([xs, np.zeros(n), np.full(n, 0.004)])
@@ -277,6 +287,13 @@ class EraseScribble(_StripTask):
             list(self.board_half),
             [0.97, 0.97, 0.97, 1],
             friction=0.4,
+        )
+        add_sliding_pair(
+            spec,
+            "eraser_felt",
+            "whiteboard_geom",
+            friction=ERASER_BOARD_FRICTION,
+            friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
         )
         self.cells_local = self._scribble_cells(
             board, "red_scribble", [0.85, 0.05, 0.05, 1], offset_y=float(rng.uniform(-0.06, 0.06))
@@ -403,6 +420,13 @@ class Cut(_StripTask):
             pos=[0, 0, 0.008],
             friction=0.5,
         )
+        add_sliding_pair(
+            spec,
+            "knife_blade",
+            "cutting_board_geom",
+            friction=0.3,
+            friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
+        )
         self.dough_half = (
             float(rng.uniform(0.03, 0.045)),
             float(rng.uniform(0.045, 0.06)),
@@ -496,6 +520,13 @@ class Sweep(Scene):
             [0.15, 0.15, 0.15, 1],
             0.05,
             friction=0.4,
+        )
+        add_sliding_pair(
+            spec,
+            "brush_bristles",
+            "table_top",
+            friction=0.4,
+            friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
         )
         self.tool = Tool(
             "brush",

@@ -17,19 +17,12 @@ from tests.services.executor.sim_support import compile_fixture, load_fixture
 
 pytestmark = pytest.mark.slow
 
-CLOSE_DRAWER_SCENE_BUG = pytest.mark.xfail(
-    strict=False,
-    reason="sim_robot close_drawer: the drawer front panel (half-width 0.126 m) is wider than "
-    "the cabinet opening (0.120 m) and stops on the side walls at 1.0 cm open, exactly the "
-    "predicate's threshold; see the executor report",
-)
-
 
 @pytest.mark.parametrize(
     ("task", "seeds"),
     [
         ("ball_basket", (0, 3)),
-        pytest.param("close_drawer", (0,), marks=CLOSE_DRAWER_SCENE_BUG),
+        ("close_drawer", (0,)),
         ("erase_scribble", (0,)),
         ("unscrew_nut", (0,)),
         ("pour", (0,)),

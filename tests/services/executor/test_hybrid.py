@@ -51,11 +51,6 @@ def test_the_spiral_is_traced_within_5mm_while_in_force_control(spiral_samples):
     assert abs(np.median(push) - FORCE_N) < 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sim_robot contact: while the fingertips slide along +x the measured normal force "
-    "swings between ~0.5 and ~15 N (along +y it stays within ±1 N); see the executor report",
-)
 def test_the_table_force_stays_at_5_n_plus_minus_1_n_while_tracing(spiral_samples):
     push = np.array([s.force_measured[2] for s in spiral_samples])
     assert np.all(np.abs(push - FORCE_N) <= 1.0), f"force {push.min():.1f}..{push.max():.1f} N"

@@ -1,9 +1,11 @@
-"""The low-level controller: impedance step, force control while sliding, the envelope."""
+"""The low-level controller: impedance step, force control while sliding in every direction,
+the F/T reading, the envelope."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from common.schema.robot import (
     GripperCommand,
@@ -13,6 +15,7 @@ from common.schema.robot import (
     StepRequest,
 )
 from services.sim_robot.robot_model import HOME_TCP_POSITION_M, HOME_TCP_ROTATION
+from services.sim_robot.scenes import parts
 from tests.services.sim_robot.conftest import hold, tcp_pose
 
 
@@ -35,10 +38,26 @@ def test_a_10cm_cartesian_step_settles_within_5mm_and_2deg_in_1_5s(robot):
     assert np.linalg.norm(np.array(states[10].tcp_pose.position) - HOME_TCP_POSITION_M) > 0.03
 
 
-def test_pressing_down_holds_5n_while_sliding_10cm_sideways(robot):
+SLIDES = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "diagonal": (0.7071, 0.7071, 0.0),
+}
+
+
+@pytest.mark.parametrize("direction", list(SLIDES.values()), ids=list(SLIDES))
+def test_pressing_down_holds_5n_while_sliding_10cm_with_the_fingertips_on_the_table(
+    robot, direction
+):
+    """5 N ± 1 N on the F/T sensor (10 ms filter) at every 2 ms sample while the set-point
+    slides 10 cm at 5 cm/s, and the fingertips never leave the table (raw contact force > 0
+    at every physics step)."""
     robot.reset(ResetRequest(scene="ball_basket", seed=0))
-    start = np.array([0.42, -0.05, 0.02])
-    closed = GripperCommand(action="close", force_n=20.0)
+    direction = np.array(direction)
+    start = np.array([0.42, 0.0, 0.02]) - 0.05 * direction  # centred on (0.42, 0), clear of
+    closed = GripperCommand(action="close", force_n=20.0)  # the ball and basket
     hold(
         robot,
         RobotCommand(tcp_target=tcp_pose(start + np.array([0, 0, 0.05])), gripper=closed),
@@ -46,20 +65,25 @@ def test_pressing_down_holds_5n_while_sliding_10cm_sideways(robot):
     )
     press = {"force_directions": [(0.0, 0.0, -1.0)], "force_n": [5.0], "gripper": closed}
     hold(robot, RobotCommand(tcp_target=tcp_pose(start), **press), 1.5)  # make contact
-    forces, ys = [], []
-    for k in range(100):  # 2 s at 50 Hz, sliding 10 cm along +y
-        target = start + np.array([0.0, 0.1 * (k + 1) / 100, 0.0])
+    fingertips = parts.body_geoms(robot.model, "finger_left") | parts.body_geoms(
+        robot.model, "finger_right"
+    )
+    table = {robot.model.geom("table_top").id}
+    forces, contact = [], []
+    dt = robot.model.opt.timestep
+    for k in range(1000):  # 2 s, one physics step per request, the target 0.1 mm further each
+        target = start + direction * 0.05 * dt * (k + 1)
         state = robot.step(
-            StepRequest(command=RobotCommand(tcp_target=tcp_pose(target), **press), duration_s=0.02)
+            StepRequest(command=RobotCommand(tcp_target=tcp_pose(target), **press), duration_s=dt)
         )
         forces.append(state.wrench[2])
-        ys.append(state.tcp_pose.position[1])
-    forces = np.array(forces)
-    assert np.all(np.abs(forces - 5.0) < 1.0), (
-        f"force range {forces.min():.2f}..{forces.max():.2f} N"
-    )
-    assert ys[-1] - ys[0] > 0.09  # it really slid
-    assert abs(state.tcp_pose.position[2] - 0.0) < 0.03  # on the table (fingertips touch it)
+        contact.append(parts.contact_force(robot.model, robot.data, fingertips, table))
+    forces, contact = np.array(forces), np.array(contact)
+    assert np.all(np.abs(forces - 5.0) <= 1.0), f"F/T {forces.min():.2f}..{forces.max():.2f} N"
+    assert contact.min() > 0.5, f"fingertip contact force down to {contact.min():.2f} N"
+    travel = (np.array(state.tcp_pose.position) - start) @ direction
+    assert travel > 0.09  # it really slid
+    assert abs(state.tcp_pose.position[2] - 0.015) < 0.002  # fingertips (15 mm below) on it
 
 
 def test_wrench_reads_zero_in_free_space_with_the_tool_weight_removed(robot):

@@ -40,6 +40,7 @@ def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_
         assert reply.robot_state.time_s == 0.0
         local.reset(ResetRequest(scene="ball_basket", seed=4))
         observation = robot.observe()
+        local.observe()
         assert set(observation.labels.values()) >= {"ball", "basket", "table"}
         assert observation.depth_m.shape == (480, 640)
         for request in commands():
@@ -54,14 +55,24 @@ def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_
 
 
 def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
-        deployment, robot_service):
+    deployment, robot_service
+):
     with deployment.bus() as bus, SimRobot("local") as local:
         store = StoreClient(bus)
-        run_id = store.submit(TaskRequest(instruction="put the ball into the basket",
-                                          scene="ball_basket", seed=2, robot_id="simA"))
+        run_id = store.submit(
+            TaskRequest(
+                instruction="put the ball into the basket",
+                scene="ball_basket",
+                seed=2,
+                robot_id="simA",
+            )
+        )
         other = store.submit(TaskRequest(instruction="x", scene="ball_basket", robot_id="simB"))
-        wait_for(lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts), 60,
-                 "the observation of the run")
+        wait_for(
+            lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts),
+            60,
+            "the observation of the run",
+        )
         observation = store.read(run_id, "observation").content
         local.reset(ResetRequest(scene="ball_basket", seed=2))
         expected = local.observe()
@@ -73,11 +84,18 @@ def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
         robot.reset(ResetRequest(scene="ball_basket", seed=2, run_id=run_id))
         # evaluation needs an execution to refer to
         program_free = Execution(status="completed", robot_id="simA")
-        commit = store.commit(ArtifactCommit(
-            run_id=run_id, stage="execution", inputs={}, provenance=Provenance(producer="t"),
-            content=program_free))
-        evaluation = robot.evaluate(EvaluateRequest(run_id=run_id,
-                                                    execution_version=commit.header.version))
+        commit = store.commit(
+            ArtifactCommit(
+                run_id=run_id,
+                stage="execution",
+                inputs={},
+                provenance=Provenance(producer="t"),
+                content=program_free,
+            )
+        )
+        evaluation = robot.evaluate(
+            EvaluateRequest(run_id=run_id, execution_version=commit.header.version)
+        )
         assert evaluation.success is False  # the ball is still on the table
         stored = store.read(run_id, "evaluation")
         assert stored.content == evaluation and stored.inputs == {"execution": 1}
