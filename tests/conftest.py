@@ -11,10 +11,26 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from tests.support.deployment import Deployment, wait_alive
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Attach the tail of every service log of a failed test's deployment to its report."""
+    report = yield
+    dep = getattr(item, "_gta2_deployment", None)
+    if dep is not None and report.failed:
+        for process in dep.processes:
+            tail = "\n".join(process.log().splitlines()[-LOG_TAIL_LINES:])
+            report.sections.append((f"service log {process.log_path.name}", tail))
+    return report
+
+
+LOG_TAIL_LINES = 40
+
+
 @pytest.fixture
-def deployment(tmp_path):
+def deployment(tmp_path, request):
     """A router process on a private port; start more services with ``deployment.start``."""
     dep = Deployment(data_dir=tmp_path / "data")
+    request.node._gta2_deployment = dep
     router = dep.start("router")
     try:
         with dep.bus("fixture") as bus:

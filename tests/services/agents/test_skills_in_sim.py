@@ -3,8 +3,7 @@
 For each task and seeds 0–2: the three heuristic roles write the skill from the scene's
 first instruction and the rendered observation, the real geometric Vision Module
 (``services/grounding``) grounds it, the compiler compiles it, ``ProgramRunner`` runs it on
-an in-process ``SimRobot`` and the scene's predicate judges it. Tasks the simulator cannot
-complete as built are expected failures naming the blocker (see /work/notes/blockers.md).
+an in-process ``SimRobot`` and the scene's predicate judges it.
 The success table over seeds 0–9 comes from ``tests/benchmarks/bench_heuristic_tasks.py``.
 """
 
@@ -18,9 +17,6 @@ from tests.services.agents.episode import run_one
 
 pytestmark = pytest.mark.slow
 
-BLOCKED = {
-    "microwave": "the start button collides with the microwave body and cannot travel",
-}
 SEEDS = (0, 1, 2)
 
 
@@ -32,8 +28,6 @@ def robot():
 
 @pytest.mark.parametrize("task", list(SCENES))
 def test_task_succeeds_on_seeds_0_to_2(task, robot):
-    if task in BLOCKED:
-        pytest.xfail(BLOCKED[task])
     results = {seed: run_one(robot, task, seed, 0, truth=False) for seed in SEEDS}
     failed = {
         seed: (r["status"], r["reason"], r["metrics"])

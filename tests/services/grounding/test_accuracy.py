@@ -3,8 +3,6 @@ TASKS.md, seeds 0–4, against the simulator's ground truth (read by the test on
 
 Targets: keypoints within 1.5 cm, surface normals within 5°, edge tangents within 10°
 (edge tangents are signed along +eef x for a tool in hand, as the ground truth is).
-Keypoints on a body that interpenetrates another after the scene settled are a scene
-generation fault (the simulator's, reported) and are not held to the target.
 """
 
 from __future__ import annotations
@@ -33,10 +31,8 @@ def angle_deg(a, b) -> float:
 
 def ground(rendered) -> Grounding:
     names = sorted(rendered.keypoints) + sorted(rendered.axes)
-    faulty = [n for n in names if any(n.startswith(f"{b}_") for b in rendered.faulty_bodies)]
-    wanted = [n for n in names if n not in faulty]
     module = VisionModule(GroundingSettings())
-    return module.ground(skill_for(wanted), rendered.observation).grounding
+    return module.ground(skill_for(names), rendered.observation).grounding
 
 
 @pytest.mark.slow
@@ -48,9 +44,6 @@ def test_keypoints_and_axes_within_tolerance(renders, scene):
         rendered = renders.get(scene, seed)
         grounding = ground(rendered)
         for name, truth in rendered.keypoints.items():
-            if name not in grounding.keypoints:
-                assert any(name.startswith(f"{b}_") for b in rendered.faulty_bodies), name
-                continue
             grounded = grounding.keypoints[name]
             error = float(np.linalg.norm(np.array(grounded.position) - truth))
             checked += 1
@@ -70,15 +63,9 @@ def test_keypoints_and_axes_within_tolerance(renders, scene):
     assert not failures, "; ".join(failures)
 
 
-def test_scene_faults_are_only_what_the_report_names(renders):
-    """The exclusion above must stay an exception: in seeds 0–4 only cube_drawer's cube is
-    generated inside the open drawer (seeds 3 and 4)."""
-    faulty = {
-        (scene, seed): renders.get(scene, seed).faulty_bodies
-        for scene in ("cube_drawer", "ball_basket", "separate_objects")
-        for seed in SEEDS
-    }
-    assert {k: v for k, v in faulty.items() if v} == {
-        ("cube_drawer", 3): frozenset({"cube"}),
-        ("cube_drawer", 4): frozenset({"cube"}),
-    }
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_no_scene_settles_with_bodies_inside_each_other(renders, scene):
+    """A body generated inside another (a cube inside the drawer) would make its keypoints
+    invisible; the simulator must never generate such a scene."""
+    faulty = {seed: renders.get(scene, seed).faulty_bodies for seed in SEEDS}
+    assert not any(faulty.values()), faulty
