@@ -58,8 +58,10 @@ def zenoh_config(
     if bus.zenoh_config is not None:
         path = bus.zenoh_config if bus.zenoh_config.is_absolute() else REPO_ROOT / bus.zenoh_config
         if not path.is_file():
-            raise ConfigError(f"bus.zenoh_config {path} does not exist",
-                              hint="fix the path in the settings file or unset it")
+            raise ConfigError(
+                f"bus.zenoh_config {path} does not exist",
+                hint="fix the path in the settings file or unset it",
+            )
         config = zenoh.Config.from_file(str(path))
     chosen_mode = mode or bus.mode
     config.insert_json5("mode", f'"{chosen_mode}"')

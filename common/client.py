@@ -31,9 +31,14 @@ class Gta2Client:
         """Submit a task (acknowledged by the store); returns the run id."""
         return self.store.submit(request)
 
-    def wait(self, run_id: str, *, timeout_s: float = 600.0,
-             on_event: Callable[[Event], None] | None = None,
-             since: RunDetail | None = None) -> RunDetail:
+    def wait(
+        self,
+        run_id: str,
+        *,
+        timeout_s: float = 600.0,
+        on_event: Callable[[Event], None] | None = None,
+        since: RunDetail | None = None,
+    ) -> RunDetail:
         """Follow a run until it is completed or stuck on an error; returns its detail.
 
         ``on_event`` receives every artifact (full, read from the store) and error record
@@ -62,8 +67,9 @@ class Gta2Client:
                 return detail
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise TimeoutError(f"run {run_id} still {detail.run.status} after "
-                                   f"{timeout_s:.0f} s")
+                raise TimeoutError(
+                    f"run {run_id} still {detail.run.status} after {timeout_s:.0f} s"
+                )
             # Announcements wake us at once; the periodic re-read is a backstop only.
             changed.wait(timeout=min(remaining, 2.0))
 
@@ -82,5 +88,6 @@ class Gta2Client:
         """Raise if the run has neither an artifact nor an error for ``stage``."""
         detail = self.store.run(run_id)
         if not any(h.stage == stage for h in detail.artifacts) and not any(
-                e.stage == stage for e in detail.errors):
+            e.stage == stage for e in detail.errors
+        ):
             raise Gta2Error(f"run {run_id} has no {stage} yet")

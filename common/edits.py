@@ -32,8 +32,15 @@ from common.schema.features import is_keypoint, parse_feature
 from common.schema.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
 from common.schema.skill import LiftedSkill, ParameterAssignment, ParameterValue
 
-SI_UNITS = {"length": "m", "force": "N", "angle": "rad", "time": "s", "speed": "m/s",
-            "fraction": "1", "count": "1"}
+SI_UNITS = {
+    "length": "m",
+    "force": "N",
+    "angle": "rad",
+    "time": "s",
+    "speed": "m/s",
+    "fraction": "1",
+    "count": "1",
+}
 _NUMBER_WITH_UNIT = re.compile(r"^\s*(?P<value>.+?)\s+(?P<unit>[A-Za-z/°%]+[A-Za-z/0-9]*)\s*$")
 
 
@@ -54,15 +61,17 @@ def _set_path(data: Any, path: str, value: Any) -> None:
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
                 raise ValidationFailedError(
-                    f"edit {path!r}: {where} is not an index of a list of {len(node)}")
+                    f"edit {path!r}: {where} is not an index of a list of {len(node)}"
+                )
             if last:
                 node[int(part)] = value
             else:
                 node = node[int(part)]
         elif isinstance(node, dict):
             if part not in node and not last:
-                raise ValidationFailedError(f"edit {path!r}: no field {where!r}"
-                                            + did_you_mean(part, node))
+                raise ValidationFailedError(
+                    f"edit {path!r}: no field {where!r}" + did_you_mean(part, node)
+                )
             if last:
                 node[part] = value
             else:
@@ -71,12 +80,14 @@ def _set_path(data: Any, path: str, value: Any) -> None:
             raise ValidationFailedError(f"edit {path!r}: {where} is a value, not a container")
 
 
-def _parameter_value(name: str, text: str, lifted: LiftedSkill | None,
-                     previous: ParameterValue | None) -> ParameterValue:
+def _parameter_value(
+    name: str, text: str, lifted: LiftedSkill | None, previous: ParameterValue | None
+) -> ParameterValue:
     match = _NUMBER_WITH_UNIT.match(text)
     if match and not text.strip().startswith('"'):
-        return ParameterValue(value=parse_value(match["value"]), unit=match["unit"],
-                              rationale="edited by hand")
+        return ParameterValue(
+            value=parse_value(match["value"]), unit=match["unit"], rationale="edited by hand"
+        )
     spec = lifted.spec(name) if lifted is not None else None
     if spec is not None:
         unit = SI_UNITS[spec.quantity]
@@ -84,12 +95,14 @@ def _parameter_value(name: str, text: str, lifted: LiftedSkill | None,
         unit = previous.unit
     else:
         raise ValidationFailedError(
-            f"edit {name!r}: give a unit (e.g. '{text} m'); the skill does not declare {name}")
+            f"edit {name!r}: give a unit (e.g. '{text} m'); the skill does not declare {name}"
+        )
     return ParameterValue(value=parse_value(text), unit=unit, rationale="edited by hand")
 
 
-def _edit_parameters(content: ParameterAssignment, key: str, text: str,
-                     lifted: LiftedSkill | None) -> ParameterAssignment:
+def _edit_parameters(
+    content: ParameterAssignment, key: str, text: str, lifted: LiftedSkill | None
+) -> ParameterAssignment:
     name = key.lstrip("$")
     known = set(content.values) | ({p.name for p in lifted.parameters} if lifted else set())
     if name not in known:
@@ -101,8 +114,11 @@ def _edit_parameters(content: ParameterAssignment, key: str, text: str,
 
 def _vector(key: str, text: str) -> tuple[float, float, float]:
     value = parse_value(text if text.strip().startswith("[") else f"[{text}]")
-    if not (isinstance(value, list) and len(value) == 3
-            and all(isinstance(v, int | float) for v in value)):
+    if not (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(isinstance(v, int | float) for v in value)
+    ):
         raise ValidationFailedError(f"edit {key!r}: expected three numbers 'x,y,z', got {text!r}")
     return (float(value[0]), float(value[1]), float(value[2]))
 
@@ -115,23 +131,24 @@ def _edit_grounding(content: Grounding, key: str, text: str) -> Grounding:
     if is_keypoint(feature):
         previous = content.keypoints.get(name)
         keypoints = dict(content.keypoints)
-        keypoints[name] = GroundedKeypoint(position=vector,
-                                           object=previous.object if previous else None,
-                                           evidence=evidence)
+        keypoints[name] = GroundedKeypoint(
+            position=vector, object=previous.object if previous else None, evidence=evidence
+        )
         return content.model_copy(update={"keypoints": keypoints})
     norm = math.sqrt(sum(c * c for c in vector))
     if norm < 1e-9:
         raise ValidationFailedError(f"edit {key!r}: an axis cannot be the zero vector")
     previous_axis = content.axes.get(name)
     axes = dict(content.axes)
-    axes[name] = GroundedAxis(vector=tuple(c / norm for c in vector),  # type: ignore[arg-type]
-                              object=previous_axis.object if previous_axis else None,
-                              evidence=evidence)
+    axes[name] = GroundedAxis(
+        vector=tuple(c / norm for c in vector),  # type: ignore[arg-type]
+        object=previous_axis.object if previous_axis else None,
+        evidence=evidence,
+    )
     return content.model_copy(update={"axes": axes})
 
 
-def apply_edit(content: Model, edit: dict[str, str], *,
-               lifted: LiftedSkill | None = None) -> Model:
+def apply_edit(content: Model, edit: dict[str, str], *, lifted: LiftedSkill | None = None) -> Model:
     """Apply every ``key=value`` of ``edit`` to ``content``; returns a validated new model.
 
     ``lifted`` (for parameters) supplies the declared quantities for bare numbers.
@@ -151,6 +168,7 @@ def apply_edit(content: Model, edit: dict[str, str], *,
         try:
             result = type(result).model_validate(data)
         except ValidationError as exc:
-            raise ValidationFailedError(f"edit {key}={text!r} makes the "
-                                        f"{type(result).__name__} invalid: {exc}") from exc
+            raise ValidationFailedError(
+                f"edit {key}={text!r} makes the {type(result).__name__} invalid: {exc}"
+            ) from exc
     return result

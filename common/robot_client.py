@@ -21,8 +21,9 @@ from common.schema.robot import EvaluateRequest, ResetReply, ResetRequest, Robot
 class RemoteRobot:
     """A robot served by another process (the simulator or a real arm driver)."""
 
-    def __init__(self, bus: Bus, robot_id: str, *, timeout_s: float = 5.0,
-                 reset_timeout_s: float = 60.0) -> None:
+    def __init__(
+        self, bus: Bus, robot_id: str, *, timeout_s: float = 5.0, reset_timeout_s: float = 60.0
+    ) -> None:
         self.bus = bus
         self.robot_id = robot_id
         self.timeout_s = timeout_s
@@ -33,13 +34,15 @@ class RemoteRobot:
 
     def reset(self, request: ResetRequest) -> ResetReply:
         """Reset the world (slow: the simulator rebuilds and settles the scene)."""
-        return self.bus.request(self._key("reset"), request, ResetReply,
-                                timeout_s=self.reset_timeout_s)
+        return self.bus.request(
+            self._key("reset"), request, ResetReply, timeout_s=self.reset_timeout_s
+        )
 
     def observe(self) -> Observation:
         """Render the camera and report the state."""
-        return self.bus.request(self._key("observe"), Empty(), Observation,
-                                timeout_s=self.reset_timeout_s)
+        return self.bus.request(
+            self._key("observe"), Empty(), Observation, timeout_s=self.reset_timeout_s
+        )
 
     def step(self, request: StepRequest) -> RobotState:
         """Lockstep: apply a command for ``duration_s`` of robot time."""
@@ -47,8 +50,9 @@ class RemoteRobot:
 
     def evaluate(self, request: EvaluateRequest) -> Evaluation:
         """The task's success predicate (simulated robots)."""
-        return self.bus.request(self._key("evaluate"), request, Evaluation,
-                                timeout_s=self.reset_timeout_s)
+        return self.bus.request(
+            self._key("evaluate"), request, Evaluation, timeout_s=self.reset_timeout_s
+        )
 
     def wait_ready(self, timeout_s: float = 60.0) -> None:
         """Block until the robot answers ``observe`` (it may still be starting)."""
@@ -71,8 +75,9 @@ class StreamingRobot(RemoteRobot):
     the same as :class:`RemoteRobot`.
     """
 
-    def __init__(self, bus: Bus, robot_id: str, *, timeout_s: float = 5.0,
-                 reset_timeout_s: float = 60.0) -> None:
+    def __init__(
+        self, bus: Bus, robot_id: str, *, timeout_s: float = 5.0, reset_timeout_s: float = 60.0
+    ) -> None:
         super().__init__(bus, robot_id, timeout_s=timeout_s, reset_timeout_s=reset_timeout_s)
         self._latest: RobotState | None = None
         self._arrived = threading.Condition()
@@ -92,12 +97,14 @@ class StreamingRobot(RemoteRobot):
         with self._arrived:
             while True:
                 latest = self._latest
-                if latest is not None and (start is None
-                                           or latest.time_s >= start + request.duration_s - 1e-9):
+                if latest is not None and (
+                    start is None or latest.time_s >= start + request.duration_s - 1e-9
+                ):
                     return latest
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     raise PeerUnavailableError(
                         f"robot {self.robot_id} published no state for {self.timeout_s:.1f} s",
-                        hint="is the robot running in real-time mode?")
+                        hint="is the robot running in real-time mode?",
+                    )
                 self._arrived.wait(remaining)

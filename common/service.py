@@ -156,9 +156,14 @@ class StageService(Service):
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
         self.prepare(bus)
-        self.worker = StageWorker(stage=self.stage, bus=bus, store=self.store,
-                                  process=self.process, producer=f"{self.name}/{self.instance}",
-                                  **self.worker_options())
+        self.worker = StageWorker(
+            stage=self.stage,
+            bus=bus,
+            store=self.store,
+            process=self.process,
+            producer=f"{self.name}/{self.instance}",
+            **self.worker_options(),
+        )
         self.worker.start()
 
     def catch_up(self) -> None:

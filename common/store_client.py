@@ -53,8 +53,14 @@ T = TypeVar("T")
 class StoreClient:
     """The store's queryables as methods."""
 
-    def __init__(self, bus: Bus, *, patience_s: float = 30.0, timeout_s: float | None = None,
-                 cache_size: int = 8):
+    def __init__(
+        self,
+        bus: Bus,
+        *,
+        patience_s: float = 30.0,
+        timeout_s: float | None = None,
+        cache_size: int = 8,
+    ):
         self.bus = bus
         self.keys = bus.keys
         self.patience_s = patience_s
@@ -95,13 +101,15 @@ class StoreClient:
             return self._call(self.keys.store("read"), query, ArtifactReply).artifact
         return self._versions.get_or_create(
             (run_id, stage, version),
-            lambda: self._call(self.keys.store("read"), query, ArtifactReply).artifact)
+            lambda: self._call(self.keys.store("read"), query, ArtifactReply).artifact,
+        )
 
     def provider_calls(self, run_id: str) -> list[ProviderCall]:
         """Every provider call recorded in a run's artifacts, in commit order — the
         :class:`common.providers.replay.CallSource` that replay providers read."""
-        headers = sorted(self.run(run_id).artifacts,
-                         key=lambda h: (h.created_at, h.stage, h.version))
+        headers = sorted(
+            self.run(run_id).artifacts, key=lambda h: (h.created_at, h.stage, h.version)
+        )
         return [call for header in headers for call in header.provenance.calls]
 
     def run(self, run_id: str) -> RunDetail:

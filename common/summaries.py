@@ -17,19 +17,28 @@ def _vec(v: tuple[float, ...]) -> str:
 def summarize_content(content: object, *, detail: bool = False) -> str:  # noqa: PLR0911
     """A short text for any stage content; ``detail`` adds every line (skills, programs)."""
     if isinstance(content, TaskRequest):
-        return (f"{content.instruction!r} on robot {content.robot_id}, scene {content.scene} "
-                f"seed {content.seed}" + (f", skill {content.skill}" if content.skill else ""))
+        return (
+            f"{content.instruction!r} on robot {content.robot_id}, scene {content.scene} "
+            f"seed {content.seed}" + (f", skill {content.skill}" if content.skill else "")
+        )
     if isinstance(content, Observation):
         labels = ", ".join(sorted(set(content.labels.values())))
         h, w = content.depth_m.shape
         return f"{w}×{h} RGB-D, segments: {labels}"
     if isinstance(content, Decomposition):
-        return " → ".join(s.name for s in content.subtasks) if not detail else "\n".join(
-            f"{i}. {s.name}: {s.description}" for i, s in enumerate(content.subtasks, 1))
+        return (
+            " → ".join(s.name for s in content.subtasks)
+            if not detail
+            else "\n".join(
+                f"{i}. {s.name}: {s.description}" for i, s in enumerate(content.subtasks, 1)
+            )
+        )
     if isinstance(content, LiftedSkill):
-        head = (f"{len(content.steps)} steps, "
-                f"{sum(len(s.controllers) for s in content.steps)} controllers, "
-                f"placeholders: {', '.join('$' + p.name for p in content.parameters) or 'none'}")
+        head = (
+            f"{len(content.steps)} steps, "
+            f"{sum(len(s.controllers) for s in content.steps)} controllers, "
+            f"placeholders: {', '.join('$' + p.name for p in content.parameters) or 'none'}"
+        )
         if not detail:
             return head
         lines = [head]
@@ -40,31 +49,44 @@ def summarize_content(content: object, *, detail: bool = False) -> str:  # noqa:
     if isinstance(content, ParameterAssignment):
         return ", ".join(f"{k}={v.value} {v.unit}" for k, v in sorted(content.values.items()))
     if isinstance(content, Grounding):
-        lines = [f"{k} → {_vec(v.position)} [{v.evidence.method}]"
-                 for k, v in sorted(content.keypoints.items())]
-        lines += [f"{k} → {_vec(v.vector)} [{v.evidence.method}]"
-                  for k, v in sorted(content.axes.items())]
-        return "\n".join(lines) if detail else f"{len(content.keypoints)} keypoints, " \
-            f"{len(content.axes)} axes"
+        lines = [
+            f"{k} → {_vec(v.position)} [{v.evidence.method}]"
+            for k, v in sorted(content.keypoints.items())
+        ]
+        lines += [
+            f"{k} → {_vec(v.vector)} [{v.evidence.method}]" for k, v in sorted(content.axes.items())
+        ]
+        return (
+            "\n".join(lines)
+            if detail
+            else f"{len(content.keypoints)} keypoints, {len(content.axes)} axes"
+        )
     if isinstance(content, Program):
-        return content.rendering if detail else (
-            f"{len(content.steps)} steps, {len(content.features)} features")
+        return (
+            content.rendering
+            if detail
+            else (f"{len(content.steps)} steps, {len(content.features)} features")
+        )
     if isinstance(content, Execution):
         steps = ", ".join(f"{s.name}:{s.status}" for s in content.steps)
-        return (f"{content.status} in {content.sim_time_s:.1f} s robot time "
-                f"({content.wall_time_s:.1f} s wall); {steps}"
-                + (f"; {content.reason}" if content.reason else ""))
+        return (
+            f"{content.status} in {content.sim_time_s:.1f} s robot time "
+            f"({content.wall_time_s:.1f} s wall); {steps}"
+            + (f"; {content.reason}" if content.reason else "")
+        )
     if isinstance(content, Evaluation):
         verdict = "SUCCESS" if content.success else "FAILURE"
-        return f"{verdict}: {content.predicate}" + (f" — {content.message}" if content.message
-                                                    else "")
+        return f"{verdict}: {content.predicate}" + (
+            f" — {content.message}" if content.message else ""
+        )
     return type(content).__name__
 
 
 def summarize(artifact: Artifact, *, detail: bool = False) -> str:
     """``stage vN: summary``."""
-    return f"{artifact.stage} v{artifact.version}: " + summarize_content(artifact.content,
-                                                                          detail=detail)
+    return f"{artifact.stage} v{artifact.version}: " + summarize_content(
+        artifact.content, detail=detail
+    )
 
 
 def summarize_error(error: ErrorRecord) -> str:

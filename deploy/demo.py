@@ -45,9 +45,23 @@ def main() -> int:
         started = time.monotonic()
         print(f"submitting {INSTRUCTION!r} (scene ball_basket, seed 1)", flush=True)
         with subprocess.Popen(
-            [sys.executable, "-m", "services.cli.main", "submit", INSTRUCTION, "--scene",
-             "ball_basket", "--seed", "1", "--wait", "--timeout", "900"],
-            stdout=subprocess.PIPE, text=True) as submitted:
+            [
+                sys.executable,
+                "-m",
+                "services.cli.main",
+                "submit",
+                INSTRUCTION,
+                "--scene",
+                "ball_basket",
+                "--seed",
+                "1",
+                "--wait",
+                "--timeout",
+                "900",
+            ],
+            stdout=subprocess.PIPE,
+            text=True,
+        ) as submitted:
             assert submitted.stdout is not None
             lines = []
             for line in submitted.stdout:  # stage summaries as they are committed
@@ -56,8 +70,9 @@ def main() -> int:
         run_id = lines[0] if lines else ""
         if run_id:
             print(f"recording: {wait_for_recording(run_id)}")
-            print(f"view it with: gta2 view {run_id}   (demo took "
-                  f"{time.monotonic() - started:.0f} s)")
+            print(
+                f"view it with: gta2 view {run_id}   (demo took {time.monotonic() - started:.0f} s)"
+            )
         return submitted.returncode
     finally:
         gta2("down")

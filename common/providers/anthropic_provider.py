@@ -167,9 +167,12 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
 
     def send(self, conversation: AnthropicConversation) -> Reply:
         body = self.request_body(conversation)
-        payload = send_json(lambda: self._client.messages.with_raw_response.create(**body),
-                            ANTHROPIC_ERRORS, timeout_s=self.timeout_s,
-                            key_variable=self.key_variable)
+        payload = send_json(
+            lambda: self._client.messages.with_raw_response.create(**body),
+            ANTHROPIC_ERRORS,
+            timeout_s=self.timeout_s,
+            key_variable=self.key_variable,
+        )
         return parse_reply(payload, conversation.tool["name"], self.max_tokens)
 
     def reask(self, conversation: AnthropicConversation, reply: Reply, text: str) -> None:

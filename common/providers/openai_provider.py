@@ -143,7 +143,10 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
         body = self.request_body(conversation)
         payload = send_json(
             lambda: self._client.chat.completions.with_raw_response.create(**body),
-            OPENAI_ERRORS, timeout_s=self.timeout_s, key_variable=self.key_variable)
+            OPENAI_ERRORS,
+            timeout_s=self.timeout_s,
+            key_variable=self.key_variable,
+        )
         return parse_reply(payload, self.max_tokens)
 
     def reask(self, conversation: OpenAIConversation, reply: Reply, text: str) -> None:

@@ -134,8 +134,9 @@ class SdkErrors:
     status: type[Exception]
 
 
-def send_json(create: Callable[[], Any], errors: SdkErrors, *, timeout_s: float,
-              key_variable: str) -> Any:
+def send_json(
+    create: Callable[[], Any], errors: SdkErrors, *, timeout_s: float, key_variable: str
+) -> Any:
     """Call an SDK's ``with_raw_response.create`` and return the response body as JSON,
     turning the SDK's failures into :class:`TransientError` (retry) or :class:`RefusedError`."""
     try:
@@ -147,7 +148,8 @@ def send_json(create: Callable[[], Any], errors: SdkErrors, *, timeout_s: float,
     except errors.status as exc:
         response = getattr(exc, "response", None)
         raise http_failure(
-            getattr(exc, "status_code", 0), getattr(exc, "body", None),
+            getattr(exc, "status_code", 0),
+            getattr(exc, "body", None),
             response.headers.get("retry-after") if response is not None else None,
             auth_hint=f"check the API key in {key_variable}",
         ) from exc

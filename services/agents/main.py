@@ -62,8 +62,9 @@ class AgentRole:
         return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
 
     def _inputs(self, item: WorkItem) -> AgentInputs:
-        observation = self.service.store.read(item.run_id, "observation",
-                                              item.inputs["observation"]).content
+        observation = self.service.store.read(
+            item.run_id, "observation", item.inputs["observation"]
+        ).content
         assert isinstance(observation, Observation)
         decomposition = lifted = None
         if "decomposition" in item.inputs:

@@ -36,8 +36,15 @@ STAGE_OWNERS = {
     "evaluation": "infrastructure",
     "request": "infrastructure",
 }
-CATEGORIES = ("task_decomposer", "skill_generator", "parameter_setter", "vision", "execution",
-              "goal_not_reached", "infrastructure")
+CATEGORIES = (
+    "task_decomposer",
+    "skill_generator",
+    "parameter_setter",
+    "vision",
+    "execution",
+    "goal_not_reached",
+    "infrastructure",
+)
 
 
 @dataclass(frozen=True)
@@ -63,14 +70,18 @@ def attribute_error(error: ErrorRecord) -> Attribution:
     return Attribution(owner, f"{error.stage} failed [{error.code}]: {error.reason}")
 
 
-def attribute(detail: RunDetail, execution: Execution | None,
-              evaluation: Evaluation | None) -> Attribution | None:
+def attribute(
+    detail: RunDetail, execution: Execution | None, evaluation: Evaluation | None
+) -> Attribution | None:
     """None for a success; otherwise the responsible stage."""
     if evaluation is not None and evaluation.success:
         return None
     latest = {h.stage: h for h in detail.artifacts}
-    blocking = [e for e in detail.errors
-                if e.stage not in latest or latest[e.stage].created_at < e.created_at]
+    blocking = [
+        e
+        for e in detail.errors
+        if e.stage not in latest or latest[e.stage].created_at < e.created_at
+    ]
     if blocking:
         return attribute_error(blocking[-1])
     if execution is not None and execution.status != "completed":
@@ -78,6 +89,9 @@ def attribute(detail: RunDetail, execution: Execution | None,
         where = f"step {failed.index + 1} {failed.name} {failed.status}" if failed else ""
         return Attribution("execution", f"{where}: {execution.reason}".strip(": "))
     if evaluation is not None:
-        return Attribution("goal_not_reached", f"{evaluation.predicate} is false"
-                           + (f" ({evaluation.message})" if evaluation.message else ""))
+        return Attribution(
+            "goal_not_reached",
+            f"{evaluation.predicate} is false"
+            + (f" ({evaluation.message})" if evaluation.message else ""),
+        )
     return Attribution("infrastructure", f"run ended as {detail.run.status} without evaluation")

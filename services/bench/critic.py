@@ -25,8 +25,9 @@ RULES: dict[str, tuple[str, str | None]] = {
 }
 
 
-def rule_critic(task: str, attribution: Attribution, detail: RunDetail,
-                client: Gta2Client) -> Feedback | None:
+def rule_critic(
+    task: str, attribution: Attribution, detail: RunDetail, client: Gta2Client
+) -> Feedback | None:
     """Feedback for the blamed stage: a documented phrase, or a retry of that stage."""
     if attribution.stage not in RULES:
         return None

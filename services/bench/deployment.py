@@ -36,15 +36,18 @@ def role_overrides(pairs: list[str], field: str) -> dict[str, str]:
     for pair in pairs:
         role, sep, value = pair.partition("=")
         if not sep or role not in ROLE_VARIABLES:
-            raise ConfigError(f"--{field} {pair!r}: expected ROLE=VALUE with ROLE one of "
-                              + ", ".join(ROLE_VARIABLES))
+            raise ConfigError(
+                f"--{field} {pair!r}: expected ROLE=VALUE with ROLE one of "
+                + ", ".join(ROLE_VARIABLES)
+            )
         env[f"{ROLE_VARIABLES[role]}__{field.upper()}"] = value
     return env
 
 
 @contextmanager
-def private_deployment(data_dir: Path, robots: int, env: dict[str, str],
-                       timeout_s: float = 180.0) -> Iterator[Settings]:
+def private_deployment(
+    data_dir: Path, robots: int, env: dict[str, str], timeout_s: float = 180.0
+) -> Iterator[Settings]:
     """Start every service for a benchmark; yields its settings; stops everything after."""
     port = _free_port()
     endpoint = f'["tcp/127.0.0.1:{port}"]'

@@ -49,10 +49,18 @@ def _seconds(later: datetime, earlier: datetime) -> float:
 class BenchRunner:
     """Runs trials on ``robots`` in parallel and logs each result."""
 
-    def __init__(self, client: Gta2Client, robots: list[str], results: ResultLog, *,
-                 bench: str, refine_rounds: int = 0, critic: Critic | None = None,
-                 timeout_s: float = 900.0,
-                 on_result: Callable[[TrialResult], None] | None = None) -> None:
+    def __init__(
+        self,
+        client: Gta2Client,
+        robots: list[str],
+        results: ResultLog,
+        *,
+        bench: str,
+        refine_rounds: int = 0,
+        critic: Critic | None = None,
+        timeout_s: float = 900.0,
+        on_result: Callable[[TrialResult], None] | None = None,
+    ) -> None:
         self.client = client
         self.robots = robots
         self.results = results
@@ -63,8 +71,12 @@ class BenchRunner:
         self.on_result = on_result
         self._lock = threading.Lock()
 
-    def run(self, trials: list[Trial], kind: str = "task",
-            skill: Callable[[Trial], str | None] | None = None) -> list[TrialResult]:
+    def run(
+        self,
+        trials: list[Trial],
+        kind: str = "task",
+        skill: Callable[[Trial], str | None] | None = None,
+    ) -> list[TrialResult]:
         """Run every trial not in the log yet; returns the new results."""
         done = self.results.load()
         todo: queue.Queue[Trial] = queue.Queue()
@@ -86,8 +98,10 @@ class BenchRunner:
                 if self.on_result is not None:
                     self.on_result(result)
 
-        threads = [threading.Thread(target=work, args=(robot,), name=f"bench:{robot}")
-                   for robot in self.robots]
+        threads = [
+            threading.Thread(target=work, args=(robot,), name=f"bench:{robot}")
+            for robot in self.robots
+        ]
         for thread in threads:
             thread.start()
         for thread in threads:
@@ -95,12 +109,23 @@ class BenchRunner:
         return finished
 
     # --- one trial ----------------------------------------------------------------------
-    def run_trial(self, trial: Trial, robot: str, kind: str = "task",
-                  skill: str | None = None) -> TrialResult:
-        request = TaskRequest(instruction=trial.instruction, scene=trial.task, seed=trial.seed,
-                              robot_id=robot, skill=skill,
-                              tags={"bench": self.bench, "task": trial.task, "kind": kind,
-                                    "seed": str(trial.seed), "trial": str(trial.trial)})
+    def run_trial(
+        self, trial: Trial, robot: str, kind: str = "task", skill: str | None = None
+    ) -> TrialResult:
+        request = TaskRequest(
+            instruction=trial.instruction,
+            scene=trial.task,
+            seed=trial.seed,
+            robot_id=robot,
+            skill=skill,
+            tags={
+                "bench": self.bench,
+                "task": trial.task,
+                "kind": kind,
+                "seed": str(trial.seed),
+                "trial": str(trial.trial),
+            },
+        )
         run_id = self.client.submit(request)
         detail = self._wait(run_id)
         rounds = [self._round(0, detail, "")]
@@ -137,31 +162,54 @@ class BenchRunner:
             execution = self.client.store.read(run_id, "execution").content
         evaluation_header = _latest(detail, "evaluation")
         execution_header = _latest(detail, "execution")
-        if evaluation_header is not None and execution_header is not None and \
-                evaluation_header.inputs.get("execution") == execution_header.version:
+        if (
+            evaluation_header is not None
+            and execution_header is not None
+            and evaluation_header.inputs.get("execution") == execution_header.version
+        ):
             evaluation = self.client.store.read(run_id, "evaluation").content
         return execution, evaluation
 
     def _round(self, number: int, detail: RunDetail, feedback: str) -> Round:
         execution, evaluation = self._outcome(detail)
         attribution = attribute(detail, execution, evaluation)
-        success = evaluation is not None and evaluation.success and detail.run.status == \
-            "completed"
+        success = evaluation is not None and evaluation.success and detail.run.status == "completed"
         versions = {h.stage: h.version for h in detail.artifacts}
-        return Round(round=number, success=success, status=detail.run.status,
-                     failure_stage=None if success or attribution is None else attribution.stage,
-                     failure_reason="" if success or attribution is None else attribution.reason,
-                     feedback=feedback, versions=versions)
+        return Round(
+            round=number,
+            success=success,
+            status=detail.run.status,
+            failure_stage=None if success or attribution is None else attribution.stage,
+            failure_reason="" if success or attribution is None else attribution.reason,
+            feedback=feedback,
+            versions=versions,
+        )
 
-    def _result(self, trial: Trial, robot: str, kind: str, run_id: str, detail: RunDetail,
-                *, rounds: list[Round]) -> TrialResult:
+    def _result(
+        self,
+        trial: Trial,
+        robot: str,
+        kind: str,
+        run_id: str,
+        detail: RunDetail,
+        *,
+        rounds: list[Round],
+    ) -> TrialResult:
         request = _first(detail, "request")
         latency: dict[str, float] = {}
         for header in detail.artifacts:  # the zero-shot chain: first version of each stage
             latency.setdefault(header.stage, header.provenance.latency_s)
-        result = TrialResult(task=trial.task, seed=trial.seed, trial=trial.trial,
-                             instruction=trial.instruction, run_id=run_id, robot_id=robot,
-                             rounds=rounds, stage_latency_s=latency, kind=kind)
+        result = TrialResult(
+            task=trial.task,
+            seed=trial.seed,
+            trial=trial.trial,
+            instruction=trial.instruction,
+            run_id=run_id,
+            robot_id=robot,
+            rounds=rounds,
+            stage_latency_s=latency,
+            kind=kind,
+        )
         program, evaluation = _first(detail, "program"), _first(detail, "evaluation")
         if request is not None and program is not None:
             result.submit_to_program_s = _seconds(program.created_at, request.created_at)
@@ -170,8 +218,9 @@ class BenchRunner:
             result.overhead_s = max(0.0, result.wall_s - critical_path_s(latency))
         execution_header = _first(detail, "execution")
         if execution_header is not None:
-            execution = self.client.store.read(run_id, "execution",
-                                               execution_header.version).content
+            execution = self.client.store.read(
+                run_id, "execution", execution_header.version
+            ).content
             result.sim_time_s = execution.sim_time_s
             result.execution_wall_s = execution.wall_time_s
         return result

@@ -83,8 +83,12 @@ class TrialResult:
 
 def plan(tasks: list[TaskSpec], seeds: list[int], trials: int) -> list[Trial]:
     """Every (task, seed, trial), task-major so that a partial run covers tasks evenly."""
-    return [Trial(t.scene, seed, k, t.instruction)
-            for seed in seeds for k in range(trials) for t in tasks]
+    return [
+        Trial(t.scene, seed, k, t.instruction)
+        for seed in seeds
+        for k in range(trials)
+        for t in tasks
+    ]
 
 
 def parse_seeds(spec: str) -> list[int]:

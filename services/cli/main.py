@@ -1,12 +1,12 @@
 """The ``gta2`` command line (DESIGN §1).
 
-    gta2 up | down | status
-    gta2 submit "put the ball into the basket" --scene ball_basket --seed 3 --wait
-    gta2 runs | show RUN | feedback RUN --stage S "text" | edit RUN --stage S k=v
-    gta2 retry RUN --stage S
-    gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
-    gta2 view RUN [--web] | view --live [--web]
-    gta2 bench --tasks all --seeds 1000-1019 [--parallel 2] [--refine 3] [--reuse]
+gta2 up | down | status
+gta2 submit "put the ball into the basket" --scene ball_basket --seed 3 --wait
+gta2 runs | show RUN | feedback RUN --stage S "text" | edit RUN --stage S k=v
+gta2 retry RUN --stage S
+gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
+gta2 view RUN [--web] | view --live [--web]
+gta2 bench --tasks all --seeds 1000-1019 [--parallel 2] [--refine 3] [--reuse]
 """
 
 from __future__ import annotations
@@ -38,8 +38,9 @@ def _add_scene(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gta2", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="gta2", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -60,14 +61,19 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("run")
     show.add_argument("--detail", action="store_true", help="full skill, grounding and program")
 
-    for name, help_text in (("feedback", "text feedback to one stage's agent"),
-                            ("edit", "structured correction of one stage, no agent"),
-                            ("retry", "re-run one stage")):
+    for name, help_text in (
+        ("feedback", "text feedback to one stage's agent"),
+        ("edit", "structured correction of one stage, no agent"),
+        ("retry", "re-run one stage"),
+    ):
         p = sub.add_parser(name, help=help_text)
         p.add_argument("run")
-        p.add_argument("--stage", required=True,
-                       help="stage or role: decomposition|task_decomposer, lifted_skill|"
-                            "skill_generator, parameters|parameter_setter, grounding|vision, ...")
+        p.add_argument(
+            "--stage",
+            required=True,
+            help="stage or role: decomposition|task_decomposer, lifted_skill|"
+            "skill_generator, parameters|parameter_setter, grounding|vision, ...",
+        )
         if name == "feedback":
             p.add_argument("text", nargs="+")
         elif name == "edit":
@@ -121,10 +127,17 @@ def _view(settings: Settings, args: argparse.Namespace) -> int:
 
 
 CLIENT_COMMANDS = {
-    "submit": runs.cmd_submit, "reuse": runs.cmd_reuse, "runs": runs.cmd_runs,
-    "show": runs.cmd_show, "feedback": runs.cmd_feedback, "edit": runs.cmd_edit,
-    "retry": runs.cmd_retry, "skills": runs.cmd_skills,
+    "submit": runs.cmd_submit,
+    "reuse": runs.cmd_reuse,
+    "runs": runs.cmd_runs,
+    "show": runs.cmd_show,
+    "feedback": runs.cmd_feedback,
+    "edit": runs.cmd_edit,
+    "retry": runs.cmd_retry,
+    "skills": runs.cmd_skills,
 }
+
+
 def _bench(_settings: Settings, args: argparse.Namespace) -> int:
     return bench_cli.run(args)
 
@@ -135,8 +148,10 @@ SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view, "
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gta2`` console script."""
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
     try:
         settings = load_settings()
         if getattr(args, "robot", "unset") is None:

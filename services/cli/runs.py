@@ -48,8 +48,13 @@ def verdict(detail: RunDetail) -> str:
     return f"run {run.run_id}: {run.status.upper()}"
 
 
-def follow(client: Gta2Client, run_id: str, args: argparse.Namespace, out: Out,
-           since: RunDetail | None = None) -> int:
+def follow(
+    client: Gta2Client,
+    run_id: str,
+    args: argparse.Namespace,
+    out: Out,
+    since: RunDetail | None = None,
+) -> int:
     """Wait for a run if ``--wait``; exit status 0 on success."""
     if not getattr(args, "wait", False):
         return 0
@@ -59,8 +64,13 @@ def follow(client: Gta2Client, run_id: str, args: argparse.Namespace, out: Out,
 
 
 def cmd_submit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
-    request = TaskRequest(instruction=args.instruction, scene=args.scene, seed=args.seed,
-                          robot_id=args.robot, tags=parse_pairs(args.tag or [], "tag"))
+    request = TaskRequest(
+        instruction=args.instruction,
+        scene=args.scene,
+        seed=args.seed,
+        robot_id=args.robot,
+        tags=parse_pairs(args.tag or [], "tag"),
+    )
     run_id = client.submit(request)
     out(run_id)
     return follow(client, run_id, args, out)
@@ -68,9 +78,14 @@ def cmd_submit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
 
 def cmd_reuse(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     skill = client.store.skill(args.skill)
-    request = TaskRequest(instruction=args.instruction or skill.instruction, scene=args.scene,
-                          seed=args.seed, robot_id=args.robot, skill=skill.name,
-                          tags=parse_pairs(args.tag or [], "tag"))
+    request = TaskRequest(
+        instruction=args.instruction or skill.instruction,
+        scene=args.scene,
+        seed=args.seed,
+        robot_id=args.robot,
+        skill=skill.name,
+        tags=parse_pairs(args.tag or [], "tag"),
+    )
     run_id = client.submit(request)
     out(run_id)
     return follow(client, run_id, args, out)
@@ -79,8 +94,10 @@ def cmd_reuse(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
 def cmd_runs(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     for run in client.store.runs(limit=args.limit).runs:
         result = "" if run.success is None else ("success" if run.success else "failure")
-        out(f"{run.run_id}  {run.status:<9} {result:<8} {run.request.scene:<22} "
-            f"seed {run.request.seed:<4} {run.request.instruction!r}")
+        out(
+            f"{run.run_id}  {run.status:<9} {result:<8} {run.request.scene:<22} "
+            f"seed {run.request.seed:<4} {run.request.instruction!r}"
+        )
     return 0
 
 
@@ -97,8 +114,10 @@ def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
         if header.feedback_id and header.feedback_id in feedback:
             f = feedback[header.feedback_id]
             why = f"  ← feedback {f.id}: " + (f.text or (f"edit {f.edit}" if f.edit else "retry"))
-        out(f"\n== {header.stage} v{header.version} (from {inputs}; by {made_by}; "
-            f"{header.provenance.latency_s:.2f} s){why}")
+        out(
+            f"\n== {header.stage} v{header.version} (from {inputs}; by {made_by}; "
+            f"{header.provenance.latency_s:.2f} s){why}"
+        )
         out(summarize(artifact, detail=args.detail).split(": ", 1)[1])
     for error in detail.errors:
         out("\n!! " + summarize_error(error))
@@ -129,9 +148,14 @@ def cmd_skills(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     if args.action == "save":
         if not args.run or not args.name:
             raise ConfigError("usage: gta2 skills save RUN NAME")
-        skill = client.store.save_skill(SkillSave(run_id=args.run, name=args.name,
-                                                  description=args.description or "",
-                                                  overwrite=args.overwrite))
+        skill = client.store.save_skill(
+            SkillSave(
+                run_id=args.run,
+                name=args.name,
+                description=args.description or "",
+                overwrite=args.overwrite,
+            )
+        )
         out(f"saved skill {skill.name} from run {skill.source_run}")
         return 0
     for skill in client.store.skills():

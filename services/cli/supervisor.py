@@ -40,14 +40,16 @@ def supervisor_environment(settings: Settings) -> dict[str, str]:
     """Environment for supervisord and, through it, every service process."""
     path = settings_file()
     env = service_environment(path)
-    env.update({
-        "GTA2_DATA_DIR": str(settings.data_dir.resolve()),
-        "GTA2_PYTHON": sys.executable,
-        "GTA2_REPO": str(REPO_ROOT),
-        "GTA2_ROBOTS": str(len(settings.robot.ids)),
-        "MUJOCO_GL": env.get("MUJOCO_GL", "egl"),
-        "PYTHONUNBUFFERED": "1",
-    })
+    env.update(
+        {
+            "GTA2_DATA_DIR": str(settings.data_dir.resolve()),
+            "GTA2_PYTHON": sys.executable,
+            "GTA2_REPO": str(REPO_ROOT),
+            "GTA2_ROBOTS": str(len(settings.robot.ids)),
+            "MUJOCO_GL": env.get("MUJOCO_GL", "egl"),
+            "PYTHONUNBUFFERED": "1",
+        }
+    )
     return env
 
 
@@ -60,8 +62,12 @@ def program_names(conf: Path = CONF) -> list[str]:
 
 def _ctl(settings: Settings, *args: str, check: bool = False) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [_bin("supervisorctl"), "-c", str(CONF), *args], env=supervisor_environment(settings),
-        capture_output=True, text=True, check=check, timeout=60,
+        [_bin("supervisorctl"), "-c", str(CONF), *args],
+        env=supervisor_environment(settings),
+        capture_output=True,
+        text=True,
+        check=check,
+        timeout=60,
     )
 
 
@@ -85,12 +91,19 @@ def start(settings: Settings) -> None:
     if is_running(settings):
         return
     (settings.data_dir / "logs").mkdir(parents=True, exist_ok=True)
-    result = subprocess.run([_bin("supervisord"), "-c", str(CONF)], check=False,
-                            env=supervisor_environment(settings), capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run(
+        [_bin("supervisord"), "-c", str(CONF)],
+        check=False,
+        env=supervisor_environment(settings),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     if result.returncode != 0:
-        raise Gta2Error(f"supervisord did not start: {result.stderr.strip() or result.stdout}",
-                        hint=f"see {settings.data_dir / 'logs' / 'supervisord.log'}")
+        raise Gta2Error(
+            f"supervisord did not start: {result.stderr.strip() or result.stdout}",
+            hint=f"see {settings.data_dir / 'logs' / 'supervisord.log'}",
+        )
 
 
 def status(settings: Settings) -> list[ProgramState]:

@@ -58,20 +58,26 @@ def collect_status(settings: Settings, bus: Bus) -> list[ServiceRow]:
                 entry = f"{role}={info.provider}" + (f"/{info.model}" if info.model else "")
                 roles.setdefault(health.service, []).append(entry)
     names = list(dict.fromkeys([*supervisor.program_names(), *states, *alive]))
-    return [ServiceRow(
-        service=name, instances=sorted(alive.get(name, [])),
-        supervisor_state=",".join(states.get(name, [])) or "-",
-        roles=", ".join(sorted(set(roles.get(name, [])))),
-    ) for name in names]
+    return [
+        ServiceRow(
+            service=name,
+            instances=sorted(alive.get(name, [])),
+            supervisor_state=",".join(states.get(name, [])) or "-",
+            roles=", ".join(sorted(set(roles.get(name, [])))),
+        )
+        for name in names
+    ]
 
 
 def format_status(rows: list[ServiceRow]) -> str:
     """A fixed-width table."""
     lines = [f"{'SERVICE':<12} {'ALIVE':<6} {'SUPERVISOR':<18} {'INSTANCES':<28} ROLES"]
     for row in rows:
-        lines.append(f"{row.service:<12} {'yes' if row.instances else 'no':<6} "
-                     f"{row.supervisor_state:<18} {','.join(row.instances) or '-':<28} "
-                     f"{row.roles}")
+        lines.append(
+            f"{row.service:<12} {'yes' if row.instances else 'no':<6} "
+            f"{row.supervisor_state:<18} {','.join(row.instances) or '-':<28} "
+            f"{row.roles}"
+        )
     return "\n".join(lines)
 
 
@@ -85,6 +91,8 @@ def wait_all_alive(settings: Settings, bus: Bus, timeout_s: float) -> list[Servi
         if not missing:
             return collect_status(settings, bus)
         if time.monotonic() > deadline:
-            raise Gta2Error(f"services not alive after {timeout_s:.0f} s: {', '.join(missing)}",
-                            hint=f"see the logs in {settings.logs_dir}")
+            raise Gta2Error(
+                f"services not alive after {timeout_s:.0f} s: {', '.join(missing)}",
+                hint=f"see the logs in {settings.logs_dir}",
+            )
         time.sleep(0.2)

@@ -35,8 +35,11 @@ class ExecutorService(StageService):
     def worker_options(self) -> dict[str, Any]:
         # one thread per robot: one program per robot at a time, robots in parallel; a
         # re-run moves the robot again, so failures are not retried automatically
-        return {"partition": lambda item: item.request.robot_id, "on_committed": self.evaluate,
-                "attempts": 1}
+        return {
+            "partition": lambda item: item.request.robot_id,
+            "on_committed": self.evaluate,
+            "attempts": 1,
+        }
 
     def prepare(self, bus: Bus) -> None:
         self._runners: dict[str, ProgramRunner] = {}

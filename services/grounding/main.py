@@ -59,8 +59,9 @@ class GroundingService(StageService):
         config = self.settings.grounding
         provider: Provider | None = None
         if config.backend == "vlm":
-            provider = make_provider(config.pointing, role=POINTING_ROLE,
-                                     heuristic=heuristic_pointing, calls=self.store)
+            provider = make_provider(
+                config.pointing, role=POINTING_ROLE, heuristic=heuristic_pointing, calls=self.store
+            )
         self.vision = VisionModule(config, provider)
         self.cache = ObservationContexts(self.store, config.cache_observations)
 

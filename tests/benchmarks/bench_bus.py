@@ -78,25 +78,41 @@ def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int) -> Non
     raw_queryable.undeclare()
     (hm, hp), (rm, rp) = percentiles(helper), percentiles(raw)
     label = f"{size // 1024} KiB" if size < 1 << 20 else f"{size >> 20} MiB"
-    print(f"request/reply {label:>6}: helpers median {hm * 1e6:8.0f} µs  p99 {hp * 1e6:8.0f} µs"
-          f" | raw zenoh median {rm * 1e6:8.0f} µs  p99 {rp * 1e6:8.0f} µs"
-          f" | ratio {hm / rm:5.2f}×")
+    print(
+        f"request/reply {label:>6}: helpers median {hm * 1e6:8.0f} µs  p99 {hp * 1e6:8.0f} µs"
+        f" | raw zenoh median {rm * 1e6:8.0f} µs  p99 {rp * 1e6:8.0f} µs"
+        f" | ratio {hm / rm:5.2f}×"
+    )
 
 
 def bench_store(client: StoreClient, commits: int) -> None:
     run_id = client.submit(samples.request())
-    client.commit(ArtifactCommit(run_id=run_id, stage="observation", inputs={"request": 1},
-                                 provenance=Provenance(producer="bench"),
-                                 content=samples.observation_sample()))
+    client.commit(
+        ArtifactCommit(
+            run_id=run_id,
+            stage="observation",
+            inputs={"request": 1},
+            provenance=Provenance(producer="bench"),
+            content=samples.observation_sample(),
+        )
+    )
     start = time.perf_counter()
     for i in range(commits):
-        client.commit(ArtifactCommit(
-            run_id=run_id, stage="decomposition", inputs={"request": 1, "observation": 1},
-            feedback_id=f"bench-{i}", provenance=Provenance(producer="bench"),
-            content=Decomposition(subtasks=[Subtask(name="s", description="d")])))
+        client.commit(
+            ArtifactCommit(
+                run_id=run_id,
+                stage="decomposition",
+                inputs={"request": 1, "observation": 1},
+                feedback_id=f"bench-{i}",
+                provenance=Provenance(producer="bench"),
+                content=Decomposition(subtasks=[Subtask(name="s", description="d")]),
+            )
+        )
     elapsed = time.perf_counter() - start
-    print(f"store commits: {commits / elapsed:7.0f} /s sequential, acknowledged "
-          f"({elapsed / commits * 1e3:.2f} ms each, synchronous=FULL, WAL)")
+    print(
+        f"store commits: {commits / elapsed:7.0f} /s sequential, acknowledged "
+        f"({elapsed / commits * 1e3:.2f} ms each, synchronous=FULL, WAL)"
+    )
     reads = time_calls(lambda: client.read(run_id, "decomposition"), 300)
     median, p99 = percentiles(reads)
     print(f"store read latest: median {median * 1e6:.0f} µs  p99 {p99 * 1e6:.0f} µs")
@@ -117,8 +133,9 @@ def main() -> None:
             with deployment.bus("bench-server") as server, deployment.bus("bench") as client:
                 wait_alive(client, "store")
                 for size in (1024, 1 << 20):
-                    bench_request_reply(server, client, size,
-                                        args.rounds if size < 1 << 20 else args.rounds // 10)
+                    bench_request_reply(
+                        server, client, size, args.rounds if size < 1 << 20 else args.rounds // 10
+                    )
                 bench_store(StoreClient(client), args.commits)
         finally:
             deployment.stop_all()

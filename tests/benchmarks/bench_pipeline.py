@@ -24,12 +24,28 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench"
-        subprocess.run([sys.executable, "-m", "services.cli.main", "bench", "--tasks",
-                        args.tasks, "--seeds", args.seeds, "--parallel", args.parallel,
-                        "--reuse", "--out", str(out)], check=True, capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "services.cli.main",
+                "bench",
+                "--tasks",
+                args.tasks,
+                "--seeds",
+                args.seeds,
+                "--parallel",
+                args.parallel,
+                "--reuse",
+                "--out",
+                str(out),
+            ],
+            check=True,
+            capture_output=True,
+        )
         report = (out / "report.md").read_text()
-    performance = report[report.index("## Performance"):]
-    table = report[report.index("| task |"):report.index("†")]
+    performance = report[report.index("## Performance") :]
+    table = report[report.index("| task |") : report.index("†")]
     print(f"tasks {args.tasks}, seeds {args.seeds}, {args.parallel} robots in parallel\n")
     print(table)
     print(performance)

@@ -23,15 +23,20 @@ def test_parameter_by_name_with_si_default_and_explicit_unit():
 
 
 def test_unknown_parameter_lists_the_known_ones():
-    with pytest.raises(ValidationFailedError, match=r"unknown parameter 'hover_hight'.*"
-                                                    "hover_height"):
+    with pytest.raises(
+        ValidationFailedError,
+        match=r"unknown parameter 'hover_hight'.*"
+        "hover_height",
+    ):
         apply_edit(parameters(), {"hover_hight": "0.2"}, lifted=samples.lifted_skill())
 
 
 def test_grounding_keypoint_and_axis_edits():
     grounding = samples.grounding_sample()
-    edited = apply_edit(grounding, {"ball_body_center": "0.5, -0.1, 0.04",
-                                    "surface_normal(board_surface_center)": "0,0,2"})
+    edited = apply_edit(
+        grounding,
+        {"ball_body_center": "0.5, -0.1, 0.04", "surface_normal(board_surface_center)": "0,0,2"},
+    )
     kp = edited.keypoints["ball_body_center"]
     assert kp.position == (0.5, -0.1, 0.04) and kp.object == "ball"
     assert kp.evidence.method == "edit"
@@ -50,4 +55,4 @@ def test_dotted_path_edit_is_validated():
     with pytest.raises(ValidationFailedError, match="no field 'stepz'"):
         apply_edit(samples.lifted_skill(), {"stepz.0.subtask": "x"})
     with pytest.raises(ValidationFailedError, match="makes the LiftedSkill invalid"):
-        apply_edit(samples.lifted_skill(), {"steps.0.controllers.0.axis": "\"ball_body_center\""})
+        apply_edit(samples.lifted_skill(), {"steps.0.controllers.0.axis": '"ball_body_center"'})

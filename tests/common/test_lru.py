@@ -13,6 +13,7 @@ def test_keeps_the_most_recently_used():
         def factory():
             built.append(key)
             return f"v{key}"
+
         return factory
 
     assert cache.get_or_create(1, make(1)) == "v1"

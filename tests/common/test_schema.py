@@ -36,8 +36,13 @@ def test_images_travel_as_typed_binary_not_lists():
     observation = SAMPLES["Observation"]
     payload, _ = codec.encode(observation)
     # an int list of the RGB image alone would be ≥ 3 bytes per entry plus framing
-    assert len(payload) < observation.rgb.nbytes + observation.depth_m.nbytes \
-        + observation.segmentation.nbytes + 4096
+    assert (
+        len(payload)
+        < observation.rgb.nbytes
+        + observation.depth_m.nbytes
+        + observation.segmentation.nbytes
+        + 4096
+    )
     decoded = codec.decode(payload, codec.encoding_for(type(observation)))
     assert decoded.depth_m.dtype == np.float32 and decoded.rgb.dtype == np.uint8
     assert np.array_equal(decoded.segmentation, observation.segmentation)
@@ -58,8 +63,11 @@ def test_json_round_trip_of_a_lifted_skill_keeps_textual_features():
 
 
 keypoint_words = st.from_regex(r"[a-z][a-z0-9]{0,5}", fullmatch=True)
-keypoint_names = st.lists(keypoint_words, min_size=2, max_size=4).map("_".join).filter(
-    lambda n: not n.startswith(("eef_", "world_")))
+keypoint_names = (
+    st.lists(keypoint_words, min_size=2, max_size=4)
+    .map("_".join)
+    .filter(lambda n: not n.startswith(("eef_", "world_")))
+)
 keypoints = st.one_of(st.just("eef_tcp"), keypoint_names)
 base_axes = st.sampled_from(["eef_x", "eef_y", "eef_z", "world_x", "world_y", "world_z"])
 
@@ -85,19 +93,24 @@ def test_textual_features_round_trip(text):
 
 
 def test_textual_forms_are_forgiving_about_case_and_spaces():
-    assert str(parse_feature(" Along( eef_tcp , Ball_body_center ) ")) == \
-        "along(eef_tcp,ball_body_center)"
+    assert (
+        str(parse_feature(" Along( eef_tcp , Ball_body_center ) "))
+        == "along(eef_tcp,ball_body_center)"
+    )
     assert str(parse_keypoint("red scribble surface center")) == "red_scribble_surface_center"
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("surface_normal(world_z)", "is an axis, but a keypoint is required"),
-    ("frobnicate(ball_body_center)", "valid: along, crossprod, edge_tangent, surface_normal"),
-    ("eef_w", "valid: eef_tcp, eef_x, eef_y, eef_z"),
-    ("along(ball_body_center)", "along takes 2 argument(s), got 1"),
-    ("crossprod(world_z,world_x", "must end with ')'"),
-    ("crossprod(world_z,-(world_x))", "cannot parse feature"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("surface_normal(world_z)", "is an axis, but a keypoint is required"),
+        ("frobnicate(ball_body_center)", "valid: along, crossprod, edge_tangent, surface_normal"),
+        ("eef_w", "valid: eef_tcp, eef_x, eef_y, eef_z"),
+        ("along(ball_body_center)", "along takes 2 argument(s), got 1"),
+        ("crossprod(world_z,world_x", "must end with ')'"),
+        ("crossprod(world_z,-(world_x))", "cannot parse feature"),
+    ],
+)
 def test_bad_feature_text_is_explained(text, message):
     with pytest.raises(SchemaError, match=message.replace("(", r"\(").replace(")", r"\)")):
         parse_feature(text)
@@ -111,24 +124,57 @@ def test_a_keypoint_where_an_axis_belongs_suggests_a_fix():
 CONTROLLER = TypeAdapter(Controller)
 
 
-@pytest.mark.parametrize(("payload", "field"), [
-    ({"type": "PosAlign", "control": "eef_tcp", "reference": "world_z"}, "reference"),
-    ({"type": "PosAlign", "control": "eef_tcp", "reference": "ball_body_center",
-      "axis": "world_z", "offset": [0, 0, 0.1]}, "offset"),
-    ({"type": "PosAlign", "control": "eef_tcp", "reference": "ball_body_center",
-      "offset": 0.1}, "offset"),
-    ({"type": "PosWaypoint", "control": "eef_tcp", "reference": "ball_body_center",
-      "axis": "world_z", "offsets": []}, "offsets"),
-    ({"type": "AxisAlign", "control": "eef_tcp", "reference": "world_z"}, "control"),
-    ({"type": "ForceConstant", "axis": "world_z"}, "force"),
-    ({"type": "ForceConstant", "axis": "world_z", "force": "five"}, "force"),
-    ({"type": "GripperControl", "state": "open", "time": 1.5}, "time"),
-    ({"type": "GripperControl", "state": "ajar"}, "state"),
-    ({"type": "PosDMPSpiral", "center": "board_surface_center", "axis": "world_z"}, "radius"),
-    ({"type": "PosDMPLetter", "origin": "board_surface_center", "axis": "world_z",
-      "letter": "AB"}, "letter"),
-    ({"type": "ForceConstant", "axis": "world_z", "force": 3, "radius": 1}, "radius"),
-])
+@pytest.mark.parametrize(
+    ("payload", "field"),
+    [
+        ({"type": "PosAlign", "control": "eef_tcp", "reference": "world_z"}, "reference"),
+        (
+            {
+                "type": "PosAlign",
+                "control": "eef_tcp",
+                "reference": "ball_body_center",
+                "axis": "world_z",
+                "offset": [0, 0, 0.1],
+            },
+            "offset",
+        ),
+        (
+            {
+                "type": "PosAlign",
+                "control": "eef_tcp",
+                "reference": "ball_body_center",
+                "offset": 0.1,
+            },
+            "offset",
+        ),
+        (
+            {
+                "type": "PosWaypoint",
+                "control": "eef_tcp",
+                "reference": "ball_body_center",
+                "axis": "world_z",
+                "offsets": [],
+            },
+            "offsets",
+        ),
+        ({"type": "AxisAlign", "control": "eef_tcp", "reference": "world_z"}, "control"),
+        ({"type": "ForceConstant", "axis": "world_z"}, "force"),
+        ({"type": "ForceConstant", "axis": "world_z", "force": "five"}, "force"),
+        ({"type": "GripperControl", "state": "open", "time": 1.5}, "time"),
+        ({"type": "GripperControl", "state": "ajar"}, "state"),
+        ({"type": "PosDMPSpiral", "center": "board_surface_center", "axis": "world_z"}, "radius"),
+        (
+            {
+                "type": "PosDMPLetter",
+                "origin": "board_surface_center",
+                "axis": "world_z",
+                "letter": "AB",
+            },
+            "letter",
+        ),
+        ({"type": "ForceConstant", "axis": "world_z", "force": 3, "radius": 1}, "radius"),
+    ],
+)
 def test_invalid_controller_fields_are_rejected_naming_the_field(payload, field):
     with pytest.raises(ValidationError) as info:
         CONTROLLER.validate_python(payload)
@@ -148,14 +194,20 @@ def test_undeclared_placeholders_are_named():
         LiftedSkill.model_validate(data)
 
 
-@pytest.mark.parametrize(("payload", "encoding", "message"), [
-    (b"\xc1\xff garbage", "application/msgpack;gta2.TaskRequest/1", "not valid msgpack"),
-    (codec.encode(SAMPLES["Empty"])[0], "application/msgpack;gta2.TaskRequest/1",
-     "invalid TaskRequest payload"),
-    (b"\x80", "application/msgpack;gta2.TaskRequest/7", "version 7 is not supported"),
-    (b"\x80", "application/msgpack;gta2.Teleport/1", "unknown schema 'Teleport'"),
-    (b"{}", "application/json", "unsupported encoding"),
-])
+@pytest.mark.parametrize(
+    ("payload", "encoding", "message"),
+    [
+        (b"\xc1\xff garbage", "application/msgpack;gta2.TaskRequest/1", "not valid msgpack"),
+        (
+            codec.encode(SAMPLES["Empty"])[0],
+            "application/msgpack;gta2.TaskRequest/1",
+            "invalid TaskRequest payload",
+        ),
+        (b"\x80", "application/msgpack;gta2.TaskRequest/7", "version 7 is not supported"),
+        (b"\x80", "application/msgpack;gta2.Teleport/1", "unknown schema 'Teleport'"),
+        (b"{}", "application/json", "unsupported encoding"),
+    ],
+)
 def test_decode_names_the_problem(payload, encoding, message):
     with pytest.raises(SchemaError, match=message):
         codec.decode(payload, encoding)

@@ -10,15 +10,22 @@ import pytest
 from tests.support.deployment import Deployment
 
 
-def gta2(deployment: Deployment, *args: str, timeout: float = 900,
-         check: bool = True) -> subprocess.CompletedProcess:
+def gta2(
+    deployment: Deployment, *args: str, timeout: float = 900, check: bool = True
+) -> subprocess.CompletedProcess:
     """Run the ``gta2`` command line against ``deployment``."""
-    result = subprocess.run([sys.executable, "-m", "services.cli.main", *args],
-                            env=deployment.env(), capture_output=True, text=True,
-                            timeout=timeout, check=False)
+    result = subprocess.run(
+        [sys.executable, "-m", "services.cli.main", *args],
+        env=deployment.env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
     if check and result.returncode not in (0, 1):
-        raise AssertionError(f"gta2 {' '.join(args)} failed ({result.returncode}):\n"
-                             f"{result.stdout}\n{result.stderr}")
+        raise AssertionError(
+            f"gta2 {' '.join(args)} failed ({result.returncode}):\n{result.stdout}\n{result.stderr}"
+        )
     return result
 
 

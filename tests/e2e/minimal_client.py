@@ -20,15 +20,28 @@ conf.insert_json5("mode", '"peer"')
 conf.insert_json5("connect/endpoints", f'["{ROUTER}"]')
 conf.insert_json5("scouting/multicast/enabled", "false")
 
-request = {"kind": "request", "instruction": INSTRUCTION, "scene": SCENE, "seed": int(SEED),
-           "robot_id": "sim0", "skill": None, "tags": {}}
+request = {
+    "kind": "request",
+    "instruction": INSTRUCTION,
+    "scene": SCENE,
+    "seed": int(SEED),
+    "robot_id": "sim0",
+    "skill": None,
+    "tags": {},
+}
 encoding = zenoh.Encoding("application/msgpack;gta2.TaskRequest/1")
 
 with zenoh.open(conf) as session:
     replies = []
     for _attempt in range(50):  # the store may not be discovered on the very first query
-        replies = list(session.get(f"{PREFIX}/task/submit", payload=msgpack.packb(request),
-                                   encoding=encoding, timeout=2.0))
+        replies = list(
+            session.get(
+                f"{PREFIX}/task/submit",
+                payload=msgpack.packb(request),
+                encoding=encoding,
+                timeout=2.0,
+            )
+        )
         if replies:
             break
     run_id = msgpack.unpackb(replies[0].ok.payload.to_bytes())["run_id"]

@@ -34,12 +34,18 @@ def versions(client: Gta2Client, run_id: str) -> dict[str, int]:
 
 def test_a_plain_zenoh_msgpack_client_completes_runs_on_three_tasks(system):
     endpoint = f"tcp/127.0.0.1:{system.port}"
-    for scene, instruction in (("ball_basket", "Put the ball into the basket"),
-                               ("close_drawer", "Close the drawer"),
-                               ("microwave", "Start the microwave")):
+    for scene, instruction in (
+        ("ball_basket", "Put the ball into the basket"),
+        ("close_drawer", "Close the drawer"),
+        ("microwave", "Start the microwave"),
+    ):
         result = subprocess.run(
             [sys.executable, str(CLIENT), endpoint, system.prefix, scene, "7", instruction],
-            capture_output=True, text=True, timeout=900, check=False)
+            capture_output=True,
+            text=True,
+            timeout=900,
+            check=False,
+        )
         assert result.returncode == 0, result.stderr
         assert re.match(r"^\S+ (SUCCESS|FAILURE) ", result.stdout), result.stdout
 
@@ -47,22 +53,26 @@ def test_a_plain_zenoh_msgpack_client_completes_runs_on_three_tasks(system):
 def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
     with system.bus() as bus:
         client = Gta2Client(bus)
-        run_id = client.submit(TaskRequest(instruction="Put the ball into the basket",
-                                           scene="ball_basket", seed=11))
+        run_id = client.submit(
+            TaskRequest(instruction="Put the ball into the basket", scene="ball_basket", seed=11)
+        )
         detail = client.wait(run_id, timeout_s=900)
         assert detail.run.status == "completed"
         before = versions(client, run_id)
 
-        client.feedback(Feedback(run_id=run_id, stage="parameters",
-                                 text="lift the ball higher before moving"))
+        client.feedback(
+            Feedback(run_id=run_id, stage="parameters", text="lift the ball higher before moving")
+        )
         client.wait(run_id, timeout_s=900, since=detail)
         after = versions(client, run_id)
         for stage in ("request", "observation", "decomposition", "lifted_skill", "grounding"):
             assert after[stage] == before[stage], stage
         for stage in ("parameters", "program", "execution", "evaluation"):
             assert after[stage] == before[stage] + 1, stage
-        old, new = (client.store.read(run_id, "parameters", v).content
-                    for v in (before["parameters"], after["parameters"]))
+        old, new = (
+            client.store.read(run_id, "parameters", v).content
+            for v in (before["parameters"], after["parameters"])
+        )
         assert new.values["lift_height"].value != old.values["lift_height"].value
 
         detail = client.store.run(run_id)
@@ -70,14 +80,27 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
         client.wait(run_id, timeout_s=900, since=detail)
         final = versions(client, run_id)
         assert final["observation"] == after["observation"]
-        for stage in ("decomposition", "lifted_skill", "parameters", "grounding", "program",
-                      "execution", "evaluation"):
+        for stage in (
+            "decomposition",
+            "lifted_skill",
+            "parameters",
+            "grounding",
+            "program",
+            "execution",
+            "evaluation",
+        ):
             assert final[stage] == after[stage] + 1, stage
 
         client.store.save_skill(SkillSave(run_id=run_id, name="e2e-ball", overwrite=True))
         calls_before = agent_calls(bus)
-        reused = client.submit(TaskRequest(instruction="Put the ball into the basket",
-                                           scene="ball_basket", seed=12, skill="e2e-ball"))
+        reused = client.submit(
+            TaskRequest(
+                instruction="Put the ball into the basket",
+                scene="ball_basket",
+                seed=12,
+                skill="e2e-ball",
+            )
+        )
         reuse_detail = client.wait(reused, timeout_s=900)
         assert reuse_detail.run.status == "completed"
         calls_after = agent_calls(bus)
@@ -90,8 +113,10 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
 
 def agent_calls(bus) -> dict[str, int]:
     health = bus.request(bus.keys.health("agents"), Empty(), Health)
-    return {role: int(health.detail.get(f"calls.{role}", "0"))
-            for role in ("task_decomposer", "skill_generator", "parameter_setter")}
+    return {
+        role: int(health.detail.get(f"calls.{role}", "0"))
+        for role in ("task_decomposer", "skill_generator", "parameter_setter")
+    }
 
 
 def _pid(system, service: str) -> int:
@@ -103,13 +128,20 @@ def _pid(system, service: str) -> int:
 def test_services_killed_mid_run_are_restarted_and_the_run_completes(system):
     with system.bus() as bus:
         client = Gta2Client(bus)
-        run_id = client.submit(TaskRequest(instruction="Close the drawer", scene="close_drawer",
-                                           seed=13))
+        run_id = client.submit(
+            TaskRequest(instruction="Close the drawer", scene="close_drawer", seed=13)
+        )
         wait_for(lambda: "lifted_skill" in versions(client, run_id), 300, "the lifted skill")
         grounding_pid = _pid(system, "grounding")
         os.kill(grounding_pid, signal.SIGKILL)
-        wait_for(lambda: "execution" not in versions(client, run_id)
-                 and _pid(system, "grounding") != grounding_pid, 120, "grounding restart")
+        wait_for(
+            lambda: (
+                "execution" not in versions(client, run_id)
+                and _pid(system, "grounding") != grounding_pid
+            ),
+            120,
+            "grounding restart",
+        )
         wait_for(lambda: "program" in versions(client, run_id), 300, "the program")
         executor_pid = _pid(system, "executor")
         os.kill(executor_pid, signal.SIGKILL)
@@ -130,13 +162,27 @@ def test_the_runs_recording_holds_every_stage(system):
         assert runs, "an earlier test completes runs"
         run_id = runs[0].run_id
         path = recording_path(system.settings().recordings_dir, run_id)
-        wait_for(lambda: path.exists() and "evaluation" in " ".join(read(path).entities), 60,
-                 "the recording with the evaluation")
+        wait_for(
+            lambda: path.exists() and "evaluation" in " ".join(read(path).entities),
+            60,
+            "the recording with the evaluation",
+        )
         paths = " ".join(read(path).entities)
-        for entity in ("scene/camera/rgb", "scene/camera/depth", "scene/camera/segmentation",
-                       "scene/points", "grounding/keypoints", "grounding/axes",
-                       "stages/decomposition", "stages/lifted_skill", "stages/parameters",
-                       "stages/program", "robot/tcp", "execution/force", "evaluation"):
+        for entity in (
+            "scene/camera/rgb",
+            "scene/camera/depth",
+            "scene/camera/segmentation",
+            "scene/points",
+            "grounding/keypoints",
+            "grounding/axes",
+            "stages/decomposition",
+            "stages/lifted_skill",
+            "stages/parameters",
+            "stages/program",
+            "robot/tcp",
+            "execution/force",
+            "evaluation",
+        ):
             assert entity in paths, entity
 
 
@@ -148,10 +194,23 @@ def test_cli_show_lists_versions_and_feedback(system):
 
 
 SERVICE_QUERYABLES = {
-    "robot/sim0/observe": "Empty", "robot/sim0/reset": "ResetRequest",
-    "robot/sim0/step": "StepRequest", "robot/sim0/evaluate": "EvaluateRequest",
-    **{f"svc/{name}/health": "Empty" for name in (
-        "router", "store", "agents", "grounding", "compiler", "executor", "sim_robot", "viz")},
+    "robot/sim0/observe": "Empty",
+    "robot/sim0/reset": "ResetRequest",
+    "robot/sim0/step": "StepRequest",
+    "robot/sim0/evaluate": "EvaluateRequest",
+    **{
+        f"svc/{name}/health": "Empty"
+        for name in (
+            "router",
+            "store",
+            "agents",
+            "grounding",
+            "compiler",
+            "executor",
+            "sim_robot",
+            "viz",
+        )
+    },
 }
 
 
@@ -164,8 +223,13 @@ def test_every_service_answers_bad_input_with_an_error_and_keeps_serving(system)
                 (b"\x80", f"application/msgpack;gta2.{schema}/42", "version 42"),
                 (b"\x80", "text/plain", "unsupported encoding"),
             ):
-                replies = wait_for(lambda k=key, p=payload, e=encoding: list(bus.session.get(
-                    k, payload=p, encoding=zenoh.Encoding(e), timeout=5)), 30, key)
+                replies = wait_for(
+                    lambda k=key, p=payload, e=encoding: list(
+                        bus.session.get(k, payload=p, encoding=zenoh.Encoding(e), timeout=5)
+                    ),
+                    30,
+                    key,
+                )
                 error = replies[0].err
                 assert error is not None, f"{key} accepted {payload!r}"
                 reply = codec.decode(error.payload.to_bytes(), str(error.encoding), ErrorReply)

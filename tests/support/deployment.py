@@ -83,15 +83,17 @@ class Deployment:
         """Environment that points a process at this deployment."""
         env = dict(os.environ)
         endpoint = f'["tcp/127.0.0.1:{self.port}"]'
-        env.update({
-            "GTA2_DATA_DIR": str(self.data_dir),
-            "GTA2_BUS__PREFIX": self.prefix,
-            "GTA2_BUS__CONNECT": endpoint,
-            "GTA2_BUS__ROUTER_LISTEN": endpoint,
-            "GTA2_LOG_LEVEL": "INFO",
-            "MUJOCO_GL": env.get("MUJOCO_GL", "egl"),
-            "PYTHONUNBUFFERED": "1",
-        })
+        env.update(
+            {
+                "GTA2_DATA_DIR": str(self.data_dir),
+                "GTA2_BUS__PREFIX": self.prefix,
+                "GTA2_BUS__CONNECT": endpoint,
+                "GTA2_BUS__ROUTER_LISTEN": endpoint,
+                "GTA2_LOG_LEVEL": "INFO",
+                "MUJOCO_GL": env.get("MUJOCO_GL", "egl"),
+                "PYTHONUNBUFFERED": "1",
+            }
+        )
         env.update(self.extra_env)
         return env
 
@@ -110,8 +112,9 @@ class Deployment:
         """A bus session of the test process (use as a context manager)."""
         return Bus(self.settings().bus, name=name)
 
-    def start(self, module: str, *args: str, name: str | None = None,
-              env: dict[str, str] | None = None) -> ServiceProcess:
+    def start(
+        self, module: str, *args: str, name: str | None = None, env: dict[str, str] | None = None
+    ) -> ServiceProcess:
         """Start ``python -m services.<module> args…``; its output goes to a log file."""
         name = name or module
         logs = self.data_dir / "logs"
@@ -120,8 +123,11 @@ class Deployment:
         process_env = self.env() | (env or {})
         with open(log_path, "wb") as log:
             popen = subprocess.Popen(
-                [sys.executable, "-m", f"services.{module}", *args], cwd=REPO_ROOT,
-                env=process_env, stdout=log, stderr=subprocess.STDOUT,
+                [sys.executable, "-m", f"services.{module}", *args],
+                cwd=REPO_ROOT,
+                env=process_env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
             )
         process = ServiceProcess(name, popen, log_path)
         self.processes.append(process)
@@ -135,5 +141,8 @@ class Deployment:
 def wait_alive(bus: Bus, service: str, timeout_s: float = 30.0, count: int = 1) -> list[str]:
     """Wait until ``count`` instances of ``service`` hold liveliness tokens."""
     selector = bus.keys.alive_instances(service) if service else bus.keys.alive_all()
-    return wait_for(lambda: (keys := bus.alive(selector)) and len(keys) >= count and keys,
-                    timeout_s, f"{count} live instance(s) of {service}")
+    return wait_for(
+        lambda: (keys := bus.alive(selector)) and len(keys) >= count and keys,
+        timeout_s,
+        f"{count} live instance(s) of {service}",
+    )

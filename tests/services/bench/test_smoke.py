@@ -16,9 +16,26 @@ pytestmark = pytest.mark.slow
 
 def bench(out, *extra: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "services.cli.main", "bench", "--tasks",
-         "ball_basket,close_drawer", "--seeds", "90-91", "--parallel", "2", "--out", str(out),
-         *extra], capture_output=True, text=True, timeout=1200, check=False)
+        [
+            sys.executable,
+            "-m",
+            "services.cli.main",
+            "bench",
+            "--tasks",
+            "ball_basket,close_drawer",
+            "--seeds",
+            "90-91",
+            "--parallel",
+            "2",
+            "--out",
+            str(out),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=1200,
+        check=False,
+    )
 
 
 def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
@@ -26,8 +43,9 @@ def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
     first = bench(out)
     assert first.returncode == 0, first.stdout + first.stderr
     results = ResultLog(out / "trials.jsonl").load()
-    assert sorted(results) == [f"task:{t}/{s}/0" for t in ("ball_basket", "close_drawer")
-                               for s in (90, 91)]
+    assert sorted(results) == [
+        f"task:{t}/{s}/0" for t in ("ball_basket", "close_drawer") for s in (90, 91)
+    ]
     for result in results.values():
         assert result.rounds[0].status in ("completed", "error")
         assert result.submit_to_program_s is not None and result.submit_to_program_s > 0

@@ -15,9 +15,14 @@ from tests.support.deployment import Deployment, wait_for
 
 
 def gta2(deployment: Deployment, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "services.cli.main", *args],
-                          env=deployment.env(), capture_output=True, text=True, timeout=timeout,
-                          check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "services.cli.main", *args],
+        env=deployment.env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
 
 
 def alive_instances(deployment: Deployment, service: str) -> list[str]:
@@ -41,12 +46,18 @@ def test_up_status_restart_after_kill_and_down(tmp_path):
         assert len(before) == 1
         pid = int(before[0].rsplit("-", 1)[1])
         os.kill(pid, signal.SIGKILL)
-        after = wait_for(lambda: [k for k in alive_instances(deployment, "store")
-                                  if k not in before], 60, "a restarted store instance")
+        after = wait_for(
+            lambda: [k for k in alive_instances(deployment, "store") if k not in before],
+            60,
+            "a restarted store instance",
+        )
         assert int(after[0].rsplit("-", 1)[1]) != pid
     finally:
         down = gta2(deployment, "down")
     assert down.returncode == 0 and "stopped" in down.stdout
     assert not supervisor.is_running(deployment.settings())
-    assert wait_for(lambda: not any(alive_instances(deployment, p) for p in programs), 30,
-                    "every liveliness token to disappear")
+    assert wait_for(
+        lambda: not any(alive_instances(deployment, p) for p in programs),
+        30,
+        "every liveliness token to disappear",
+    )

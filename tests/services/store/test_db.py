@@ -21,10 +21,16 @@ def db(tmp_path):
 
 
 def commit(db, run_id, stage, inputs, content, feedback_id=None):
-    artifact, _ = db.commit(ArtifactCommit(run_id=run_id, stage=stage, inputs=inputs,
-                                           feedback_id=feedback_id,
-                                           provenance=Provenance(producer="test"),
-                                           content=content))
+    artifact, _ = db.commit(
+        ArtifactCommit(
+            run_id=run_id,
+            stage=stage,
+            inputs=inputs,
+            feedback_id=feedback_id,
+            provenance=Provenance(producer="test"),
+            content=content,
+        )
+    )
     return artifact
 
 
@@ -35,10 +41,10 @@ def pending(db, run_id, stage):
 def advance_to_lifted_skill(db):
     run_id, _ = db.create_run(samples.request())
     commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
-    commit(db, run_id, "decomposition", {"request": 1, "observation": 1},
-           samples.decomposition())
-    commit(db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1},
-           samples.lifted_skill())
+    commit(db, run_id, "decomposition", {"request": 1, "observation": 1}, samples.decomposition())
+    commit(
+        db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1}, samples.lifted_skill()
+    )
     return run_id
 
 
@@ -59,12 +65,18 @@ def test_commit_then_read_latest_and_by_version(db):
 
 def test_version_bump_keeps_older_versions(db):
     run_id = advance_to_lifted_skill(db)
-    first = commit(db, run_id, "parameters", {"lifted_skill": 1, "observation": 1},
-                   samples.all_samples()["ParameterAssignment"])
+    first = commit(
+        db,
+        run_id,
+        "parameters",
+        {"lifted_skill": 1, "observation": 1},
+        samples.all_samples()["ParameterAssignment"],
+    )
     feedback = db.add_feedback(Feedback(run_id=run_id, stage="parameters", text="higher"))
     changed = first.content.model_copy(deep=True)
     changed.values["hover_height"] = changed.values["hover_height"].model_copy(
-        update={"value": 20.0})
+        update={"value": 20.0}
+    )
     second = commit(db, run_id, "parameters", first.inputs, changed, feedback.id)
     assert (first.version, second.version) == (1, 2)
     assert db.read(run_id, "parameters", 1).content.values["hover_height"].value == 10
@@ -75,9 +87,15 @@ def test_version_bump_keeps_older_versions(db):
 def test_repeated_commit_is_idempotent(db):
     run_id, _ = db.create_run(samples.request())
     first = commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
-    artifact, created = db.commit(ArtifactCommit(
-        run_id=run_id, stage="observation", inputs={"request": 1},
-        provenance=Provenance(producer="again"), content=samples.observation_sample()))
+    artifact, created = db.commit(
+        ArtifactCommit(
+            run_id=run_id,
+            stage="observation",
+            inputs={"request": 1},
+            provenance=Provenance(producer="again"),
+            content=samples.observation_sample(),
+        )
+    )
     assert not created and artifact.version == first.version == 1
 
 
@@ -86,8 +104,9 @@ def test_commit_checks_run_and_inputs(db):
         commit(db, "nope", "observation", {"request": 1}, samples.observation_sample())
     run_id, _ = db.create_run(samples.request())
     with pytest.raises(ValidationFailedError, match=r"input observation v1 .* does not exist"):
-        commit(db, run_id, "decomposition", {"request": 1, "observation": 1},
-               samples.decomposition())
+        commit(
+            db, run_id, "decomposition", {"request": 1, "observation": 1}, samples.decomposition()
+        )
 
 
 def test_read_of_a_missing_stage_names_what_exists(db):
@@ -107,9 +126,15 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
     assert pending(db, run_id, "decomposition") is None  # up to date
 
     # a failure blocks the same inputs from being retried automatically …
-    db.add_error(ErrorRecord(run_id=run_id, stage="grounding",
-                             inputs={"lifted_skill": 1, "observation": 1}, code="grounding",
-                             reason="unknown object"))
+    db.add_error(
+        ErrorRecord(
+            run_id=run_id,
+            stage="grounding",
+            inputs={"lifted_skill": 1, "observation": 1},
+            code="grounding",
+            reason="unknown object",
+        )
+    )
     assert pending(db, run_id, "grounding") is None
     assert run_status(RunRecords.load(db, run_id)) == "running"  # parameters still pending
     # … until someone asks for a retry
@@ -118,12 +143,23 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
     assert item is not None and item.feedback.id == retry.id
 
     # a new lifted skill makes parameters stale once they exist
-    commit(db, run_id, "parameters", {"lifted_skill": 1, "observation": 1},
-           samples.all_samples()["ParameterAssignment"])
+    commit(
+        db,
+        run_id,
+        "parameters",
+        {"lifted_skill": 1, "observation": 1},
+        samples.all_samples()["ParameterAssignment"],
+    )
     assert pending(db, run_id, "parameters") is None
     feedback = db.add_feedback(Feedback(run_id=run_id, stage="lifted_skill", text="x"))
-    commit(db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1},
-           samples.lifted_skill(), feedback.id)
+    commit(
+        db,
+        run_id,
+        "lifted_skill",
+        {"decomposition": 1, "observation": 1},
+        samples.lifted_skill(),
+        feedback.id,
+    )
     assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 2, "observation": 1}
 
 

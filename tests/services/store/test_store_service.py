@@ -29,32 +29,42 @@ def store(deployment):
 
 
 def commit(client, run_id, stage, inputs, content, feedback_id=None):
-    return client.commit(ArtifactCommit(run_id=run_id, stage=stage, inputs=inputs,
-                                        feedback_id=feedback_id,
-                                        provenance=Provenance(producer="test"), content=content))
+    return client.commit(
+        ArtifactCommit(
+            run_id=run_id,
+            stage=stage,
+            inputs=inputs,
+            feedback_id=feedback_id,
+            provenance=Provenance(producer="test"),
+            content=content,
+        )
+    )
 
 
 def test_submit_commit_announce_read_pending(deployment, store):
     with deployment.bus() as bus:
         client = StoreClient(bus)
         announced: list[ArtifactAnnouncement] = []
-        bus.subscribe(bus.keys.run_stages(), lambda m, _k: announced.append(m),
-                      ArtifactAnnouncement)
+        bus.subscribe(
+            bus.keys.run_stages(), lambda m, _k: announced.append(m), ArtifactAnnouncement
+        )
         run_id = client.submit(samples.request())
-        wait_for(lambda: any(a.header.stage == "request" for a in announced), 10,
-                 "request announcement")
+        wait_for(
+            lambda: any(a.header.stage == "request" for a in announced), 10, "request announcement"
+        )
         assert [i.run_id for i in client.pending("observation", robot_id="sim0")] == [run_id]
         assert client.pending("observation", robot_id="other") == []
 
-        reply = commit(client, run_id, "observation", {"request": 1},
-                       samples.observation_sample())
+        reply = commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
         assert reply.created and reply.header.version == 1
-        wait_for(lambda: any(a.header.stage == "observation" for a in announced), 10,
-                 "observation announcement")
+        wait_for(
+            lambda: any(a.header.stage == "observation" for a in announced),
+            10,
+            "observation announcement",
+        )
         assert client.read(run_id, "observation").content == samples.observation_sample()
         work = client.pending("decomposition", run_id=run_id)
-        assert [(w.run_id, w.inputs) for w in work] == [(run_id, {"request": 1,
-                                                                  "observation": 1})]
+        assert [(w.run_id, w.inputs) for w in work] == [(run_id, {"request": 1, "observation": 1})]
         assert work[0].request.instruction == samples.request().instruction
         assert client.run(run_id).run.status == "running"
 
@@ -63,8 +73,7 @@ def test_feedback_is_acknowledged_and_announced(deployment, store):
     with deployment.bus() as bus:
         client = StoreClient(bus)
         got: list[Feedback] = []
-        bus.subscribe(bus.keys.run_feedback_announcements(), lambda m, _k: got.append(m),
-                      Feedback)
+        bus.subscribe(bus.keys.run_feedback_announcements(), lambda m, _k: got.append(m), Feedback)
         run_id = client.submit(samples.request())
         commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
         with pytest.raises(RemoteError, match="no decomposition output yet"):
@@ -80,28 +89,40 @@ def test_skill_submission_skips_the_language_stages(deployment, store):
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
-        commit(client, run_id, "decomposition", {"request": 1, "observation": 1},
-               samples.decomposition())
-        commit(client, run_id, "lifted_skill", {"decomposition": 1, "observation": 1},
-               samples.lifted_skill())
+        commit(
+            client,
+            run_id,
+            "decomposition",
+            {"request": 1, "observation": 1},
+            samples.decomposition(),
+        )
+        commit(
+            client,
+            run_id,
+            "lifted_skill",
+            {"decomposition": 1, "observation": 1},
+            samples.lifted_skill(),
+        )
         client.save_skill(SkillSave(run_id=run_id, name="ball-basket"))
         assert [s.name for s in client.skills()] == ["ball-basket"]
 
-        reused = client.submit(TaskRequest(instruction="again", scene="ball_basket", seed=9,
-                                           skill="ball-basket"))
+        reused = client.submit(
+            TaskRequest(instruction="again", scene="ball_basket", seed=9, skill="ball-basket")
+        )
         headers = {h.stage: h for h in client.run(reused).artifacts}
         assert headers["lifted_skill"].provenance.provider == "skill"
         commit(client, reused, "observation", {"request": 1}, samples.observation_sample())
         assert client.pending("decomposition", run_id=reused) == []
         assert client.pending("parameters", run_id=reused)[0].inputs == {
-            "lifted_skill": 1, "observation": 1}
+            "lifted_skill": 1,
+            "observation": 1,
+        }
         with pytest.raises(RemoteError, match="unknown skill 'nope'; valid: ball-basket"):
             client.submit(TaskRequest(instruction="x", scene="ball_basket", skill="nope"))
 
 
 def _raw_get(session, key, payload, encoding):
-    replies = list(session.get(key, payload=payload, encoding=zenoh.Encoding(encoding),
-                               timeout=10))
+    replies = list(session.get(key, payload=payload, encoding=zenoh.Encoding(encoding), timeout=10))
     assert len(replies) == 1, f"no reply from {key}"
     reply = replies[0]
     assert reply.err is not None, f"{key} accepted a bad payload"
@@ -109,11 +130,18 @@ def _raw_get(session, key, payload, encoding):
 
 
 STORE_QUERYABLES = {
-    "task/submit": "TaskRequest", "store/commit": "ArtifactCommit", "store/error": "ErrorRecord",
-    "store/read": "ArtifactQuery", "store/run": "RunQuery", "store/runs": "RunListQuery",
-    "store/pending": "PendingQuery", "store/skills/save": "SkillSave",
-    "store/skills/get": "SkillQuery", "store/skills/list": "Empty",
-    "run/r1/feedback": "Feedback", "svc/store/health": "Empty",
+    "task/submit": "TaskRequest",
+    "store/commit": "ArtifactCommit",
+    "store/error": "ErrorRecord",
+    "store/read": "ArtifactQuery",
+    "store/run": "RunQuery",
+    "store/runs": "RunListQuery",
+    "store/pending": "PendingQuery",
+    "store/skills/save": "SkillSave",
+    "store/skills/get": "SkillQuery",
+    "store/skills/list": "Empty",
+    "run/r1/feedback": "Feedback",
+    "svc/store/health": "Empty",
 }
 
 
@@ -124,8 +152,9 @@ def test_bad_input_to_every_queryable_gets_an_error_reply(deployment):
         wait_alive(bus, "store")
         session = bus.session
         wrong, wrong_encoding = codec.encode(samples.robot_state())
-        oversize, oversize_encoding = codec.encode(TaskRequest(
-            instruction="x" * 2000, scene="s", tags={"blob": "y" * (2 << 20)}))
+        oversize, oversize_encoding = codec.encode(
+            TaskRequest(instruction="x" * 2000, scene="s", tags={"blob": "y" * (2 << 20)})
+        )
         for suffix, schema_name in STORE_QUERYABLES.items():
             key = f"{deployment.prefix}/{suffix}"
             claimed = f"application/msgpack;gta2.{schema_name}/1"
@@ -156,10 +185,17 @@ def test_acknowledged_commits_survive_kill_9(deployment, store):
         def load() -> None:
             try:
                 for i in range(total):
-                    content = Decomposition(subtasks=[Subtask(name=f"s{i}", description="d")],
-                                            rationale=f"commit {i}")
-                    reply = commit(client, run_id, "decomposition",
-                                   {"request": 1, "observation": 1}, content, f"load-{i}")
+                    content = Decomposition(
+                        subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
+                    )
+                    reply = commit(
+                        client,
+                        run_id,
+                        "decomposition",
+                        {"request": 1, "observation": 1},
+                        content,
+                        f"load-{i}",
+                    )
                     acked[i] = reply.header.version
             except BaseException as exc:  # surfaced by the assertion below
                 errors.append(exc)
