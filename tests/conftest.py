@@ -8,6 +8,8 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from tests.common.providers.dialects import DIALECTS, Dialect
+from tests.common.providers.fake_api import FakeApi
 from tests.support.deployment import Deployment, wait_alive
 
 
@@ -40,3 +42,17 @@ def deployment(tmp_path, request):
         dep.stop_all()
         if router.alive():
             router.kill()
+
+
+@pytest.fixture(params=DIALECTS, ids=lambda d: d.name)
+def dialect(request, monkeypatch) -> Dialect:
+    """Each chat API dialect (Anthropic, OpenAI-compatible), with a test API key set."""
+    monkeypatch.setenv(request.param.key_variable, "sk-test-key")
+    return request.param
+
+
+@pytest.fixture
+def api(dialect):
+    """A local HTTP server that speaks ``dialect``'s API."""
+    with FakeApi(dialect.path) as server:
+        yield server

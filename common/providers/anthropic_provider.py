@@ -22,7 +22,6 @@ import anthropic
 
 from common.providers.answers import parse_json_text
 from common.providers.base import CompletionRequest, ImagePart, Message, Part
-from common.providers.config import require_api_key, require_model
 from common.providers.images import PNG_MEDIA_TYPE, base64_text
 from common.providers.retry import (
     ChatProvider,
@@ -124,15 +123,12 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
     """A role answered by a Claude model over the Messages API."""
 
     name = "anthropic"
+    default_key_variable = DEFAULT_KEY_VARIABLE
 
     def __init__(self, role: str, config: RoleSettings, *, policy: RetryPolicy | None = None):
-        policy = policy or RetryPolicy.from_settings(config)
-        super().__init__(role, require_model(role, config), policy)
-        self.key_variable = config.api_key_env or DEFAULT_KEY_VARIABLE
-        self.max_tokens = config.max_tokens
-        self.timeout_s = config.timeout_s
+        super().__init__(role, config, policy)
         self._client = anthropic.Anthropic(
-            api_key=require_api_key(role, config, DEFAULT_KEY_VARIABLE),
+            api_key=self.api_key,
             base_url=config.base_url,
             timeout=config.timeout_s,
             max_retries=0,

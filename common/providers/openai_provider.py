@@ -20,7 +20,6 @@ import openai
 
 from common.providers.answers import parse_json_text
 from common.providers.base import CompletionRequest, ImagePart, Message
-from common.providers.config import require_api_key, require_model
 from common.providers.images import data_url
 from common.providers.retry import (
     ChatProvider,
@@ -95,17 +94,14 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
     """A role answered by a model behind an OpenAI-compatible ``/chat/completions``."""
 
     name = "openai"
+    default_key_variable = DEFAULT_KEY_VARIABLE
 
     def __init__(self, role: str, config: RoleSettings, *, policy: RetryPolicy | None = None):
-        policy = policy or RetryPolicy.from_settings(config)
-        super().__init__(role, require_model(role, config), policy)
-        self.key_variable = config.api_key_env or DEFAULT_KEY_VARIABLE
-        self.max_tokens = config.max_tokens
+        super().__init__(role, config, policy)
         self.temperature = config.temperature
-        self.timeout_s = config.timeout_s
         self.hosted = config.base_url is None
         self._client = openai.OpenAI(
-            api_key=require_api_key(role, config, DEFAULT_KEY_VARIABLE),
+            api_key=self.api_key,
             base_url=config.base_url,
             timeout=config.timeout_s,
             max_retries=0,

@@ -29,6 +29,7 @@ from pydantic import BaseModel
 from common.errors import ProviderError
 from common.providers.answers import reask_text, validate_candidate
 from common.providers.base import Completion, CompletionFailedError, CompletionRequest, Provider
+from common.providers.config import require_api_key, require_model
 from common.providers.images import image_payloads, redact_images
 from common.schema.artifact import ProviderCall
 from common.settings import RoleSettings
@@ -191,9 +192,16 @@ class ChatProvider(Provider, Generic[C]):
     re-ask loop, and the recording of every call, live here.
     """
 
-    def __init__(self, role: str, model: str, policy: RetryPolicy) -> None:
-        super().__init__(role, model)
-        self.policy = policy
+    default_key_variable: str
+    """The environment variable that holds the API key unless ``api_key_env`` names another."""
+
+    def __init__(self, role: str, config: RoleSettings, policy: RetryPolicy | None = None) -> None:
+        super().__init__(role, require_model(role, config))
+        self.policy = policy or RetryPolicy.from_settings(config)
+        self.key_variable = config.api_key_env or self.default_key_variable
+        self.api_key = require_api_key(role, config, self.default_key_variable)
+        self.max_tokens = config.max_tokens
+        self.timeout_s = config.timeout_s
 
     @abstractmethod
     def start(self, request: CompletionRequest[Any]) -> C:

@@ -19,8 +19,7 @@ from common.providers.base import TextPart as Text
 from common.providers.images import encode_png, sha256_hex
 from common.providers.retry import RetryPolicy
 from common.schema.skill import Decomposition
-from tests.common.providers.dialects import DIALECTS, Dialect
-from tests.common.providers.fake_api import FakeApi, Scripted
+from tests.common.providers.fake_api import Scripted
 
 ROLE = "task_decomposer"
 INSTRUCTION = "Put the ball into the basket"
@@ -44,18 +43,6 @@ def request(png: bytes) -> CompletionRequest[Decomposition]:
         "user", (Text(f"Instruction: {INSTRUCTION}"), ImagePart(png), Text("Decompose it."))
     )
     return CompletionRequest(role=ROLE, system=SYSTEM, messages=(user,), schema=Decomposition)
-
-
-@pytest.fixture(params=DIALECTS, ids=lambda d: d.name)
-def dialect(request, monkeypatch) -> Dialect:
-    monkeypatch.setenv(request.param.key_variable, "sk-test-key")
-    return request.param
-
-
-@pytest.fixture
-def api(dialect):
-    with FakeApi(dialect.path) as server:
-        yield server
 
 
 def test_sdk_sends_image_schema_and_prompt(dialect, api):

@@ -22,8 +22,6 @@ from common.settings import GroundingSettings
 from services.grounding.marks import draw_marks
 from services.grounding.pointing import PointingAnswer, heuristic_pointing, lift
 from services.grounding.vision import VisionModule
-from tests.common.providers.dialects import DIALECTS, Dialect
-from tests.common.providers.fake_api import FakeApi
 from tests.services.grounding.helpers import skill_for
 
 SETTINGS = GroundingSettings(backend="vlm")
@@ -34,18 +32,6 @@ def letters(renders):
     rendered = renders.get("fix_typo", 0)
     names = sorted(n for n in rendered.keypoints if n.endswith("_top_center"))
     return rendered, names
-
-
-@pytest.fixture(params=DIALECTS, ids=lambda d: d.name)
-def dialect(request, monkeypatch) -> Dialect:
-    monkeypatch.setenv(request.param.key_variable, "sk-test-key")
-    return request.param
-
-
-@pytest.fixture
-def api(dialect):
-    with FakeApi(dialect.path) as server:
-        yield server
 
 
 def pixels_of(rendered, names):
