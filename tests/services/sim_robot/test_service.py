@@ -40,7 +40,6 @@ def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_
         assert reply.robot_state.time_s == 0.0
         local.reset(ResetRequest(scene="ball_basket", seed=4))
         observation = robot.observe()
-        local.observe()
         assert set(observation.labels.values()) >= {"ball", "basket", "table"}
         assert observation.depth_m.shape == (480, 640)
         for request in commands():
