@@ -238,6 +238,9 @@ class SeparateObjects(Scene):
         elif shape == "capsule":
             body = parts.free_body(spec, body_name, [*spot, size[0]], lying)
             parts.geom(body, f"{body_name}_geom", parts.CAPSULE, size, rgba, mass=0.06, **rolling)
+        elif shape == "sphere":
+            body = parts.free_body(spec, body_name, [*spot, size[0]], yaw)
+            parts.geom(body, f"{body_name}_geom", parts.SPHERE, size, rgba, mass=0.1, **rolling)
         elif shape == "ellipsoid":
             body = parts.free_body(spec, body_name, [*spot, size[2]], yaw)
             parts.geom(body, f"{body_name}_geom", parts.ELLIPSOID, size, rgba, mass=0.08, **rolling)
