@@ -209,9 +209,16 @@ def _sweep(b: Binding, plan: Plan) -> str:
         plan.add(
             f"lower_{slug(tool)}_behind_{s}", f"Lower the {tool} onto the table behind {piece}."
         )
-        plan.add(f"sweep_{s}_into_{slug(pan)}", f"Sweep {piece} along the table into the {pan}.")
+        plan.add(
+            f"sweep_{s}_to_{slug(pan)}_lip",
+            f"Sweep {piece} along the table up to the {pan}'s lip, in line with the {pan}.",
+        )
+        plan.add(f"push_{s}_into_{slug(pan)}", f"Push {piece} straight into the {pan}.")
         plan.add(f"lift_{slug(tool)}_after_{s}", f"Lift the {tool} off the {pan}.")
-    return f"Sweep each piece into the {pan}, the one furthest out first."
+    return (
+        f"Sweep each piece up to the {pan}'s lip and then straight in (the brush enters square "
+        "and centred, clear of the side walls), the one furthest out first."
+    )
 
 
 def _unscrew(b: Binding, plan: Plan) -> str:

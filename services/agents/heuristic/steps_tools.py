@@ -155,6 +155,14 @@ def _sweep_frame(piece: str, inside: str) -> tuple[str, str]:
     return away, across(away)
 
 
+def _stroke_frame(ctx: SkillContext, sub: ReadSubtask, piece: str) -> tuple[str, str, object]:
+    """A stroke from behind the piece toward the dustpan's lip: the axis away from the lip
+    through the piece, the axis across it, and the brush square to that line (its face pushes
+    the piece straight ahead instead of letting it slide off the brush's end)."""
+    away = f"along({keypoint(_pan(ctx, sub), 'lip_center')},{piece})"
+    return away, across(away), pinch_along(away)
+
+
 def _square_to_pan(ctx: SkillContext, sub: ReadSubtask) -> object:
     """The brush's length along the dustpan's lip (pinch along the dustpan's axis), so that it
     enters the dustpan square even when the piece comes in at an angle."""
@@ -164,8 +172,8 @@ def _square_to_pan(ctx: SkillContext, sub: ReadSubtask) -> object:
 
 def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Brush above the table behind the piece (on its far side from the dustpan)."""
-    piece, inside = _sweep_objects(ctx, sub)
-    away, across = _sweep_frame(piece, inside)
+    piece, _ = _sweep_objects(ctx, sub)
+    away, sideways, square = _stroke_frame(ctx, sub, piece)
     tool, d = ctx.tool_point(), ctx.draft
     behind = d.param(
         f"behind_{slug(piece.removesuffix('_body_center'))}",
@@ -177,10 +185,10 @@ def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
         sub.name,
         [
             align(tool, piece, away, behind),
-            align(tool, piece, across, 0.0),
+            align(tool, piece, sideways, 0.0),
             align(tool, piece, "world_z", hover),
             point_down(),
-            _square_to_pan(ctx, sub),
+            square,
         ],
     )
 
@@ -198,7 +206,7 @@ def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Brush down behind the piece to just above the table (held by position, so that it
     glides over the dustpan's lip instead of catching on it)."""
     piece, inside = _sweep_objects(ctx, sub)
-    away, across = _sweep_frame(piece, inside)
+    away, sideways, square = _stroke_frame(ctx, sub, piece)
     tool, d = ctx.tool_point(), ctx.draft
     behind = d.param(
         f"behind_{slug(piece.removesuffix('_body_center'))}",
@@ -211,9 +219,9 @@ def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
         [
             _sweep_height(ctx, inside),
             align(tool, piece, away, behind),
-            align(tool, piece, across, 0.0),
+            align(tool, piece, sideways, 0.0),
             point_down(),
-            _square_to_pan(ctx, sub),
+            square,
         ],
         speed=speed,
     )
@@ -221,27 +229,27 @@ def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Push the piece along the table toward the dustpan, the brush just above the surface:
-    up to the dustpan's lip when the subtask says so (the piece then enters straight in the
-    next step), else straight into the dustpan."""
+    up to the dustpan's lip, on its axis, when the subtask says so (the piece then enters
+    straight in the next step), else straight into the dustpan."""
     piece, inside = _sweep_objects(ctx, sub)
     tool, d = ctx.tool_point(), ctx.draft
     speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
     if sub.mentions("lip"):
-        lip = keypoint(_pan(ctx, sub), "lip_center")
-        away, across = _sweep_frame(piece, lip)
+        # the stroke ends on the dustpan's axis, so that the push in enters centred
+        pan = _pan(ctx, sub)
+        lip = keypoint(pan, "lip_center")
+        out = f"along({keypoint(pan, 'inside_center')},{lip})"
         end = d.param("lip_stop", "length", "where the brush stops before the dustpan's lip")
-        goal = [align(tool, lip, away, end), align(tool, lip, across, 0.0)]
+        goal = [align(tool, lip, out, end), align(tool, lip, across(out), 0.0)]
+        square = _stroke_frame(ctx, sub, piece)[2]
     else:
-        away, across = _sweep_frame(piece, inside)
+        away, sideways = _sweep_frame(piece, inside)
         end = d.param(
             "sweep_end", "length", "where the brush stops, from the dustpan's inside centre"
         )
-        goal = [align(tool, inside, away, end), align(tool, inside, across, 0.0)]
-    d.add(
-        sub.name,
-        [_sweep_height(ctx, inside), *goal, point_down(), _square_to_pan(ctx, sub)],
-        speed=speed,
-    )
+        goal = [align(tool, inside, away, end), align(tool, inside, sideways, 0.0)]
+        square = _square_to_pan(ctx, sub)
+    d.add(sub.name, [_sweep_height(ctx, inside), *goal, point_down(), square], speed=speed)
 
 
 def sweep_push_in(ctx: SkillContext, sub: ReadSubtask) -> None:

@@ -492,6 +492,28 @@ class Cut(_StripTask):
 
 
 DUSTPAN_HALF = (0.07, 0.085)
+# The ramp in front of the open lip: a plate whose outer edge lies just below the table top
+# (a piece pushed along the table slides onto it instead of stopping at a step) and whose
+# slope is still above the floor's top where the floor's edge is (x = half + wall), so the
+# piece drops onto the floor instead of hitting its edge. Local frame of the dustpan (m, rad).
+RAMP_OUTER_X, RAMP_INNER_X = DUSTPAN_HALF[0] + 0.03, DUSTPAN_HALF[0] - 0.01
+RAMP_OUTER_TOP_Z = -0.0002
+RAMP_SLOPE_RAD = 0.125
+RAMP_HALF_THICKNESS = 0.0015
+
+
+def _ramp_pose() -> tuple[list[float], list[float], list[float]]:
+    """Half size, centre and orientation of the dustpan's ramp (dustpan frame)."""
+    length = RAMP_OUTER_X - RAMP_INNER_X
+    centre_x = (RAMP_OUTER_X + RAMP_INNER_X) / 2
+    top_z = RAMP_OUTER_TOP_Z + np.tan(RAMP_SLOPE_RAD) * length / 2  # top surface at centre_x
+    half = [length / 2 / np.cos(RAMP_SLOPE_RAD), DUSTPAN_HALF[1], RAMP_HALF_THICKNESS]
+    centre = [
+        centre_x + RAMP_HALF_THICKNESS * np.sin(RAMP_SLOPE_RAD),
+        0.0,
+        top_z - RAMP_HALF_THICKNESS * np.cos(RAMP_SLOPE_RAD),
+    ]
+    return half, centre, parts.axis_angle_quat([0, 1, 0], RAMP_SLOPE_RAD)
 
 
 class Sweep(Scene):
@@ -541,14 +563,15 @@ class Sweep(Scene):
         parts.open_box(
             pan, "dustpan", DUSTPAN_HALF, 0.03, 0.003, [0.2, 0.45, 0.8, 1], open_side="+x"
         )
+        ramp_half, ramp_centre, ramp_quat = _ramp_pose()
         parts.geom(
             pan,
             "dustpan_ramp",
             parts.BOX,
-            [0.015, DUSTPAN_HALF[1], 0.0015],
+            ramp_half,
             [0.2, 0.45, 0.8, 1],
-            pos=[DUSTPAN_HALF[0] + 0.015, 0, 0.0012],
-            quat=parts.axis_angle_quat([0, 1, 0], 0.1),
+            pos=ramp_centre,
+            quat=ramp_quat,
         )
         self.add_object("brush", "brush")
         self.add_object("dustpan", "dustpan")
