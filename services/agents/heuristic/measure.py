@@ -224,15 +224,22 @@ class SceneMeasure:
         return best
 
     def obstacle_height(
-        self, label: str, centre_xy: np.ndarray, direction_yaw: float, offsets_m: tuple[float, ...]
+        self,
+        label: str,
+        centre_xy: np.ndarray,
+        direction_yaw: float,
+        offsets_m: tuple[float, ...],
+        ignore: tuple[str, ...] = (),
     ) -> float:
-        """Highest point of anything but ``label``, table and robot under finger pads (m).
+        """Highest point of anything but ``label``, ``ignore``, table and robot under finger
+        pads (m).
 
         The pads are :data:`PAD_HALF_M` rectangles centred ``offsets_m`` from ``centre_xy``
         along the direction ``direction_yaw`` (rad about world z); 0 when nothing is there.
         """
         points, segments = self._surfaces
-        ids = [sid for name in (label, "table") for sid in self.cloud.segment_ids(name)]
+        names = (label, *ignore, "table")
+        ids = [sid for name in names for sid in self.cloud.segment_ids(name)]
         others = points[~np.isin(segments, ids)]
         if len(others) == 0:
             return 0.0

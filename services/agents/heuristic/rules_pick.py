@@ -114,9 +114,14 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
             options.append(base + np.pi / 2)
     centre = size.centre[:2]
     offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
+    places = [(centre, ()), *_known_placement(facts, label)]
 
     def blocked(yaw: float) -> float:
-        return facts.measure.obstacle_height(label, centre, yaw, offsets)
+        """The highest obstacle under the open fingers where they pick and where they place
+        (the pinch keeps its yaw while carried)."""
+        return max(
+            facts.measure.obstacle_height(label, xy, yaw, offsets, ignore) for xy, ignore in places
+        )
 
     def turn(yaw: float) -> float:
         return abs(pinch_angle(yaw, current) - current)
@@ -131,6 +136,17 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
     if blocked(best) > 0.005:
         why += f"; something {blocked(best) * 100:.0f} cm tall is near the fingers"
     return round(angle, 4), "rad", why
+
+
+def _known_placement(facts: SceneFacts, label: str) -> list[tuple[np.ndarray, tuple[str, ...]]]:
+    """Where ``label`` will be put down, when the scene already tells (the spare letter block
+    goes where the wrong one stands; that block is gone by then): [(xy, labels to ignore)]."""
+    if facts.family != "fix_typo":
+        return []
+    typo = find_typo(facts.measure)
+    if label != typo.spare:
+        return []
+    return [(facts.measure.size(typo.wrong).centre[:2], (typo.wrong,))]
 
 
 MIN_LIFT = 0.12

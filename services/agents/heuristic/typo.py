@@ -4,34 +4,21 @@ Letter blocks are labelled ``letter block <X>``. The blocks standing in a row (t
 centres within :data:`ROW_TOLERANCE_M` of the row's line across world y) spell a word read
 left to right as the camera sees it — along world +y; the block lying away from the row is
 the spare. The typo is the row letter whose replacement by the spare's letter gives a word
-of :file:`data/words.txt`; when several replacements give words, the more common word wins.
+of :mod:`common.lexicon`; when several replacements give words, the more common word wins.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
-from pathlib import Path
 
 import numpy as np
 
 from common.errors import AgentError
+from common.lexicon import word_ranks
 from services.agents.heuristic.measure import SceneMeasure
 
-WORDS_FILE = Path(__file__).resolve().parent / "data" / "words.txt"
 ROW_TOLERANCE_M = 0.035
 LETTER_LABEL = "letter block "
-
-
-@cache
-def word_ranks() -> dict[str, int]:
-    """Word (upper case) → its rank in the word list (0 = most common)."""
-    ranks: dict[str, int] = {}
-    for line in WORDS_FILE.read_text(encoding="utf-8").splitlines():
-        word = line.strip().upper()
-        if word and not word.startswith("#") and word.isalpha():
-            ranks.setdefault(word, len(ranks))
-    return ranks
 
 
 @dataclass(frozen=True)
@@ -96,7 +83,7 @@ def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
         raise AgentError(
             f"the row reads {shown!r} and the spare block is {letter_of(spare)!r}, but no "
             f"single swap gives a word I know{' for ' + repr(instruction) if instruction else ''}",
-            hint="add the intended word to services/agents/heuristic/data/words.txt, or use an "
+            hint="add the intended word to common/data/words.txt, or use an "
             "LLM provider for the Task Decomposer",
         )
     _, index, word = min(candidates)

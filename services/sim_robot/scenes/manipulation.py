@@ -7,6 +7,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from common.errors import RobotError
+from common.lexicon import fixes, is_word
 from common.schema.outcome import Evaluation
 from services.sim_robot.robot_model import ROBOT_ROOT_BODY
 from services.sim_robot.scenes import parts
@@ -160,6 +162,7 @@ WORDS = (
     "TRAIN",
 )
 BLOCK_HALF = 0.0225
+MAX_TYPO_TRIES = 100
 PITCH = 0.065
 ROW_TOLERANCE_M = 0.035
 
@@ -209,7 +212,16 @@ class FixTypo(Scene):
         self.typo_index = int(rng.integers(len(self.word)))
         alphabet = [c for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZ" if c not in self.word]
         self.wrong = str(rng.choice(alphabet))
-        shown = self.word[: self.typo_index] + self.wrong + self.word[self.typo_index + 1 :]
+        tries = 0
+        while not self._one_fix():  # e.g. PEN shown as PIN (a word) or as PIE (PEN or PIE?)
+            tries += 1
+            if tries > MAX_TYPO_TRIES:
+                raise RobotError(
+                    f"fix_typo seed {self.seed}: no wrong letter for {self.word!r} has one fix",
+                    hint="add words to WORDS or extend common/data/words.txt",
+                )
+            self.wrong = str(rng.choice(alphabet))
+        shown = self._shown()
         self.row_x = float(rng.uniform(0.5, 0.56))
         y0 = -PITCH * (len(self.word) - 1) / 2 + float(rng.uniform(-0.05, 0.05))
         self.letters = [*shown, self.word[self.typo_index]]
@@ -217,6 +229,15 @@ class FixTypo(Scene):
             self._block(spec, letter, [self.row_x, y0 + i * PITCH])
         spare_y = float(rng.uniform(-0.2, 0.2))
         self._block(spec, self.word[self.typo_index], [self.row_x + 0.14, spare_y])
+
+    def _shown(self) -> str:
+        i = self.typo_index
+        return self.word[:i] + self.wrong + self.word[i + 1 :]
+
+    def _one_fix(self) -> bool:
+        """The row is not a word, and putting the spare in is a word at the typo only."""
+        shown = self._shown()
+        return not is_word(shown) and fixes(shown, self.word[self.typo_index]) == [self.typo_index]
 
     def _block(self, spec, letter: str, xy: list[float]) -> None:
         name = f"letter_block_{letter.lower()}"
