@@ -9,7 +9,8 @@ from services.sim_robot.scenes.base import Scene, SceneObject, Tool
 from services.sim_robot.scenes.containers import BallBasket, BallBasketObstacle, SeparateObjects
 from services.sim_robot.scenes.furniture import CloseDrawer, CubeDrawer, Microwave, PhoneCall
 from services.sim_robot.scenes.manipulation import FixTypo, Pour, UnscrewNut
-from services.sim_robot.scenes.tools import Cut, EraseScribble, IronTie, Sweep
+from services.sim_robot.scenes.sweep import Sweep
+from services.sim_robot.scenes.tools import Cut, EraseScribble, IronTie
 
 _ALL: tuple[type[Scene], ...] = (
     BallBasket,

@@ -1,10 +1,8 @@
-"""Tool-in-hand tasks: ``iron_tie``, ``erase_scribble``, ``cut``, ``sweep``.
+"""Tool-in-hand tasks on a surface: ``iron_tie``, ``erase_scribble``, ``cut``.
 
-The tool is mounted in the gripper (a child body of the gripper at the TCP, its handle
-between the closed fingers); the controller compensates its mass as a payload. Tool frame =
-TCP frame: z = approach (the working face is further along +z), y = pinch, x = y × z.
-Contact-driven task state (ironed cells, wiped cells, cut strips) is updated by ``monitor``
-from contact forces between the tool's working geom and the target.
+The tool is mounted in the gripper (:mod:`.tool_mount`). Contact-driven task state (ironed
+cells, wiped cells, cut strips) is updated by ``monitor`` from contact forces between the
+tool's working geom and the target.
 """
 
 from __future__ import annotations
@@ -13,77 +11,18 @@ import mujoco
 import numpy as np
 
 from common.schema.outcome import Evaluation
-from services.sim_robot.robot_model import GRIPPER_BODY, TOOL_MOUNT_SITE, Payload
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene, Tool
+from services.sim_robot.scenes.tool_mount import (
+    HANDLE_HALF,
+    mount_tool,
+    mount_z,
+    tool_part,
+    tool_payload,
+)
 from services.sim_robot.world import TOOL_FACE_FRICTION_TIMECONST_S, add_sliding_pair
 
-HANDLE_HALF = (0.015, 0.012, 0.02)  # handle box between the finger pads (x, pinch y, z)
-HANDLE_GEOM = {"contype": 0, "conaffinity": 0}  # touches only the fingers, through pairs
-FINGER_PADS = ("finger_left_pad", "finger_right_pad")
 ERASER_BOARD_FRICTION = 0.4  # felt on a whiteboard
-
-
-def mount_tool(spec: mujoco.MjSpec, name: str, rgba) -> mujoco.MjsBody:
-    """A tool body at the TCP, its handle pinched by the fingers."""
-    gripper = spec.body(GRIPPER_BODY)
-    mount = next(s for s in spec.sites if s.name == TOOL_MOUNT_SITE)
-    body = gripper.add_body(name=name, pos=list(mount.pos))
-    body.add_geom(
-        name=f"{name}_handle",
-        type=parts.BOX,
-        size=list(HANDLE_HALF),
-        rgba=list(rgba),
-        mass=0.05,
-        pos=[0, 0, -0.01],
-        **HANDLE_GEOM,
-    )
-    # The tool is welded to the gripper, so MuJoCo's parent filter would drop finger contacts:
-    # explicit pairs let the fingers really close on the handle.
-    for pad in FINGER_PADS:
-        spec.add_pair(
-            geomname1=f"{name}_handle",
-            geomname2=pad,
-            condim=4,
-            friction=[1.0, 1.0, 0.01, 0.001, 0.001],
-        )
-    return body
-
-
-def tool_part(  # noqa: PLR0917 - a tool part is size, position, colour, mass
-    body: mujoco.MjsBody, name: str, size, pos, rgba, mass: float, friction: float = 0.5
-) -> mujoco.MjsGeom:
-    """A working part of a tool: a box that collides with the world like the robot does."""
-    return body.add_geom(
-        name=name,
-        type=parts.BOX,
-        size=list(size),
-        pos=list(pos),
-        rgba=list(rgba),
-        mass=mass,
-        friction=[friction, 0.01, 0.0005],
-        condim=3,
-        **parts.ROBOT_GEOM,
-    )
-
-
-def tool_payload(
-    parts_mass: list[tuple[float, tuple[float, float, float]]], mount_z: float
-) -> Payload:
-    """Payload from (mass kg, position in the tool frame) pairs, as an operator would enter
-    it; the tool frame is the flange frame shifted by ``mount_z`` along z."""
-    total = sum(m for m, _ in parts_mass)
-    com = sum(m * np.asarray(p, dtype=float) for m, p in parts_mass) / total
-    com[2] += mount_z
-    return Payload(
-        mass_kg=total,
-        com_flange_m=tuple(float(c) for c in com),
-        inertia_kgm2=np.eye(3) * total * 0.002,
-    )
-
-
-def _mount_z(spec: mujoco.MjSpec) -> float:
-    return float(next(s for s in spec.sites if s.name == TOOL_MOUNT_SITE).pos[2])
 
 
 class _StripTask(Scene):
@@ -180,7 +119,7 @@ class IronTie(_StripTask):
         self.tool = Tool(
             "iron",
             tool_payload(
-                [(0.05, (0, 0, -0.01)), (0.05, (0, 0, 0.022)), (0.6, (0, 0, 0.052))], _mount_z(spec)
+                [(0.05, (0, 0, -0.01)), (0.05, (0, 0, 0.022)), (0.6, (0, 0, 0.052))], mount_z(spec)
             ),
             HANDLE_HALF[1],
         )
@@ -267,7 +206,7 @@ class EraseScribble(_StripTask):
         )
         self.tool = Tool(
             "eraser",
-            tool_payload([(0.05, (0, 0, -0.01)), (0.08, (0, 0, 0.028))], _mount_z(spec)),
+            tool_payload([(0.05, (0, 0, -0.01)), (0.08, (0, 0, 0.028))], mount_z(spec)),
             HANDLE_HALF[1],
         )
         self.tilt = float(rng.uniform(0.0, np.radians(15)))
@@ -405,7 +344,7 @@ class Cut(_StripTask):
         )
         self.tool = Tool(
             "knife",
-            tool_payload([(0.05, (0, 0, -0.01)), (0.08, (0.03, 0, 0.04))], _mount_z(spec)),
+            tool_payload([(0.05, (0, 0, -0.01)), (0.08, (0.03, 0, 0.04))], mount_z(spec)),
             HANDLE_HALF[1],
         )
         pos = [float(rng.uniform(0.5, 0.58)), float(rng.uniform(-0.08, 0.08)), 0.0]
@@ -489,143 +428,3 @@ class Cut(_StripTask):
     def ground_truth_axes(self) -> dict[str, np.ndarray]:
         rot = self.data.geom_xmat[self.face_geom].reshape(3, 3)
         return {"edge_tangent(knife_edge_center)": rot[:, 0].copy()}
-
-
-DUSTPAN_HALF = (0.07, 0.085)
-# The ramp in front of the open lip: a plate whose outer edge lies just below the table top
-# (a piece pushed along the table slides onto it instead of stopping at a step) and whose
-# slope is still above the floor's top where the floor's edge is (x = half + wall), so the
-# piece drops onto the floor instead of hitting its edge. Local frame of the dustpan (m, rad).
-RAMP_OUTER_X, RAMP_INNER_X = DUSTPAN_HALF[0] + 0.03, DUSTPAN_HALF[0] - 0.01
-RAMP_OUTER_TOP_Z = -0.0002
-RAMP_SLOPE_RAD = 0.125
-RAMP_HALF_THICKNESS = 0.0015
-
-
-def _ramp_pose() -> tuple[list[float], list[float], list[float]]:
-    """Half size, centre and orientation of the dustpan's ramp (dustpan frame)."""
-    length = RAMP_OUTER_X - RAMP_INNER_X
-    centre_x = (RAMP_OUTER_X + RAMP_INNER_X) / 2
-    top_z = RAMP_OUTER_TOP_Z + np.tan(RAMP_SLOPE_RAD) * length / 2  # top surface at centre_x
-    half = [length / 2 / np.cos(RAMP_SLOPE_RAD), DUSTPAN_HALF[1], RAMP_HALF_THICKNESS]
-    centre = [
-        centre_x + RAMP_HALF_THICKNESS * np.sin(RAMP_SLOPE_RAD),
-        0.0,
-        top_z - RAMP_HALF_THICKNESS * np.cos(RAMP_SLOPE_RAD),
-    ]
-    return half, centre, parts.axis_angle_quat([0, 1, 0], RAMP_SLOPE_RAD)
-
-
-class Sweep(Scene):
-    """A brush in hand, 2–4 trash pieces and a dustpan whose open lip faces them."""
-
-    name = "sweep"
-    instructions = (
-        "Sweep the trash into the dustpan",
-        "Brush the trash pieces into the dustpan",
-        "Use the brush to sweep the rubbish into the dustpan",
-        "Sweep all the trash onto the dustpan",
-    )
-    predicate = "every trash piece's centre inside the dustpan"
-
-    def build(self, spec) -> None:
-        rng = self.rng
-        brush = mount_tool(spec, "brush", [0.55, 0.3, 0.15, 1])
-        tool_part(
-            brush, "brush_stick", [0.008, 0.008, 0.03], [0, 0, 0.035], [0.55, 0.3, 0.15, 1], 0.03
-        )
-        tool_part(
-            brush,
-            "brush_bristles",
-            [0.06, 0.018, 0.015],
-            [0, 0, 0.08],
-            [0.15, 0.15, 0.15, 1],
-            0.05,
-            friction=0.4,
-        )
-        add_sliding_pair(
-            spec,
-            "brush_bristles",
-            "table_top",
-            friction=0.4,
-            friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
-        )
-        self.tool = Tool(
-            "brush",
-            tool_payload(
-                [(0.05, (0, 0, -0.01)), (0.03, (0, 0, 0.035)), (0.05, (0, 0, 0.08))], _mount_z(spec)
-            ),
-            HANDLE_HALF[1],
-        )
-        pan_xy = np.array([float(rng.uniform(0.52, 0.6)), float(rng.uniform(-0.3, -0.24))])
-        yaw = float(np.pi / 2 + rng.uniform(-0.3, 0.3))  # open lip (+x local) faces +y
-        pan = parts.static_body(spec, "dustpan", [*pan_xy, 0.0], parts.yaw_quat(yaw))
-        parts.open_box(
-            pan, "dustpan", DUSTPAN_HALF, 0.03, 0.003, [0.2, 0.45, 0.8, 1], open_side="+x"
-        )
-        ramp_half, ramp_centre, ramp_quat = _ramp_pose()
-        parts.geom(
-            pan,
-            "dustpan_ramp",
-            parts.BOX,
-            ramp_half,
-            [0.2, 0.45, 0.8, 1],
-            pos=ramp_centre,
-            quat=ramp_quat,
-        )
-        self.add_object("brush", "brush")
-        self.add_object("dustpan", "dustpan")
-        normal = np.array([np.cos(yaw), np.sin(yaw)])
-        lateral = np.array([-normal[1], normal[0]])
-        lip = pan_xy + normal * DUSTPAN_HALF[0]
-        self.n_trash = int(rng.integers(2, 5))
-        for i in range(self.n_trash):
-            xy = lip + normal * rng.uniform(0.08, 0.16) + lateral * rng.uniform(-0.05, 0.05)
-            xy += lateral * (i - (self.n_trash - 1) / 2) * 0.03
-            half = float(rng.uniform(0.008, 0.012))
-            body = parts.free_body(
-                spec,
-                f"trash_{i + 1}",
-                [*xy, half],
-                parts.yaw_quat(float(rng.uniform(-np.pi, np.pi))),
-            )
-            colour = [float(c) for c in rng.uniform(0.3, 0.9, 3)] + [1.0]
-            parts.geom(
-                body, f"trash_{i + 1}_geom", parts.BOX, [half] * 3, colour, mass=0.01, friction=0.5
-            )
-            self.add_object(f"trash_{i + 1}", f"trash {i + 1}")
-
-    def _inside(self, body: str) -> bool:
-        local = parts.world_to_local(self.data, "dustpan", parts.body_pos(self.data, body))
-        return parts.inside_box(local, DUSTPAN_HALF, (0.0, 0.06))
-
-    def evaluate(self) -> Evaluation:
-        metrics = {
-            f"trash_{i + 1}_inside": self._inside(f"trash_{i + 1}") for i in range(self.n_trash)
-        }
-        return self.result(all(metrics.values()), metrics)
-
-    def ground_truth_keypoints(self) -> dict[str, np.ndarray]:
-        bristles = self.model.geom("brush_bristles").id
-        rot = self.data.geom_xmat[bristles].reshape(3, 3)
-        points = {
-            "brush_bristles_bottom": self.data.geom_xpos[bristles]
-            + rot[:, 2] * self.model.geom_size[bristles][2],
-            "dustpan_lip_center": parts.local_to_world(
-                self.data, "dustpan", [DUSTPAN_HALF[0], 0, 0.003]
-            ),
-            "dustpan_inside_center": parts.local_to_world(self.data, "dustpan", [0, 0, 0.003]),
-        }
-        for i in range(self.n_trash):
-            points[f"trash_{i + 1}_body_center"] = parts.body_pos(self.data, f"trash_{i + 1}")
-        return points
-
-    def script_success(self) -> None:
-        for i in range(self.n_trash):
-            local = [-0.04 + 0.025 * i, 0.0, 0.02]
-            parts.teleport(
-                self.model,
-                self.data,
-                f"trash_{i + 1}",
-                parts.local_to_world(self.data, "dustpan", local),
-            )
