@@ -4,34 +4,69 @@ After a failed run, the critic sends one piece of targeted feedback to the stage
 attribution blames, using the feedback phrases the heuristic agents document
 (``services/agents/heuristic/README.md``); the run then recomputes downstream of that stage
 and re-executes in the same scene. It returns None when it has no rule (refinement stops).
+
+A stage that failed outright is retried. An execution failure is read from the step that
+stopped the run — its action (the first word of the step's name) and how it stopped:
+
+=====================================  ==========================================
+the step that stopped                  feedback to the Parameter Setter
+=====================================  ==========================================
+lower / release / place, timed out     "release higher" (blocked above its target)
+move / carry / lift, timed out         "more clearance" (caught on the way)
+anything, stopped by force or clamp    "slower"
+anything else                          "slower"
+=====================================  ==========================================
+
+A clean execution that misses the goal gets "slower" (pushed or poured too fast is the
+commonest cause in the suite).
 """
 
 from __future__ import annotations
+
+import re
 
 from common.client import Gta2Client
 from common.schema.artifact import Feedback
 from common.schema.messages import RunDetail
 from services.bench.attribution import Attribution
 
-# What to say to whom, by attributed failure. Kept to the documented phrases so that the
-# heuristic agents understand them; an LLM provider understands them as plain language.
-RULES: dict[str, tuple[str, str | None]] = {
-    "task_decomposer": ("decomposition", None),
-    "skill_generator": ("lifted_skill", None),
-    "parameter_setter": ("parameters", None),
-    "vision": ("grounding", None),
-    "execution": ("parameters", "slower"),
-    "goal_not_reached": ("parameters", "lower"),
+RETRIED = {
+    "task_decomposer": "decomposition",
+    "skill_generator": "lifted_skill",
+    "parameter_setter": "parameters",
+    "vision": "grounding",
 }
+TIMEOUT_PHRASES = {
+    ("lower", "release", "place"): "release higher",
+    ("move", "carry", "lift"): "more clearance",
+}
+DEFAULT_PHRASE = "slower"
+_STOPPED_STEP = re.compile(r"step \d+ (?P<name>\w+) (?P<how>timed out|aborted)")
+
+
+def execution_phrase(reason: str) -> str:
+    """The feedback phrase for an execution that stopped with ``reason``."""
+    match = _STOPPED_STEP.search(reason)
+    if match is None or match["how"] != "timed out":
+        return DEFAULT_PHRASE
+    action = match["name"].split("_")[0]
+    for actions, phrase in TIMEOUT_PHRASES.items():
+        if action in actions:
+            return phrase
+    return DEFAULT_PHRASE
 
 
 def rule_critic(
     task: str, attribution: Attribution, detail: RunDetail, client: Gta2Client
 ) -> Feedback | None:
     """Feedback for the blamed stage: a documented phrase, or a retry of that stage."""
-    if attribution.stage not in RULES:
-        return None
-    stage, text = RULES[attribution.stage]
-    if text is None:
-        return Feedback(run_id=detail.run.run_id, stage=stage, retry=True)
-    return Feedback(run_id=detail.run.run_id, stage=stage, text=text)
+    run_id = detail.run.run_id
+    if attribution.stage in RETRIED:
+        return Feedback(run_id=run_id, stage=RETRIED[attribution.stage], retry=True)
+    if attribution.stage == "execution":
+        return Feedback(
+            run_id=run_id, stage="parameters", text=execution_phrase(attribution.reason)
+        )
+    if attribution.stage == "goal_not_reached":
+        return Feedback(run_id=run_id, stage="parameters", text=DEFAULT_PHRASE)
+    return None
