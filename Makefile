@@ -33,8 +33,9 @@ test: setup
 test-fast: setup
 	$(BIN)/python -m pytest -m "not slow"
 
+# the 14-task suite through the real services (about 35 min on 2 cores); report in data/bench/
 bench: setup
-	$(BIN)/python tests/benchmarks/bench_bus.py
+	$(BIN)/gta2 bench --tasks all --seeds 1000-1019 --parallel 2 --refine 3 --reuse
 
 lint: setup
 	$(BIN)/ruff check .
