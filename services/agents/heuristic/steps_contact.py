@@ -47,9 +47,16 @@ def _drawer(ctx: SkillContext, sub: ReadSubtask) -> str:
     return ctx.require(sub, "drawer", drawers)
 
 
-def _drawer_rows(front: str, standoff: str, beside: str) -> list:
+def _drawer_rows(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, list]:
+    """The drawer's front keypoint, and the TCP held in front of its face beside the handle."""
+    front = keypoint(_drawer(ctx, sub), "front_center")
+    d = ctx.draft
+    standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
+    beside = d.param(
+        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
+    )
     normal = _normal(front)
-    return [
+    return front, [
         align("eef_tcp", front, normal, standoff),
         align("eef_tcp", front, across(normal), beside),
     ]
@@ -57,17 +64,13 @@ def _drawer_rows(front: str, standoff: str, beside: str) -> list:
 
 def drawer_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Closed gripper above and in front of the drawer face, beside its handle."""
-    front = keypoint(_drawer(ctx, sub), "front_center")
+    front, rows = _drawer_rows(ctx, sub)
     d = ctx.draft
-    standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
-    beside = d.param(
-        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
-    )
     above = d.param("above_drawer", "length", "TCP above the drawer front's centre on the way in")
     d.add(
         sub.name,
         [
-            *_drawer_rows(front, standoff, beside),
+            *rows,
             align("eef_tcp", front, "world_z", above),
             point_down(),
             pinch_along(_normal(front)),
@@ -78,18 +81,14 @@ def drawer_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 def drawer_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Down to pushing height in front of the drawer face."""
-    front = keypoint(_drawer(ctx, sub), "front_center")
+    front, rows = _drawer_rows(ctx, sub)
     d = ctx.draft
-    standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
-    beside = d.param(
-        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
-    )
     height = d.param("push_height", "length", "TCP above the drawer front's centre while pushing")
     d.add(
         sub.name,
         [
             align("eef_tcp", front, "world_z", height),
-            *_drawer_rows(front, standoff, beside),
+            *rows,
             point_down(),
             pinch_along(_normal(front)),
         ],
