@@ -23,6 +23,20 @@ from common.schema.registry import MODELS
 NOW = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 
 
+def artifact_commit(
+    run_id: str, stage: str, inputs: dict[str, int], content, feedback_id: str | None = None
+) -> artifact.ArtifactCommit:
+    """A commit of ``content`` as ``stage`` of ``run_id``, made by "test"."""
+    return artifact.ArtifactCommit(
+        run_id=run_id,
+        stage=stage,
+        inputs=inputs,
+        feedback_id=feedback_id,
+        provenance=artifact.Provenance(producer="test"),
+        content=content,
+    )
+
+
 def robot_state() -> robot.RobotState:
     return robot.RobotState(
         time_s=1.25,

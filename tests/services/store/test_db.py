@@ -21,16 +21,7 @@ def db(tmp_path):
 
 
 def commit(db, run_id, stage, inputs, content, feedback_id=None):
-    artifact, _ = db.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage=stage,
-            inputs=inputs,
-            feedback_id=feedback_id,
-            provenance=Provenance(producer="test"),
-            content=content,
-        )
-    )
+    artifact, _ = db.commit(samples.artifact_commit(run_id, stage, inputs, content, feedback_id))
     return artifact
 
 

@@ -12,7 +12,7 @@ import zenoh
 
 from common import codec
 from common.errors import RemoteError
-from common.schema.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
+from common.schema.artifact import Feedback, TaskRequest
 from common.schema.messages import ArtifactAnnouncement, Empty, Health, SkillSave
 from common.schema.skill import Decomposition, Subtask
 from common.store_client import StoreClient
@@ -29,16 +29,7 @@ def store(deployment):
 
 
 def commit(client, run_id, stage, inputs, content, feedback_id=None):
-    return client.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage=stage,
-            inputs=inputs,
-            feedback_id=feedback_id,
-            provenance=Provenance(producer="test"),
-            content=content,
-        )
-    )
+    return client.commit(samples.artifact_commit(run_id, stage, inputs, content, feedback_id))
 
 
 def test_submit_commit_announce_read_pending(deployment, store):
