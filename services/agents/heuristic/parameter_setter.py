@@ -15,6 +15,7 @@ from typing import Any
 
 from common.errors import AgentError
 from common.providers.base import CompletionRequest
+from common.schema.features import ObjectKeypoint
 from common.schema.observation import Observation
 from common.schema.skill import LiftedSkill, ParameterAssignment, ParameterSpec, ParameterValue
 from services.agents.heuristic.families import LLM_HINT, recognise
@@ -61,6 +62,26 @@ def _fallback(spec: ParameterSpec) -> Rule | None:
     return None
 
 
+def _require_visible_objects(facts: SceneFacts) -> None:
+    """Every object keypoint of the skill names a visible object (a reused skill may not)."""
+    names = {
+        keypoint.name
+        for step in facts.skill.steps
+        for feature in step.features()
+        for keypoint in feature.keypoints()
+        if isinstance(keypoint, ObjectKeypoint)
+    }
+    missing = sorted(name for name in names if facts.object_in(name) is None)
+    if missing:
+        raise AgentError(
+            f"the skill uses keypoints of objects not in this view: {', '.join(missing)}; "
+            f"visible: {', '.join(sorted(facts.measure.labels))}",
+            hint="the skill was written for other objects: submit the instruction for this "
+            "scene instead of reusing the skill, or give the Skill Generator feedback "
+            "('use the <label> instead')",
+        )
+
+
 def assign(instruction: str, observation: Observation, skill: LiftedSkill) -> ParameterAssignment:
     """Values for every placeholder of ``skill`` in the scene of ``observation``."""
     measure = SceneMeasure(observation)
@@ -72,6 +93,7 @@ def assign(instruction: str, observation: Observation, skill: LiftedSkill) -> Pa
         gentle=bool(GENTLE_WORDS & set(recognised.tokens)),
         tool=measure.in_hand(),
     )
+    _require_visible_objects(facts)
     values: dict[str, ParameterValue] = {}
     unknown = []
     for spec in skill.parameters:

@@ -177,3 +177,21 @@ def test_gently_slows_the_pour(scenes):
     _, _, plain = run_roles("Empty the cup into the box", scenes["pour"])
     assert gentle.values["slow_speed"].value < plain.values["slow_speed"].value
     assert np.isfinite(gentle.values["pour_angles"].value).all()
+
+
+def test_a_skill_for_other_objects_gets_a_clear_error_from_the_parameter_setter(scenes):
+    """Reusing a fix_typo skill in a scene of another word: the letters it names are gone."""
+    written_for = scenes["fix_typo"]
+    _, skill, _ = run_roles(written_for.instructions[0], written_for)
+    with SimRobot() as robot:
+        other = render(robot, "fix_typo", seed=1)
+    assert {letter_of(label) for label in other.observation.labels.values()} != {
+        letter_of(label) for label in written_for.observation.labels.values()
+    }
+    with pytest.raises(AgentError, match=r"objects not in this view: letter_block_.*visible: "):
+        HEURISTICS["parameter_setter"](
+            light_request(
+                "parameter_setter",
+                AgentInputs(other.instructions[0], other.observation, lifted_skill=skill),
+            )
+        )
