@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 
 import pytest
 
@@ -13,15 +12,8 @@ from tests.support.deployment import Deployment
 def gta2(
     deployment: Deployment, *args: str, timeout: float = 900, check: bool = True
 ) -> subprocess.CompletedProcess:
-    """Run the ``gta2`` command line against ``deployment``."""
-    result = subprocess.run(
-        [sys.executable, "-m", "services.cli.main", *args],
-        env=deployment.env(),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
+    """Run the ``gta2`` command line against ``deployment``; a crash fails the test."""
+    result = deployment.cli(*args, timeout=timeout)
     if check and result.returncode not in (0, 1):
         raise AssertionError(
             f"gta2 {' '.join(args)} failed ({result.returncode}):\n{result.stdout}\n{result.stderr}"

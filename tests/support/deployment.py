@@ -133,6 +133,17 @@ class Deployment:
         self.processes.append(process)
         return process
 
+    def cli(self, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+        """Run the ``gta2`` command line against this deployment (output captured)."""
+        return subprocess.run(
+            [sys.executable, "-m", "services.cli.main", *args],
+            env=self.env(),
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+
     def stop_all(self) -> None:
         for process in reversed(self.processes):
             process.stop()

@@ -5,24 +5,11 @@ from __future__ import annotations
 import os
 import re
 import signal
-import subprocess
-import sys
 
 import pytest
 
 from services.cli import supervisor
 from tests.support.deployment import Deployment, wait_for
-
-
-def gta2(deployment: Deployment, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "services.cli.main", *args],
-        env=deployment.env(),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
 
 
 def alive_instances(deployment: Deployment, service: str) -> list[str]:
@@ -35,9 +22,9 @@ def test_up_status_restart_after_kill_and_down(tmp_path):
     deployment = Deployment(data_dir=tmp_path / "data")
     programs = supervisor.program_names()
     try:
-        up = gta2(deployment, "up", "--timeout", "180")
+        up = deployment.cli("up", "--timeout", "180")
         assert up.returncode == 0, up.stderr + up.stdout
-        status = gta2(deployment, "status")
+        status = deployment.cli("status")
         assert status.returncode == 0, status.stderr
         for program in programs:
             assert re.search(rf"^{program}\s+yes\s+RUNNING", status.stdout, re.M), status.stdout
@@ -53,7 +40,7 @@ def test_up_status_restart_after_kill_and_down(tmp_path):
         )
         assert int(after[0].rsplit("-", 1)[1]) != pid
     finally:
-        down = gta2(deployment, "down")
+        down = deployment.cli("down")
     assert down.returncode == 0 and "stopped" in down.stdout
     assert not supervisor.is_running(deployment.settings())
     assert wait_for(
