@@ -12,6 +12,9 @@ from tests.common.providers.dialects import DIALECTS, Dialect
 from tests.common.providers.fake_api import FakeApi
 from tests.support.deployment import Deployment, wait_alive
 
+LOG_TAIL_LINES = 40
+"""Lines of each service log shown with a failed test."""
+
 
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item, call):
@@ -23,9 +26,6 @@ def pytest_runtest_makereport(item, call):
             tail = "\n".join(process.log().splitlines()[-LOG_TAIL_LINES:])
             report.sections.append((f"service log {process.log_path.name}", tail))
     return report
-
-
-LOG_TAIL_LINES = 40
 
 
 @pytest.fixture
