@@ -170,26 +170,27 @@ def _square_to_pan(ctx: SkillContext, sub: ReadSubtask) -> object:
     return pinch_along(f"along({keypoint(pan, 'inside_center')},{keypoint(pan, 'lip_center')})")
 
 
-def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Brush above the table behind the piece (on its far side from the dustpan)."""
-    piece, _ = _sweep_objects(ctx, sub)
+def _behind_piece(ctx: SkillContext, sub: ReadSubtask, piece: str) -> tuple[list, object]:
+    """The brush behind the piece on the line of its stroke, and square to that stroke."""
     away, sideways, square = _stroke_frame(ctx, sub, piece)
-    tool, d = ctx.tool_point(), ctx.draft
-    behind = d.param(
+    tool = ctx.tool_point()
+    behind = ctx.draft.param(
         f"behind_{slug(piece.removesuffix('_body_center'))}",
         "length",
         "brush behind the piece, on the far side from the dustpan",
     )
+    return [align(tool, piece, away, behind), align(tool, piece, sideways, 0.0)], square
+
+
+def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Brush above the table behind the piece (on its far side from the dustpan)."""
+    piece, _ = _sweep_objects(ctx, sub)
+    behind, square = _behind_piece(ctx, sub, piece)
+    tool, d = ctx.tool_point(), ctx.draft
     hover = d.param("hover_height", "length", "tool face above the surface before contact")
     d.add(
         sub.name,
-        [
-            align(tool, piece, away, behind),
-            align(tool, piece, sideways, 0.0),
-            align(tool, piece, "world_z", hover),
-            point_down(),
-            square,
-        ],
+        [*behind, align(tool, piece, "world_z", hover), point_down(), square],
     )
 
 
@@ -206,24 +207,10 @@ def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Brush down behind the piece to just above the table (held by position, so that it
     glides over the dustpan's lip instead of catching on it)."""
     piece, inside = _sweep_objects(ctx, sub)
-    away, sideways, square = _stroke_frame(ctx, sub, piece)
-    tool, d = ctx.tool_point(), ctx.draft
-    behind = d.param(
-        f"behind_{slug(piece.removesuffix('_body_center'))}",
-        "length",
-        "brush behind the piece, on the far side from the dustpan",
-    )
-    speed = d.param("slow_speed", "speed", "speed of slow moves near objects")
-    d.add(
-        sub.name,
-        [
-            _sweep_height(ctx, inside),
-            align(tool, piece, away, behind),
-            align(tool, piece, sideways, 0.0),
-            point_down(),
-            square,
-        ],
-        speed=speed,
+    behind, square = _behind_piece(ctx, sub, piece)
+    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    ctx.draft.add(
+        sub.name, [_sweep_height(ctx, inside), *behind, point_down(), square], speed=speed
     )
 
 
