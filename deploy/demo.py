@@ -11,16 +11,16 @@ import subprocess
 import sys
 import time
 
-from common.bus import Bus
-from common.client import Gta2Client
-from common.settings import load_settings
-from services.viz.files import recording_path
+from common.runtime.bus import Bus
+from common.runtime.client import Gta2Client
+from common.runtime.recordings import recording_path
+from common.runtime.settings import load_settings
 
 INSTRUCTION = "Put the ball into the basket"
 
 
 def gta2(*args: str) -> int:
-    return subprocess.call([sys.executable, "-m", "services.cli.main", *args])
+    return subprocess.call([sys.executable, "-m", "clients.cli.main", *args])
 
 
 def wait_for_recording(run_id: str, timeout_s: float = 30.0) -> str:
@@ -48,7 +48,7 @@ def main() -> int:
             [
                 sys.executable,
                 "-m",
-                "services.cli.main",
+                "clients.cli.main",
                 "submit",
                 INSTRUCTION,
                 "--scene",

@@ -8,8 +8,8 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from tests.common.providers.dialects import DIALECTS, Dialect
-from tests.common.providers.fake_api import FakeApi
+from tests.common.lib.providers.dialects import DIALECTS, Dialect
+from tests.common.lib.providers.fake_api import FakeApi
 from tests.support.deployment import Deployment, wait_alive
 
 LOG_TAIL_LINES = 40

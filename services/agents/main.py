@@ -1,6 +1,6 @@
 """Agents service: the Task Decomposer, Skill Generator and Parameter Setter (DESIGN §2–§3).
 
-Each hosted role is a :class:`~common.stage_worker.StageWorker` producing its stage from its
+Each hosted role is a :class:`~common.runtime.stage_worker.StageWorker` producing its stage from its
 input artifacts with its own provider (``settings.agents.<role>``: heuristic, anthropic,
 openai or replay), so one process can host every role or one role only (``--roles``). Per
 work item:
@@ -8,7 +8,7 @@ work item:
 * no feedback, or ``retry`` → the role's provider computes the output from scratch;
 * ``text`` feedback → the provider revises the role's latest output with the text
   (:func:`services.agents.prompting.build_request` with ``previous`` and ``feedback``);
-* ``edit`` feedback → :func:`common.edits.apply_edit` patches the latest output; no
+* ``edit`` feedback → :func:`common.lib.edits.apply_edit` patches the latest output; no
   provider call.
 
 Observations are cached per (run, version). Keys: subscribes to ``run/*/*`` announcements
@@ -19,20 +19,20 @@ from __future__ import annotations
 
 import argparse
 
-from common.bus import Bus
-from common.edits import apply_edit
-from common.errors import ConfigError, did_you_mean
-from common.providers.base import Provider
-from common.providers.config import role_settings
-from common.providers.replay import CallSource
-from common.schema.base import Model
-from common.schema.messages import RoleInfo, WorkItem
-from common.schema.observation import Observation
-from common.schema.skill import LiftedSkill
-from common.service import Service, run_service
-from common.settings import Settings
-from common.stage_worker import StageOutput, StageWorker
-from common.store_client import StoreClient
+from common.contracts.base import Model
+from common.contracts.errors import ConfigError, did_you_mean
+from common.contracts.messages import RoleInfo, WorkItem
+from common.contracts.observation import Observation
+from common.contracts.skill import LiftedSkill
+from common.lib.edits import apply_edit
+from common.lib.providers.base import Provider
+from common.lib.providers.config import role_settings
+from common.lib.providers.replay import CallSource
+from common.runtime.bus import Bus
+from common.runtime.service import Service, run_service
+from common.runtime.settings import Settings
+from common.runtime.stage_worker import StageOutput, StageWorker
+from common.runtime.store_client import StoreClient
 from services.agents.heuristic import HEURISTICS
 from services.agents.prompting import AgentInputs, build_request
 from services.agents.roles import ROLES, RoleSpec, role_provider

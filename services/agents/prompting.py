@@ -22,14 +22,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from common.errors import AgentError, ConfigError, did_you_mean
-from common.providers.base import CompletionRequest, ImagePart, Message, TextPart
-from common.providers.images import observation_png
-from common.schema.base import Model
-from common.schema.observation import Observation
-from common.schema.robot import SafetyEnvelope
-from common.schema.skill import Decomposition, LiftedSkill
-from common.units import UNIT_FACTORS
+from common.contracts.base import Model
+from common.contracts.errors import AgentError, ConfigError, did_you_mean
+from common.contracts.observation import Observation
+from common.contracts.robot import SafetyEnvelope
+from common.contracts.skill import Decomposition, LiftedSkill
+from common.contracts.units import UNIT_FACTORS
+from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
+from common.lib.providers.images import observation_png
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
 
 _MARKER = re.compile(r"^<!--\s*([a-z_]+)\s*-->\s*$", re.MULTILINE)

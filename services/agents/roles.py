@@ -6,7 +6,8 @@
 | ``skill_generator`` | lifted_skill | decomposition, observation, request | LiftedSkill |
 | ``parameter_setter`` | parameters | lifted_skill, observation, request | ParameterAssignment |
 
-The input stages are those of :data:`common.pipeline.STAGE_INPUTS`; every role also reads the
+The input stages are those of :data:`common.contracts.stages.STAGE_INPUTS`;
+every role also reads the
 run's instruction from the request. Each role's provider is chosen independently by
 ``settings.agents.<role>`` (``GTA2_AGENTS__<ROLE>__PROVIDER`` …), see :func:`role_provider`.
 """
@@ -18,17 +19,17 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Literal
 
-from common.errors import ConfigError, did_you_mean
-from common.pipeline import STAGE_INPUTS
-from common.providers.base import Provider
-from common.providers.config import role_settings
-from common.providers.heuristic import HeuristicFn
-from common.providers.registry import make_provider
-from common.providers.replay import CallSource
-from common.schema.artifact import Stage
-from common.schema.base import Model
-from common.schema.skill import Decomposition, LiftedSkill, ParameterAssignment
-from common.settings import Settings
+from common.contracts.artifact import Stage
+from common.contracts.base import Model
+from common.contracts.errors import ConfigError, did_you_mean
+from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.contracts.stages import STAGE_INPUTS
+from common.lib.providers.base import Provider
+from common.lib.providers.config import role_settings
+from common.lib.providers.heuristic import HeuristicFn
+from common.lib.providers.registry import make_provider
+from common.lib.providers.replay import CallSource
+from common.runtime.settings import Settings
 
 PROMPTS_DIR = Path(__file__).resolve().parent / "prompts"
 LIBRARY_FILE = PROMPTS_DIR / "library.md"

@@ -10,7 +10,7 @@ time or dict-order dependence). It is
 * **safe** — step speeds ≤ the envelope's ``max_speed_mps``, every ``|force|`` ≤
   ``max_force_n``, every target a position controller or DMP drives to inside the workspace
   box (:mod:`.plan`), DMP peak speeds ≤ the step's speed. A violation is a
-  :class:`~common.errors.SafetyViolationError` naming the step, the controller, the value
+  :class:`~common.contracts.errors.SafetyViolationError` naming the step, the controller, the value
   and the limit;
 * **sane** — positive radii/heights, control axes the robot can turn (not world axes),
   AxisAlign without ``about`` only with angle 0.
@@ -28,20 +28,20 @@ import math
 
 import numpy as np
 
-from common.control.features import FeatureState
-from common.control.library import controller_label
-from common.errors import SafetyViolationError, ValidationFailedError
-from common.schema.controllers import (
+from common.contracts.controllers import (
     ControllerBase,
     ForceConstant,
     PosDMPLetter,
     PosDMPSpiral,
 )
-from common.schema.features import is_keypoint
-from common.schema.grounding import Grounding
-from common.schema.program import Program, ProgramFeature, ProgramStep
-from common.schema.robot import SafetyEnvelope
-from common.schema.skill import LiftedSkill, LiftedStep, ParameterAssignment
+from common.contracts.errors import SafetyViolationError, ValidationFailedError
+from common.contracts.features import is_keypoint
+from common.contracts.grounding import Grounding
+from common.contracts.program import Program, ProgramFeature, ProgramStep
+from common.contracts.robot import SafetyEnvelope
+from common.contracts.skill import LiftedSkill, LiftedStep, ParameterAssignment
+from common.lib.control.features import FeatureState
+from common.lib.control.library import controller_label
 from services.compiler.feature_table import build_feature_table
 from services.compiler.parameters import (
     convert_parameters,
@@ -188,8 +188,9 @@ def compile_program(
 ) -> Program:
     """Compile a grounded skill into a :class:`Program` (see the module docstring).
 
-    Raises :class:`~common.errors.ValidationFailedError` for incomplete or inconsistent input
-    and :class:`~common.errors.SafetyViolationError` for input outside the envelope.
+    Raises :class:`~common.contracts.errors.ValidationFailedError` for
+    incomplete or inconsistent input
+    and :class:`~common.contracts.errors.SafetyViolationError` for input outside the envelope.
     """
     envelope = envelope or SafetyEnvelope()
     values = convert_parameters(lifted, parameters)

@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from common.errors import ValidationFailedError
-from common.schema.features import (
+from common.contracts.errors import ValidationFailedError
+from common.contracts.features import (
     Along,
     CrossProd,
     EdgeTangent,
@@ -37,9 +37,9 @@ from common.schema.features import (
     SurfaceNormal,
     WorldAxis,
 )
-from common.schema.grounding import Grounding
-from common.schema.program import ProgramFeature
-from common.schema.skill import LiftedSkill
+from common.contracts.grounding import Grounding
+from common.contracts.program import ProgramFeature
+from common.contracts.skill import LiftedSkill
 from services.compiler.parameters import rounded
 
 UNIT_TOLERANCE = 1e-3

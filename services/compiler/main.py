@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from common.schema.grounding import Grounding
-from common.schema.messages import RoleInfo, WorkItem
-from common.schema.skill import LiftedSkill, ParameterAssignment
-from common.service import StageService, run_service
-from common.stage_worker import StageOutput
+from common.contracts.grounding import Grounding
+from common.contracts.messages import RoleInfo, WorkItem
+from common.contracts.skill import LiftedSkill, ParameterAssignment
+from common.runtime.service import StageService, run_service
+from common.runtime.stage_worker import StageOutput
 from services.compiler.compile import compile_program
 
 

@@ -1,7 +1,7 @@
 """Placeholders → SI numbers: completeness, units, and the quantity each field expects.
 
 Every used placeholder must have a value and every value must belong to a declared
-placeholder. A value is converted to SI by its declaration (:mod:`common.units`), and the
+placeholder. A value is converted to SI by its declaration (:mod:`common.contracts.units`), and the
 declaration must match what the controller field expects:
 
 =======================  ==========  ============================
@@ -31,10 +31,10 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from common.errors import ValidationFailedError
-from common.schema.controllers import ControllerBase, is_placeholder, placeholder_name
-from common.schema.skill import LiftedSkill, ParameterAssignment
-from common.units import SIValue, to_si
+from common.contracts.controllers import ControllerBase, is_placeholder, placeholder_name
+from common.contracts.errors import ValidationFailedError
+from common.contracts.skill import LiftedSkill, ParameterAssignment
+from common.contracts.units import SIValue, to_si
 
 DECIMALS = 6
 

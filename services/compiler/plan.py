@@ -1,7 +1,7 @@
 """Compile-time walk through the steps: where each controller drives its point, how far.
 
 The compiler builds the same run-time controllers the executor uses
-(:mod:`common.control`) on the grounded feature values and an *estimate* of the TCP: the
+(:mod:`common.lib.control`) on the grounded feature values and an *estimate* of the TCP: the
 grounding's ``eef_tcp`` (the robot at capture time) if present, moved step by step to where
 each step's position controllers on ``eef_tcp`` leave it (a held point moves the estimate
 by its own displacement). Attachment follows the executor's rules: an object with a keypoint
@@ -26,17 +26,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from common.control.features import FeatureState
-from common.control.library import build_controller, controlled_features
-from common.control.orientation import AxisWaypointController
-from common.control.position import PosAlignController, PosWaypointController
-from common.control.shapes import PlanarDMPController
-from common.geometry import arrays_to_pose
-from common.schema.controllers import AxisAlign, ControllerBase, GripperControl
-from common.schema.features import EefTcp, is_keypoint
-from common.schema.grounding import Grounding
-from common.schema.program import ProgramFeature
-from common.settings import ExecutorSettings
+from common.contracts.controllers import AxisAlign, ControllerBase, GripperControl
+from common.contracts.features import EefTcp, is_keypoint
+from common.contracts.grounding import Grounding
+from common.contracts.program import ProgramFeature
+from common.lib.control.features import FeatureState
+from common.lib.control.library import build_controller, controlled_features
+from common.lib.control.orientation import AxisWaypointController
+from common.lib.control.position import PosAlignController, PosWaypointController
+from common.lib.control.shapes import PlanarDMPController
+from common.lib.geometry import arrays_to_pose
+from common.runtime.settings import ExecutorSettings
 
 DEFAULT_PATH_M = 0.15
 """Assumed travel of a step whose start is unknown (m)."""

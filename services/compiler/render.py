@@ -18,7 +18,7 @@ from collections.abc import Callable
 from types import MappingProxyType
 from typing import Any
 
-from common.schema.controllers import (
+from common.contracts.controllers import (
     AxisAlign,
     AxisWaypoint,
     ControllerBase,
@@ -29,8 +29,8 @@ from common.schema.controllers import (
     PosDMPSpiral,
     PosWaypoint,
 )
-from common.schema.features import EefAxis, EefTcp, FeatureBase, WorldAxis, is_keypoint
-from common.schema.program import Program, ProgramStep
+from common.contracts.features import EefAxis, EefTcp, FeatureBase, WorldAxis, is_keypoint
+from common.contracts.program import Program, ProgramStep
 
 
 def _triple(values: object) -> str:

@@ -13,15 +13,15 @@ from __future__ import annotations
 import threading
 from typing import Any
 
-from common.bus import Bus
-from common.errors import Gta2Error, RemoteError
-from common.robot_client import RemoteRobot, StreamingRobot
-from common.schema.artifact import ErrorRecord
-from common.schema.messages import CommitReply, RoleInfo, WorkItem
-from common.schema.program import Program
-from common.schema.robot import EvaluateRequest, ResetRequest
-from common.service import StageService, run_service
-from common.stage_worker import StageOutput
+from common.contracts.artifact import ErrorRecord
+from common.contracts.errors import Gta2Error, RemoteError
+from common.contracts.messages import CommitReply, RoleInfo, WorkItem
+from common.contracts.program import Program
+from common.contracts.robot import EvaluateRequest, ResetRequest
+from common.runtime.bus import Bus
+from common.runtime.robot_client import RemoteRobot, StreamingRobot
+from common.runtime.service import StageService, run_service
+from common.runtime.stage_worker import StageOutput
 from services.executor.runner import ProgramRunner
 from services.executor.telemetry import TrajectoryRecorder
 

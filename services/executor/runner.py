@@ -1,15 +1,15 @@
-"""Run a :class:`~common.schema.program.Program` on a robot, step by step, tick by tick.
+"""Run a :class:`~common.contracts.program.Program` on a robot, step by step, tick by tick.
 
-:class:`ProgramRunner` knows only :class:`common.robot_interface.Robot` and knows no Zenoh.
+:class:`ProgramRunner` knows only :class:`common.runtime.robot_interface.Robot` and knows no Zenoh.
 Every tick of ``1/rate_hz`` s it evaluates the active step's controllers
-(:class:`common.control.step.StepRun`), composes them, integrates the impedance set-point
+(:class:`common.lib.control.step.StepRun`), composes them, integrates the impedance set-point
 (:mod:`services.executor.setpoint`) and sends one :class:`StepRequest` of ``1/rate_hz`` s.
 It interprets a typed program; it never evaluates code.
 
 * **Modes.** Lockstep (default): as fast as the robot steps. ``realtime=True``: each tick
   waits for its wall-clock slot, so the loop runs at ``rate_hz`` in wall time.
 * **One program per robot at a time.** A runner serves one robot; a second :meth:`run` while
-  one is in progress raises :class:`~common.errors.ConflictError`.
+  one is in progress raises :class:`~common.contracts.errors.ConflictError`.
 * **Safe stop** — hold the measured pose, gripper unchanged (open nothing), no force control,
   commanded for ``safe_stop_s`` — on an envelope violation (the set-point leaves the workspace
   box, the measured force exceeds ``max_force_n``, or the robot reports a clamped limit), on a
@@ -19,7 +19,7 @@ It interprets a typed program; it never evaluates code.
 * **Tools in hand.** If the robot reports ``holding`` at the start, the object with a keypoint
   nearest the TCP (within ``tool_attach_radius_m``) is attached from the first step on.
 
-The result is an :class:`~common.schema.outcome.Execution` with one outcome per step.
+The result is an :class:`~common.contracts.outcome.Execution` with one outcome per step.
 """
 
 from __future__ import annotations
@@ -32,15 +32,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from common.control.features import FeatureState
-from common.control.objective import GripperAction
-from common.control.step import StepRun, StepTick
-from common.errors import ConflictError, Gta2Error
-from common.robot_interface import Robot
-from common.schema.outcome import Execution, StepOutcome
-from common.schema.program import Program, ProgramStep
-from common.schema.robot import RobotState, SafetyEnvelope, StepRequest
-from common.settings import ExecutorSettings
+from common.contracts.errors import ConflictError, Gta2Error
+from common.contracts.outcome import Execution, StepOutcome
+from common.contracts.program import Program, ProgramStep
+from common.contracts.robot import RobotState, SafetyEnvelope, StepRequest
+from common.lib.control.features import FeatureState
+from common.lib.control.objective import GripperAction
+from common.lib.control.step import StepRun, StepTick
+from common.runtime.robot_interface import Robot
+from common.runtime.settings import ExecutorSettings
 from services.executor.setpoint import SetPoint, hold_command
 
 logger = logging.getLogger(__name__)

@@ -18,18 +18,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.control.composition import TaskCommand
-from common.control.objective import GripperAction
-from common.geometry import (
+from common.contracts.base import Pose
+from common.contracts.robot import GripperCommand, RobotCommand, SafetyEnvelope
+from common.lib.control.composition import TaskCommand
+from common.lib.control.objective import GripperAction
+from common.lib.geometry import (
     arrays_to_pose,
     clip_norm,
     matrix_to_rotvec,
     pose_to_arrays,
     rotvec_to_matrix,
 )
-from common.schema.base import Pose
-from common.schema.robot import GripperCommand, RobotCommand, SafetyEnvelope
-from common.settings import ExecutorSettings
+from common.runtime.settings import ExecutorSettings
 
 BLOCKED_FORCE_FRACTION = 0.6
 """A blocked set-point pushes with at most this fraction of ``max_force_n`` (elastic part)."""

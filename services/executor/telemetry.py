@@ -8,8 +8,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from common.schema.messages import TelemetryBatch
-from common.schema.outcome import Trajectory
+from common.contracts.messages import TelemetryBatch
+from common.contracts.outcome import Trajectory
 from services.executor.runner import TelemetrySample
 
 log = logging.getLogger(__name__)

@@ -10,7 +10,8 @@
 * ``eef_x|y|z``: the TCP rotation of the robot state at capture time; ``world_x|y|z``: fixed.
 
 Every degenerate case (no points, a direction without a preferred orientation, coinciding
-keypoints, parallel axes) raises :class:`~common.errors.GroundingError` naming the feature.
+keypoints, parallel axes) raises
+:class:`~common.contracts.errors.GroundingError` naming the feature.
 """
 
 from __future__ import annotations
@@ -19,11 +20,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.normals import local_normal
-from common.perception.pointcloud import SceneCloud
-from common.perception.shapes import principal_direction
-from common.schema.features import (
+from common.contracts.errors import GroundingError
+from common.contracts.features import (
     Along,
     AxisFeature,
     CrossProd,
@@ -35,7 +33,10 @@ from common.schema.features import (
     SurfaceNormal,
     WorldAxis,
 )
-from common.schema.grounding import Evidence, GroundedAxis, GroundedKeypoint
+from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint
+from common.lib.perception.normals import local_normal
+from common.lib.perception.pointcloud import SceneCloud
+from common.lib.perception.shapes import principal_direction
 from services.grounding.objects import ObjectView, tool_frame
 from services.grounding.tools import working_edge_direction
 

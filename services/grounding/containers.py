@@ -1,7 +1,7 @@
 """Containers and their parts: rim, inside (floor), lip (the open side), handle.
 
 A container is seen as walls around a floor. Seen from straight above (a height map of 5 mm
-cells, see :func:`common.perception.extents.height_map`), its walls are the high cells; its
+cells, see :func:`common.lib.perception.extents.height_map`), its walls are the high cells; its
 *rim height* is the most common height of those cells (a taller front panel or a lower
 handle cover fewer cells than the walls); its *rim* is every point of the cells at or above
 that height; the *opening* is the minimum-area rectangle of the rim, and the rim centre is
@@ -16,9 +16,9 @@ from functools import cached_property
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.extents import HeightMap, height_map
-from common.perception.shapes import OrientedRect, fit_circle, min_area_rect
+from common.contracts.errors import GroundingError
+from common.lib.perception.extents import HeightMap, height_map
+from common.lib.perception.shapes import OrientedRect, fit_circle, min_area_rect
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
 

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.labels import candidate_labels
+from common.contracts.errors import GroundingError
+from common.lib.perception.labels import candidate_labels
 
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "left": (0.0, 1.0, 0.0),

@@ -17,11 +17,9 @@ from typing import Protocol
 
 import numpy as np
 
-from common.errors import GroundingError, Gta2Error
-from common.perception.labels import KeypointName, split_keypoint
-from common.perception.pointcloud import SceneCloud, project
-from common.schema.artifact import ProviderCall
-from common.schema.features import (
+from common.contracts.artifact import ProviderCall
+from common.contracts.errors import GroundingError, Gta2Error
+from common.contracts.features import (
     Along,
     CrossProd,
     EefTcp,
@@ -30,8 +28,10 @@ from common.schema.features import (
     ObjectKeypoint,
     is_keypoint,
 )
-from common.schema.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
-from common.schema.observation import Observation
+from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
+from common.contracts.observation import Observation
+from common.lib.perception.labels import KeypointName, split_keypoint
+from common.lib.perception.pointcloud import SceneCloud, project
 from services.grounding.axes import AxisGrounder
 from services.grounding.keypoints import compute_keypoint
 from services.grounding.objects import ObjectView

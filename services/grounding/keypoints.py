@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.shapes import OrientedRect
+from common.contracts.errors import GroundingError
+from common.lib.perception.shapes import OrientedRect
 from services.grounding import parts
 from services.grounding.containers import Container
 from services.grounding.objects import ObjectView

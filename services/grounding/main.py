@@ -8,24 +8,24 @@ the features that failed (unknown objects list the visible labels). Feedback add
 grounding stage is applied as described in :mod:`services.grounding.vision`.
 
 Keys: subscribes to ``run/*/*`` announcements and feedback through
-:class:`~common.stage_worker.StageWorker`; serves ``svc/grounding/health``.
+:class:`~common.runtime.stage_worker.StageWorker`; serves ``svc/grounding/health``.
 """
 
 from __future__ import annotations
 
-from common.bus import Bus
-from common.errors import NotFoundError
-from common.lru import LruCache
-from common.providers.base import Provider
-from common.providers.config import POINTING_ROLE
-from common.providers.registry import make_provider
-from common.schema.grounding import Grounding
-from common.schema.messages import RoleInfo, WorkItem
-from common.schema.observation import Observation
-from common.schema.skill import LiftedSkill
-from common.service import StageService, run_service
-from common.stage_worker import StageOutput
-from common.store_client import StoreClient
+from common.contracts.errors import NotFoundError
+from common.contracts.grounding import Grounding
+from common.contracts.messages import RoleInfo, WorkItem
+from common.contracts.observation import Observation
+from common.contracts.skill import LiftedSkill
+from common.lib.providers.base import Provider
+from common.lib.providers.config import POINTING_ROLE
+from common.lib.providers.registry import make_provider
+from common.runtime.bus import Bus
+from common.runtime.lru import LruCache
+from common.runtime.service import StageService, run_service
+from common.runtime.stage_worker import StageOutput
+from common.runtime.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
 from services.grounding.pointing import heuristic_pointing
 from services.grounding.vision import VisionModule

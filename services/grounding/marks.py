@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.schema.observation import Observation
+from common.contracts.observation import Observation
 
 _FONT = {
     "0": ("01110", "10001", "10011", "10101", "11001", "10001", "01110"),

@@ -11,9 +11,9 @@ from functools import cached_property
 
 import numpy as np
 
-from common.perception.extents import ObjectExtents, object_extents
-from common.perception.pointcloud import ObjectCloud, SceneCloud
-from common.schema.observation import Observation
+from common.contracts.observation import Observation
+from common.lib.perception.extents import ObjectExtents, object_extents
+from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
 HELD_DISTANCE_M = 0.04
 """An object with a visible point this close to the TCP is a tool held in the gripper."""

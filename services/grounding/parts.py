@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
+from common.contracts.errors import GroundingError
+from common.lib.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
 from services.grounding.objects import ObjectView
 from services.grounding.vocabulary import SideWord as Side
 

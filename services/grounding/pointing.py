@@ -27,13 +27,13 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, Field
 
-from common.errors import GroundingError, Gta2Error
-from common.perception.pointcloud import lift_pixel
-from common.providers.base import CompletionRequest, ImagePart, Message, Provider, TextPart
-from common.providers.images import encode_png
-from common.schema.features import ObjectKeypoint
-from common.schema.grounding import Evidence, GroundedKeypoint, Grounding
-from common.schema.observation import Observation
+from common.contracts.errors import GroundingError, Gta2Error
+from common.contracts.features import ObjectKeypoint
+from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
+from common.contracts.observation import Observation
+from common.lib.perception.pointcloud import lift_pixel
+from common.lib.providers.base import CompletionRequest, ImagePart, Message, Provider, TextPart
+from common.lib.providers.images import encode_png
 from services.grounding.grounder import GeometricLocator, GroundingContext, Located
 from services.grounding.marks import draw_marks
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.shapes import principal_direction
+from common.contracts.errors import GroundingError
+from common.lib.perception.shapes import principal_direction
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
 

@@ -1,8 +1,8 @@
 """The Vision Module without the bus: backend choice and targeted feedback (DESIGN §2).
 
 * no feedback, or ``retry``: ground the skill's features from scratch;
-* ``edit``: apply the structured edit to the previous grounding (:func:`common.edits.apply_edit`),
-  nothing is recomputed;
+* ``edit``: apply the structured edit to the previous grounding
+  (:func:`common.lib.edits.apply_edit`), nothing is recomputed;
 * ``text``: the geometric backend applies the phrases of :mod:`services.grounding.feedback`
   to the previous grounding (recomputing only what they touch); the VLM backend asks its
   provider again with the previous answer and the text.
@@ -12,15 +12,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.edits import apply_edit
-from common.errors import ConfigError, GroundingError
-from common.providers.base import Provider
-from common.schema.artifact import Feedback
-from common.schema.features import Along, CrossProd, Negated, parse_feature
-from common.schema.grounding import Evidence, GroundedKeypoint, Grounding
-from common.schema.observation import Observation
-from common.schema.skill import LiftedSkill
-from common.settings import GroundingSettings
+from common.contracts.artifact import Feedback
+from common.contracts.errors import ConfigError, GroundingError
+from common.contracts.features import Along, CrossProd, Negated, parse_feature
+from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
+from common.contracts.observation import Observation
+from common.contracts.skill import LiftedSkill
+from common.lib.edits import apply_edit
+from common.lib.providers.base import Provider
+from common.runtime.settings import GroundingSettings
 from services.grounding.feedback import Shift, UseOther, other_label, parse_feedback, shifted
 from services.grounding.grounder import (
     GeometricLocator,

@@ -1,7 +1,7 @@
 """The part/location words of keypoint names and how they combine (see README.md).
 
 A keypoint name is ``<object>_<part>_<location>``; once the object words are matched to a
-visible label (:func:`common.perception.labels.split_keypoint`), the remaining words are
+visible label (:func:`common.lib.perception.labels.split_keypoint`), the remaining words are
 parsed here into a :class:`PartQuery`: one part, an optional location, and sides. Word order
 is free ("left_end" = "end_left"); synonyms map onto the canonical words below; an unknown
 word is an error that lists the vocabulary.
@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from common.errors import GroundingError
-from common.perception.labels import singular
+from common.contracts.errors import GroundingError
+from common.lib.perception.labels import singular
 
 Part = Literal[
     "body", "top", "bottom", "surface", "rim", "inside", "lip", "handle", "end", "face", "tool"

@@ -8,7 +8,7 @@ the routing.
 
 from __future__ import annotations
 
-from common.service import Service, run_service
+from common.runtime.service import Service, run_service
 
 
 class RouterService(Service):

@@ -1,6 +1,6 @@
 """The fixed RGB-D + segmentation camera, rendered offscreen (``MUJOCO_GL=egl`` or osmesa).
 
-Conventions of the :class:`~common.schema.observation.Observation` it fills:
+Conventions of the :class:`~common.contracts.observation.Observation` it fills:
 
 * ``camera_pose`` = T_base_camera in the OpenCV optical frame (x right, y down, z forward);
   MuJoCo cameras look along their −z with y up, so T_cv = T_mj · diag(1, −1, −1).
@@ -18,8 +18,8 @@ import math
 import mujoco
 import numpy as np
 
-from common.schema.base import Pose
-from common.schema.observation import CameraIntrinsics
+from common.contracts.base import Pose
+from common.contracts.observation import CameraIntrinsics
 
 _MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 NO_RETURN_FRACTION = 0.99  # depth beyond this fraction of zfar is "no return"

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from common.errors import RobotError
-from common.schema.robot import RobotCommand, SafetyEnvelope
+from common.contracts.errors import RobotError
+from common.contracts.robot import RobotCommand, SafetyEnvelope
 from services.sim_robot.controller import ControlTarget
 
 MAX_TRANSLATIONAL_STIFFNESS = 5000.0  # N/m

@@ -16,13 +16,12 @@ import argparse
 import threading
 import time
 
-from common.bus import Bus
-from common.errors import ConflictError, ValidationFailedError
-from common.schema.artifact import ArtifactCommit, Provenance
-from common.schema.messages import Empty, RoleInfo, WorkItem
-from common.schema.observation import Observation
-from common.schema.outcome import Evaluation
-from common.schema.robot import (
+from common.contracts.artifact import ArtifactCommit, Provenance
+from common.contracts.errors import ConflictError, ValidationFailedError
+from common.contracts.messages import Empty, RoleInfo, WorkItem
+from common.contracts.observation import Observation
+from common.contracts.outcome import Evaluation
+from common.contracts.robot import (
     EvaluateRequest,
     ResetReply,
     ResetRequest,
@@ -30,10 +29,11 @@ from common.schema.robot import (
     RobotState,
     StepRequest,
 )
-from common.service import Service, run_service
-from common.settings import Settings
-from common.stage_worker import StageOutput, StageWorker
-from common.store_client import StoreClient
+from common.runtime.bus import Bus
+from common.runtime.service import Service, run_service
+from common.runtime.settings import Settings
+from common.runtime.stage_worker import StageOutput, StageWorker
+from common.runtime.store_client import StoreClient
 from services.sim_robot.scenes import scene_class
 from services.sim_robot.sim import SimRobot, home_command
 

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from common.errors import RobotError
+from common.contracts.errors import RobotError
 
 ROBOT_XML = Path(__file__).resolve().parent / "assets" / "ur5e_gripper.xml"
 ARM_JOINTS = (

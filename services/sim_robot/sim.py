@@ -21,11 +21,11 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from common.errors import ConflictError
-from common.schema.base import Pose
-from common.schema.observation import Observation
-from common.schema.outcome import Evaluation
-from common.schema.robot import (
+from common.contracts.base import Pose
+from common.contracts.errors import ConflictError
+from common.contracts.observation import Observation
+from common.contracts.outcome import Evaluation
+from common.contracts.robot import (
     EvaluateRequest,
     GripperCommand,
     ResetReply,

@@ -19,9 +19,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from common import codec
-from common.errors import ConflictError, NotFoundError, ValidationFailedError, did_you_mean
-from common.schema.artifact import (
+from common.contracts import codec
+from common.contracts.artifact import (
     STAGES,
     Artifact,
     ArtifactCommit,
@@ -33,8 +32,14 @@ from common.schema.artifact import (
     TaskRequest,
     utc_now,
 )
-from common.schema.base import Model
-from common.schema.messages import RunInfo, Skill
+from common.contracts.base import Model
+from common.contracts.errors import (
+    ConflictError,
+    NotFoundError,
+    ValidationFailedError,
+    did_you_mean,
+)
+from common.contracts.messages import RunInfo, Skill
 
 log = logging.getLogger(__name__)
 

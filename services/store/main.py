@@ -10,10 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from common import codec
-from common.bus import Bus
-from common.errors import NotFoundError, SchemaError, ValidationFailedError
-from common.schema.artifact import (
+from common.contracts import codec
+from common.contracts.artifact import (
     Artifact,
     ArtifactCommit,
     ErrorRecord,
@@ -21,7 +19,8 @@ from common.schema.artifact import (
     Provenance,
     TaskRequest,
 )
-from common.schema.messages import (
+from common.contracts.errors import NotFoundError, SchemaError, ValidationFailedError
+from common.contracts.messages import (
     ArtifactAnnouncement,
     ArtifactQuery,
     ArtifactReply,
@@ -42,8 +41,9 @@ from common.schema.messages import (
     SubmitReply,
     WorkItem,
 )
-from common.service import Service, run_service
-from common.settings import Settings
+from common.runtime.bus import Bus
+from common.runtime.service import Service, run_service
+from common.runtime.settings import Settings
 from services.store.db import StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
 

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.pipeline import STAGE_INPUTS
-from common.schema.artifact import STAGES, ArtifactHeader, ErrorRecord, Feedback, Stage
-from common.schema.messages import RunStatus
+from common.contracts.artifact import STAGES, ArtifactHeader, ErrorRecord, Feedback, Stage
+from common.contracts.messages import RunStatus
+from common.contracts.stages import STAGE_INPUTS
 from services.store.db import StoreDB
 
 

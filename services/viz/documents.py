@@ -1,14 +1,14 @@
 """Markdown text documents of a run: one per artifact version, the run overview, failures.
 
-The body of each document is :func:`common.summaries.summarize` with ``detail=True``; the
+The body of each document is :func:`common.contracts.summaries.summarize` with ``detail=True``; the
 head says where the version came from (inputs, the feedback that made it, the provider).
 """
 
 from __future__ import annotations
 
-from common.schema.artifact import Artifact, ArtifactHeader, ErrorRecord, Feedback
-from common.schema.messages import RunDetail
-from common.summaries import summarize, summarize_error
+from common.contracts.artifact import Artifact, ArtifactHeader, ErrorRecord, Feedback
+from common.contracts.messages import RunDetail
+from common.contracts.summaries import summarize, summarize_error
 
 
 def feedback_text(feedback: Feedback) -> str:

@@ -18,8 +18,8 @@ from urllib.parse import urlparse
 
 import rerun as rr
 
-from common.errors import ConfigError
-from common.schema.messages import TelemetryBatch
+from common.contracts.errors import ConfigError
+from common.contracts.messages import TelemetryBatch
 from services.viz.recording import APPLICATION_ID, RunLogger, RunRecord
 
 log = logging.getLogger(__name__)

@@ -14,14 +14,14 @@ import argparse
 import threading
 from pathlib import Path
 
-from common.bus import Bus
-from common.errors import Gta2Error
-from common.schema.artifact import ErrorRecord, Feedback
-from common.schema.messages import ArtifactAnnouncement, TelemetryBatch
-from common.service import Service, run_service
-from common.settings import Settings
-from common.store_client import StoreClient
-from services.viz.files import is_stale, remove_partials
+from common.contracts.artifact import ErrorRecord, Feedback
+from common.contracts.errors import Gta2Error
+from common.contracts.messages import ArtifactAnnouncement, TelemetryBatch
+from common.runtime.bus import Bus
+from common.runtime.recordings import is_stale, remove_partials
+from common.runtime.service import Service, run_service
+from common.runtime.settings import Settings
+from common.runtime.store_client import StoreClient
 from services.viz.live import LiveStreams, viewer_address
 from services.viz.recording import write_recording
 from services.viz.source import ArtifactCache, load_record

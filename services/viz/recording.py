@@ -3,7 +3,7 @@
 :func:`write_recording` writes ``<recordings>/<run_id>.rrd`` (application ``gta2``, recording
 id = run id) from a :class:`RunRecord`: the run detail and every artifact version, with the
 blueprint of :mod:`services.viz.layout`. The file is renamed into place when complete and
-dated by its newest record (:mod:`services.viz.files`).
+dated by its newest record (:mod:`common.runtime.recordings`).
 
 :class:`RunLogger` does the logging into any :class:`rerun.RecordingStream`; it remembers what
 it logged, so the live stream calls :meth:`RunLogger.update` again and sends only what is new,
@@ -22,13 +22,13 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from common.schema.artifact import STAGES, Artifact, Stage
-from common.schema.messages import RunDetail, TelemetryBatch
-from common.schema.observation import Observation
-from common.schema.outcome import Evaluation, Execution
+from common.contracts.artifact import STAGES, Artifact, Stage
+from common.contracts.messages import RunDetail, TelemetryBatch
+from common.contracts.observation import Observation
+from common.contracts.outcome import Evaluation, Execution
+from common.runtime.recordings import newest_record_ns, partial_path, recording_path, to_ns
 from services.viz import documents, layout, scene, trajectory
 from services.viz import entities as ent
-from services.viz.files import newest_record_ns, partial_path, recording_path, to_ns
 
 log = logging.getLogger(__name__)
 

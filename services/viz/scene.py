@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from common.errors import Gta2Error
-from common.schema.base import Pose
-from common.schema.features import parse_feature
-from common.schema.grounding import Grounding
-from common.schema.observation import Observation
+from common.contracts.base import Pose
+from common.contracts.errors import Gta2Error
+from common.contracts.features import parse_feature
+from common.contracts.grounding import Grounding
+from common.contracts.observation import Observation
 from services.viz import entities as ent
 
 AXIS_ARROW_M = 0.1

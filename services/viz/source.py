@@ -9,8 +9,8 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 
-from common.schema.artifact import Artifact, Stage
-from common.store_client import StoreClient
+from common.contracts.artifact import Artifact, Stage
+from common.runtime.store_client import StoreClient
 from services.viz.recording import RunRecord
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from common.schema.outcome import Trajectory
+from common.contracts.outcome import Trajectory
 from services.viz import entities as ent
 
 AXIS_COLOURS = ((220, 60, 60), (60, 170, 60), (60, 90, 220))

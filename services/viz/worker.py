@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from common.errors import Gta2Error, NotFoundError, RemoteError
+from common.contracts.errors import Gta2Error, NotFoundError, RemoteError
 
 log = logging.getLogger(__name__)
 

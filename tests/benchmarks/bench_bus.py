@@ -19,12 +19,12 @@ import zenoh
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from common import codec
-from common.bus import Bus
-from common.schema.artifact import ArtifactCommit, Provenance
-from common.schema.messages import Ack
-from common.schema.skill import Decomposition, Subtask
-from common.store_client import StoreClient
+from common.contracts import codec
+from common.contracts.artifact import ArtifactCommit, Provenance
+from common.contracts.messages import Ack
+from common.contracts.skill import Decomposition, Subtask
+from common.runtime.bus import Bus
+from common.runtime.store_client import StoreClient
 from tests.support import samples
 from tests.support.deployment import Deployment, wait_alive
 

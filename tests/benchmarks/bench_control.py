@@ -3,12 +3,12 @@ lockstep real-time factor on the simulated robot, in process and over Zenoh.
 
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_control.py [--ticks 2000] [--no-sim]
 
-* ``compose``: :func:`common.control.composition.compose` alone, on N objectives.
-* ``step tick``: one :meth:`common.control.step.StepRun.tick` with N controllers — every
+* ``compose``: :func:`common.lib.control.composition.compose` alone, on N objectives.
+* ``step tick``: one :meth:`common.lib.control.step.StepRun.tick` with N controllers — every
   controller's objective plus the composition, i.e. the executor's per-tick control cost.
 * ``runner``: a force + spiral program (5 N on the table, 4 cm spiral) run by
   :class:`services.executor.runner.ProgramRunner` on ``SimRobot`` in process, then through
-  :class:`common.robot_client.RemoteRobot` against the ``sim_robot`` service running as a
+  :class:`common.runtime.robot_client.RemoteRobot` against the ``sim_robot`` service running as a
   separate process behind a private router (lockstep: one ``step`` query per tick).
 """
 
@@ -25,12 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from common.control.composition import compose
-from common.control.features import FeatureState
-from common.control.step import StepRun
-from common.geometry import arrays_to_pose
-from common.robot_client import RemoteRobot
-from common.schema.controllers import (
+from common.contracts.controllers import (
     AxisAlign,
     AxisWaypoint,
     ForceConstant,
@@ -38,10 +33,15 @@ from common.schema.controllers import (
     PosAlign,
     PosDMPSpiral,
 )
-from common.schema.outcome import Execution
-from common.schema.program import ProgramFeature, ProgramStep
-from common.schema.robot import ResetRequest, RobotState, SafetyEnvelope
-from common.settings import ExecutorSettings
+from common.contracts.outcome import Execution
+from common.contracts.program import ProgramFeature, ProgramStep
+from common.contracts.robot import ResetRequest, RobotState, SafetyEnvelope
+from common.lib.control.composition import compose
+from common.lib.control.features import FeatureState
+from common.lib.control.step import StepRun
+from common.lib.geometry import arrays_to_pose
+from common.runtime.robot_client import RemoteRobot
+from common.runtime.settings import ExecutorSettings
 from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.hybrid import hybrid_program

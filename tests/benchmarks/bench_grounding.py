@@ -20,13 +20,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.providers.heuristic import HeuristicProvider
-from common.schema.controllers import AxisAlign, PosAlign
-from common.schema.features import is_keypoint, parse_feature
-from common.schema.robot import ResetRequest
-from common.schema.skill import LiftedSkill, LiftedStep
-from common.settings import GroundingSettings
+from common.contracts.controllers import AxisAlign, PosAlign
+from common.contracts.errors import GroundingError
+from common.contracts.features import is_keypoint, parse_feature
+from common.contracts.robot import ResetRequest
+from common.contracts.skill import LiftedSkill, LiftedStep
+from common.lib.providers.heuristic import HeuristicProvider
+from common.runtime.settings import GroundingSettings
 from services.grounding.grounder import GeometricLocator, GroundingContext, ground_features
 from services.grounding.pointing import heuristic_pointing
 from services.grounding.vision import VisionModule

@@ -28,7 +28,7 @@ def main() -> None:
             [
                 sys.executable,
                 "-m",
-                "services.cli.main",
+                "clients.cli.main",
                 "bench",
                 "--tasks",
                 args.tasks,

@@ -18,10 +18,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from common.providers.images import encode_png
+from common.lib.providers.images import encode_png
 from services.agents.prompting import AgentInputs, build_request
-from tests.common.providers.dialects import DIALECTS
-from tests.common.providers.fake_api import FakeApi
+from tests.common.lib.providers.dialects import DIALECTS
+from tests.common.lib.providers.fake_api import FakeApi
 from tests.support.samples import decomposition, lifted_skill, observation_sample
 
 

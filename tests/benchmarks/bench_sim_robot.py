@@ -33,13 +33,13 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from common.robot_client import RemoteRobot  # noqa: E402
-from common.schema.base import Pose  # noqa: E402
-from common.schema.robot import (  # noqa: E402
+from common.contracts.base import Pose  # noqa: E402
+from common.contracts.robot import (  # noqa: E402
     ResetRequest,
     RobotCommand,
     StepRequest,
 )
+from common.runtime.robot_client import RemoteRobot  # noqa: E402
 from services.sim_robot.robot_model import HOME_TCP_POSITION_M, HOME_TCP_ROTATION  # noqa: E402
 from services.sim_robot.scenes import SCENES  # noqa: E402
 from services.sim_robot.sim import SimRobot  # noqa: E402
@@ -53,8 +53,8 @@ SWEEP = """
 import json, os, sys, time
 os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
-from common.schema.base import Pose
-from common.schema.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
+from common.contracts.base import Pose
+from common.contracts.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
 from services.sim_robot.robot_model import HOME_TCP_POSITION_M, HOME_TCP_ROTATION
 from services.sim_robot.sim import SimRobot
 

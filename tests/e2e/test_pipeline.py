@@ -15,11 +15,11 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from common import codec
-from common.client import Gta2Client
-from common.schema.artifact import Feedback, TaskRequest
-from common.schema.messages import Empty, ErrorReply, Health, SkillSave
-from services.viz.files import recording_path
+from common.contracts import codec
+from common.contracts.artifact import Feedback, TaskRequest
+from common.contracts.messages import Empty, ErrorReply, Health, SkillSave
+from common.runtime.client import Gta2Client
+from common.runtime.recordings import recording_path
 from tests.e2e.conftest import gta2
 from tests.services.viz.readback import read
 from tests.support.deployment import wait_for

@@ -16,8 +16,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from common.bus import Bus
-from common.settings import REPO_ROOT, Settings, load_settings
+from common.runtime.bus import Bus
+from common.runtime.settings import REPO_ROOT, Settings, load_settings
 
 
 def free_port() -> int:
@@ -136,7 +136,7 @@ class Deployment:
     def cli(self, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
         """Run the ``gta2`` command line against this deployment (output captured)."""
         return subprocess.run(
-            [sys.executable, "-m", "services.cli.main", *args],
+            [sys.executable, "-m", "clients.cli.main", *args],
             env=self.env(),
             capture_output=True,
             text=True,

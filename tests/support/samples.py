@@ -6,9 +6,18 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from common.schema import artifact, grounding, messages, observation, outcome, program, robot, skill
-from common.schema.base import Model, Pose
-from common.schema.controllers import (
+from common.contracts import (
+    artifact,
+    grounding,
+    messages,
+    observation,
+    outcome,
+    program,
+    robot,
+    skill,
+)
+from common.contracts.base import Model, Pose
+from common.contracts.controllers import (
     AxisAlign,
     AxisWaypoint,
     ForceConstant,
@@ -18,7 +27,7 @@ from common.schema.controllers import (
     PosDMPSpiral,
     PosWaypoint,
 )
-from common.schema.registry import MODELS
+from common.contracts.registry import MODELS
 
 NOW = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.geometry import pose_to_arrays
-from common.schema.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
-from common.schema.robot import RobotState
+from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
+from common.contracts.robot import RobotState
+from common.lib.geometry import pose_to_arrays
 
 TRUTH = Evidence(method="edit", note="simulator ground truth (test only)")
 

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
-from common.errors import AgentError
+from common.contracts.errors import AgentError
 from services.agents.heuristic.context import is_container, is_obstacle
 from services.agents.heuristic.families import DESTINATION_WORDS
 from services.agents.heuristic.language import Mention, find_mentions, words_of

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from common.errors import AgentError
+from common.contracts.errors import AgentError
 from services.agents.heuristic.draft import SkillDraft, keypoint
 from services.agents.heuristic.language import slug, words_of
 from services.agents.heuristic.subtasks import ReadSubtask

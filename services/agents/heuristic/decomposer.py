@@ -13,10 +13,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from common.errors import AgentError
-from common.providers.base import CompletionRequest
-from common.schema.observation import Observation
-from common.schema.skill import Decomposition, Subtask
+from common.contracts.errors import AgentError
+from common.contracts.observation import Observation
+from common.contracts.skill import Decomposition, Subtask
+from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.binding import Binding
 from services.agents.heuristic.context import is_container
 from services.agents.heuristic.families import recognise

@@ -2,15 +2,14 @@
 
 :class:`SkillDraft` collects steps and declares each placeholder once (name, quantity, shape,
 description) the first time a step uses it; the helpers below write the controllers of
-Table II in the textual feature forms of :mod:`common.schema.features`.
+Table II in the textual feature forms of :mod:`common.contracts.features`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from common.errors import AgentError
-from common.schema.controllers import (
+from common.contracts.controllers import (
     AxisAlign,
     AxisWaypoint,
     ForceConstant,
@@ -18,7 +17,8 @@ from common.schema.controllers import (
     PosAlign,
     PosDMPSpiral,
 )
-from common.schema.skill import LiftedSkill, LiftedStep, ParameterSpec, Quantity, Shape
+from common.contracts.errors import AgentError
+from common.contracts.skill import LiftedSkill, LiftedStep, ParameterSpec, Quantity, Shape
 from services.agents.heuristic.language import slug
 
 

@@ -5,7 +5,8 @@ for it and the words that point at it (objects, tools). :func:`recognise` scores
 family on the normalised instruction — a verb of the family scores 3, each cue word 1, a
 family's own requirement (a destination for ``place``, a category and its complement for
 ``sort``…) must hold — and returns the best; no family scoring at least
-:data:`MIN_SCORE` is an :class:`~common.errors.AgentError` that lists what is understood and
+:data:`MIN_SCORE` is an :class:`~common.contracts.errors.AgentError`
+that lists what is understood and
 how to configure an LLM provider instead.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from common.errors import AgentError
+from common.contracts.errors import AgentError
 from services.agents.heuristic.language import contains, find_mentions, normalise
 from services.agents.heuristic.vocabulary import CATEGORIES, COMPLEMENT_WORDS
 

@@ -35,16 +35,16 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from common.errors import AgentError
-from common.schema.observation import Observation
-from common.schema.skill import (
+from common.contracts.errors import AgentError
+from common.contracts.observation import Observation
+from common.contracts.skill import (
     Decomposition,
     LiftedSkill,
     ParameterAssignment,
     ParameterValue,
     Subtask,
 )
-from common.units import unit_factor
+from common.contracts.units import unit_factor
 from services.agents.heuristic.language import normalise, slug, words_of
 
 HEIGHT_STEP_M, SHIFT_STEP_M, FORCE_FACTOR, SPEED_FACTOR = 0.03, 0.02, 1.5, 1.5

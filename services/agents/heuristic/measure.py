@@ -16,9 +16,9 @@ from functools import cached_property
 
 import numpy as np
 
-from common.errors import GroundingError
-from common.perception.pointcloud import ObjectCloud, SceneCloud
-from common.schema.observation import Observation
+from common.contracts.errors import GroundingError
+from common.contracts.observation import Observation
+from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
 TOP_PERCENTILE = 98.0
 """The top of an object is this percentile of its points' heights (robust to stray pixels)."""

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from common.errors import AgentError
-from common.providers.base import CompletionRequest
-from common.schema.features import ObjectKeypoint
-from common.schema.observation import Observation
-from common.schema.skill import LiftedSkill, ParameterAssignment, ParameterSpec, ParameterValue
+from common.contracts.errors import AgentError
+from common.contracts.features import ObjectKeypoint
+from common.contracts.observation import Observation
+from common.contracts.skill import LiftedSkill, ParameterAssignment, ParameterSpec, ParameterValue
+from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.families import LLM_HINT, recognise
 from services.agents.heuristic.feedback import refine_parameters
 from services.agents.heuristic.measure import SceneMeasure

@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from common.errors import GroundingError
-from common.schema.controllers import ControllerBase, GripperControl, is_placeholder
-from common.schema.features import ObjectKeypoint
-from common.schema.skill import LiftedSkill, LiftedStep
+from common.contracts.controllers import ControllerBase, GripperControl, is_placeholder
+from common.contracts.errors import GroundingError
+from common.contracts.features import ObjectKeypoint
+from common.contracts.skill import LiftedSkill, LiftedStep
 from services.agents.heuristic.language import slug
 from services.agents.heuristic.measure import ObjectSize, SceneMeasure
 

@@ -15,10 +15,10 @@ from collections.abc import Callable
 from types import MappingProxyType
 from typing import Any
 
-from common.errors import AgentError
-from common.providers.base import CompletionRequest
-from common.schema.observation import Observation
-from common.schema.skill import Decomposition, LiftedSkill
+from common.contracts.errors import AgentError
+from common.contracts.observation import Observation
+from common.contracts.skill import Decomposition, LiftedSkill
+from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic import steps_contact as contact
 from services.agents.heuristic import steps_tools as tools
 from services.agents.heuristic import steps_turn as turning

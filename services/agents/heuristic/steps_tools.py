@@ -8,7 +8,7 @@ the surface.
 
 from __future__ import annotations
 
-from common.schema.controllers import AxisAlign
+from common.contracts.controllers import AxisAlign
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import align, keypoint, pinch_along, point_down, push
 from services.agents.heuristic.language import mentioned_labels, slug, words_of

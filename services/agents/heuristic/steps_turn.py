@@ -8,7 +8,7 @@ from above, which unscrews a right-hand thread.
 
 from __future__ import annotations
 
-from common.schema.controllers import AxisWaypoint
+from common.contracts.controllers import AxisWaypoint
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import align, gripper, keypoint, point_down, turn
 from services.agents.heuristic.subtasks import ReadSubtask

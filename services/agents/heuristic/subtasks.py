@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from common.schema.skill import Subtask
+from common.contracts.skill import Subtask
 from services.agents.heuristic.language import find_mentions, normalise
 
 ACTIONS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(

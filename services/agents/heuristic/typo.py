@@ -4,7 +4,7 @@ Letter blocks are labelled ``letter block <X>``. The blocks standing in a row (t
 centres within :data:`ROW_TOLERANCE_M` of the row's line across world y) spell a word read
 left to right as the camera sees it — along world +y; the block lying away from the row is
 the spare. The typo is the row letter whose replacement by the spare's letter gives a word
-of :mod:`common.lexicon`; when several replacements give words, the more common word wins.
+of :mod:`common.lib.lexicon`; when several replacements give words, the more common word wins.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.errors import AgentError
-from common.lexicon import word_ranks
+from common.contracts.errors import AgentError
+from common.lib.lexicon import word_ranks
 from services.agents.heuristic.measure import SceneMeasure
 
 ROW_TOLERANCE_M = 0.035

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
-from common.errors import NotFoundError, did_you_mean
+from common.contracts.errors import NotFoundError, did_you_mean
 from services.sim_robot.scenes.base import Scene, SceneObject, Tool
 from services.sim_robot.scenes.containers import BallBasket, BallBasketObstacle, SeparateObjects
 from services.sim_robot.scenes.furniture import CloseDrawer, CubeDrawer, Microwave, PhoneCall

@@ -18,7 +18,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from common.schema.outcome import Evaluation
+from common.contracts.outcome import Evaluation
 from services.sim_robot.robot_model import Payload
 
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.errors import RobotError
-from common.schema.outcome import Evaluation
+from common.contracts.errors import RobotError
+from common.contracts.outcome import Evaluation
 from services.sim_robot.robot_model import ROBOT_ROOT_BODY
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene

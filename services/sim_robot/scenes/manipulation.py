@@ -7,9 +7,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from common.errors import RobotError
-from common.lexicon import fixes, is_word
-from common.schema.outcome import Evaluation
+from common.contracts.errors import RobotError
+from common.contracts.outcome import Evaluation
+from common.lib.lexicon import fixes, is_word
 from services.sim_robot.robot_model import ROBOT_ROOT_BODY
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene

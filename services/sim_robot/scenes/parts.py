@@ -12,7 +12,7 @@ from collections.abc import Iterable
 import mujoco
 import numpy as np
 
-from common.errors import RobotError
+from common.contracts.errors import RobotError
 from services.sim_robot.world import contact_kwargs
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.schema.outcome import Evaluation
+from common.contracts.outcome import Evaluation
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene, Tool
 from services.sim_robot.scenes.tool_mount import (

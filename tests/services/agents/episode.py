@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import time
 
-from common.schema.robot import ResetRequest
-from common.settings import load_settings
+from common.contracts.robot import ResetRequest
+from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.parameter_setter import assign
 from services.agents.heuristic.skill_generator import generate

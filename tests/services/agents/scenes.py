@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.schema.observation import Observation
-from common.schema.robot import ResetRequest, RobotState
+from common.contracts.observation import Observation
+from common.contracts.robot import ResetRequest, RobotState
 from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from common.schema.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
-from common.schema.messages import Empty, Health
-from common.store_client import StoreClient
+from common.contracts.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
+from common.contracts.messages import Empty, Health
+from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import render
 from tests.support.deployment import wait_alive, wait_for

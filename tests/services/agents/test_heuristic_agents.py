@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.errors import AgentError
-from common.providers.base import CompletionRequest, Message, TextPart
-from common.providers.heuristic import HeuristicProvider
-from common.schema.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.contracts.errors import AgentError
+from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.lib.providers.base import CompletionRequest, Message, TextPart
+from common.lib.providers.heuristic import HeuristicProvider
 from services.agents.heuristic import HEURISTICS
 from services.agents.heuristic.families import recognise
 from services.agents.heuristic.measure import SceneMeasure

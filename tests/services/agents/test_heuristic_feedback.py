@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import AgentError
-from common.providers.heuristic import HeuristicProvider
-from common.schema.skill import ParameterAssignment
+from common.contracts.errors import AgentError
+from common.contracts.skill import ParameterAssignment
+from common.lib.providers.heuristic import HeuristicProvider
 from services.agents.heuristic import HEURISTICS
 from services.agents.heuristic.feedback import (
     refine_decomposition,

@@ -8,12 +8,12 @@ import re
 import numpy as np
 import pytest
 
-from common.errors import AgentError, ConfigError
-from common.providers.base import ImagePart, TextPart
-from common.providers.images import observation_png
-from common.schema import controllers
-from common.schema.controllers import CONTROLLER_TYPES
-from common.schema.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.contracts import controllers
+from common.contracts.controllers import CONTROLLER_TYPES
+from common.contracts.errors import AgentError, ConfigError
+from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.lib.providers.base import ImagePart, TextPart
+from common.lib.providers.images import observation_png
 from services.agents import prompting
 from services.agents.prompting import AgentInputs, build_request, fill, read_sections
 from services.agents.roles import LIBRARY_FILE, ROLES

@@ -7,17 +7,17 @@ import os
 
 import pytest
 
-from common.errors import ConfigError
-from common.providers.anthropic_provider import AnthropicProvider
-from common.providers.config import role_table
-from common.providers.heuristic import HeuristicProvider
-from common.providers.openai_provider import OpenAIProvider
-from common.schema.skill import LiftedSkill
-from common.settings import load_settings
+from common.contracts.errors import ConfigError
+from common.contracts.skill import LiftedSkill
+from common.lib.providers.anthropic_provider import AnthropicProvider
+from common.lib.providers.config import role_table
+from common.lib.providers.heuristic import HeuristicProvider
+from common.lib.providers.openai_provider import OpenAIProvider
+from common.runtime.settings import load_settings
 from services.agents.prompting import AgentInputs, build_request
 from services.agents.roles import ROLES, role_for_stage, role_provider, role_spec
-from tests.common.providers.dialects import OPENAI
-from tests.common.providers.fake_api import FakeApi
+from tests.common.lib.providers.dialects import OPENAI
+from tests.common.lib.providers.fake_api import FakeApi
 from tests.support.samples import decomposition, lifted_skill, observation_sample
 
 SETTINGS_FILE = """

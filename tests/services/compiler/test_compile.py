@@ -11,11 +11,11 @@ import sys
 
 import pytest
 
-from common import codec
-from common.errors import SafetyViolationError, ValidationFailedError
-from common.schema.grounding import Evidence, GroundedAxis, Grounding
-from common.schema.skill import LiftedSkill, ParameterAssignment
-from common.settings import REPO_ROOT
+from common.contracts import codec
+from common.contracts.errors import SafetyViolationError, ValidationFailedError
+from common.contracts.grounding import Evidence, GroundedAxis, Grounding
+from common.contracts.skill import LiftedSkill, ParameterAssignment
+from common.runtime.settings import REPO_ROOT
 from services.compiler.compile import compile_program
 
 EV = {"method": "geometric"}
@@ -331,7 +331,7 @@ def test_inconsistent_controllers_are_rejected(controller, match):
 def test_the_program_bytes_do_not_depend_on_the_process_hash_seed():
     script = (
         "import hashlib, sys; sys.path.insert(0, '.');"
-        "from common import codec;"
+        "from common.contracts import codec;"
         "from tests.services.compiler.test_compile import compile_with;"
         "print(hashlib.sha256(codec.encode(compile_with())[0]).hexdigest())"
     )

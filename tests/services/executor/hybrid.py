@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from common.schema.grounding import Evidence, GroundedKeypoint, Grounding
-from common.schema.program import Program
-from common.schema.skill import LiftedSkill, ParameterAssignment
+from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
+from common.contracts.program import Program
+from common.contracts.skill import LiftedSkill, ParameterAssignment
 from services.compiler.compile import compile_program
 
 TABLE_SPOT = (0.42, 0.0, 0.0)

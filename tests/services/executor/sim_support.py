@@ -8,9 +8,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from common.schema.program import Program
-from common.schema.robot import RobotState
-from common.schema.skill import LiftedSkill, ParameterAssignment
+from common.contracts.program import Program
+from common.contracts.robot import RobotState
+from common.contracts.skill import LiftedSkill, ParameterAssignment
 from services.compiler.compile import compile_program
 from tests.support.sim_truth import truth_grounding
 

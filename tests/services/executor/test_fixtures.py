@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from common.schema.robot import EvaluateRequest, ResetRequest
-from common.settings import ExecutorSettings
+from common.contracts.robot import EvaluateRequest, ResetRequest
+from common.runtime.settings import ExecutorSettings
 from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.sim_support import compile_fixture, load_fixture

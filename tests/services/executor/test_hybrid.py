@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.control.demos import demo
-from common.schema.robot import ResetRequest
-from common.settings import ExecutorSettings
+from common.contracts.robot import ResetRequest
+from common.lib.control.demos import demo
+from common.runtime.settings import ExecutorSettings
 from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.hybrid import (

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.errors import ConflictError, PeerUnavailableError
-from common.schema.controllers import ForceConstant, PosAlign, PosWaypoint
-from common.schema.program import Program, ProgramStep
-from common.schema.robot import ResetRequest, StepRequest
-from common.settings import ExecutorSettings
+from common.contracts.controllers import ForceConstant, PosAlign, PosWaypoint
+from common.contracts.errors import ConflictError, PeerUnavailableError
+from common.contracts.program import Program, ProgramStep
+from common.contracts.robot import ResetRequest, StepRequest
+from common.runtime.settings import ExecutorSettings
 from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.sim_support import (

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from common.schema.observation import Observation
-from common.schema.robot import ResetRequest
+from common.contracts.observation import Observation
+from common.contracts.robot import ResetRequest
 from services.sim_robot.sim import SimRobot
 
 SEEDS = (0, 1, 2, 3, 4)

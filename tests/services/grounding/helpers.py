@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from common.schema.controllers import AxisAlign, PosAlign
-from common.schema.features import is_keypoint, parse_feature
-from common.schema.skill import LiftedSkill, LiftedStep
+from common.contracts.controllers import AxisAlign, PosAlign
+from common.contracts.features import is_keypoint, parse_feature
+from common.contracts.skill import LiftedSkill, LiftedStep
 
 
 def skill_for(features: list[str]) -> LiftedSkill:

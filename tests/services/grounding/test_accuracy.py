@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.grounding import Grounding
-from common.settings import GroundingSettings
+from common.contracts.grounding import Grounding
+from common.runtime.settings import GroundingSettings
 from services.grounding.vision import VisionModule
 from services.sim_robot.scenes import SCENES
 from tests.services.grounding.conftest import SEEDS

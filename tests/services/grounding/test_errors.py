@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import GroundingError
-from common.settings import GroundingSettings
+from common.contracts.errors import GroundingError
+from common.runtime.settings import GroundingSettings
 from services.grounding.vision import VisionModule
 from tests.services.grounding.helpers import skill_for
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.errors import GroundingError
-from common.schema.artifact import Feedback
-from common.settings import GroundingSettings
+from common.contracts.artifact import Feedback
+from common.contracts.errors import GroundingError
+from common.runtime.settings import GroundingSettings
 from services.grounding.feedback import Shift, UseOther, parse_feedback
 from services.grounding.vision import VisionModule
 from tests.services.grounding.helpers import skill_for

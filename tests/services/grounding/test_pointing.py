@@ -12,13 +12,13 @@ import json
 import numpy as np
 import pytest
 
-from common.errors import GroundingError
-from common.perception.pointcloud import SceneCloud, project
-from common.providers.heuristic import HeuristicProvider
-from common.providers.images import png_size
-from common.providers.replay import ArtifactCallSource, ReplayProvider
-from common.schema.artifact import Artifact, Feedback, Provenance, utc_now
-from common.settings import GroundingSettings
+from common.contracts.artifact import Artifact, Feedback, Provenance, utc_now
+from common.contracts.errors import GroundingError
+from common.lib.perception.pointcloud import SceneCloud, project
+from common.lib.providers.heuristic import HeuristicProvider
+from common.lib.providers.images import png_size
+from common.lib.providers.replay import ArtifactCallSource, ReplayProvider
+from common.runtime.settings import GroundingSettings
 from services.grounding.marks import draw_marks
 from services.grounding.pointing import PointingAnswer, heuristic_pointing, lift
 from services.grounding.vision import VisionModule

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
-from common.schema.messages import Empty, Health
-from common.schema.skill import Decomposition, Subtask
-from common.store_client import StoreClient
+from common.contracts.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
+from common.contracts.messages import Empty, Health
+from common.contracts.skill import Decomposition, Subtask
+from common.runtime.store_client import StoreClient
 from tests.services.grounding.helpers import skill_for
 from tests.support.deployment import wait_alive, wait_for
 

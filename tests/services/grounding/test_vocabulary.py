@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import GroundingError
+from common.contracts.errors import GroundingError
 from services.grounding.vocabulary import parse_part
 
 

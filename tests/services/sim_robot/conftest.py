@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.base import Pose
-from common.schema.robot import GripperCommand, RobotCommand, StepRequest
+from common.contracts.base import Pose
+from common.contracts.robot import GripperCommand, RobotCommand, StepRequest
 from services.sim_robot.robot_model import HOME_TCP_ROTATION
 from services.sim_robot.sim import SimRobot
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
+from common.contracts.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
 from services.sim_robot.scenes import parts
 from services.sim_robot.world import FINGERTIP_TABLE_FRICTION
 from tests.services.sim_robot.conftest import hold, move, tcp_pose

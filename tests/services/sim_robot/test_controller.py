@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from common.schema.robot import (
+from common.contracts.robot import (
     GripperCommand,
     ResetRequest,
     RobotCommand,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.schema.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
+from common.contracts.robot import GripperCommand, ResetRequest, RobotCommand, StepRequest
 from services.sim_robot.sim import SimRobot
 from tests.services.sim_robot.conftest import tcp_pose
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.robot import ResetRequest
+from common.contracts.robot import ResetRequest
 from tests.services.sim_robot.conftest import move
 
 

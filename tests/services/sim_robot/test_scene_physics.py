@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.schema.robot import ResetRequest
+from common.contracts.robot import ResetRequest
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.furniture import CAB_D, PLATE
 from services.sim_robot.scenes.manipulation import BOX_FLOOR, BOX_H, BOX_HALF

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from common.errors import NotFoundError
-from common.schema.robot import GripperCommand, ResetRequest, StepRequest
+from common.contracts.errors import NotFoundError
+from common.contracts.robot import GripperCommand, ResetRequest, StepRequest
 from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot, home_command
 

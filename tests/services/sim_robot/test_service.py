@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.errors import RemoteError
-from common.robot_client import RemoteRobot
-from common.schema.artifact import ArtifactCommit, Provenance, TaskRequest
-from common.schema.base import Pose
-from common.schema.outcome import Execution
-from common.schema.robot import EvaluateRequest, ResetRequest, RobotCommand, StepRequest
-from common.store_client import StoreClient
+from common.contracts.artifact import ArtifactCommit, Provenance, TaskRequest
+from common.contracts.base import Pose
+from common.contracts.errors import RemoteError
+from common.contracts.outcome import Execution
+from common.contracts.robot import EvaluateRequest, ResetRequest, RobotCommand, StepRequest
+from common.runtime.robot_client import RemoteRobot
+from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
 from tests.support.deployment import wait_alive, wait_for
 

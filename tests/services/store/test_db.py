@@ -6,8 +6,8 @@ import sqlite3
 
 import pytest
 
-from common.errors import ConflictError, NotFoundError, ValidationFailedError
-from common.schema.artifact import ArtifactCommit, ErrorRecord, Feedback, Provenance
+from common.contracts.artifact import ArtifactCommit, ErrorRecord, Feedback, Provenance
+from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
 from services.store.db import SCHEMA_VERSION, StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples

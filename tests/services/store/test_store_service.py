@@ -10,12 +10,12 @@ import threading
 import pytest
 import zenoh
 
-from common import codec
-from common.errors import RemoteError
-from common.schema.artifact import Feedback, TaskRequest
-from common.schema.messages import ArtifactAnnouncement, Empty, Health, SkillSave
-from common.schema.skill import Decomposition, Subtask
-from common.store_client import StoreClient
+from common.contracts import codec
+from common.contracts.artifact import Feedback, TaskRequest
+from common.contracts.errors import RemoteError
+from common.contracts.messages import ArtifactAnnouncement, Empty, Health, SkillSave
+from common.contracts.skill import Decomposition, Subtask
+from common.runtime.store_client import StoreClient
 from tests.support import samples
 from tests.support.deployment import wait_alive, wait_for
 

@@ -7,12 +7,12 @@ from datetime import timedelta
 
 import numpy as np
 
-from common.schema import grounding, outcome
-from common.schema.artifact import Artifact, ErrorRecord, Feedback, Provenance
-from common.schema.base import Pose
-from common.schema.messages import RunDetail, RunInfo
-from common.schema.observation import CameraIntrinsics, Observation
-from common.schema.skill import ParameterAssignment, ParameterValue
+from common.contracts import grounding, outcome
+from common.contracts.artifact import Artifact, ErrorRecord, Feedback, Provenance
+from common.contracts.base import Pose
+from common.contracts.messages import RunDetail, RunInfo
+from common.contracts.observation import CameraIntrinsics, Observation
+from common.contracts.skill import ParameterAssignment, ParameterValue
 from services.viz.recording import RunRecord
 from tests.support import samples
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from common.errors import ConfigError
+from common.contracts.errors import ConfigError
 from services.viz.live import LiveStreams, viewer_address
 from tests.services.viz.builders import full_run
 from tests.support.deployment import free_port, wait_for

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from common.schema.grounding import Grounding
-from common.schema.messages import TelemetryBatch
-from common.schema.outcome import Evaluation, Execution
+from common.contracts.grounding import Grounding
+from common.contracts.messages import TelemetryBatch
+from common.contracts.outcome import Evaluation, Execution
+from common.runtime.recordings import is_stale, newest_record_ns, recording_path
 from services.viz import entities as ent
-from services.viz.files import is_stale, newest_record_ns, recording_path
 from services.viz.recording import RunLogger, write_recording
 from services.viz.scene import depth_to_points, project_to_image
 from tests.services.viz.builders import (

@@ -9,12 +9,12 @@ import subprocess
 
 import pytest
 
-from common.schema.artifact import ArtifactCommit, ErrorRecord, Provenance
-from common.schema.messages import Empty, Health, TelemetryBatch
-from common.store_client import StoreClient
+from clients import viewer as view
+from common.contracts.artifact import ArtifactCommit, ErrorRecord, Provenance
+from common.contracts.messages import Empty, Health, TelemetryBatch
+from common.runtime.recordings import recording_path
+from common.runtime.store_client import StoreClient
 from services.viz import entities as ent
-from services.viz import view
-from services.viz.files import recording_path
 from tests.services.viz.builders import ball_grounding, execution, rows_of, table_observation
 from tests.services.viz.readback import p, read
 from tests.support import samples

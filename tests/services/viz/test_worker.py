@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from common.errors import PeerUnavailableError, RemoteError
+from common.contracts.errors import PeerUnavailableError, RemoteError
 from services.viz.worker import RunWorker
 from tests.support.deployment import wait_for
 

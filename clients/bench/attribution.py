@@ -1,0 +1,97 @@
+"""Which stage is responsible for a failed run, decided from its artifacts.
+
+=====================  =================================================================
+stage                  when
+=====================  =================================================================
+``task_decomposer``    the decomposition failed
+``skill_generator``    the lifted skill failed, or the compiler found an unknown feature
+``parameter_setter``   the parameters failed, or the compiler rejected a value (unit,
+                       missing placeholder, outside the safety envelope)
+``vision``             the grounding failed
+``execution``          the program did not run to its end (a step timed out, the safety
+                       envelope stopped it, the robot was lost)
+``goal_not_reached``   the program ran cleanly but the task's predicate is false
+``infrastructure``     the observation or the evaluation could not be produced
+=====================  =================================================================
+
+A clean execution that misses the goal cannot be pinned on one stage from artifacts alone
+(the pipeline sees no ground truth); it is reported as its own category.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from common.contracts.artifact import ErrorRecord
+from common.contracts.messages import RunDetail
+from common.contracts.outcome import Evaluation, Execution
+
+STAGE_OWNERS = {
+    "decomposition": "task_decomposer",
+    "lifted_skill": "skill_generator",
+    "parameters": "parameter_setter",
+    "grounding": "vision",
+    "execution": "execution",
+    "observation": "infrastructure",
+    "evaluation": "infrastructure",
+    "request": "infrastructure",
+}
+CATEGORIES = (
+    "task_decomposer",
+    "skill_generator",
+    "parameter_setter",
+    "vision",
+    "execution",
+    "goal_not_reached",
+    "infrastructure",
+)
+
+
+@dataclass(frozen=True)
+class Attribution:
+    """The responsible stage of a failure and why."""
+
+    stage: str
+    reason: str
+
+
+def _compile_owner(error: ErrorRecord) -> str:
+    text = error.reason.lower()
+    if error.code == "unsafe" or any(w in text for w in ("placeholder", "unit", "parameter")):
+        return "parameter_setter"
+    if "ground" in text:
+        return "vision"
+    return "skill_generator"
+
+
+def attribute_error(error: ErrorRecord) -> Attribution:
+    """The owner of a stage failure."""
+    owner = _compile_owner(error) if error.stage == "program" else STAGE_OWNERS[error.stage]
+    return Attribution(owner, f"{error.stage} failed [{error.code}]: {error.reason}")
+
+
+def attribute(
+    detail: RunDetail, execution: Execution | None, evaluation: Evaluation | None
+) -> Attribution | None:
+    """None for a success; otherwise the responsible stage."""
+    if evaluation is not None and evaluation.success:
+        return None
+    latest = {h.stage: h for h in detail.artifacts}
+    blocking = [
+        e
+        for e in detail.errors
+        if e.stage not in latest or latest[e.stage].created_at < e.created_at
+    ]
+    if blocking:
+        return attribute_error(blocking[-1])
+    if execution is not None and execution.status != "completed":
+        failed = next((s for s in execution.steps if s.status in ("timeout", "aborted")), None)
+        where = f"step {failed.index + 1} {failed.name} {failed.status}" if failed else ""
+        return Attribution("execution", f"{where}: {execution.reason}".strip(": "))
+    if evaluation is not None:
+        return Attribution(
+            "goal_not_reached",
+            f"{evaluation.predicate} is false"
+            + (f" ({evaluation.message})" if evaluation.message else ""),
+        )
+    return Attribution("infrastructure", f"run ended as {detail.run.status} without evaluation")

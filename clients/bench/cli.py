@@ -1,0 +1,181 @@
+"""``gta2 bench``: the task suite through the real services, a report in the paper's layout.
+
+gta2 bench --tasks all --seeds 1000-1019 --parallel 2 --out data/bench/full
+gta2 bench --tasks ball_basket,close_drawer --seeds 1000-1001     # a smoke run
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import logging
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+from tqdm import tqdm
+
+from clients.bench.critic import rule_critic
+from clients.bench.deployment import private_deployment, role_overrides
+from clients.bench.report import write_report
+from clients.bench.runner import BenchRunner
+from clients.bench.trials import ResultLog, Trial, TrialResult, parse_seeds, plan
+from common.contracts.errors import Gta2Error
+from common.contracts.messages import SkillSave
+from common.contracts.tasks import select_tasks
+from common.runtime.bus import Bus
+from common.runtime.client import Gta2Client
+from common.runtime.settings import REPO_ROOT, Settings, load_settings
+
+log = logging.getLogger(__name__)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``bench`` on the ``gta2`` command line."""
+    bench = sub.add_parser(
+        "bench",
+        help="run the task suite and write a paper-style report",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    bench.add_argument("--tasks", default="all", help="'all' or comma-separated scene ids")
+    bench.add_argument(
+        "--seeds",
+        default="1000-1019",
+        help="seed range, e.g. 1000-1019 or 5,7,9 (tests use seeds below 100)",
+    )
+    bench.add_argument("--trials", type=int, default=1, help="runs per task and seed")
+    bench.add_argument(
+        "--parallel",
+        type=int,
+        default=2,
+        help="simulated robots run side by side (one process each)",
+    )
+    bench.add_argument(
+        "--refine",
+        type=int,
+        default=0,
+        metavar="ROUNDS",
+        help="feedback rounds after a failure (the paper's study: 3)",
+    )
+    bench.add_argument(
+        "--reuse",
+        action="store_true",
+        help="also re-ground each task's first successful skill on a new seed",
+    )
+    bench.add_argument(
+        "--provider",
+        action="append",
+        default=[],
+        metavar="ROLE=PROVIDER",
+        help="task_decomposer|skill_generator|parameter_setter|pointing=…",
+    )
+    bench.add_argument("--model", action="append", default=[], metavar="ROLE=MODEL")
+    bench.add_argument("--out", type=Path, help="output dir (default data/bench/<name>)")
+    bench.add_argument("--name", help="benchmark name (default: from the options)")
+    bench.add_argument("--timeout", type=float, default=900.0, help="seconds per run")
+    bench.add_argument(
+        "--use-running",
+        action="store_true",
+        help="use the deployment started by 'gta2 up' instead of a private one",
+    )
+
+
+def _name(args: argparse.Namespace) -> str:
+    if args.name:
+        return args.name
+    tasks = "all" if args.tasks == "all" else args.tasks.replace(",", "+")
+    return f"{tasks}_s{args.seeds}_t{args.trials}_r{args.refine}"
+
+
+@contextlib.contextmanager
+def _deployment(args: argparse.Namespace, out: Path) -> Iterator[Settings]:
+    if args.use_running:
+        yield load_settings()
+        return
+    env = role_overrides(args.provider, "provider") | role_overrides(args.model, "model")
+    with private_deployment(out / "deployment", args.parallel, env) as settings:
+        yield settings
+
+
+def _reuse_trials(
+    client: Gta2Client, results: list[TrialResult], bench: str, offset: int = 500
+) -> list[tuple[Trial, str]]:
+    """One reuse trial per task: save its first success as a skill, plan a new seed."""
+    planned, seen = [], set()
+    for result in results:
+        if result.kind != "task" or result.task in seen or not result.zero_shot_success:
+            continue
+        seen.add(result.task)
+        name = f"{bench}-{result.task}"[:60].replace("+", "-")
+        with contextlib.suppress(Gta2Error):
+            client.store.save_skill(SkillSave(run_id=result.run_id, name=name, overwrite=True))
+        planned.append((Trial(result.task, result.seed + offset, 0, result.instruction), name))
+    return planned
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry of ``gta2 bench``."""
+    tasks = select_tasks(args.tasks)
+    seeds = parse_seeds(args.seeds)
+    bench = _name(args)
+    out = args.out or REPO_ROOT / "data" / "bench" / bench
+    results_log = ResultLog(out / "trials.jsonl")
+    trials = plan(tasks, seeds, args.trials)
+    already = results_log.load()
+    todo = [t for t in trials if f"task:{t.key}" not in already]
+    print(
+        f"bench {bench}: {len(trials)} trials ({len(trials) - len(todo)} already done), "
+        f"{args.parallel} robot(s), output {out}"
+    )
+    started = time.monotonic()
+    if todo or args.reuse:
+        _run_trials(args, out, bench, trials, todo=todo, results_log=results_log)
+    results = [r for r in results_log.load().values() if r.task in {t.scene for t in tasks}]
+    report = write_report(results, out, rounds=args.refine, title=f"gta2 benchmark — {bench}")
+    print(report.read_text())
+    print(
+        f"\nreport: {report}  chart: {out / 'success.png'}  trials: {results_log.path}  "
+        f"({time.monotonic() - started:.0f} s)"
+    )
+    return 0
+
+
+def _run_trials(
+    args: argparse.Namespace,
+    out: Path,
+    bench: str,
+    trials: list[Trial],
+    *,
+    todo: list[Trial],
+    results_log: ResultLog,
+) -> None:
+    with _deployment(args, out) as settings, Bus(settings.bus, name="bench") as bus:
+        client = Gta2Client(bus)
+        robots = settings.robot.ids[: args.parallel]
+        with tqdm(total=len(todo), unit="run", dynamic_ncols=True) as bar:
+
+            def progress(result: TrialResult) -> None:
+                bar.set_postfix_str(
+                    f"{result.task} seed {result.seed}: "
+                    f"{'ok' if result.zero_shot_success else 'FAIL'}"
+                )
+                bar.update(1)
+
+            runner = BenchRunner(
+                client,
+                robots,
+                results_log,
+                bench=bench,
+                refine_rounds=args.refine,
+                critic=rule_critic,
+                timeout_s=args.timeout,
+                on_result=progress,
+            )
+            runner.run(trials)
+            if args.reuse:
+                reuse = _reuse_trials(client, list(results_log.load().values()), bench)
+                skills = {trial.key: name for trial, name in reuse}
+                bar.total += len(reuse)
+                runner.refine_rounds = 0
+                runner.run([t for t, _ in reuse], kind="reuse", skill=lambda t: skills[t.key])

@@ -1,0 +1,256 @@
+"""The benchmark report: every trial as JSON, a Markdown table in the paper's layout, a bar
+chart like the paper's Fig. 5 with the paper's real-robot zero-shot figures beside ours, the
+failure attribution, and performance figures."""
+
+from __future__ import annotations
+
+import json
+import statistics
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")  # files only; never a window
+import matplotlib.pyplot as plt
+
+from clients.bench.attribution import CATEGORIES
+from clients.bench.trials import TrialResult
+from common.contracts.tasks import PAPER_AVERAGE_ONE_SUCCESS, PAPER_AVERAGE_ZERO_SHOT, TASKS
+
+
+@dataclass
+class TaskRow:
+    """Success rates (%) of one task."""
+
+    task: str
+    trials: int
+    zero_shot: float
+    after_rounds: list[float]
+    failures: dict[str, int]
+
+
+def _pct(hits: int, total: int) -> float:
+    return 100.0 * hits / total if total else 0.0
+
+
+def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
+    """One row per task present, in the paper's order."""
+    rows = []
+    for scene in TASKS:
+        trials = [r for r in results if r.task == scene and r.kind == "task"]
+        if not trials:
+            continue
+        failures = Counter(r.rounds[0].failure_stage for r in trials if not r.zero_shot_success)
+        rows.append(
+            TaskRow(
+                task=scene,
+                trials=len(trials),
+                zero_shot=_pct(sum(r.zero_shot_success for r in trials), len(trials)),
+                after_rounds=[
+                    _pct(sum(r.success_within(k) for r in trials), len(trials))
+                    for k in range(1, rounds + 1)
+                ],
+                failures={str(k): v for k, v in failures.items()},
+            )
+        )
+    return rows
+
+
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
+def _quantile(values: list[float], q: float) -> float | None:
+    if not values:
+        return None
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def performance(results: list[TrialResult]) -> dict[str, float | None]:
+    """Latency and throughput figures over all runs (seconds unless stated)."""
+    tasks = [r for r in results if r.kind == "task"]
+    reuse = [r for r in results if r.kind == "reuse"]
+    program = [r.submit_to_program_s for r in tasks if r.submit_to_program_s is not None]
+    reuse_program = [r.submit_to_program_s for r in reuse if r.submit_to_program_s is not None]
+    rtf = [r.sim_time_s / r.execution_wall_s for r in results if r.execution_wall_s > 0]
+    return {
+        "submit_to_program_median_s": _median(program),
+        "submit_to_program_p90_s": _quantile(program, 0.9),
+        "reuse_to_program_median_s": _median(reuse_program),
+        "reuse_to_program_p90_s": _quantile(reuse_program, 0.9),
+        "executor_real_time_factor_median": _median(rtf),
+        "run_wall_median_s": _median([r.wall_s for r in results if r.wall_s]),
+        "bus_store_overhead_median_s": _median([r.overhead_s for r in results if r.wall_s]),
+        "sim_time_median_s": _median([r.sim_time_s for r in results if r.sim_time_s]),
+    }
+
+
+def _fmt(value: float | None, unit: str = " s") -> str:
+    return "–" if value is None else f"{value:.2f}{unit}"
+
+
+def markdown(
+    rows: list[TaskRow],
+    results: list[TrialResult],
+    rounds: int,
+    perf: dict[str, float | None],
+    *,
+    title: str,
+) -> str:
+    """The report as Markdown."""
+    refine_head = "".join(f" | after {k} round{'s' if k > 1 else ''}" for k in range(1, rounds + 1))
+    lines = [
+        f"# {title}",
+        "",
+        f"| task | trials | gta2 zero-shot{refine_head} | paper zero-shot† | paper one-success† |",
+        "|---|---:|---:|" + "---:|" * rounds + "---:|---:|",
+    ]
+    for row in rows:
+        spec = TASKS[row.task]
+        refine = "".join(f" | {v:.0f}%" for v in row.after_rounds)
+        lines.append(
+            f"| {spec.title} | {row.trials} | {row.zero_shot:.0f}%{refine} | "
+            f"{spec.paper_zero_shot:.0f}% | {spec.paper_one_success:.0f}% |"
+        )
+    if rows:
+        average = statistics.mean(r.zero_shot for r in rows)
+        refine = "".join(
+            f" | {statistics.mean(r.after_rounds[k] for r in rows):.1f}%" for k in range(rounds)
+        )
+        paper_zero = statistics.mean(TASKS[r.task].paper_zero_shot for r in rows)
+        paper_one = statistics.mean(TASKS[r.task].paper_one_success for r in rows)
+        lines.append(
+            f"| **average** | {sum(r.trials for r in rows)} | **{average:.1f}%**"
+            f"{refine} | {paper_zero:.1f}% | {paper_one:.1f}% |"
+        )
+    lines += [
+        "",
+        f"† the paper's real-robot results (20 trials per task; averages over all 14 "
+        f"tasks {PAPER_AVERAGE_ZERO_SHOT}% zero-shot, {PAPER_AVERAGE_ONE_SUCCESS}% "
+        "one-success), shown for reference; ours are simulated.",
+        "",
+        "## Failure attribution (zero-shot failures)",
+        "",
+        "| task | " + " | ".join(CATEGORIES) + " |",
+        "|---|" + "---:|" * len(CATEGORIES),
+    ]
+    for row in rows:
+        lines.append(
+            f"| {TASKS[row.task].title} | "
+            + " | ".join(str(row.failures.get(c, 0)) for c in CATEGORIES)
+            + " |"
+        )
+    totals = Counter()
+    for row in rows:
+        totals.update(row.failures)
+    lines.append("| **total** | " + " | ".join(str(totals.get(c, 0)) for c in CATEGORIES) + " |")
+    failed = [r for r in results if r.kind == "task" and not r.zero_shot_success]
+    if failed:
+        lines += ["", "### Failed trials", ""]
+        lines += [
+            f"- `{r.task}` seed {r.seed} (run `{r.run_id}`): "
+            f"**{r.rounds[0].failure_stage}** — {r.rounds[0].failure_reason[:300]}"
+            for r in failed
+        ]
+    lines += [
+        "",
+        "## Performance",
+        "",
+        f"- submit → program: median {_fmt(perf['submit_to_program_median_s'])}, "
+        f"p90 {_fmt(perf['submit_to_program_p90_s'])}",
+        f"- reuse → program: median {_fmt(perf['reuse_to_program_median_s'])}, "
+        f"p90 {_fmt(perf['reuse_to_program_p90_s'])}",
+        f"- executor real-time factor (robot time / wall time of the execution): median "
+        f"{_fmt(perf['executor_real_time_factor_median'], '×')}",
+        f"- whole run wall time: median {_fmt(perf['run_wall_median_s'])} for a median "
+        f"{_fmt(perf['sim_time_median_s'])} of robot time",
+        f"- bus + store + queueing overhead per run (wall time not spent inside a "
+        f"stage): median {_fmt(perf['bus_store_overhead_median_s'])}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
+    """Grouped bars per task: ours (zero-shot, and the last refinement round) beside the
+    paper's real-robot zero-shot figure."""
+    names = [TASKS[r.task].title for r in rows]
+    x = np.arange(len(rows))
+    series = [("gta2 zero-shot (sim)", [r.zero_shot for r in rows], "#2e7d32", None)]
+    if rows and rows[0].after_rounds:
+        series.append(
+            (
+                f"gta2 after {len(rows[0].after_rounds)} feedback round(s) (sim)",
+                [r.after_rounds[-1] for r in rows],
+                "#81c784",
+                None,
+            )
+        )
+    series.append(
+        (
+            "paper zero-shot (real robot)",
+            [TASKS[r.task].paper_zero_shot for r in rows],
+            "#9e9e9e",
+            "//",
+        )
+    )
+    width = 0.8 / len(series)
+    fig, ax = plt.subplots(figsize=(max(8, 1.0 * len(rows) + 3), 4.5))
+    for i, (label, values, colour, hatch) in enumerate(series):
+        bars = ax.bar(
+            x + (i - (len(series) - 1) / 2) * width,
+            values,
+            width,
+            label=label,
+            color=colour,
+            hatch=hatch,
+            edgecolor="white" if hatch is None else "#555",
+        )
+        for bar, value in zip(bars, values, strict=True):
+            ax.text(
+                bar.get_x() + bar.get_width() / 2,
+                value + 1,
+                f"{value:.0f}",
+                ha="center",
+                va="bottom",
+                fontsize=7,
+            )
+    ax.set_xticks(x, names, rotation=35, ha="right", fontsize=8)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("success rate (%)")
+    ax.set_title(title)
+    ax.legend(
+        fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=len(series), frameon=False
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def write_report(results: list[TrialResult], out: Path, *, rounds: int, title: str) -> Path:
+    """``report.json``, ``report.md`` and ``success.png`` in ``out``; returns the Markdown path."""
+    rows = task_rows(results, rounds)
+    perf = performance(results)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "report.json").write_text(
+        json.dumps(
+            {
+                "title": title,
+                "rounds": rounds,
+                "tasks": [asdict(r) for r in rows],
+                "performance": perf,
+                "trials": [json.loads(r.to_json()) for r in results],
+            },
+            indent=2,
+            sort_keys=True,
+        )
+    )
+    if rows:
+        chart(rows, out / "success.png", title=title)
+    path = out / "report.md"
+    path.write_text(markdown(rows, results, rounds, perf, title=title))
+    return path

@@ -1,0 +1,126 @@
+"""Benchmark trials: what to run, and what each run gave (one JSON line per trial).
+
+A trial is (task, seed, trial index). Results go to ``<out>/trials.jsonl`` as they finish;
+a re-run of the same benchmark skips trials that already have a result.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from common.contracts.tasks import TaskSpec
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One planned run."""
+
+    task: str
+    seed: int
+    trial: int
+    instruction: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.task}/{self.seed}/{self.trial}"
+
+
+@dataclass
+class Round:
+    """One attempt of a trial: the zero-shot run or a refinement round."""
+
+    round: int
+    success: bool
+    status: str
+    failure_stage: str | None = None
+    failure_reason: str = ""
+    feedback: str = ""
+    versions: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass
+class TrialResult:
+    """Everything the report needs about one trial."""
+
+    task: str
+    seed: int
+    trial: int
+    instruction: str
+    run_id: str
+    robot_id: str
+    rounds: list[Round]
+    stage_latency_s: dict[str, float] = field(default_factory=dict)
+    submit_to_program_s: float | None = None
+    wall_s: float = 0.0
+    sim_time_s: float = 0.0
+    execution_wall_s: float = 0.0
+    overhead_s: float = 0.0
+    kind: str = "task"  # "task" or "reuse"
+
+    @property
+    def key(self) -> str:
+        return f"{self.kind}:{self.task}/{self.seed}/{self.trial}"
+
+    @property
+    def zero_shot_success(self) -> bool:
+        return bool(self.rounds) and self.rounds[0].success
+
+    def success_within(self, rounds: int) -> bool:
+        """Succeeded in the zero-shot run or one of the first ``rounds`` refinements."""
+        return any(r.success for r in self.rounds if r.round <= rounds)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, line: str) -> TrialResult:
+        data = json.loads(line)
+        data["rounds"] = [Round(**r) for r in data["rounds"]]
+        return cls(**data)
+
+
+def plan(tasks: list[TaskSpec], seeds: list[int], trials: int) -> list[Trial]:
+    """Every (task, seed, trial), task-major so that a partial run covers tasks evenly."""
+    return [
+        Trial(t.scene, seed, k, t.instruction)
+        for seed in seeds
+        for k in range(trials)
+        for t in tasks
+    ]
+
+
+def parse_seeds(spec: str) -> list[int]:
+    """``"100-119"`` or ``"1,5,9"`` or ``"100-104,200"`` → seeds."""
+    seeds: list[int] = []
+    for raw in spec.split(","):
+        part = raw.strip()
+        if "-" in part:
+            lo, hi = (int(x) for x in part.split("-", 1))
+            seeds.extend(range(lo, hi + 1))
+        elif part:
+            seeds.append(int(part))
+    return seeds
+
+
+class ResultLog:
+    """Append-only JSON-lines file of finished trials."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        path.parent.mkdir(parents=True, exist_ok=True)
+
+    def load(self) -> dict[str, TrialResult]:
+        if not self.path.exists():
+            return {}
+        results = {}
+        for line in self.path.read_text().splitlines():
+            if line.strip():
+                result = TrialResult.from_json(line)
+                results[result.key] = result
+        return results
+
+    def append(self, result: TrialResult) -> None:
+        with self.path.open("a") as handle:
+            handle.write(result.to_json() + "\n")

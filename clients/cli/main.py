@@ -1,0 +1,173 @@
+"""The ``gta2`` command line (DESIGN §1).
+
+gta2 up | down | status
+gta2 submit "put the ball into the basket" --scene ball_basket --seed 3 --wait
+gta2 runs | show RUN | feedback RUN --stage S "text" | edit RUN --stage S k=v
+gta2 retry RUN --stage S
+gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
+gta2 view RUN [--web] | view --live [--web]
+gta2 bench --tasks all --seeds 1000-1019 [--parallel 2] [--refine 3] [--reuse]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Callable
+
+from clients import viewer as view
+from clients.bench import cli as bench_cli
+from clients.cli import runs, supervisor, system
+from common.contracts.errors import Gta2Error
+from common.runtime.bus import Bus
+from common.runtime.client import Gta2Client
+from common.runtime.settings import Settings, load_settings
+
+
+def _add_wait(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--wait", action="store_true", help="follow the run until it ends")
+    parser.add_argument("--timeout", type=float, default=900.0, help="seconds to wait")
+
+
+def _add_scene(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scene", required=True, help="task scene id, e.g. ball_basket")
+    parser.add_argument("--seed", type=int, default=0, help="scene randomisation seed")
+    parser.add_argument("--robot", default=None, help="robot id (default: the first in settings)")
+    parser.add_argument("--tag", action="append", help="key=value label for the run")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gta2", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    up = sub.add_parser("up", help="start every service under the supervisor")
+    up.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for liveliness")
+    sub.add_parser("down", help="stop every service")
+    sub.add_parser("status", help="which services are alive, their providers")
+
+    submit = sub.add_parser("submit", help="submit a task")
+    submit.add_argument("instruction")
+    _add_scene(submit)
+    _add_wait(submit)
+
+    listing = sub.add_parser("runs", help="list runs, newest first")
+    listing.add_argument("--limit", type=int, default=20)
+
+    show = sub.add_parser("show", help="every stage's output of a run, as text")
+    show.add_argument("run")
+    show.add_argument("--detail", action="store_true", help="full skill, grounding and program")
+
+    for name, help_text in (
+        ("feedback", "text feedback to one stage's agent"),
+        ("edit", "structured correction of one stage, no agent"),
+        ("retry", "re-run one stage"),
+    ):
+        p = sub.add_parser(name, help=help_text)
+        p.add_argument("run")
+        p.add_argument(
+            "--stage",
+            required=True,
+            help="stage or role: decomposition|task_decomposer, lifted_skill|"
+            "skill_generator, parameters|parameter_setter, grounding|vision, ...",
+        )
+        if name == "feedback":
+            p.add_argument("text", nargs="+")
+        elif name == "edit":
+            p.add_argument("pairs", nargs="+", metavar="key=value")
+        _add_wait(p)
+
+    skills = sub.add_parser("skills", help="list stored skills, or save one")
+    skills.add_argument("action", nargs="?", choices=["list", "save"], default="list")
+    skills.add_argument("run", nargs="?")
+    skills.add_argument("name", nargs="?")
+    skills.add_argument("--description")
+    skills.add_argument("--overwrite", action="store_true")
+
+    reuse = sub.add_parser("reuse", help="re-ground a stored skill in a new scene")
+    reuse.add_argument("skill")
+    reuse.add_argument("--instruction", help="default: the skill's instruction")
+    _add_scene(reuse)
+    _add_wait(reuse)
+
+    view.add_arguments(sub.add_parser("view", help="rerun viewer on a run's recording, or live"))
+    bench_cli.add_parser(sub)
+    return parser
+
+
+def _with_client(settings: Settings, handler: Callable, args: argparse.Namespace) -> int:
+    with Bus(settings.bus, name="cli") as bus:
+        return handler(Gta2Client(bus), args, print)
+
+
+def _up(settings: Settings, args: argparse.Namespace) -> int:
+    supervisor.start(settings)
+    with Bus(settings.bus, name="cli") as bus:
+        rows = system.wait_all_alive(settings, bus, args.timeout)
+    print(system.format_status(rows))
+    return 0
+
+
+def _status(settings: Settings, _args: argparse.Namespace) -> int:
+    with Bus(settings.bus, name="cli") as bus:
+        print(system.format_status(system.collect_status(settings, bus)))
+    return 0
+
+
+def _down(settings: Settings, _args: argparse.Namespace) -> int:
+    print("stopped" if supervisor.stop(settings) else "not running")
+    return 0
+
+
+def _view(settings: Settings, args: argparse.Namespace) -> int:
+    return view.cmd_view(settings, args, print)
+
+
+CLIENT_COMMANDS = {
+    "submit": runs.cmd_submit,
+    "reuse": runs.cmd_reuse,
+    "runs": runs.cmd_runs,
+    "show": runs.cmd_show,
+    "feedback": runs.cmd_feedback,
+    "edit": runs.cmd_edit,
+    "retry": runs.cmd_retry,
+    "skills": runs.cmd_skills,
+}
+
+
+def _bench(_settings: Settings, args: argparse.Namespace) -> int:
+    return bench_cli.run(args)
+
+
+SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view, "bench": _bench}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``gta2`` console script."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        settings = load_settings()
+        if getattr(args, "robot", "unset") is None:
+            args.robot = settings.robot.ids[0]
+        if args.command in SYSTEM_COMMANDS:
+            return SYSTEM_COMMANDS[args.command](settings, args)
+        return _with_client(settings, CLIENT_COMMANDS[args.command], args)
+    except Gta2Error as exc:
+        print(f"gta2: error: {exc}", file=sys.stderr)
+        return 2
+    except TimeoutError as exc:
+        print(f"gta2: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,164 @@
+"""``gta2 submit | runs | show | feedback | edit | retry | skills | reuse``."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+from common.contracts.artifact import Artifact, ErrorRecord, Feedback, TaskRequest
+from common.contracts.errors import ConfigError
+from common.contracts.messages import RunDetail, SkillSave
+from common.contracts.stages import stage_named
+from common.contracts.summaries import summarize, summarize_error
+from common.runtime.client import Event, Gta2Client
+
+Out = Callable[[str], None]
+
+
+def parse_pairs(pairs: list[str], what: str) -> dict[str, str]:
+    """``["a=1", "b=x y"]`` → ``{"a": "1", "b": "x y"}``; a pair without '=' is an error."""
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"{what} {pair!r} is not key=value")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def print_event(out: Out) -> Callable[[Event], None]:
+    """Print each artifact or error as it is committed, with its latency."""
+
+    def show(event: Event) -> None:
+        if isinstance(event, ErrorRecord):
+            out("  " + summarize_error(event))
+        elif isinstance(event, Artifact):
+            latency = event.provenance.latency_s
+            timing = f" [{latency:.2f} s]" if latency else ""
+            out(f"  {summarize(event)}{timing}")
+
+    return show
+
+
+def verdict(detail: RunDetail) -> str:
+    """``SUCCESS``/``FAILURE``/``ERROR`` line for a finished run."""
+    run = detail.run
+    if run.status == "completed":
+        return f"run {run.run_id}: {'SUCCESS' if run.success else 'FAILURE'}"
+    return f"run {run.run_id}: {run.status.upper()}"
+
+
+def follow(
+    client: Gta2Client,
+    run_id: str,
+    args: argparse.Namespace,
+    out: Out,
+    since: RunDetail | None = None,
+) -> int:
+    """Wait for a run if ``--wait``; exit status 0 on success."""
+    if not getattr(args, "wait", False):
+        return 0
+    detail = client.wait(run_id, timeout_s=args.timeout, on_event=print_event(out), since=since)
+    out(verdict(detail))
+    return 0 if detail.run.status == "completed" and detail.run.success else 1
+
+
+def cmd_submit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    request = TaskRequest(
+        instruction=args.instruction,
+        scene=args.scene,
+        seed=args.seed,
+        robot_id=args.robot,
+        tags=parse_pairs(args.tag or [], "tag"),
+    )
+    run_id = client.submit(request)
+    out(run_id)
+    return follow(client, run_id, args, out)
+
+
+def cmd_reuse(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    skill = client.store.skill(args.skill)
+    request = TaskRequest(
+        instruction=args.instruction or skill.instruction,
+        scene=args.scene,
+        seed=args.seed,
+        robot_id=args.robot,
+        skill=skill.name,
+        tags=parse_pairs(args.tag or [], "tag"),
+    )
+    run_id = client.submit(request)
+    out(run_id)
+    return follow(client, run_id, args, out)
+
+
+def cmd_runs(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    for run in client.store.runs(limit=args.limit).runs:
+        result = "" if run.success is None else ("success" if run.success else "failure")
+        out(
+            f"{run.run_id}  {run.status:<9} {result:<8} {run.request.scene:<22} "
+            f"seed {run.request.seed:<4} {run.request.instruction!r}"
+        )
+    return 0
+
+
+def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    detail = client.store.run(args.run)
+    run = detail.run
+    out(f"run {run.run_id} ({run.status}) created {run.created_at:%Y-%m-%d %H:%M:%S}")
+    feedback = {f.id: f for f in detail.feedback}
+    for header in detail.artifacts:
+        artifact = client.store.read(run.run_id, header.stage, header.version)
+        inputs = ", ".join(f"{s} v{v}" for s, v in header.inputs.items()) or "-"
+        made_by = header.provenance.provider or header.provenance.producer
+        why = ""
+        if header.feedback_id and header.feedback_id in feedback:
+            f = feedback[header.feedback_id]
+            why = f"  ← feedback {f.id}: " + (f.text or (f"edit {f.edit}" if f.edit else "retry"))
+        out(
+            f"\n== {header.stage} v{header.version} (from {inputs}; by {made_by}; "
+            f"{header.provenance.latency_s:.2f} s){why}"
+        )
+        out(summarize(artifact, detail=args.detail).split(": ", 1)[1])
+    for error in detail.errors:
+        out("\n!! " + summarize_error(error))
+    return 0
+
+
+def _send_feedback(client: Gta2Client, args: argparse.Namespace, out: Out, **fields) -> int:
+    stage = stage_named(args.stage)
+    before = client.store.run(args.run)
+    stored = client.feedback(Feedback(run_id=args.run, stage=stage, **fields))
+    out(f"feedback {stored.id} → {stage} of {args.run}")
+    return follow(client, args.run, args, out, since=before)
+
+
+def cmd_feedback(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    return _send_feedback(client, args, out, text=" ".join(args.text))
+
+
+def cmd_edit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    return _send_feedback(client, args, out, edit=parse_pairs(args.pairs, "edit"))
+
+
+def cmd_retry(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    return _send_feedback(client, args, out, retry=True)
+
+
+def cmd_skills(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    if args.action == "save":
+        if not args.run or not args.name:
+            raise ConfigError("usage: gta2 skills save RUN NAME")
+        skill = client.store.save_skill(
+            SkillSave(
+                run_id=args.run,
+                name=args.name,
+                description=args.description or "",
+                overwrite=args.overwrite,
+            )
+        )
+        out(f"saved skill {skill.name} from run {skill.source_run}")
+        return 0
+    for skill in client.store.skills():
+        steps = len(skill.lifted_skill.steps)
+        out(f"{skill.name:<24} {steps} steps  from {skill.source_run}  {skill.instruction!r}")
+    return 0

@@ -1,0 +1,216 @@
+"""Artifacts: every stage's output, versioned and with lineage; errors and feedback.
+
+A run is a chain of artifacts ``request → observation → decomposition → lifted_skill →
+{parameters, grounding} → program → execution → evaluation``. Each artifact records the
+versions of the inputs it was computed from; a new version of a stage makes its downstream
+stale, upstream stays untouched.
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from common.contracts.base import Model
+from common.contracts.grounding import Grounding
+from common.contracts.observation import Observation
+from common.contracts.outcome import Evaluation, Execution
+from common.contracts.program import Program
+from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
+
+Stage = Literal[
+    "request",
+    "observation",
+    "decomposition",
+    "lifted_skill",
+    "parameters",
+    "grounding",
+    "program",
+    "execution",
+    "evaluation",
+]
+STAGES: tuple[Stage, ...] = (
+    "request",
+    "observation",
+    "decomposition",
+    "lifted_skill",
+    "parameters",
+    "grounding",
+    "program",
+    "execution",
+    "evaluation",
+)
+
+
+def utc_now() -> datetime:
+    """The current time, timezone-aware UTC."""
+    return datetime.now(UTC)
+
+
+class TaskRequest(Model):
+    """A task submission: an instruction to carry out in a scene on a robot.
+
+    ``scene`` and ``seed`` tell the robot which world to reset to (on a real arm a person sets
+    the scene); agents never see them. ``skill`` names a stored skill to re-ground instead of
+    calling the Task Decomposer and Skill Generator.
+    """
+
+    kind: Literal["request"] = "request"
+    instruction: str = Field(min_length=1, max_length=2000)
+    scene: str
+    seed: int = 0
+    robot_id: str = "sim0"
+    skill: str | None = None
+    tags: dict[str, str] = Field(default_factory=dict)
+
+
+StageContent = Annotated[
+    TaskRequest
+    | Observation
+    | Decomposition
+    | LiftedSkill
+    | ParameterAssignment
+    | Grounding
+    | Program
+    | Execution
+    | Evaluation,
+    Field(discriminator="kind"),
+]
+
+
+class ProviderCall(Model):
+    """One call an agent made to its provider: what was asked, what came back, its cost.
+
+    Image bytes in ``request`` are replaced by ``{"image_sha256": …}`` to keep artifacts small.
+    ``attempt`` numbers the calls of one completion from 1 (retries and re-asks included);
+    ``error`` says why a call's answer was not used; ``output`` is the JSON object a call
+    produced when it validated (what the replay provider serves); ``role`` names the asking
+    role (``task_decomposer``, ``pointing``…).
+    """
+
+    provider: str
+    model: str
+    request: dict[str, Any]
+    response: Any
+    tokens_in: int = 0
+    tokens_out: int = 0
+    latency_s: float = 0.0
+    attempt: int = 1
+    error: str | None = None
+    role: str = ""
+    output: Any = None
+
+
+class Provenance(Model):
+    """Who produced an artifact and at what cost."""
+
+    producer: str = Field(description="service/instance that committed it")
+    provider: str = ""
+    model: str = ""
+    latency_s: float = 0.0
+    tokens_in: int = 0
+    tokens_out: int = 0
+    calls: list[ProviderCall] = Field(default_factory=list)
+
+
+class ArtifactHeader(Model):
+    """Identity and lineage of an artifact, without its content."""
+
+    run_id: str
+    stage: Stage
+    version: int = Field(ge=1)
+    inputs: dict[Stage, int] = Field(default_factory=dict)
+    feedback_id: str | None = None
+    provenance: Provenance
+    created_at: datetime
+
+
+class Artifact(ArtifactHeader):
+    """A committed artifact: header plus the stage's content."""
+
+    content: StageContent
+
+    @model_validator(mode="after")
+    def _content_matches_stage(self) -> Artifact:
+        if self.content.kind != self.stage:
+            raise ValueError(f"content is a {self.content.kind!r}, but stage is {self.stage!r}")
+        return self
+
+    def header(self) -> ArtifactHeader:
+        """The header alone (for listings that must not carry images)."""
+        return ArtifactHeader.model_validate(self.model_dump(exclude={"content"}))
+
+
+class ArtifactCommit(Model):
+    """A request to the store to commit a new version of a stage.
+
+    Committing the same (run, stage, inputs, feedback_id) twice returns the first version:
+    processing is idempotent.
+    """
+
+    run_id: str
+    stage: Stage
+    inputs: dict[Stage, int] = Field(default_factory=dict)
+    feedback_id: str | None = None
+    provenance: Provenance
+    content: StageContent
+
+    @model_validator(mode="after")
+    def _content_matches_stage(self) -> ArtifactCommit:
+        if self.content.kind != self.stage:
+            raise ValueError(f"content is a {self.content.kind!r}, but stage is {self.stage!r}")
+        return self
+
+
+class ErrorRecord(Model):
+    """A stage that could not produce its output, stored like an artifact."""
+
+    run_id: str
+    stage: Stage
+    inputs: dict[Stage, int] = Field(default_factory=dict)
+    feedback_id: str | None = None
+    code: str
+    reason: str
+    retryable: bool = False
+    hint: str = ""
+    producer: str = ""
+    created_at: datetime = Field(default_factory=utc_now)
+    id: int | None = None
+
+
+class Feedback(Model):
+    """Targeted feedback to one stage: text for its agent, a structured edit, or a retry.
+
+    Exactly one of ``text``, ``edit`` and ``retry`` is given. ``edit`` maps dotted paths or
+    parameter/feature names to new values in text (``hover_height=0.2``, ``0.2 m``).
+    ``id`` and ``created_at`` are assigned by the store.
+    """
+
+    run_id: str
+    stage: Stage
+    text: str | None = None
+    edit: dict[str, str] | None = None
+    retry: bool = False
+    id: str | None = None
+    created_at: datetime | None = None
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> Feedback:
+        given = [
+            name
+            for name, value in (
+                ("text", self.text),
+                ("edit", self.edit),
+                ("retry", self.retry or None),
+            )
+            if value
+        ]
+        if len(given) != 1:
+            raise ValueError(
+                f"give exactly one of text, edit, retry (got {', '.join(given) or 'none'})"
+            )
+        if self.stage in ("request", "observation", "evaluation") and not self.retry:
+            raise ValueError(f"stage {self.stage!r} takes no text or edit feedback; only retry")
+        return self

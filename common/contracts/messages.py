@@ -1,0 +1,215 @@
+"""Request/reply and stream messages of the services (DESIGN §4)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import Field
+
+from common.contracts.artifact import (
+    Artifact,
+    ArtifactHeader,
+    ErrorRecord,
+    Feedback,
+    Stage,
+    TaskRequest,
+)
+from common.contracts.base import Model
+from common.contracts.outcome import Trajectory
+from common.contracts.skill import Decomposition, LiftedSkill
+
+
+class ErrorReply(Model):
+    """What a queryable answers instead of a result: the problem and how to fix it."""
+
+    code: str
+    message: str
+    hint: str = ""
+    retryable: bool = False
+
+
+class Ack(Model):
+    """A plain acknowledgement."""
+
+    ok: bool = True
+    detail: str = ""
+
+
+class Empty(Model):
+    """A request with no fields."""
+
+
+RunStatus = Literal["running", "completed", "failed", "error"]
+
+
+class RunInfo(Model):
+    """A run: its request and where it stands."""
+
+    run_id: str
+    request: TaskRequest
+    created_at: datetime
+    status: RunStatus = "running"
+    success: bool | None = None
+
+
+class SubmitReply(Model):
+    """Answer to a task submission."""
+
+    run_id: str
+
+
+class ArtifactQuery(Model):
+    """Read one artifact; ``version`` None means the latest."""
+
+    run_id: str
+    stage: Stage
+    version: int | None = None
+
+
+class RunQuery(Model):
+    """Read a run by id."""
+
+    run_id: str
+
+
+class RunDetail(Model):
+    """Everything recorded about a run, without artifact contents."""
+
+    run: RunInfo
+    artifacts: list[ArtifactHeader]
+    errors: list[ErrorRecord]
+    feedback: list[Feedback]
+
+
+class RunList(Model):
+    """Runs, newest first."""
+
+    runs: list[RunInfo]
+
+
+class RunListQuery(Model):
+    """List runs, newest first."""
+
+    limit: int = Field(default=50, ge=1, le=10000)
+    tag: dict[str, str] = Field(default_factory=dict, description="only runs with these tags")
+
+
+class PendingQuery(Model):
+    """Ask the store which runs have work for ``stage``: inputs present, output missing/stale.
+
+    ``robot_id`` restricts to runs on that robot; ``run_id`` to one run.
+    """
+
+    stage: Stage
+    robot_id: str | None = None
+    run_id: str | None = None
+    limit: int = Field(default=100, ge=1, le=10000)
+
+
+class WorkItem(Model):
+    """One unit of work for a stage: the input versions to use and the feedback to apply."""
+
+    run_id: str
+    stage: Stage
+    inputs: dict[Stage, int]
+    request: TaskRequest
+    feedback: Feedback | None = None
+
+
+class PendingReply(Model):
+    """Work items, oldest run first."""
+
+    items: list[WorkItem]
+
+
+class Skill(Model):
+    """A named, reusable skill: the decomposition and lifted skill of a successful run."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    description: str = ""
+    instruction: str
+    decomposition: Decomposition
+    lifted_skill: LiftedSkill
+    source_run: str | None = None
+    created_at: datetime | None = None
+
+
+class SkillSave(Model):
+    """Save a run's latest decomposition + lifted skill under ``name``."""
+
+    run_id: str
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    description: str = ""
+    overwrite: bool = False
+
+
+class SkillQuery(Model):
+    """Get a skill by name."""
+
+    name: str
+
+
+class SkillList(Model):
+    """All stored skills (contents included)."""
+
+    skills: list[Skill]
+
+
+class ArtifactAnnouncement(Model):
+    """Published on ``run/<id>/<stage>`` after a commit; content omitted when large."""
+
+    header: ArtifactHeader
+    artifact: Artifact | None = None
+
+
+class RoleInfo(Model):
+    """Which provider and model a role of a service uses."""
+
+    provider: str
+    model: str = ""
+
+
+class Health(Model):
+    """A service's answer on ``svc/<service>/health``."""
+
+    service: str
+    instance: str
+    version: str
+    pid: int
+    uptime_s: float
+    queue_depth: int = 0
+    roles: dict[str, RoleInfo] = Field(default_factory=dict)
+    detail: dict[str, str] = Field(default_factory=dict)
+
+
+class TelemetryBatch(Model):
+    """A live slice of executor samples for one run (``samples`` rows since the last batch).
+
+    Published on ``run/<id>/telemetry`` while a program runs; the whole decimated trajectory
+    also lands in the ``execution`` artifact.
+    """
+
+    run_id: str
+    attempt: int = Field(default=1, description="execution version being produced")
+    step_names: list[str]
+    samples: Trajectory
+
+
+class CommitReply(Model):
+    """The store's answer to a commit: the header as stored (``created`` False if a repeat)."""
+
+    header: ArtifactHeader
+    created: bool = True
+
+
+class ArtifactReply(Model):
+    """An artifact read from the store."""
+
+    artifact: Artifact
+
+
+class FeedbackReply(Model):
+    """Acknowledged feedback with its assigned id."""
+
+    feedback: Feedback

@@ -1,0 +1,74 @@
+"""What happened: the executor's ``execution`` and the simulator's ``evaluation``."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from common.contracts.base import Model, NDArray
+
+StepStatus = Literal["converged", "timeout", "aborted", "skipped"]
+
+
+class StepOutcome(Model):
+    """How one program step ended; times are robot time (s), forces N."""
+
+    index: int
+    name: str
+    status: StepStatus
+    duration_s: float
+    final_errors: dict[str, float] = Field(
+        default_factory=dict, description="controller label → final error (m or rad or N)"
+    )
+    max_force_n: float = 0.0
+    message: str = ""
+
+
+class Trajectory(Model):
+    """Decimated executor samples, one row per sample, robot time.
+
+    ``tcp_position`` (N, 3) m and ``tcp_quaternion`` (N, 4) (w, x, y, z), base frame;
+    ``force_measured`` / ``force_commanded`` (N, 3) N, base frame (measured: what the
+    environment exerts on the tool; commanded: what the robot is asked to push with);
+    ``step_index`` (N,) the active program step; ``gripper_width_m`` (N,);
+    ``errors``: controller label (``"<step>/<index>:<type>"``) → (N,) error, NaN where the
+    controller is not active.
+    """
+
+    time_s: NDArray
+    step_index: NDArray
+    tcp_position: NDArray
+    tcp_quaternion: NDArray
+    force_measured: NDArray
+    force_commanded: NDArray
+    gripper_width_m: NDArray
+    errors: dict[str, NDArray] = Field(default_factory=dict)
+
+
+class Execution(Model):
+    """The executor's record of running a program on a robot.
+
+    ``trajectory`` holds the decimated samples of the whole run, so that the recording of a
+    run can be rebuilt from the store alone.
+    """
+
+    kind: Literal["execution"] = "execution"
+    status: Literal["completed", "failed", "aborted"]
+    robot_id: str
+    steps: list[StepOutcome] = Field(default_factory=list)
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    ticks: int = 0
+    reason: str = ""
+    trajectory: Trajectory | None = None
+
+
+class Evaluation(Model):
+    """The task's success predicate, measured from simulator state after an execution."""
+
+    kind: Literal["evaluation"] = "evaluation"
+    success: bool
+    predicate: str = Field(description="what was checked, in words")
+    metrics: dict[str, float] = Field(default_factory=dict)
+    message: str = ""

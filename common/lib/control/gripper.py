@@ -1,0 +1,60 @@
+"""GripperControl: open or close at a normalised subtask time, then wait for the fingers.
+
+``GripperControl(s, t)`` fires when τ ≥ t; ``t = 1`` fires once every other objective of the
+step has converged (``TickContext.others_done``). From then on it commands ``s``. It is done
+when the fingers have settled: at least ``ExecutorSettings.gripper_settle_s`` after firing and
+the width, low-passed with :data:`WIDTH_FILTER_S` (fingers chatter by a millimetre on a hard
+edge), has not moved by more than 0.5 mm for the last 0.1 s (a closed gripper that blocks on
+an object settles too).
+"""
+
+from __future__ import annotations
+
+from common.contracts.controllers import GripperControl
+from common.lib.control.features import FeatureState
+from common.lib.control.objective import Objective, TickContext
+
+WIDTH_STILL_M = 0.0005
+"""A width change below this counts as "not moving" (m)."""
+
+STILL_FOR_S = 0.1
+"""How long the width must stay still (s)."""
+
+WIDTH_FILTER_S = 0.05
+"""Time constant of the width's low-pass filter (s)."""
+
+
+class GripperController:
+    """Grounded :class:`~common.contracts.controllers.GripperControl` (stateful: firing time)."""
+
+    def __init__(self, spec: GripperControl, label: str, features: FeatureState) -> None:
+        del features
+        self.spec = spec
+        self.label = label
+        self.fired_at_s: float | None = None
+        self._width_ref = 0.0
+        self._width = 0.0
+        self._still_since_s = 0.0
+
+    def _should_fire(self, ctx: TickContext) -> bool:
+        time = float(self.spec.time)
+        return ctx.others_done if time >= 1.0 else ctx.tau >= time
+
+    def objective(self, ctx: TickContext) -> Objective:
+        """Nothing until fired; then the gripper command, done once the fingers settle."""
+        if self.fired_at_s is None:
+            if not self._should_fire(ctx):
+                return Objective(label=self.label, kind="gripper")
+            self.fired_at_s = ctx.elapsed_s
+            self._width = self._width_ref = ctx.gripper_width_m
+            self._still_since_s = ctx.elapsed_s
+        alpha = ctx.dt_s / (WIDTH_FILTER_S + ctx.dt_s)
+        self._width += alpha * (ctx.gripper_width_m - self._width)
+        if abs(self._width - self._width_ref) > WIDTH_STILL_M:
+            self._width_ref = self._width
+            self._still_since_s = ctx.elapsed_s
+        settled = (
+            ctx.elapsed_s - self.fired_at_s >= ctx.settings.gripper_settle_s
+            and ctx.elapsed_s - self._still_since_s >= STILL_FOR_S
+        )
+        return Objective(label=self.label, kind="gripper", done=settled, gripper=self.spec.state)

@@ -1,0 +1,238 @@
+"""Robust extents of one object from its visible points: top, bottom, support, footprint.
+
+Single view: an object is seen from one side, so its extents are what the camera sees. The
+*footprint* is the minimum-area rectangle around the horizontal projection of every visible
+point (vertical side faces facing the camera and top edges give the full outline of a box or
+a container); the *support* is the surface the object stands on, measured on the segments
+around it, not on the object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.contracts.errors import GroundingError
+from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
+from common.lib.perception.shapes import OrientedRect, min_area_rect
+
+TOP_PERCENTILE = 99.5
+BOTTOM_PERCENTILE = 0.5
+SUPPORT_BAND_PX = 6
+"""Width of the ring of pixels around an object's mask where its support is looked for."""
+SUPPORT_ABOVE_BOTTOM_M = 0.01
+"""Ring points more than this above the object's lowest point are neighbours, not support."""
+OCCLUSION_DEPTH_M = 0.005
+MIN_OCCLUDING_PIXELS = 10
+NOT_RESTING = frozenset({"table", "robot"})
+"""Labels never taken for an object lying on another (the support itself, the arm)."""
+
+
+@dataclass(frozen=True)
+class ObjectExtents:
+    """What one view tells about an object's size and place (m, base frame).
+
+    * ``top_z`` / ``bottom_z``: highest / lowest visible point (robust percentiles);
+    * ``support_z``: height of the surface around and below the object (the table, a board);
+    * ``footprint``: minimum-area rectangle of the visible points seen from above;
+    * ``height_m``: ``top_z − support_z``, the object's height above what it stands on;
+    * ``hidden_by``: objects lying on it whose hidden part the footprint includes.
+    """
+
+    label: str
+    top_z: float
+    bottom_z: float
+    support_z: float
+    footprint: OrientedRect
+    n_points: int
+    hidden_by: tuple[str, ...] = ()
+
+    @property
+    def height_m(self) -> float:
+        return self.top_z - self.support_z
+
+    @property
+    def footprint_center(self) -> np.ndarray:
+        """(x, y) of the footprint's centre (m)."""
+        return self.footprint.center
+
+    @property
+    def size_xy(self) -> np.ndarray:
+        """Footprint side lengths (m), longest first."""
+        return np.sort(2.0 * self.footprint.half)[::-1]
+
+
+def footprint(cloud: ObjectCloud) -> OrientedRect:
+    """Minimum-area rectangle of the object's visible points seen from above."""
+    rect = min_area_rect(cloud.points[:, :2])
+    if rect is None:
+        raise GroundingError(
+            f"object {cloud.label!r} has too few visible points ({len(cloud)}) for a footprint"
+        )
+    return rect
+
+
+def _dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
+    grown = mask.copy()
+    for _ in range(pixels):
+        step = grown.copy()
+        step[1:] |= grown[:-1]
+        step[:-1] |= grown[1:]
+        step[:, 1:] |= grown[:, :-1]
+        step[:, :-1] |= grown[:, 1:]
+        grown = step
+    return grown
+
+
+def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
+    """Height (m) of the surface the object stands on: the median height of the pixels in a
+    ring around its mask that are not above its lowest visible point; the lowest visible point
+    itself when the ring shows nothing below it."""
+    bottom = float(np.percentile(cloud.points[:, 2], BOTTOM_PERCENTILE))
+    mask = scene.observation.segmentation == cloud.segment_id
+    u, v = cloud.pixels[:, 0], cloud.pixels[:, 1]
+    pad = SUPPORT_BAND_PX + 1
+    v0, v1 = max(int(v.min()) - pad, 0), int(v.max()) + pad + 1
+    u0, u1 = max(int(u.min()) - pad, 0), int(u.max()) + pad + 1
+    window = mask[v0:v1, u0:u1]
+    ring = _dilate(window, SUPPORT_BAND_PX) & ~window
+    z = scene.points[v0:v1, u0:u1, 2][ring]
+    z = z[np.isfinite(z) & (z <= bottom + SUPPORT_ABOVE_BOTTOM_M)]
+    return float(np.median(z)) if len(z) else bottom
+
+
+def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
+    """The extents of exactly what is visible of the object labelled ``label``."""
+    key = ("visible_extents", label)
+    if key not in scene.memo:
+        scene.memo[key] = _visible_extents(scene, label)
+    result = scene.memo[key]
+    assert isinstance(result, ObjectExtents)
+    return result
+
+
+def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
+    cloud = scene.object(label)
+    z = cloud.points[:, 2]
+    return ObjectExtents(
+        label=label,
+        top_z=float(np.percentile(z, TOP_PERCENTILE)),
+        bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
+        support_z=support_height(scene, cloud),
+        footprint=footprint(cloud),
+        n_points=len(cloud),
+    )
+
+
+def occluding_pixels(scene: SceneCloud, label: str, other: str) -> int:
+    """How many pixels of ``label``'s outline border a pixel of ``other`` nearer the camera
+    (by more than :data:`OCCLUSION_DEPTH_M`): how much of ``label`` ``other`` hides."""
+    seg = scene.observation.segmentation
+    depth = scene.observation.depth_m
+    mine = np.isin(seg, scene.segment_ids(label))
+    theirs = np.isin(seg, scene.segment_ids(other))
+    count = np.zeros(seg.shape, dtype=bool)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            their_depth = np.roll(depth, shift, axis=axis)
+            hidden = np.roll(theirs, shift, axis=axis) & (their_depth < depth - OCCLUSION_DEPTH_M)
+            count |= mine & hidden
+    return int(count.sum())
+
+
+def _distance_to_rect(rect: OrientedRect, xy: np.ndarray) -> float:
+    outside = np.maximum(np.abs(rect.local(xy[None, :])[0]) - rect.half, 0.0)
+    return float(np.linalg.norm(outside))
+
+
+def resting_on(scene: SceneCloud, label: str, base: ObjectExtents | None = None) -> list[str]:
+    """Labels of the objects lying on top of ``label`` that hide part of it from the camera.
+
+    An object rests on another when its lowest point is within the top quarter of the
+    other's height (or up to 2 cm above its top), its footprint centre lies over the other's
+    footprint, and it hides at least :data:`MIN_OCCLUDING_PIXELS` of the other's outline.
+    """
+    base = base or visible_extents(scene, label)
+    found = []
+    for other in sorted(set(scene.labels.values()) - {label, *NOT_RESTING}):
+        try:
+            cloud = scene.object(other)
+        except GroundingError:
+            continue
+        bottom = float(np.percentile(cloud.points[:, 2], BOTTOM_PERCENTILE))
+        if not base.top_z - 0.25 * base.height_m <= bottom <= base.top_z + 0.02:
+            continue
+        if occluding_pixels(scene, label, other) < MIN_OCCLUDING_PIXELS:
+            continue
+        if (
+            _distance_to_rect(base.footprint, visible_extents(scene, other).footprint.center)
+            <= 0.02
+        ):
+            found.append(other)
+    return found
+
+
+def object_extents(scene: SceneCloud, label: str, *, amodal: bool = True) -> ObjectExtents:
+    """The extents of the object labelled ``label`` (an exact segment label).
+
+    With ``amodal`` (the default), the footprint also covers what objects lying on top of it
+    hide (:func:`resting_on`): the visible outline mirrored through the centre of each such
+    object is added, on the assumption that a thing put on another is put near its middle
+    (a handset on its base, a lid on a box). Without it, only the visible points count.
+    """
+    visible = visible_extents(scene, label)
+    if not amodal:
+        return visible
+    covers = resting_on(scene, label, visible)
+    if not covers:
+        return visible
+    xy = scene.object(label).points[:, :2]
+    mirrored = [2.0 * visible_extents(scene, other).footprint.center - xy for other in covers]
+    rect = min_area_rect(np.vstack([xy, *mirrored]))
+    assert rect is not None
+    return ObjectExtents(
+        label=label,
+        top_z=visible.top_z,
+        bottom_z=visible.bottom_z,
+        support_z=visible.support_z,
+        footprint=rect,
+        n_points=visible.n_points,
+        hidden_by=tuple(covers),
+    )
+
+
+@dataclass(frozen=True)
+class HeightMap:
+    """The object seen from straight above: the highest visible point per square cell.
+
+    Each cell counts once whatever the viewing angle, so a histogram of cell heights is not
+    biased toward surfaces the camera sees face-on (vertical faces fall into the cells of
+    their top edge).
+    """
+
+    cell_m: float
+    cells: np.ndarray  # (M, 2) integer cell coordinates (x, y) / cell_m
+    top_z: np.ndarray  # (M,) highest point of each cell (m)
+    point_cell: np.ndarray  # (N,) index into ``cells`` of every point
+
+    def point_top(self) -> np.ndarray:
+        """(N,) the top height of the cell of every point."""
+        return self.top_z[self.point_cell]
+
+    def cell_centers(self) -> np.ndarray:
+        """(M, 2) base-frame xy of the cell centres."""
+        return (self.cells + 0.5) * self.cell_m
+
+
+def height_map(points: np.ndarray, cell_m: float = 0.005) -> HeightMap:
+    """The :class:`HeightMap` of (N, 3) base-frame points on ``cell_m`` square cells."""
+    pts = np.asarray(points, dtype=float)
+    keys = np.floor(pts[:, :2] / cell_m).astype(np.int64)
+    _, first, point_cell = np.unique(
+        keys[:, 0] * 2**32 + keys[:, 1], return_index=True, return_inverse=True
+    )
+    cells = keys[first]
+    top = np.full(len(cells), -np.inf)
+    np.maximum.at(top, point_cell.reshape(-1), pts[:, 2])
+    return HeightMap(cell_m=cell_m, cells=cells, top_z=top, point_cell=point_cell.reshape(-1))

@@ -1,0 +1,255 @@
+"""The one settings model of gta2, loaded from the settings file and the environment.
+
+Precedence (highest first): explicit overrides passed to :func:`load_settings`, environment
+variables ``GTA2_<SECTION>__<FIELD>`` (nested with ``__``, e.g.
+``GTA2_AGENTS__SKILL_GENERATOR__PROVIDER=anthropic``), the TOML settings file
+(``$GTA2_SETTINGS`` or ``deploy/settings.toml``), then the defaults below.
+
+This is the only module that reads ``os.environ``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field, ValidationError
+from pydantic_settings import (
+    BaseSettings,
+    PydanticBaseSettingsSource,
+    SettingsConfigDict,
+    TomlConfigSettingsSource,
+)
+
+from common.contracts.errors import ConfigError
+from common.contracts.robot import SafetyEnvelope
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_SETTINGS_FILE = REPO_ROOT / "deploy" / "settings.toml"
+SETTINGS_ENV = "GTA2_SETTINGS"
+
+ProviderName = Literal["heuristic", "anthropic", "openai", "replay"]
+
+
+class BusSettings(BaseModel):
+    """Zenoh session and payload limits.
+
+    Default: peer mode, listening on an ephemeral loopback port, connecting to the local
+    router endpoint, multicast scouting off — nothing leaves the host unless configured.
+    """
+
+    prefix: str = "gta2"
+    mode: Literal["peer", "client", "router"] = "peer"
+    connect: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
+    listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:0"])
+    router_listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
+    multicast_scouting: bool = False
+    zenoh_config: Path | None = Field(
+        default=None, description="JSON5 Zenoh config applied before the fields above"
+    )
+    max_payload_bytes: int = Field(default=64 * 1024 * 1024, gt=0)
+    request_timeout_s: float = Field(default=10.0, gt=0)
+    lease_ms: int = Field(default=3000, gt=0, description="transport lease (hung peer → gone)")
+
+
+class RoleSettings(BaseModel):
+    """Which provider and model an agent role (or the pointing backend) uses."""
+
+    provider: ProviderName = "heuristic"
+    model: str = ""
+    base_url: str | None = None
+    api_key_env: str | None = Field(
+        default=None, description="environment variable holding the API key"
+    )
+    temperature: float = 0.0
+    max_tokens: int = 4096
+    timeout_s: float = Field(default=60.0, gt=0)
+    max_retries: int = Field(default=4, ge=0, description="transport retries with backoff")
+    max_reasks: int = Field(default=2, ge=0, description="re-asks after a schema violation")
+    backoff_s: float = Field(default=1.0, gt=0, description="first retry delay; doubles")
+    backoff_max_s: float = Field(default=30.0, gt=0, description="longest retry delay")
+    replay_run: str | None = Field(default=None, description="run whose calls replay serves")
+
+
+class AgentsSettings(BaseModel):
+    """The three language-agent roles, each with its own provider."""
+
+    task_decomposer: RoleSettings = RoleSettings()
+    skill_generator: RoleSettings = RoleSettings()
+    parameter_setter: RoleSettings = RoleSettings()
+
+
+class GroundingSettings(BaseModel):
+    """The Vision Module: keypoint backend and, for VLM pointing, its provider."""
+
+    backend: Literal["geometric", "vlm"] = "geometric"
+    pointing: RoleSettings = RoleSettings()
+    marks: bool = Field(
+        default=True, description="draw numbered segment marks on the image sent for pointing"
+    )
+    window_px: int = Field(
+        default=3, ge=0, le=20, description="half-size of the mask-aware depth median window"
+    )
+    snap_radius_px: float = Field(
+        default=12.0, ge=0, description="a pointed pixel this close to its object's mask snaps"
+    )
+    cache_observations: int = Field(
+        default=8, ge=1, description="observations (per run and version) kept in memory"
+    )
+
+
+class RobotSettings(BaseModel):
+    """Simulated robots: one process per id; lockstep or real-time."""
+
+    ids: list[str] = Field(default_factory=lambda: ["sim0"])
+    mode: Literal["lockstep", "realtime"] = "lockstep"
+    physics_dt_s: float = Field(default=0.002, gt=0)
+    render_width: int = 640
+    render_height: int = 480
+
+
+class ExecutorSettings(BaseModel):
+    """Task-axis loop and step termination."""
+
+    rate_hz: float = Field(default=50.0, ge=10.0, le=200.0)
+    position_tolerance_m: float = 0.005
+    angle_tolerance_rad: float = 0.03
+    force_tolerance_n: float = 1.5
+    telemetry_every: int = Field(default=5, ge=1, description="publish one sample in N ticks")
+    robot_timeout_s: float = Field(default=5.0, gt=0)
+    # Task-axis control (common.lib.control); gains are P gains: rate = gain · error.
+    position_gain_per_s: float = Field(default=4.0, gt=0, description="translational P gain")
+    rotation_gain_per_s: float = Field(default=4.0, gt=0, description="rotational P gain")
+    translational_stiffness_n_per_m: float = Field(default=1500.0, gt=0)
+    rotational_stiffness_nm_per_rad: float = Field(default=80.0, gt=0)
+    grip_force_n: float = Field(default=20.0, gt=0, description="squeeze when closing")
+    attach_radius_m: float = Field(
+        default=0.08, gt=0, description="a grasped object's keypoint lies this close to the TCP"
+    )
+    tool_attach_radius_m: float = Field(
+        default=0.2, gt=0, description="a tool held at the start has a keypoint this close"
+    )
+    setpoint_lead_m: float = Field(
+        default=0.03, gt=0, description="max distance of the impedance set-point from the TCP"
+    )
+    setpoint_lead_rad: float = Field(
+        default=0.2, gt=0, description="max angle of the set-point from the TCP orientation"
+    )
+    settle_ticks: int = Field(default=3, ge=1, description="ticks an objective stays converged")
+    gripper_settle_s: float = Field(
+        default=0.3, gt=0, description="minimum wait after a gripper command before it counts"
+    )
+    safe_stop_s: float = Field(default=0.2, gt=0, description="hold time commanded on a stop")
+
+
+class VizSettings(BaseModel):
+    """Rerun recordings: one ``.rrd`` per run under ``<data_dir>/recordings``."""
+
+    enabled: bool = True
+    stream_to: str | None = Field(default=None, description="rerun gRPC URL of a live viewer")
+    debounce_s: float = Field(
+        default=0.3, gt=0, description="a run's recording is rewritten once it is quiet this long"
+    )
+    max_delay_s: float = Field(
+        default=2.0, gt=0, description="…and at the latest this long after its first change"
+    )
+    point_cloud_max_points: int = Field(
+        default=100_000, gt=0, description="depth pixels back-projected into scene/points"
+    )
+
+
+class StoreSettings(BaseModel):
+    """The SQLite store."""
+
+    filename: str = "store.sqlite3"
+    synchronous: Literal["FULL", "NORMAL"] = Field(
+        default="FULL", description="SQLite synchronous mode: FULL survives power loss too"
+    )
+    announce_content_max_bytes: int = 256 * 1024
+
+
+class Settings(BaseSettings):
+    """Everything configurable, one model."""
+
+    model_config = SettingsConfigDict(
+        env_prefix="GTA2_", env_nested_delimiter="__", extra="forbid", validate_default=True
+    )
+
+    data_dir: Path = REPO_ROOT / "data"
+    log_level: str = "INFO"
+    bus: BusSettings = BusSettings()
+    store: StoreSettings = StoreSettings()
+    agents: AgentsSettings = AgentsSettings()
+    grounding: GroundingSettings = GroundingSettings()
+    robot: RobotSettings = RobotSettings()
+    executor: ExecutorSettings = ExecutorSettings()
+    safety: SafetyEnvelope = SafetyEnvelope()
+    viz: VizSettings = VizSettings()
+
+    @classmethod
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
+        path = settings_file()
+        sources: list[PydanticBaseSettingsSource] = [init_settings, env_settings]
+        if path is not None:
+            sources.append(TomlConfigSettingsSource(settings_cls, toml_file=path))
+        return tuple(sources)
+
+    @property
+    def store_path(self) -> Path:
+        """The SQLite file of the store."""
+        return self.data_dir / self.store.filename
+
+    @property
+    def recordings_dir(self) -> Path:
+        """Where rerun recordings are written."""
+        return self.data_dir / "recordings"
+
+    @property
+    def logs_dir(self) -> Path:
+        """Where the supervisor writes service logs."""
+        return self.data_dir / "logs"
+
+
+def settings_file() -> Path | None:
+    """The settings file in use: ``$GTA2_SETTINGS``, else ``deploy/settings.toml`` if present."""
+    explicit = os.environ.get(SETTINGS_ENV)
+    if explicit:
+        path = Path(explicit)
+        if not path.is_file():
+            raise ConfigError(
+                f"{SETTINGS_ENV}={explicit} does not name a file",
+                hint="point it at a TOML file like deploy/settings.toml",
+            )
+        return path
+    return DEFAULT_SETTINGS_FILE if DEFAULT_SETTINGS_FILE.is_file() else None
+
+
+def load_settings(**overrides: Any) -> Settings:
+    """Load the settings; a bad file or variable is a ConfigError naming the field."""
+    try:
+        return Settings(**overrides)
+    except ValidationError as exc:
+        raise ConfigError(
+            f"invalid settings: {exc}", hint="check the settings file and GTA2_* variables"
+        ) from exc
+
+
+def environment_variable(name: str) -> str | None:
+    """Read one environment variable (API keys); the only sanctioned access to os.environ."""
+    return os.environ.get(name)
+
+
+def service_environment(settings_path: Path | None = None) -> dict[str, str]:
+    """The environment for child service processes: this one, plus the settings file."""
+    env = dict(os.environ)
+    if settings_path is not None:
+        env[SETTINGS_ENV] = str(settings_path)
+    return env

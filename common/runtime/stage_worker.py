@@ -1,0 +1,287 @@
+"""The engine of every stage-producing service: find work, do it once, commit, report.
+
+A :class:`StageWorker` produces one stage. It is woken by the store's announcements of its
+input stages and of feedback addressed to it, and on start by a catch-up query; for each run
+it asks the store for pending work (inputs present, output missing or stale, or unconsumed
+feedback), runs the service's ``process`` function, and commits the result — or an
+:class:`~common.contracts.artifact.ErrorRecord` when it fails. Processing is idempotent per
+(stage, input versions, feedback id): the store returns the existing version for a repeat.
+
+Work is partitioned (e.g. by robot id): each partition has its own thread, so one slow robot
+never blocks another.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from common.contracts.artifact import (
+    ArtifactCommit,
+    ErrorRecord,
+    Feedback,
+    Provenance,
+    ProviderCall,
+    Stage,
+)
+from common.contracts.errors import Gta2Error
+from common.contracts.messages import ArtifactAnnouncement, ArtifactHeader, CommitReply, WorkItem
+from common.contracts.stages import STAGE_INPUTS
+from common.runtime.bus import Bus
+from common.runtime.store_client import StoreClient
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class StageOutput:
+    """What a ``process`` function returns: the content and who/what produced it."""
+
+    content: Any
+    provider: str = ""
+    model: str = ""
+    calls: list[ProviderCall] = field(default_factory=list)
+
+    def tokens(self) -> tuple[int, int]:
+        """Total (input, output) tokens over the calls."""
+        return (sum(c.tokens_in for c in self.calls), sum(c.tokens_out for c in self.calls))
+
+
+Process = Callable[[WorkItem], StageOutput]
+Partition = Callable[[WorkItem], str]
+
+
+def _item_key(item: WorkItem) -> tuple:
+    feedback_id = item.feedback.id if item.feedback else None
+    return (item.run_id, tuple(sorted(item.inputs.items())), feedback_id)
+
+
+class StageWorker:
+    """Produces ``stage`` for every pending work item, committing through ``store``."""
+
+    def __init__(
+        self,
+        *,
+        stage: Stage,
+        bus: Bus,
+        store: StoreClient,
+        process: Process,
+        producer: str,
+        robot_id: str | None = None,
+        partition: Partition | None = None,
+        on_committed: Callable[[WorkItem, CommitReply], None] | None = None,
+        attempts: int = 3,
+        retry_delay_s: float = 1.0,
+    ) -> None:
+        self.stage = stage
+        self.bus = bus
+        self.store = store
+        self.process = process
+        self.producer = producer
+        self.robot_id = robot_id
+        self.partition = partition or (lambda _item: "default")
+        self.on_committed = on_committed
+        self.attempts = attempts
+        self.retry_delay_s = retry_delay_s
+        self._triggers: queue.Queue[str | None] = queue.Queue()
+        self._partitions: dict[str, queue.Queue[WorkItem | None]] = {}
+        self._threads: list[threading.Thread] = []
+        self._in_flight: set[tuple] = set()
+        self._lock = threading.Lock()
+        self._stopped = threading.Event()
+
+    # --- lifetime -----------------------------------------------------------------------
+    def start(self) -> None:
+        """Subscribe to input announcements and feedback, and start the dispatcher."""
+        keys = self.bus.keys
+        self.bus.subscribe(keys.run_stages(), self._on_announcement, ArtifactAnnouncement)
+        self.bus.subscribe(keys.run_feedback_announcements(), self._on_feedback, Feedback)
+        dispatcher = threading.Thread(
+            target=self._dispatch_loop, name=f"{self.stage}:dispatch", daemon=True
+        )
+        dispatcher.start()
+        self._threads.append(dispatcher)
+
+    def catch_up(self) -> None:
+        """Queue every pending item of this stage (after a restart)."""
+        self._triggers.put("*")
+
+    def stop(self) -> None:
+        """Stop the threads after their current item."""
+        self._stopped.set()
+        self._triggers.put(None)
+        for partition in list(self._partitions.values()):
+            partition.put(None)
+
+    def queue_depth(self) -> int:
+        """Items waiting or in progress."""
+        with self._lock:
+            return len(self._in_flight)
+
+    # --- triggers -----------------------------------------------------------------------
+    def _on_announcement(self, announcement: ArtifactAnnouncement, _key: str) -> None:
+        header: ArtifactHeader = announcement.header
+        if header.stage in STAGE_INPUTS[self.stage]:
+            self._triggers.put(header.run_id)
+
+    def _on_feedback(self, feedback: Feedback, _key: str) -> None:
+        if feedback.stage == self.stage:
+            self._triggers.put(feedback.run_id)
+
+    def trigger(self, run_id: str) -> None:
+        """Look for work of one run now."""
+        self._triggers.put(run_id)
+
+    def _dispatch_loop(self) -> None:
+        while not self._stopped.is_set():
+            run_id = self._triggers.get()
+            if run_id is None:
+                return
+            try:
+                items = self.store.pending(
+                    self.stage,
+                    robot_id=self.robot_id,
+                    run_id=None if run_id == "*" else run_id,
+                )
+            except Gta2Error as exc:
+                log.warning("%s: pending query failed (%s); retrying later", self.stage, exc)
+                self._retry_trigger_later(run_id)
+                continue
+            for item in items:
+                self._enqueue(item)
+
+    def _retry_trigger_later(self, run_id: str) -> None:
+        timer = threading.Timer(1.0, self._triggers.put, args=(run_id,))
+        timer.daemon = True
+        timer.start()
+
+    def _enqueue(self, item: WorkItem) -> None:
+        key = _item_key(item)
+        with self._lock:
+            if key in self._in_flight:
+                return
+            self._in_flight.add(key)
+            name = self.partition(item)
+            if name not in self._partitions:
+                self._partitions[name] = queue.Queue()
+                thread = threading.Thread(
+                    target=self._work_loop,
+                    args=(self._partitions[name],),
+                    name=f"{self.stage}:{name}",
+                    daemon=True,
+                )
+                thread.start()
+                self._threads.append(thread)
+            self._partitions[name].put(item)
+
+    # --- work ---------------------------------------------------------------------------
+    def _work_loop(self, items: queue.Queue[WorkItem | None]) -> None:
+        while not self._stopped.is_set():
+            item = items.get()
+            if item is None:
+                return
+            try:
+                self.handle(item)
+            finally:
+                with self._lock:
+                    self._in_flight.discard(_item_key(item))
+
+    def _process_with_retries(self, item: WorkItem) -> StageOutput:
+        delay = self.retry_delay_s
+        for attempt in range(1, self.attempts + 1):
+            try:
+                return self.process(item)
+            except Gta2Error as exc:
+                if not exc.retryable or attempt == self.attempts or self._stopped.is_set():
+                    raise
+                log.info(
+                    "%s for %s: retryable failure (%s), attempt %d/%d in %.1f s",
+                    self.stage,
+                    item.run_id,
+                    exc,
+                    attempt,
+                    self.attempts,
+                    delay,
+                )
+                self._stopped.wait(delay)
+                delay *= 2
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def handle(self, item: WorkItem) -> CommitReply | ErrorRecord | None:
+        """Process one item (retrying transient failures) and commit its output or error."""
+        feedback_id = item.feedback.id if item.feedback else None
+        started = time.monotonic()
+        try:
+            output = self._process_with_retries(item)
+        except Gta2Error as exc:
+            return self._commit_error(item, exc.code, exc.message, exc.retryable, exc.hint)
+        except Exception as exc:
+            log.exception("%s: processing %s failed", self.stage, item.run_id)
+            return self._commit_error(
+                item,
+                "internal",
+                f"{type(exc).__name__}: {exc}",
+                False,
+                "a bug in the service; see its log",
+            )
+        latency = time.monotonic() - started
+        tokens_in, tokens_out = output.tokens()
+        commit = ArtifactCommit(
+            run_id=item.run_id,
+            stage=self.stage,
+            inputs=item.inputs,
+            feedback_id=feedback_id,
+            provenance=Provenance(
+                producer=self.producer,
+                provider=output.provider,
+                model=output.model,
+                latency_s=latency,
+                tokens_in=tokens_in,
+                tokens_out=tokens_out,
+                calls=output.calls,
+            ),
+            content=output.content,
+        )
+        try:
+            reply = self.store.commit(commit)
+        except Gta2Error as exc:
+            log.error("%s: commit for %s failed: %s", self.stage, item.run_id, exc)
+            return None
+        log.info(
+            "%s v%d of %s committed (%.2f s)",
+            self.stage,
+            reply.header.version,
+            item.run_id,
+            latency,
+        )
+        if self.on_committed is not None:
+            self.on_committed(item, reply)
+        return reply
+
+    def _commit_error(
+        self, item: WorkItem, code: str, reason: str, retryable: bool, hint: str
+    ) -> ErrorRecord | None:
+        log.warning("%s failed for %s: [%s] %s", self.stage, item.run_id, code, reason)
+        record = ErrorRecord(
+            run_id=item.run_id,
+            stage=self.stage,
+            inputs=item.inputs,
+            feedback_id=item.feedback.id if item.feedback else None,
+            code=code,
+            reason=reason,
+            retryable=retryable,
+            hint=hint,
+            producer=self.producer,
+        )
+        try:
+            return self.store.commit_error(record)
+        except Gta2Error as exc:
+            log.error(
+                "%s: could not store the error record for %s: %s", self.stage, item.run_id, exc
+            )
+            return None

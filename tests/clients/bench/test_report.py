@@ -1,0 +1,118 @@
+"""Benchmark bookkeeping: seeds, resumable logs, attribution rules, the report files."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+
+from PIL import Image
+
+from clients.bench.attribution import attribute
+from clients.bench.report import write_report
+from clients.bench.trials import ResultLog, Round, TrialResult, parse_seeds
+from common.contracts.artifact import ErrorRecord
+from common.contracts.messages import RunDetail, RunInfo
+from common.contracts.outcome import Evaluation, Execution, StepOutcome
+from tests.support import samples
+
+
+def test_seed_specs():
+    assert parse_seeds("1000-1003") == [1000, 1001, 1002, 1003]
+    assert parse_seeds("5, 7,9-10") == [5, 7, 9, 10]
+
+
+def result(task, seed, *outcomes, kind="task"):
+    rounds = [
+        Round(
+            round=i,
+            success=ok,
+            status="completed",
+            failure_stage=None if ok else "goal_not_reached",
+        )
+        for i, ok in enumerate(outcomes)
+    ]
+    return TrialResult(
+        task=task,
+        seed=seed,
+        trial=0,
+        instruction="x",
+        run_id=f"r{seed}",
+        robot_id="sim0",
+        rounds=rounds,
+        submit_to_program_s=1.5,
+        wall_s=20.0,
+        sim_time_s=30.0,
+        execution_wall_s=6.0,
+        overhead_s=0.5,
+        kind=kind,
+    )
+
+
+def test_result_log_round_trips_and_resumes(tmp_path):
+    log = ResultLog(tmp_path / "trials.jsonl")
+    log.append(result("ball_basket", 1, True))
+    log.append(result("ball_basket", 2, False, True))
+    loaded = log.load()
+    assert set(loaded) == {"task:ball_basket/1/0", "task:ball_basket/2/0"}
+    assert loaded["task:ball_basket/2/0"].success_within(1)
+    assert not loaded["task:ball_basket/2/0"].zero_shot_success
+
+
+def detail_with(errors=()):
+    info = RunInfo(
+        run_id="r1",
+        request=samples.request(),
+        created_at=samples.NOW,
+        status="error" if errors else "completed",
+    )
+    return RunDetail(
+        run=info, artifacts=[samples.header("decomposition")], errors=list(errors), feedback=[]
+    )
+
+
+def test_attribution_follows_the_artifacts():
+    later = samples.NOW + timedelta(seconds=5)
+    grounding = ErrorRecord(
+        run_id="r1", stage="grounding", code="grounding", reason="no object 'mug'", created_at=later
+    )
+    assert attribute(detail_with([grounding]), None, None).stage == "vision"
+    unsafe = ErrorRecord(
+        run_id="r1",
+        stage="program",
+        code="unsafe",
+        reason="offset 2.0 m leaves the workspace",
+        created_at=later,
+    )
+    assert attribute(detail_with([unsafe]), None, None).stage == "parameter_setter"
+    timeout = Execution(
+        status="failed",
+        robot_id="sim0",
+        reason="step 2 timed out",
+        steps=[StepOutcome(index=1, name="descend", status="timeout", duration_s=9.0)],
+    )
+    got = attribute(detail_with(), timeout, Evaluation(success=False, predicate="p"))
+    assert got.stage == "execution" and "descend timeout" in got.reason
+    clean = Execution(status="completed", robot_id="sim0")
+    assert (
+        attribute(detail_with(), clean, Evaluation(success=False, predicate="ball in basket")).stage
+        == "goal_not_reached"
+    )
+    assert attribute(detail_with(), clean, Evaluation(success=True, predicate="p")) is None
+
+
+def test_report_has_the_table_attribution_chart_and_figures(tmp_path):
+    results = [
+        result("ball_basket", 1, True),
+        result("ball_basket", 2, False, True),
+        result("pour", 1, False, False),
+        result("ball_basket", 9, True, kind="reuse"),
+    ]
+    path = write_report(results, tmp_path, rounds=1, title="unit")
+    text = path.read_text()
+    assert "| Ball → basket | 2 | 50% | 100% | 85% | 90% |" in text
+    assert "| Pour | 1 | 0% | 0% | 55% | 80% |" in text
+    assert "**average** | 3 | **25.0%** | 50.0%" in text
+    assert "goal_not_reached" in text and "reuse → program: median 1.50 s" in text
+    assert "executor real-time factor" in text and "5.00×" in text
+    with Image.open(tmp_path / "success.png") as image:
+        assert image.size[0] > 600
+    assert (tmp_path / "report.json").stat().st_size > 0

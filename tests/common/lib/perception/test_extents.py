@@ -1,0 +1,74 @@
+"""Extents, support, height maps and pixel normals on rendered scenes (real MuJoCo).
+
+Ground truth comes from the simulator and is read by the test only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.contracts.robot import ResetRequest
+from common.lib.perception.extents import height_map, object_extents, resting_on, visible_extents
+from common.lib.perception.pointcloud import SceneCloud, project
+from services.sim_robot.sim import SimRobot
+
+SCENES = [("ball_basket", 0), ("cut", 0), ("phone_call", 4)]
+
+
+@pytest.fixture(scope="module")
+def views():
+    out = {}
+    with SimRobot() as robot:
+        for scene, seed in SCENES:
+            robot.reset(ResetRequest(scene=scene, seed=seed))
+            out[scene] = (SceneCloud(robot.observe()), robot.scene)
+    return out
+
+
+def test_heights_and_support(views):
+    cloud, scene = views["ball_basket"]
+    basket = object_extents(cloud, "basket")
+    assert abs(basket.top_z - scene.basket_h) < 0.003
+    assert abs(basket.support_z) < 0.002
+    assert abs(basket.height_m - scene.basket_h) < 0.004
+    assert abs(max(basket.size_xy) - 2 * (scene.basket_half + 0.008)) < 0.004
+    ball = object_extents(cloud, "ball")
+    assert abs(ball.top_z - 2 * scene.ball_r) < 0.002
+
+
+def test_support_is_the_surface_under_the_object(views):
+    cloud, scene = views["cut"]
+    dough = object_extents(cloud, "dough")
+    assert abs(dough.support_z - 0.016) < 0.002  # the cutting board's top, not the table
+    assert abs(dough.height_m - 2 * scene.dough_half[2]) < 0.003
+
+
+def test_footprint_covers_what_an_object_on_top_hides(views):
+    cloud, scene = views["phone_call"]
+    centre = scene.data.body("phone_base").xpos[:2]
+    assert resting_on(cloud, "phone base") == ["handset"]
+    visible = visible_extents(cloud, "phone base")
+    amodal = object_extents(cloud, "phone base")
+    assert np.linalg.norm(visible.footprint_center - centre) > 0.02  # the handset hides half
+    assert np.linalg.norm(amodal.footprint_center - centre) < 0.005
+    assert amodal.hidden_by == ("handset",)
+    assert object_extents(cloud, "handset").hidden_by == ()
+
+
+def test_height_map_counts_each_cell_once():
+    points = np.array([[0.001, 0.001, 0.0], [0.002, 0.003, 0.05], [0.012, 0.0, 0.02]])
+    hmap = height_map(points, cell_m=0.005)
+    assert len(hmap.cells) == 2
+    np.testing.assert_allclose(sorted(hmap.top_z), [0.02, 0.05])
+    np.testing.assert_allclose(hmap.point_top(), [0.05, 0.05, 0.02])
+
+
+def test_pixel_normals_and_projection_round_trip(views):
+    cloud, _ = views["cut"]
+    board = cloud.object("cutting board")
+    up = board.normals[np.isfinite(board.normals[:, 2])]
+    assert np.median(up[:, 2]) > 0.999  # the board's top faces up
+    pixels = project(cloud.observation, board.points[:50])
+    np.testing.assert_allclose(pixels, board.pixels[:50], atol=1e-6)
+    assert np.all(board.weights > 0)

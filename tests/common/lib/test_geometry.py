@@ -1,0 +1,116 @@
+"""Rotations, quaternions and the task-frame rule (common.lib.geometry)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from common.contracts.errors import ValidationFailedError
+from common.lib.geometry import (
+    TASK_FRAME_SWITCH,
+    arrays_to_pose,
+    clip_norm,
+    matrix_to_quat,
+    matrix_to_rotvec,
+    normalize,
+    pose_to_arrays,
+    quat_multiply,
+    quat_to_matrix,
+    rotation_about,
+    rotation_angle,
+    rotvec_to_matrix,
+    signed_angle_about,
+    skew,
+    task_frame,
+    wrap_angle,
+)
+
+unit_vectors = (
+    st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.array(v) / np.linalg.norm(v))
+)
+angles = st.floats(-math.pi + 1e-6, math.pi - 1e-6)
+
+
+@given(unit_vectors)
+def test_task_frame_is_a_rotation_whose_z_is_the_axis(axis):
+    frame = task_frame(axis)
+    np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
+    assert np.linalg.det(frame) == pytest.approx(1.0)
+    np.testing.assert_allclose(frame[:, 2], axis, atol=1e-12)
+
+
+@given(unit_vectors)
+def test_task_frame_x_follows_the_documented_rule(axis):
+    frame = task_frame(axis)
+    seed = np.array([0.0, 0.0, 1.0]) if abs(axis[0]) > TASK_FRAME_SWITCH else np.eye(3)[0]
+    expected = seed - (seed @ axis) * axis
+    np.testing.assert_allclose(frame[:, 0], expected / np.linalg.norm(expected), atol=1e-9)
+
+
+def test_task_frame_of_world_z_is_the_base_frame_and_a_board_facing_the_robot_has_x_up():
+    np.testing.assert_allclose(task_frame(np.array([0.0, 0.0, 1.0])), np.eye(3), atol=1e-12)
+    board = task_frame(np.array([-1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(board[:, 0], [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(board[:, 1], [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_a_zero_axis_has_no_task_frame():
+    with pytest.raises(ValidationFailedError, match="task axis"):
+        task_frame(np.zeros(3))
+    with pytest.raises(ValidationFailedError, match="no direction"):
+        normalize(np.array([0.0, 1e-12, 0.0]))
+
+
+@given(unit_vectors, unit_vectors)
+def test_skew_is_the_cross_product(a, b):
+    np.testing.assert_allclose(skew(a) @ b, np.cross(a, b), atol=1e-12)
+
+
+@given(unit_vectors, angles)
+def test_rotation_vector_round_trip_and_angle(axis, angle):
+    rotation = rotation_about(axis, angle)
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(rotvec_to_matrix(matrix_to_rotvec(rotation)), rotation, atol=1e-9)
+    assert rotation_angle(rotation) == pytest.approx(abs(angle), abs=1e-9)
+
+
+def test_rotation_about_z_by_a_quarter_turn_takes_x_to_y():
+    np.testing.assert_allclose(
+        rotation_about(np.array([0, 0, 1.0]), math.pi / 2) @ [1, 0, 0], [0, 1, 0], atol=1e-12
+    )
+
+
+@given(unit_vectors, angles, unit_vectors, angles)
+def test_quaternion_product_matches_matrix_product(axis_a, angle_a, axis_b, angle_b):
+    ra, rb = rotation_about(axis_a, angle_a), rotation_about(axis_b, angle_b)
+    qa, qb = matrix_to_quat(ra), matrix_to_quat(rb)
+    assert qa[0] >= 0.0
+    np.testing.assert_allclose(quat_to_matrix(quat_multiply(qa, qb)), ra @ rb, atol=1e-9)
+
+
+def test_pose_arrays_round_trip():
+    rotation = rotation_about(np.array([1.0, 2.0, 3.0]), 0.7)
+    position, back = pose_to_arrays(arrays_to_pose(np.array([0.1, -0.2, 0.3]), rotation))
+    np.testing.assert_allclose(position, [0.1, -0.2, 0.3])
+    np.testing.assert_allclose(back, rotation, atol=1e-9)
+
+
+def test_signed_angle_about_follows_the_right_hand_rule():
+    x, y, z = np.eye(3)
+    assert signed_angle_about(x, y, z) == pytest.approx(math.pi / 2)
+    assert signed_angle_about(y, x, z) == pytest.approx(-math.pi / 2)
+    assert signed_angle_about(x + z, y + 5 * z, z) == pytest.approx(math.pi / 2)
+    assert signed_angle_about(z, x, z) == 0.0  # projection vanishes
+
+
+def test_wrap_angle_and_clip_norm():
+    assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+    assert wrap_angle(-math.pi) == pytest.approx(math.pi)
+    np.testing.assert_allclose(clip_norm(np.array([3.0, 4.0]), 1.0), [0.6, 0.8])
+    np.testing.assert_allclose(clip_norm(np.array([0.3, 0.4]), 1.0), [0.3, 0.4])
