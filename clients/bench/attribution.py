@@ -25,26 +25,20 @@ from dataclasses import dataclass
 from common.contracts.artifact import ErrorRecord
 from common.contracts.messages import RunDetail
 from common.contracts.outcome import Evaluation, Execution
+from common.contracts.stages import STAGE_TABLE, Stage, stage_spec
 
-STAGE_OWNERS = {
-    "decomposition": "task_decomposer",
-    "lifted_skill": "skill_generator",
-    "parameters": "parameter_setter",
-    "grounding": "vision",
-    "execution": "execution",
-    "observation": "infrastructure",
-    "evaluation": "infrastructure",
-    "request": "infrastructure",
-}
-CATEGORIES = (
-    "task_decomposer",
-    "skill_generator",
-    "parameter_setter",
-    "vision",
-    "execution",
-    "goal_not_reached",
-    "infrastructure",
-)
+BLAMED_ROLES: tuple[str, ...] = tuple(s.role for s in STAGE_TABLE if s.is_agent or s.providers)
+"""Roles a failure can be pinned on: the stage table's agent and Vision Module roles."""
+
+CATEGORIES = (*BLAMED_ROLES, "execution", "goal_not_reached", "infrastructure")
+
+
+def stage_owner(stage: Stage) -> str:
+    """The category a failure of ``stage`` falls in (the compiler's own failures aside)."""
+    role = stage_spec(stage).role
+    if role in BLAMED_ROLES:
+        return role
+    return "execution" if role == "executor" else "infrastructure"
 
 
 @dataclass(frozen=True)
@@ -66,7 +60,7 @@ def _compile_owner(error: ErrorRecord) -> str:
 
 def attribute_error(error: ErrorRecord) -> Attribution:
     """The owner of a stage failure."""
-    owner = _compile_owner(error) if error.stage == "program" else STAGE_OWNERS[error.stage]
+    owner = _compile_owner(error) if error.stage == "program" else stage_owner(error.stage)
     return Attribution(owner, f"{error.stage} failed [{error.code}]: {error.reason}")
 
 

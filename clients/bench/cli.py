@@ -22,6 +22,7 @@ from clients.bench.runner import BenchRunner
 from clients.bench.trials import ResultLog, Trial, TrialResult, parse_seeds, plan
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import SkillSave
+from common.contracts.stages import PROVIDER_ROLES
 from common.contracts.tasks import select_tasks
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
@@ -68,7 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="ROLE=PROVIDER",
-        help="task_decomposer|skill_generator|parameter_setter|pointing=…",
+        help="|".join(PROVIDER_ROLES) + "=…",
     )
     bench.add_argument("--model", action="append", default=[], metavar="ROLE=MODEL")
     bench.add_argument("--out", type=Path, help="output dir (default data/bench/<name>)")
@@ -93,8 +94,8 @@ def _deployment(args: argparse.Namespace, out: Path) -> Iterator[Settings]:
     if args.use_running:
         yield load_settings()
         return
-    env = role_overrides(args.provider, "provider") | role_overrides(args.model, "model")
-    with private_deployment(out / "deployment", args.parallel, env) as settings:
+    overrides = role_overrides(args.model, "model", role_overrides(args.provider, "provider"))
+    with private_deployment(out / "deployment", args.parallel, overrides) as settings:
         yield settings
 
 

@@ -25,17 +25,12 @@ from __future__ import annotations
 
 import re
 
-from clients.bench.attribution import Attribution
+from clients.bench.attribution import BLAMED_ROLES, Attribution
 from common.contracts.artifact import Feedback
 from common.contracts.messages import RunDetail
+from common.contracts.stages import ROLE_STAGES
 from common.runtime.client import Gta2Client
 
-RETRIED = {
-    "task_decomposer": "decomposition",
-    "skill_generator": "lifted_skill",
-    "parameter_setter": "parameters",
-    "vision": "grounding",
-}
 TIMEOUT_PHRASES = {
     ("lower", "release", "place"): "release higher",
     ("move", "carry", "lift"): "more clearance",
@@ -61,8 +56,8 @@ def rule_critic(
 ) -> Feedback | None:
     """Feedback for the blamed stage: a documented phrase, or a retry of that stage."""
     run_id = detail.run.run_id
-    if attribution.stage in RETRIED:
-        return Feedback(run_id=run_id, stage=RETRIED[attribution.stage], retry=True)
+    if attribution.stage in BLAMED_ROLES:
+        return Feedback(run_id=run_id, stage=ROLE_STAGES[attribution.stage], retry=True)
     if attribution.stage == "execution":
         return Feedback(
             run_id=run_id, stage="parameters", text=execution_phrase(attribution.reason)

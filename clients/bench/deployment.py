@@ -1,27 +1,26 @@
 """A private deployment for one benchmark: its own data dir, Zenoh port and key prefix, N
-simulated robots and the providers asked for — started and stopped under supervisord."""
+simulated robots and the providers asked for — started and stopped under supervisord.
+
+The benchmark builds the deployment's :class:`~common.runtime.settings.Settings` and hands
+them to the supervisor, which passes them on to every service
+(:func:`~common.runtime.settings.settings_environment`); this process's environment is never
+changed.
+"""
 
 from __future__ import annotations
 
-import json
-import os
 import secrets
 import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from clients.cli import supervisor, system
 from common.contracts.errors import ConfigError
+from common.contracts.stages import PROVIDER_ROLES
 from common.runtime.bus import Bus
 from common.runtime.settings import Settings, load_settings
-
-ROLE_VARIABLES = {
-    "task_decomposer": "GTA2_AGENTS__TASK_DECOMPOSER",
-    "skill_generator": "GTA2_AGENTS__SKILL_GENERATOR",
-    "parameter_setter": "GTA2_AGENTS__PARAMETER_SETTER",
-    "pointing": "GTA2_GROUNDING__POINTING",
-}
 
 
 def _free_port() -> int:
@@ -30,49 +29,46 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def role_overrides(pairs: list[str], field: str) -> dict[str, str]:
-    """``["skill_generator=anthropic"]`` → ``{"GTA2_AGENTS__SKILL_GENERATOR__PROVIDER": …}``."""
-    env = {}
+RoleOverrides = dict[str, dict[str, dict[str, str]]]
+"""``{section: {role field: {setting: value}}}``, e.g. ``{"agents": {"skill_generator":
+{"provider": "anthropic"}}}``: nested settings overrides for :func:`load_settings`."""
+
+
+def role_overrides(
+    pairs: list[str], field: str, into: RoleOverrides | None = None
+) -> RoleOverrides:
+    """``["skill_generator=anthropic"]`` with ``field="provider"`` → nested settings overrides."""
+    overrides: RoleOverrides = {} if into is None else into
     for pair in pairs:
         role, sep, value = pair.partition("=")
-        if not sep or role not in ROLE_VARIABLES:
+        if not sep or role not in PROVIDER_ROLES:
             raise ConfigError(
                 f"--{field} {pair!r}: expected ROLE=VALUE with ROLE one of "
-                + ", ".join(ROLE_VARIABLES)
+                + ", ".join(PROVIDER_ROLES)
             )
-        env[f"{ROLE_VARIABLES[role]}__{field.upper()}"] = value
-    return env
+        where = PROVIDER_ROLES[role]
+        overrides.setdefault(where.section, {}).setdefault(where.field, {})[field] = value
+    return overrides
+
+
+def deployment_settings(data_dir: Path, robots: int, overrides: dict[str, Any]) -> Settings:
+    """The settings of a private deployment: a free loopback port, a fresh key prefix."""
+    endpoint = [f"tcp/127.0.0.1:{_free_port()}"]
+    bus = {"prefix": f"bench{secrets.token_hex(3)}", "connect": endpoint, "router_listen": endpoint}
+    robot = {"ids": [f"sim{i}" for i in range(robots)]}
+    return load_settings(data_dir=data_dir, bus=bus, robot=robot, **overrides)
 
 
 @contextmanager
 def private_deployment(
-    data_dir: Path, robots: int, env: dict[str, str], timeout_s: float = 180.0
+    data_dir: Path, robots: int, overrides: dict[str, Any], timeout_s: float = 180.0
 ) -> Iterator[Settings]:
     """Start every service for a benchmark; yields its settings; stops everything after."""
-    port = _free_port()
-    endpoint = f'["tcp/127.0.0.1:{port}"]'
-    overrides = {
-        "GTA2_DATA_DIR": str(data_dir),
-        "GTA2_BUS__PREFIX": f"bench{secrets.token_hex(3)}",
-        "GTA2_BUS__CONNECT": endpoint,
-        "GTA2_BUS__ROUTER_LISTEN": endpoint,
-        "GTA2_ROBOT__IDS": json.dumps([f"sim{i}" for i in range(robots)]),
-        **env,
-    }
-    saved = {k: os.environ.get(k) for k in overrides}
-    os.environ.update(overrides)
+    settings = deployment_settings(data_dir, robots, overrides)
+    supervisor.start(settings)
     try:
-        settings = load_settings()
-        supervisor.start(settings)
-        try:
-            with Bus(settings.bus, name="bench-start") as bus:
-                system.wait_all_alive(settings, bus, timeout_s)
-            yield settings
-        finally:
-            supervisor.stop(settings)
+        with Bus(settings.bus, name="bench-start") as bus:
+            system.wait_all_alive(settings, bus, timeout_s)
+        yield settings
     finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+        supervisor.stop(settings)

@@ -16,10 +16,11 @@ import logging
 import sys
 from collections.abc import Callable
 
-from clients import viewer as view
+from clients import viewer
 from clients.bench import cli as bench_cli
 from clients.cli import runs, supervisor, system
 from common.contracts.errors import Gta2Error
+from common.contracts.stages import stage_choices
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
 from common.runtime.settings import Settings, load_settings
@@ -47,7 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     up = sub.add_parser("up", help="start every service under the supervisor")
     up.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for liveliness")
     sub.add_parser("down", help="stop every service")
-    sub.add_parser("status", help="which services are alive, their providers")
+    status = sub.add_parser("status", help="which services are alive, their providers")
+    status.add_argument(
+        "--keys", action="store_true", help="also every key each service serves and uses"
+    )
 
     submit = sub.add_parser("submit", help="submit a task")
     submit.add_argument("instruction")
@@ -71,8 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument(
             "--stage",
             required=True,
-            help="stage or role: decomposition|task_decomposer, lifted_skill|"
-            "skill_generator, parameters|parameter_setter, grounding|vision, ...",
+            help=f"stage or role: {stage_choices()}",
         )
         if name == "feedback":
             p.add_argument("text", nargs="+")
@@ -93,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scene(reuse)
     _add_wait(reuse)
 
-    view.add_arguments(sub.add_parser("view", help="rerun viewer on a run's recording, or live"))
+    viewer.add_arguments(sub.add_parser("view", help="rerun viewer on a run's recording, or live"))
     bench_cli.add_parser(sub)
     return parser
 
@@ -111,9 +114,11 @@ def _up(settings: Settings, args: argparse.Namespace) -> int:
     return 0
 
 
-def _status(settings: Settings, _args: argparse.Namespace) -> int:
+def _status(settings: Settings, args: argparse.Namespace) -> int:
     with Bus(settings.bus, name="cli") as bus:
         print(system.format_status(system.collect_status(settings, bus)))
+        if args.keys:
+            print(system.format_manifests(system.collect_manifests(bus), settings.bus.prefix))
     return 0
 
 
@@ -123,7 +128,7 @@ def _down(settings: Settings, _args: argparse.Namespace) -> int:
 
 
 def _view(settings: Settings, args: argparse.Namespace) -> int:
-    return view.cmd_view(settings, args, print)
+    return viewer.cmd_view(settings, args, print)
 
 
 CLIENT_COMMANDS = {

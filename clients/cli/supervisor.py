@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.contracts.errors import ConfigError, Gta2Error
-from common.runtime.settings import REPO_ROOT, Settings, service_environment, settings_file
+from common.runtime.settings import REPO_ROOT, Settings, settings_environment
 
 CONF = REPO_ROOT / "deploy" / "supervisord.conf"
 
@@ -38,8 +38,7 @@ def _bin(name: str) -> str:
 
 def supervisor_environment(settings: Settings) -> dict[str, str]:
     """Environment for supervisord and, through it, every service process."""
-    path = settings_file()
-    env = service_environment(path)
+    env = settings_environment(settings)
     env.update(
         {
             "GTA2_DATA_DIR": str(settings.data_dir.resolve()),

@@ -1,4 +1,4 @@
-"""``gta2 up | down | status``: the deployment's processes and their liveliness."""
+"""``gta2 up | down | status [--keys]``: the deployment's processes, liveliness and keys."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from clients.cli import supervisor
 from common.contracts.errors import Gta2Error
+from common.contracts.manifest import ServiceManifest
 from common.contracts.messages import Empty, Health
 from common.runtime.bus import Bus
 from common.runtime.settings import Settings
@@ -78,6 +79,24 @@ def format_status(rows: list[ServiceRow]) -> str:
             f"{row.supervisor_state:<18} {','.join(row.instances) or '-':<28} "
             f"{row.roles}"
         )
+    return "\n".join(lines)
+
+
+def collect_manifests(bus: Bus) -> dict[str, ServiceManifest]:
+    """Service → its manifest, as the live instances report it in their health replies."""
+    manifests: dict[str, ServiceManifest] = {}
+    for health in bus.request_all(bus.keys.health_all(), Empty(), Health, timeout_s=2.0):
+        if isinstance(health, Health) and health.manifest is not None:
+            manifests.setdefault(health.service, health.manifest)
+    return dict(sorted(manifests.items()))
+
+
+def format_manifests(manifests: dict[str, ServiceManifest], prefix: str) -> str:
+    """``gta2 status --keys``: every key each live service uses, under the prefix."""
+    lines = [f"keys under {prefix}/ (placeholders in braces, Zenoh wildcards * and **)"]
+    for service, manifest in manifests.items():
+        lines.append(f"\n{service}: {manifest.description}".rstrip(": "))
+        lines.extend(f"  {line}" for line in manifest.lines())
     return "\n".join(lines)
 
 

@@ -19,29 +19,7 @@ from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
 from common.contracts.program import Program
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
-
-Stage = Literal[
-    "request",
-    "observation",
-    "decomposition",
-    "lifted_skill",
-    "parameters",
-    "grounding",
-    "program",
-    "execution",
-    "evaluation",
-]
-STAGES: tuple[Stage, ...] = (
-    "request",
-    "observation",
-    "decomposition",
-    "lifted_skill",
-    "parameters",
-    "grounding",
-    "program",
-    "execution",
-    "evaluation",
-)
+from common.contracts.stages import Stage
 
 
 def utc_now() -> datetime:

@@ -9,8 +9,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from common.contracts.artifact import STAGES, Stage
 from common.contracts.errors import ConfigError, did_you_mean
+from common.contracts.manifest import check_template
+from common.contracts.stages import STAGES, Stage
 
 _CHUNK = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
@@ -47,6 +48,22 @@ class Keys:
 
     def _k(self, *chunks: str) -> str:
         return "/".join((self.prefix, *chunks))
+
+    # --- manifest templates ---------------------------------------------------------------
+    def expand(self, template: str, **values: str) -> str:
+        """A manifest key template (:mod:`common.contracts.manifest`) as a key expression.
+
+        Placeholders given in ``values`` are filled in (each checked as a key chunk); the
+        others become ``*``, so the result matches every key the template stands for.
+        """
+        chunks = []
+        for chunk in check_template(template).split("/"):
+            if chunk.startswith("{"):
+                name = chunk[1:-1]
+                chunks.append(check_chunk(values[name], name) if name in values else "*")
+            else:
+                chunks.append(chunk)
+        return self._k(*chunks)
 
     # --- tasks and runs -----------------------------------------------------------------
     def task_submit(self) -> str:

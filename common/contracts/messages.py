@@ -12,12 +12,13 @@ from common.contracts.artifact import (
     ArtifactHeader,
     ErrorRecord,
     Feedback,
-    Stage,
     TaskRequest,
 )
 from common.contracts.base import Model
+from common.contracts.manifest import ServiceManifest
 from common.contracts.outcome import Trajectory
 from common.contracts.skill import Decomposition, LiftedSkill
+from common.contracts.stages import Stage
 
 
 class ErrorReply(Model):
@@ -181,6 +182,10 @@ class Health(Model):
     queue_depth: int = 0
     roles: dict[str, RoleInfo] = Field(default_factory=dict)
     detail: dict[str, str] = Field(default_factory=dict)
+    zid: str = Field(default="", description="the Zenoh session id of this instance")
+    manifest: ServiceManifest | None = Field(
+        default=None, description="every key this service serves, subscribes to, publishes"
+    )
 
 
 class TelemetryBatch(Model):

@@ -36,6 +36,7 @@ from common.contracts.errors import (
     SchemaError,
 )
 from common.contracts.keys import Keys
+from common.contracts.manifest import KEY_USES, KeyUse, ServiceManifest
 from common.contracts.messages import ErrorReply
 from common.runtime.settings import REPO_ROOT, BusSettings
 
@@ -76,6 +77,11 @@ def zenoh_config(
     if chosen_mode != "router" and bus.connect:
         config.insert_json5("connect/endpoints", _json5_list(bus.connect))
     config.insert_json5("transport/link/tx/lease", str(bus.lease_ms))
+    if chosen_mode == "router":
+        # read-only admin space: which queryables and subscribers exist (gta2 status --keys,
+        # the manifest tests); writes through it stay refused
+        config.insert_json5("adminspace/enabled", "true")
+        config.insert_json5("adminspace/permissions", '{"read": true, "write": false}')
     return config
 
 
@@ -98,10 +104,24 @@ class Bus:
         name: str = "client",
         mode: str | None = None,
         listen: list[str] | None = None,
+        manifest: ServiceManifest | None = None,
+        key_values: dict[str, str] | None = None,
     ) -> None:
         self.settings = settings
         self.name = name
         self.keys = Keys(settings.prefix)
+        self.manifest = manifest
+        self._allowed = (
+            {
+                use: [
+                    zenoh.KeyExpr(self.keys.expand(d.key, **(key_values or {})))
+                    for d in manifest.uses(use)
+                ]
+                for use in KEY_USES
+            }
+            if manifest is not None
+            else None
+        )
         self.max_payload_bytes = settings.max_payload_bytes
         self._mode = mode
         self._listen = listen
@@ -153,6 +173,20 @@ class Bus:
     def __exit__(self, *exc_info: object) -> None:
         self.close()
 
+    def _check_declared(self, use: KeyUse, key: str) -> None:
+        """With a manifest, a key outside what it declares for ``use`` is a ConfigError."""
+        if self._allowed is None or self.manifest is None:
+            return
+        expr = zenoh.KeyExpr(key)
+        if any(allowed.includes(expr) for allowed in self._allowed[use]):
+            return
+        declared = ", ".join(d.key for d in self.manifest.uses(use)) or "none"
+        raise ConfigError(
+            f"service {self.manifest.service} {use} {key!r}, which its manifest does not "
+            f"declare (declared {use}: {declared})",
+            hint=f"add the key under [[{use}]] in services/{self.manifest.service}/manifest.toml",
+        )
+
     @property
     def session(self) -> zenoh.Session:
         """The underlying Zenoh session (open it first)."""
@@ -163,6 +197,7 @@ class Bus:
     # --- publish / subscribe ------------------------------------------------------------
     def put(self, key: str, message: Model) -> None:
         """Publish a model on ``key`` (reliable, blocking congestion control: never dropped)."""
+        self._check_declared("publishes", key)
         payload, encoding = codec.encode(message)
         self.session.put(
             key,
@@ -200,6 +235,7 @@ class Bus:
             except Exception:
                 log.exception("subscriber handler for %s failed", key_text)
 
+        self._check_declared("subscribes", key)
         subscriber = self.session.declare_subscriber(key, on_sample)
         self._declared.append(subscriber)
         return subscriber
@@ -218,6 +254,7 @@ class Bus:
         ``threads`` workers take queries from one queue. Every failure — undecodable payload,
         wrong schema, oversize, a handler exception — is answered with an ErrorReply.
         """
+        self._check_declared("serves", key)
         queryable = self.session.declare_queryable(key, zenoh.handlers.FifoChannel(256))
         served = Served(key=key, queryable=queryable)
         for index in range(threads):
@@ -319,6 +356,7 @@ class Bus:
     def _get(
         self, key: str, message: Model, timeout_s: float | None, every: bool = False
     ) -> list[zenoh.Reply]:
+        self._check_declared("queries", key)
         payload, encoding = codec.encode(message)
         options: dict[str, Any] = {}
         if every:

@@ -1,10 +1,14 @@
 """The base every gta2 service process stands on.
 
-A service opens one bus session, serves ``svc/<name>/health``, declares its queryables and
-subscriptions in :meth:`Service.setup`, then declares its liveliness token
-``alive/<name>/<instance>`` (so "alive" means "ready"), runs :meth:`Service.catch_up` to resume
-work it missed while down, and waits until SIGTERM/SIGINT. Logic lives in plain classes below
-the service; the service is wiring.
+A service declares the keys it uses in its manifest (``manifest.toml`` beside the module that
+defines the service class; :mod:`common.contracts.manifest`). The base opens one bus session
+bound to that manifest (the bus refuses any key the manifest does not declare), runs
+:meth:`Service.setup`, declares every served and subscribed key that names a ``handler``
+(the service method of that name answers it; ``svc/<name>/health`` is served by
+:meth:`Service.answer_health`), then declares its liveliness token ``alive/<name>/<instance>``
+(so "alive" means "ready"), runs :meth:`Service.catch_up` to resume work it missed while
+down, and waits until SIGTERM/SIGINT. Logic lives in plain classes below the service; the
+service is wiring.
 """
 
 from __future__ import annotations
@@ -17,12 +21,18 @@ import socket
 import sys
 import threading
 import time
+import tomllib
+from functools import cache
+from pathlib import Path
 from typing import Any, ClassVar
 
 from common import __version__
-from common.contracts.artifact import Stage
-from common.contracts.errors import Gta2Error
-from common.contracts.messages import Empty, Health, RoleInfo, WorkItem
+from common.contracts.artifact import Feedback
+from common.contracts.errors import ConfigError, Gta2Error
+from common.contracts.manifest import KeyDecl, ServiceManifest, with_common_keys
+from common.contracts.messages import ArtifactAnnouncement, Empty, Health, RoleInfo, WorkItem
+from common.contracts.registry import MODELS
+from common.contracts.stages import Stage
 from common.runtime.bus import Bus
 from common.runtime.settings import Settings, load_settings
 from common.runtime.stage_worker import StageOutput, StageWorker
@@ -34,6 +44,26 @@ LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s[%(process)d]: %(message)s"
 def configure_logging(level: str) -> None:
     """Log to stderr in one format for every service."""
     logging.basicConfig(level=level.upper(), format=LOG_FORMAT, stream=sys.stderr, force=True)
+
+
+@cache
+def load_manifest(path: Path) -> ServiceManifest:
+    """Read a service manifest file (TOML); a bad file is a ConfigError naming it."""
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return with_common_keys(ServiceManifest.model_validate(data))
+    except (OSError, tomllib.TOMLDecodeError, ValueError) as exc:
+        raise ConfigError(f"cannot read the service manifest {path}: {exc}") from exc
+
+
+def _models(decl: KeyDecl) -> tuple[type, ...]:
+    unknown = [name for name in decl.payload if name not in MODELS]
+    if unknown:
+        raise ConfigError(
+            f"manifest key {decl.key!r} names unknown schema(s) {', '.join(unknown)}; "
+            f"registered: {', '.join(MODELS)}"
+        )
+    return tuple(MODELS[name] for name in decl.payload)
 
 
 def default_instance() -> str:
@@ -48,6 +78,23 @@ class Service:
     name: ClassVar[str] = "service"
     bus_mode: ClassVar[str | None] = None
     """Zenoh mode of this service's session; None means the settings' ``bus.mode``."""
+
+    @classmethod
+    def manifest_path(cls) -> Path:
+        """``manifest.toml`` beside the module that defines the service class."""
+        module = sys.modules[cls.__module__]
+        return Path(module.__file__ or ".").resolve().parent / "manifest.toml"
+
+    @classmethod
+    def manifest(cls) -> ServiceManifest:
+        """The keys this service uses (with the health key every service serves)."""
+        manifest = load_manifest(cls.manifest_path())
+        if manifest.service != cls.name:
+            raise ConfigError(
+                f"{cls.manifest_path()} declares service {manifest.service!r}, "
+                f"but it sits beside service {cls.name!r}"
+            )
+        return manifest
 
     def __init__(self, settings: Settings, instance: str | None = None) -> None:
         self.settings = settings
@@ -88,6 +135,10 @@ class Service:
         """Extra facts for the health reply."""
         return {}
 
+    def key_values(self) -> dict[str, str]:
+        """Values of the manifest placeholders this instance knows (robot id, …)."""
+        return {"service": self.name, "instance": self.instance}
+
     # --- running ------------------------------------------------------------------------
     def health(self) -> Health:
         """This instance's health."""
@@ -100,7 +151,33 @@ class Service:
             queue_depth=self.queue_depth(),
             roles=self.roles(),
             detail=self.health_detail(),
+            zid=str(self.bus.session.zid()) if self.bus is not None else "",
+            manifest=self.manifest(),
         )
+
+    def answer_health(self, _request: Empty, _key: str) -> Health:
+        """Handler of ``svc/<name>/health``."""
+        return self.health()
+
+    def declare(self, bus: Bus) -> None:
+        """Declare every served and subscribed key of the manifest that names a handler."""
+        values = self.key_values()
+        manifest = self.manifest()
+        for use in ("serves", "subscribes"):
+            for decl in manifest.uses(use):  # type: ignore[arg-type]
+                if decl.handler is None or (decl.when and not getattr(self, decl.when)):
+                    continue
+                handler = getattr(self, decl.handler, None)
+                if not callable(handler):
+                    raise ConfigError(
+                        f"manifest of {self.name}: {use} {decl.key!r} names handler "
+                        f"{decl.handler!r}, which {type(self).__name__} does not have"
+                    )
+                key = bus.keys.expand(decl.key, **values)
+                if use == "serves":
+                    bus.serve(key, _models(decl), handler)
+                else:
+                    bus.subscribe(key, handler, _models(decl))
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (safe from signal handlers and other threads)."""
@@ -113,10 +190,17 @@ class Service:
 
     def run(self) -> None:
         """Open the bus, set up, become alive, catch up, and serve until stopped."""
-        with Bus(self.settings.bus, name=self.name, mode=self.bus_mode) as bus:
+        bus = Bus(
+            self.settings.bus,
+            name=self.name,
+            mode=self.bus_mode,
+            manifest=self.manifest(),
+            key_values=self.key_values(),
+        )
+        with bus:
             self.bus = bus
-            bus.serve(bus.keys.health(self.name), Empty, lambda _req, _key: self.health())
             self.setup(bus)
+            self.declare(bus)
             bus.declare_token(bus.keys.alive(self.name, self.instance))
             self.log.info("%s %s alive (prefix %s)", self.name, self.instance, bus.keys.prefix)
             try:
@@ -165,6 +249,14 @@ class StageService(Service):
             **self.worker_options(),
         )
         self.worker.start()
+
+    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
+        """Handler of ``run/*/*``: an input stage was committed (manifest ``subscribes``)."""
+        self.worker.on_announcement(announcement, key)
+
+    def on_feedback(self, feedback: Feedback, key: str) -> None:
+        """Handler of ``run/*/feedback/*``: feedback was committed (manifest ``subscribes``)."""
+        self.worker.on_feedback(feedback, key)
 
     def catch_up(self) -> None:
         self.worker.catch_up()

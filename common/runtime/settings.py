@@ -10,6 +10,7 @@ This is the only module that reads ``os.environ``.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Any, Literal
@@ -28,6 +29,7 @@ from common.contracts.robot import SafetyEnvelope
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SETTINGS_FILE = REPO_ROOT / "deploy" / "settings.toml"
 SETTINGS_ENV = "GTA2_SETTINGS"
+ENV_PREFIX = "GTA2_"
 
 ProviderName = Literal["heuristic", "anthropic", "openai", "replay"]
 
@@ -173,7 +175,7 @@ class Settings(BaseSettings):
     """Everything configurable, one model."""
 
     model_config = SettingsConfigDict(
-        env_prefix="GTA2_", env_nested_delimiter="__", extra="forbid", validate_default=True
+        env_prefix=ENV_PREFIX, env_nested_delimiter="__", extra="forbid", validate_default=True
     )
 
     data_dir: Path = REPO_ROOT / "data"
@@ -247,9 +249,18 @@ def environment_variable(name: str) -> str | None:
     return os.environ.get(name)
 
 
-def service_environment(settings_path: Path | None = None) -> dict[str, str]:
-    """The environment for child service processes: this one, plus the settings file."""
-    env = dict(os.environ)
-    if settings_path is not None:
-        env[SETTINGS_ENV] = str(settings_path)
+def settings_environment(settings: Settings) -> dict[str, str]:
+    """The environment that hands exactly ``settings`` to a child service process.
+
+    This process's environment without its own ``GTA2_*`` variables, plus one
+    ``GTA2_<FIELD>`` variable per top-level field holding that field as JSON: a child that
+    calls :func:`load_settings` gets the same values whatever its settings file says, so a
+    client configures a deployment it starts by passing settings, never by editing its own
+    environment.
+    """
+    env = {k: v for k, v in os.environ.items() if not k.startswith(ENV_PREFIX)}
+    dumped = settings.model_dump(mode="json")
+    for name, value in dumped.items():
+        text = value if isinstance(value, str) else json.dumps(value)
+        env[f"{ENV_PREFIX}{name.upper()}"] = text
     return env

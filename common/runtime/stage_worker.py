@@ -27,11 +27,10 @@ from common.contracts.artifact import (
     Feedback,
     Provenance,
     ProviderCall,
-    Stage,
 )
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import ArtifactAnnouncement, ArtifactHeader, CommitReply, WorkItem
-from common.contracts.stages import STAGE_INPUTS
+from common.contracts.stages import STAGE_INPUTS, Stage
 from common.runtime.bus import Bus
 from common.runtime.store_client import StoreClient
 
@@ -97,10 +96,11 @@ class StageWorker:
 
     # --- lifetime -----------------------------------------------------------------------
     def start(self) -> None:
-        """Subscribe to input announcements and feedback, and start the dispatcher."""
-        keys = self.bus.keys
-        self.bus.subscribe(keys.run_stages(), self._on_announcement, ArtifactAnnouncement)
-        self.bus.subscribe(keys.run_feedback_announcements(), self._on_feedback, Feedback)
+        """Start the dispatcher.
+
+        The owning service subscribes to ``run/*/*`` and ``run/*/feedback/*`` (its manifest)
+        and hands what arrives to :meth:`on_announcement` and :meth:`on_feedback`.
+        """
         dispatcher = threading.Thread(
             target=self._dispatch_loop, name=f"{self.stage}:dispatch", daemon=True
         )
@@ -124,12 +124,14 @@ class StageWorker:
             return len(self._in_flight)
 
     # --- triggers -----------------------------------------------------------------------
-    def _on_announcement(self, announcement: ArtifactAnnouncement, _key: str) -> None:
+    def on_announcement(self, announcement: ArtifactAnnouncement, _key: str) -> None:
+        """Wake up for a run when one of this stage's inputs was committed."""
         header: ArtifactHeader = announcement.header
         if header.stage in STAGE_INPUTS[self.stage]:
             self._triggers.put(header.run_id)
 
-    def _on_feedback(self, feedback: Feedback, _key: str) -> None:
+    def on_feedback(self, feedback: Feedback, _key: str) -> None:
+        """Wake up for a run when feedback addressed to this stage was committed."""
         if feedback.stage == self.stage:
             self._triggers.put(feedback.run_id)
 

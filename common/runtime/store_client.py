@@ -19,7 +19,6 @@ from common.contracts.artifact import (
     ErrorRecord,
     Feedback,
     ProviderCall,
-    Stage,
     TaskRequest,
 )
 from common.contracts.base import Model
@@ -43,6 +42,7 @@ from common.contracts.messages import (
     SubmitReply,
     WorkItem,
 )
+from common.contracts.stages import Stage
 from common.runtime.bus import Bus
 from common.runtime.lru import LruCache
 

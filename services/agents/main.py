@@ -11,17 +11,17 @@ work item:
 * ``edit`` feedback → :func:`common.lib.edits.apply_edit` patches the latest output; no
   provider call.
 
-Observations are cached per (run, version). Keys: subscribes to ``run/*/*`` announcements
-and feedback through the workers; serves ``svc/agents/health`` (with each role's provider).
+Observations are cached per (run, version). Keys: ``manifest.toml`` beside this module.
 """
 
 from __future__ import annotations
 
 import argparse
 
+from common.contracts.artifact import Feedback
 from common.contracts.base import Model
 from common.contracts.errors import ConfigError, did_you_mean
-from common.contracts.messages import RoleInfo, WorkItem
+from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
 from common.lib.edits import apply_edit
@@ -175,6 +175,16 @@ class AgentsService(Service):
             "hosting %s",
             ", ".join(f"{r} ({h.provider.info().provider})" for r, h in self.hosted.items()),
         )
+
+    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
+        """Handler of ``run/*/*`` (manifest): every hosted role's worker looks at it."""
+        for worker in self.workers.values():
+            worker.on_announcement(announcement, key)
+
+    def on_feedback(self, feedback: Feedback, key: str) -> None:
+        """Handler of ``run/*/feedback/*`` (manifest)."""
+        for worker in self.workers.values():
+            worker.on_feedback(feedback, key)
 
     def catch_up(self) -> None:
         for worker in self.workers.values():

@@ -1,15 +1,9 @@
 """The three language-agent roles: what each produces, from what, with which prompt.
 
-| role | produces | reads | schema |
-|---|---|---|---|
-| ``task_decomposer`` | decomposition | request (instruction), observation | Decomposition |
-| ``skill_generator`` | lifted_skill | decomposition, observation, request | LiftedSkill |
-| ``parameter_setter`` | parameters | lifted_skill, observation, request | ParameterAssignment |
-
-The input stages are those of :data:`common.contracts.stages.STAGE_INPUTS`;
-every role also reads the
-run's instruction from the request. Each role's provider is chosen independently by
-``settings.agents.<role>`` (``GTA2_AGENTS__<ROLE>__PROVIDER`` …), see :func:`role_provider`.
+The roles are the agent rows of the stage table (:data:`common.contracts.stages.STAGE_TABLE`:
+role, stage, inputs, schema); every role also reads the run's instruction from the request.
+Each role's provider is chosen independently by ``settings.agents.<role>``
+(``GTA2_AGENTS__<ROLE>__PROVIDER`` …), see :func:`role_provider`.
 """
 
 from __future__ import annotations
@@ -19,11 +13,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Literal
 
-from common.contracts.artifact import Stage
 from common.contracts.base import Model
 from common.contracts.errors import ConfigError, did_you_mean
-from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
-from common.contracts.stages import STAGE_INPUTS
+from common.contracts.registry import MODELS
+from common.contracts.stages import AGENT_STAGES, STAGE_INPUTS, Stage
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
 from common.lib.providers.heuristic import HeuristicFn
@@ -59,15 +52,11 @@ class RoleSpec:
 
 ROLES: MappingProxyType[str, RoleSpec] = MappingProxyType(
     {
-        spec.name: spec
-        for spec in (
-            RoleSpec("task_decomposer", "Task Decomposer", "decomposition", Decomposition),
-            RoleSpec("skill_generator", "Skill Generator", "lifted_skill", LiftedSkill),
-            RoleSpec("parameter_setter", "Parameter Setter", "parameters", ParameterAssignment),
-        )
+        spec.role: RoleSpec(spec.role, spec.title, spec.stage, MODELS[spec.schema])  # type: ignore[arg-type]
+        for spec in AGENT_STAGES
     }
 )
-"""Role name → its spec, in pipeline order."""
+"""Role name → its spec, in pipeline order (the agent rows of the stage table)."""
 
 
 def role_spec(name: str) -> RoleSpec:

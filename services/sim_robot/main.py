@@ -16,9 +16,9 @@ import argparse
 import threading
 import time
 
-from common.contracts.artifact import ArtifactCommit, Provenance
+from common.contracts.artifact import ArtifactCommit, Feedback, Provenance
 from common.contracts.errors import ConflictError, ValidationFailedError
-from common.contracts.messages import Empty, RoleInfo, WorkItem
+from common.contracts.messages import ArtifactAnnouncement, Empty, RoleInfo, WorkItem
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation
 from common.contracts.robot import (
@@ -90,14 +90,8 @@ class SimRobotService(Service):
 
     # --- wiring -------------------------------------------------------------------------
     def setup(self, bus: Bus) -> None:
-        keys = bus.keys
         self.store = StoreClient(bus)
-        bus.serve(keys.robot(self.robot_id, "observe"), Empty, self.observe)
-        bus.serve(keys.robot(self.robot_id, "reset"), ResetRequest, self.reset)
-        bus.serve(keys.robot(self.robot_id, "step"), StepRequest, self.step)
-        bus.serve(keys.robot(self.robot_id, "evaluate"), EvaluateRequest, self.evaluate)
-        if self._realtime:
-            bus.subscribe(keys.robot(self.robot_id, "command"), self._on_command, RobotCommand)
+        if self.realtime:
             threading.Thread(target=self._realtime_loop, name="realtime", daemon=True).start()
         self.worker = StageWorker(
             stage="observation",
@@ -108,6 +102,22 @@ class SimRobotService(Service):
             producer=f"sim_robot/{self.robot_id}",
         )
         self.worker.start()
+
+    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
+        """Handler of ``run/*/*`` (manifest): a request may need its observation."""
+        self.worker.on_announcement(announcement, key)
+
+    def on_feedback(self, feedback: Feedback, key: str) -> None:
+        """Handler of ``run/*/feedback/*`` (manifest)."""
+        self.worker.on_feedback(feedback, key)
+
+    def key_values(self) -> dict[str, str]:
+        return super().key_values() | {"robot_id": self.robot_id}
+
+    @property
+    def realtime(self) -> bool:
+        """True in real-time mode (the command/state streams are declared)."""
+        return self._realtime
 
     def catch_up(self) -> None:
         self.worker.catch_up()
@@ -184,7 +194,7 @@ class SimRobotService(Service):
         return evaluation
 
     # --- real-time mode -----------------------------------------------------------------
-    def _on_command(self, command: RobotCommand, _key: str) -> None:
+    def on_command(self, command: RobotCommand, _key: str) -> None:
         self._command = command
 
     def _realtime_loop(self) -> None:

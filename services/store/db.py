@@ -21,14 +21,12 @@ from typing import Any
 
 from common.contracts import codec
 from common.contracts.artifact import (
-    STAGES,
     Artifact,
     ArtifactCommit,
     ArtifactHeader,
     ErrorRecord,
     Feedback,
     Provenance,
-    Stage,
     TaskRequest,
     utc_now,
 )
@@ -40,6 +38,7 @@ from common.contracts.errors import (
     did_you_mean,
 )
 from common.contracts.messages import RunInfo, Skill
+from common.contracts.stages import STAGES, Stage
 
 log = logging.getLogger(__name__)
 

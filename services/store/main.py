@@ -41,7 +41,6 @@ from common.contracts.messages import (
     SubmitReply,
     WorkItem,
 )
-from common.runtime.bus import Bus
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from services.store.db import StoreDB
@@ -72,22 +71,6 @@ class StoreService(Service):
 
     def teardown(self) -> None:
         self.db.close()
-
-    def setup(self, bus: Bus) -> None:
-        keys = bus.keys
-        bus.serve(keys.task_submit(), TaskRequest, self.submit)
-        bus.serve(keys.store("commit"), ArtifactCommit, self.commit)
-        bus.serve(keys.store("error"), ErrorRecord, self.error)
-        bus.serve(keys.store("read"), ArtifactQuery, self.read)
-        bus.serve(keys.store("run"), RunQuery, self.run_detail)
-        bus.serve(keys.store("runs"), RunListQuery, self.runs)
-        bus.serve(keys.store("pending"), PendingQuery, self.pending)
-        bus.serve(keys.store("skills/save"), SkillSave, self.save_skill)
-        bus.serve(keys.store("skills/get"), SkillQuery, lambda q, _k: self.db.skill(q.name))
-        bus.serve(
-            keys.store("skills/list"), Empty, lambda _q, _k: SkillList(skills=self.db.skills())
-        )
-        bus.serve(keys.run_feedback("*"), Feedback, self.feedback)
 
     # --- announcements ------------------------------------------------------------------
     def _announce(self, artifact: Artifact) -> None:
@@ -215,6 +198,14 @@ class StoreService(Service):
         self.bus.put(self.bus.keys.run_feedback_announce(stored.run_id, stored.stage), stored)
         self.log.info("feedback %s for %s/%s", stored.id, stored.run_id, stored.stage)
         return FeedbackReply(feedback=stored)
+
+    def get_skill(self, query: SkillQuery, _key: str) -> Skill:
+        """A stored skill by name."""
+        return self.db.skill(query.name)
+
+    def list_skills(self, _query: Empty, _key: str) -> SkillList:
+        """Every stored skill."""
+        return SkillList(skills=self.db.skills())
 
     def save_skill(self, save: SkillSave, _key: str) -> Skill:
         try:

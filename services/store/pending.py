@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.contracts.artifact import STAGES, ArtifactHeader, ErrorRecord, Feedback, Stage
+from common.contracts.artifact import ArtifactHeader, ErrorRecord, Feedback
 from common.contracts.messages import RunStatus
-from common.contracts.stages import STAGE_INPUTS
+from common.contracts.stages import STAGE_INPUTS, STAGES, Stage
 from services.store.db import StoreDB
 
 

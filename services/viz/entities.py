@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import rerun as rr
 
-from common.contracts.artifact import Stage
+from common.contracts.stages import Stage
 
 SCENE = "scene"
 CAMERA = "scene/camera"

@@ -12,7 +12,7 @@ from collections.abc import Iterable
 
 import rerun.blueprint as rrb
 
-from common.contracts.artifact import Stage
+from common.contracts.stages import Stage
 from services.viz import entities as ent
 
 

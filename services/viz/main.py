@@ -93,17 +93,21 @@ class VizService(Service):
         self.worker.start()
         if self.live is not None:
             self.live.start()
-        keys = bus.keys
-        # run/*/* carries stage announcements and the executor's telemetry.
-        bus.subscribe(
-            keys.run_stages(), self._on_run_message, (ArtifactAnnouncement, TelemetryBatch)
-        )
-        bus.subscribe(keys.run_errors(), lambda e, _k: self.worker.mark(e.run_id), ErrorRecord)
-        bus.subscribe(
-            keys.run_feedback_announcements(), lambda f, _k: self.worker.mark(f.run_id), Feedback
-        )
 
-    def _on_run_message(self, message: ArtifactAnnouncement | TelemetryBatch, _key: str) -> None:
+    @property
+    def recording(self) -> bool:
+        """True when recordings are written (the subscriptions are declared only then)."""
+        return self.settings.viz.enabled
+
+    def on_error(self, error: ErrorRecord, _key: str) -> None:
+        """Handler of ``run/*/error/*`` (manifest): the run's recording is stale."""
+        self.worker.mark(error.run_id)
+
+    def on_feedback(self, feedback: Feedback, _key: str) -> None:
+        """Handler of ``run/*/feedback/*`` (manifest): the run's recording is stale."""
+        self.worker.mark(feedback.run_id)
+
+    def on_run_message(self, message: ArtifactAnnouncement | TelemetryBatch, _key: str) -> None:
         # A Zenoh callback: remember and enqueue, never write here.
         if isinstance(message, TelemetryBatch):
             if self.live is not None:

@@ -22,10 +22,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from common.contracts.artifact import STAGES, Artifact, Stage
+from common.contracts.artifact import Artifact
 from common.contracts.messages import RunDetail, TelemetryBatch
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
+from common.contracts.stages import STAGES, Stage
 from common.runtime.recordings import newest_record_ns, partial_path, recording_path, to_ns
 from services.viz import documents, layout, scene, trajectory
 from services.viz import entities as ent

@@ -9,7 +9,8 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 
-from common.contracts.artifact import Artifact, Stage
+from common.contracts.artifact import Artifact
+from common.contracts.stages import Stage
 from common.runtime.store_client import StoreClient
 from services.viz.recording import RunRecord
 

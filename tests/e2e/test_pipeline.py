@@ -5,6 +5,7 @@ run completes; the run's recording holds every stage."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -193,31 +194,36 @@ def test_cli_show_lists_versions_and_feedback(system):
     assert shown.returncode == 0 and "== request v1" in shown.stdout
 
 
-SERVICE_QUERYABLES = {
-    "robot/sim0/observe": "Empty",
-    "robot/sim0/reset": "ResetRequest",
-    "robot/sim0/step": "StepRequest",
-    "robot/sim0/evaluate": "EvaluateRequest",
-    **{
-        f"svc/{name}/health": "Empty"
-        for name in (
-            "router",
-            "store",
-            "agents",
-            "grounding",
-            "compiler",
-            "executor",
-            "sim_robot",
-            "viz",
-        )
-    },
-}
+SERVICES = ("router", "store", "agents", "grounding", "compiler", "executor", "sim_robot", "viz")
 
 
-def test_every_service_answers_bad_input_with_an_error_and_keeps_serving(system):
+def live_manifests(bus) -> dict[str, Health]:
+    """Service → one health reply (with its manifest and Zenoh id) of every service."""
+
+    def collect():
+        found = {}
+        for health in bus.request_all(bus.keys.health_all(), Empty(), Health, timeout_s=3.0):
+            if isinstance(health, Health):
+                found.setdefault(health.service, health)
+        return found if set(SERVICES) <= set(found) else None
+
+    return wait_for(collect, 60, "a health reply with a manifest from every service")
+
+
+def declared_queryables(bus, healths: dict[str, Health]) -> dict[str, str]:
+    """Concrete key → request schema of every queryable the manifests declare."""
+    keys = {}
+    for service, health in healths.items():
+        for decl in health.manifest.serves:
+            key = bus.keys.expand(decl.key, service=service, robot_id="sim0", run_id="r0")
+            keys[key] = decl.payload[0]
+    return keys
+
+
+def test_every_declared_key_answers_bad_input_with_an_error_and_keeps_serving(system):
     with system.bus() as bus:
-        for suffix, schema in SERVICE_QUERYABLES.items():
-            key = f"{system.prefix}/{suffix}"
+        healths = live_manifests(bus)
+        for key, schema in declared_queryables(bus, healths).items():
             for payload, encoding, expected in (
                 (b"\xc1\xff", f"application/msgpack;gta2.{schema}/1", "not valid msgpack"),
                 (b"\x80", f"application/msgpack;gta2.{schema}/42", "version 42"),
@@ -234,5 +240,43 @@ def test_every_service_answers_bad_input_with_an_error_and_keeps_serving(system)
                 assert error is not None, f"{key} accepted {payload!r}"
                 reply = codec.decode(error.payload.to_bytes(), str(error.encoding), ErrorReply)
                 assert expected in reply.message, (key, reply.message)
-            service = suffix.split("/")[1] if suffix.startswith("svc/") else "sim_robot"
+        for service in SERVICES:
             assert bus.request(bus.keys.health(service), Empty(), Health).pid > 0
+
+
+def test_nothing_undeclared_is_served_or_subscribed(system):
+    """The router's admin space lists every queryable and subscriber with the session that
+    declared it; each must be declared by that service's manifest."""
+    with system.bus() as bus:
+        healths = live_manifests(bus)
+        owner = {health.zid: service for service, health in healths.items()}
+        allowed = {
+            (service, use): [
+                zenoh.KeyExpr(bus.keys.expand(d.key, robot_id="sim0", service=service))
+                for d in health.manifest.uses(use)
+            ]
+            for service, health in healths.items()
+            for use in ("serves", "subscribes")
+        }
+        seen = set()
+        for use, kind in (("serves", "queryable"), ("subscribes", "subscriber")):
+            selector = f"@/*/router/{kind}/{system.prefix}/**"
+            for reply in bus.session.get(selector, timeout=5):
+                if reply.ok is None:
+                    continue
+                key = str(reply.ok.key_expr).split(f"/router/{kind}/", 1)[1]
+                peers = json.loads(reply.ok.payload.to_bytes())["peers"]
+                for service in {owner[z] for z in peers if z in owner}:
+                    assert any(a.includes(zenoh.KeyExpr(key)) for a in allowed[service, use]), (
+                        f"{service} {use} {key}, which its manifest does not declare"
+                    )
+                    seen.add((service, use, key))
+        # every key a manifest binds to a handler is there (lockstep: no real-time streams)
+        expected = {
+            (service, use, bus.keys.expand(d.key, robot_id="sim0", service=service))
+            for service, health in healths.items()
+            for use in ("serves", "subscribes")
+            for d in health.manifest.uses(use)
+            if d.handler and d.when != "realtime"
+        }
+        assert expected <= seen, sorted(expected - seen)

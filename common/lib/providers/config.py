@@ -1,7 +1,8 @@
 """Where each role's provider settings live, and the start-up checks on them.
 
-Roles are the fields of ``settings.agents`` (the three language agents) plus
-``settings.grounding.pointing`` (the Vision Module's VLM pointing backend). Each is a
+Roles are the provider roles of the stage table (:data:`common.contracts.stages.PROVIDER_ROLES`):
+the three language agents under ``settings.agents`` plus ``settings.grounding.pointing`` (the
+Vision Module's VLM pointing backend). Each is a
 :class:`~common.runtime.settings.RoleSettings`, overridable by ``GTA2_<SECTION>__<ROLE>__<FIELD>``.
 """
 
@@ -9,16 +10,15 @@ from __future__ import annotations
 
 from common.contracts.errors import ConfigError, did_you_mean
 from common.contracts.messages import RoleInfo
-from common.runtime.settings import AgentsSettings, RoleSettings, Settings, environment_variable
+from common.contracts.stages import PROVIDER_ROLES, ProviderRole
+from common.runtime.settings import RoleSettings, Settings, environment_variable
 
 POINTING_ROLE = "pointing"
 
 
 def role_paths() -> dict[str, tuple[str, str]]:
     """Role name → (settings section, field), e.g. ``pointing → (grounding, pointing)``."""
-    paths = {name: ("agents", name) for name in AgentsSettings.model_fields}
-    paths[POINTING_ROLE] = ("grounding", "pointing")
-    return paths
+    return {name: (role.section, role.field) for name, role in PROVIDER_ROLES.items()}
 
 
 def role_settings(settings: Settings, role: str) -> RoleSettings:
@@ -34,8 +34,8 @@ def role_settings(settings: Settings, role: str) -> RoleSettings:
 
 def setting_variable(role: str, field: str) -> str:
     """The environment variable that overrides ``field`` of ``role``'s settings."""
-    section, name = role_paths().get(role, ("agents", role))
-    return f"GTA2_{section}__{name}__{field}".upper()
+    provider_role = PROVIDER_ROLES.get(role, ProviderRole(role, "agents", role))
+    return f"{provider_role.variable_prefix}__{field}".upper()
 
 
 def role_table(settings: Settings) -> dict[str, RoleInfo]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import signal
 import socket
 import subprocess
+from pathlib import Path
 
 import pytest
 
@@ -159,6 +160,14 @@ def live_viewer(tmp_path):
             server.wait(timeout=10)
 
 
+def _holds_rows(saved: Path, entity: str, n: int) -> bool:
+    """True once the saved live stream holds ``n`` temporal rows of ``entity``."""
+    try:
+        return read(saved).rows(entity, static=False) >= n
+    except Exception:  # not written yet, or its last chunk still being written
+        return False
+
+
 def _listening(port: int) -> bool:
     try:
         with socket.create_connection(("127.0.0.1", port), timeout=0.5):
@@ -204,8 +213,12 @@ def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_
         )
         assert health().detail["live_dropped"] == "0"
     assert viz.stop() == 0  # a clean stop flushes the live streams
+    # The server streams what it receives to its file: wait until the file holds the whole
+    # telemetry, then stop the server (which then only closes the file) and read it whole.
+    force = p(f"{ent.FORCE_MEASURED}/x")
+    wait_for(lambda: _holds_rows(saved, force, n), 120, "the live stream saved by the server")
     server.send_signal(signal.SIGINT)
-    server.wait(timeout=20)
+    wait_for(lambda: server.poll() is not None, 120, "the rerun server to exit")
     back = read(saved)
     assert back.recording_id == run_id
     for entity in (ent.RGB, ent.POINTS, ent.stage_document("execution", 1), ent.TCP):
