@@ -13,14 +13,17 @@ count         1                                             1
 ============  ===========================================  =========
 
 Unit spellings are matched exactly after trimming white space (``"cm"``, not ``"CM"``), except
-that ``"n"`` is accepted for newtons. Letters (shape ``letter``) carry no unit: ``"1"``, ``""``
-or ``"letter"``. Every error names the value, the unit and the quantity, and lists the units
+that ``"n"`` is accepted for newtons; the SI unit of each quantity is :data:`SI_UNITS`. A
+value written with its unit is ``"<value> <unit>"`` (``"25 cm"``, ``"[[0, 0, 0.1]] m"``;
+:func:`split_unit`). Letters (shape ``letter``) carry no unit: ``"1"``, ``""`` or
+``"letter"``. Every error names the value, the unit and the quantity, and lists the units
 that would have been accepted.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from types import MappingProxyType
 from typing import Any
 
@@ -40,7 +43,27 @@ UNIT_FACTORS: MappingProxyType[str, MappingProxyType[str, float]] = MappingProxy
 )
 """quantity → unit → factor to SI."""
 
+SI_UNITS: MappingProxyType[str, str] = MappingProxyType(
+    {
+        quantity: next(unit for unit, factor in units.items() if factor == 1.0)
+        for quantity, units in UNIT_FACTORS.items()
+    }
+)
+"""quantity → its SI unit (m, N, rad, s, m/s, 1, 1)."""
+
 LETTER_UNITS = ("1", "", "letter")
+
+_VALUE_WITH_UNIT = re.compile(r"^\s*(?P<value>.+?)\s+(?P<unit>[A-Za-z/°%]+[A-Za-z/0-9]*)\s*$")
+
+
+def split_unit(text: str) -> tuple[str, str] | None:
+    """``"25 cm"`` → ``("25", "cm")``: the value text and the unit written after it, or None
+    when no unit follows the value (or the text is a quoted string)."""
+    match = _VALUE_WITH_UNIT.match(text)
+    if match is None or text.strip().startswith('"'):
+        return None
+    return match["value"], match["unit"]
+
 
 SIValue = float | tuple[float, float, float] | list[float] | list[tuple[float, float, float]] | str
 """A converted parameter: scalar, 3-vector, list of scalars or 3-vectors, or a letter."""

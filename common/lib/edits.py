@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from typing import Any
 
 from pydantic import ValidationError
@@ -31,17 +30,7 @@ from common.contracts.errors import ValidationFailedError, did_you_mean
 from common.contracts.features import is_keypoint, parse_feature
 from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
 from common.contracts.skill import LiftedSkill, ParameterAssignment, ParameterValue
-
-SI_UNITS = {
-    "length": "m",
-    "force": "N",
-    "angle": "rad",
-    "time": "s",
-    "speed": "m/s",
-    "fraction": "1",
-    "count": "1",
-}
-_NUMBER_WITH_UNIT = re.compile(r"^\s*(?P<value>.+?)\s+(?P<unit>[A-Za-z/°%]+[A-Za-z/0-9]*)\s*$")
+from common.contracts.units import SI_UNITS, split_unit
 
 
 def parse_value(text: str) -> Any:
@@ -83,11 +72,10 @@ def _set_path(data: Any, path: str, value: Any) -> None:
 def _parameter_value(
     name: str, text: str, lifted: LiftedSkill | None, previous: ParameterValue | None
 ) -> ParameterValue:
-    match = _NUMBER_WITH_UNIT.match(text)
-    if match and not text.strip().startswith('"'):
-        return ParameterValue(
-            value=parse_value(match["value"]), unit=match["unit"], rationale="edited by hand"
-        )
+    with_unit = split_unit(text)
+    if with_unit is not None:
+        value, unit = with_unit
+        return ParameterValue(value=parse_value(value), unit=unit, rationale="edited by hand")
     spec = lifted.spec(name) if lifted is not None else None
     if spec is not None:
         unit = SI_UNITS[spec.quantity]

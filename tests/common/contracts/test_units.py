@@ -8,7 +8,7 @@ import pytest
 
 from common.contracts.errors import ValidationFailedError
 from common.contracts.skill import ParameterValue
-from common.contracts.units import to_si
+from common.contracts.units import SI_UNITS, UNIT_FACTORS, split_unit, to_si
 
 
 def pv(value, unit):
@@ -82,3 +82,30 @@ def test_an_unknown_unit_is_rejected():
 def test_wrong_shapes_and_values_are_rejected(value, shape, match):
     with pytest.raises(ValidationFailedError, match=match):
         to_si(pv(value, "cm"), "length", shape, "$x")
+
+
+def test_each_quantity_has_one_si_unit_of_factor_one():
+    assert dict(SI_UNITS) == {
+        "length": "m",
+        "force": "N",
+        "angle": "rad",
+        "time": "s",
+        "speed": "m/s",
+        "fraction": "1",
+        "count": "1",
+    }
+    assert all(UNIT_FACTORS[q][unit] == 1.0 for q, unit in SI_UNITS.items())
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("25 cm", ("25", "cm")),
+        (" [[0, 0, 0.1], [0, 0.05, 0.1]] m ", ("[[0, 0, 0.1], [0, 0.05, 0.1]]", "m")),
+        ("90 deg", ("90", "deg")),
+        ("0.2", None),
+        ('"close firmly"', None),
+    ],
+)
+def test_a_value_with_its_unit_splits_into_both(text, expected):
+    assert split_unit(text) == expected
