@@ -265,8 +265,11 @@ def test_nothing_undeclared_is_served_or_subscribed(system):
                 if reply.ok is None:
                     continue
                 key = str(reply.ok.key_expr).split(f"/router/{kind}/", 1)[1]
-                peers = json.loads(reply.ok.payload.to_bytes())["peers"]
-                for service in {owner[z] for z in peers if z in owner}:
+                declared_by = json.loads(reply.ok.payload.to_bytes())
+                # a peer's key also lists the router that propagates it; the router's own
+                # keys list only the router
+                zids = declared_by["peers"] or declared_by["routers"]
+                for service in {owner[z] for z in zids if z in owner}:
                     assert any(a.includes(zenoh.KeyExpr(key)) for a in allowed[service, use]), (
                         f"{service} {use} {key}, which its manifest does not declare"
                     )
@@ -280,3 +283,16 @@ def test_nothing_undeclared_is_served_or_subscribed(system):
             if d.handler and d.when != "realtime"
         }
         assert expected <= seen, sorted(expected - seen)
+
+
+def test_status_keys_prints_each_live_services_manifest(system):
+    shown = gta2(system, "status", "--keys").stdout
+    assert f"keys under {system.prefix}/" in shown
+    for line in (
+        "store: runs, versioned artifacts",
+        "serves     task/submit",
+        "serves     robot/{robot_id}/step",
+        "subscribes run/*/feedback/*",
+        "queries    store/pending",
+    ):
+        assert line in shown, shown
