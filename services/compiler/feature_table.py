@@ -1,18 +1,18 @@
 """The program's feature table: every feature a skill reads, with its grounded value.
 
-Rules:
+Rules, by each feature kind's role (:mod:`common.lib.control.features.base`):
 
 * every feature a controller reads is in the table, and so is every input of a derived
   feature (``along``'s keypoints, ``crossprod``'s axes, the axis under ``-a``), because the
   executor recomputes derived features every tick;
-* ``eef_tcp``, ``eef_x|y|z`` and ``world_x|y|z`` carry no value (the robot state and the
-  base frame give them);
-* object keypoints and object-fixed axes (``surface_normal``, ``edge_tangent``) take their
-  value from the grounding — a missing one is an error that names every missing feature and
-  lists the grounded ones; axes must be unit vectors, positions finite;
-* derived axes get the value computed from their inputs when those are fixed (a degenerate
-  one — coinciding points, parallel axes — is an error), else no value;
-* the ``object`` of an object-fixed axis is its grounding's object, else its keypoint's.
+* robot-state and fixed features (``eef_tcp``, ``eef_x|y|z``, ``world_x|y|z``) carry no value
+  (the robot state and the base frame give them);
+* grounded features (object keypoints, ``surface_normal``, ``edge_tangent``) take their value
+  from the grounding — a missing one is an error that names every missing feature and lists
+  the grounded ones; axes must be unit vectors, positions finite;
+* derived axes get the value their kind derives from their inputs when those are fixed (a
+  degenerate one — coinciding points, parallel axes — is an error), else no value;
+* the ``object`` of a grounded axis is its grounding's object, else its anchor keypoint's.
 
 Values are rounded (:data:`services.compiler.parameters.DECIMALS`); keys are sorted.
 """
@@ -24,19 +24,7 @@ import math
 import numpy as np
 
 from common.contracts.errors import ValidationFailedError
-from common.contracts.features import (
-    Along,
-    CrossProd,
-    EdgeTangent,
-    EefAxis,
-    EefTcp,
-    Feature,
-    FeatureBase,
-    Negated,
-    ObjectKeypoint,
-    SurfaceNormal,
-    WorldAxis,
-)
+from common.contracts.features import FeatureBase, is_keypoint
 from common.contracts.grounding import Grounding
 from common.contracts.program import ProgramFeature
 from common.contracts.skill import LiftedSkill
@@ -45,29 +33,16 @@ from services.compiler.parameters import rounded
 UNIT_TOLERANCE = 1e-3
 """An axis is a unit vector when | |v| − 1 | ≤ this."""
 
-MIN_ALONG_M = 1e-3
-"""``along(k1, k2)`` needs its points at least this far apart (m)."""
 
-
-def _inputs(feature: FeatureBase) -> tuple[Feature, ...]:
-    if isinstance(feature, Along):
-        return (feature.start, feature.end)
-    if isinstance(feature, CrossProd):
-        return (feature.first, feature.second)
-    if isinstance(feature, Negated):
-        return (feature.axis,)
-    return ()
-
-
-def required_features(lifted: LiftedSkill) -> list[Feature]:
+def required_features(lifted: LiftedSkill) -> list[FeatureBase]:
     """Every feature read by the skill plus the inputs of derived ones, sorted by text."""
-    found: dict[str, Feature] = {}
+    found: dict[str, FeatureBase] = {}
     pending = list(lifted.features())
     while pending:
         feature = pending.pop()
         if str(feature) not in found:
-            found[str(feature)] = feature  # type: ignore[assignment]
-            pending.extend(_inputs(feature))
+            found[str(feature)] = feature
+            pending.extend(feature.inputs())
     return [found[text] for text in sorted(found)]
 
 
@@ -76,9 +51,9 @@ def _vec(values: tuple[float, float, float]) -> tuple[float, float, float]:
     return (x, y, z)
 
 
-def _grounded_entry(feature: Feature, grounding: Grounding) -> ProgramFeature | None:
+def _grounded_entry(feature: FeatureBase, grounding: Grounding) -> ProgramFeature | None:
     text = str(feature)
-    if isinstance(feature, ObjectKeypoint):
+    if is_keypoint(feature):
         keypoint = grounding.keypoints.get(text)
         if keypoint is None:
             return None
@@ -99,38 +74,27 @@ def _grounded_entry(feature: Feature, grounding: Grounding) -> ProgramFeature | 
             "vectors"
         )
     owner = axis.object
-    if owner is None and isinstance(feature, SurfaceNormal | EdgeTangent):
-        at = grounding.keypoints.get(str(feature.at))
+    anchor = feature.anchor()
+    if owner is None and anchor is not None:
+        at = grounding.keypoints.get(str(anchor))
         owner = at.object if at is not None else None
     return ProgramFeature(definition=text, value=_vec(axis.vector), object=owner)
 
 
 def _derived_value(
-    feature: Feature, table: dict[str, ProgramFeature]
+    feature: FeatureBase, table: dict[str, ProgramFeature]
 ) -> tuple[float, float, float] | None:
-    def value(f: Feature) -> np.ndarray | None:
-        if isinstance(f, WorldAxis):
-            return np.eye(3)["xyz".index(f.axis)]
+    def value(f: FeatureBase) -> np.ndarray | None:
+        constant = f.constant()
+        if constant is not None:
+            return constant
         entry = table.get(str(f))
         return None if entry is None or entry.value is None else np.array(entry.value)
 
-    inputs = [value(f) for f in _inputs(feature)]
+    inputs = [value(f) for f in feature.inputs()]
     if any(v is None for v in inputs):
         return None
-    if isinstance(feature, Negated):
-        return _vec(tuple(-inputs[0]))  # type: ignore[operator]
-    if isinstance(feature, Along):
-        vector = inputs[1] - inputs[0]  # type: ignore[operator]
-        if float(np.linalg.norm(vector)) < MIN_ALONG_M:
-            raise ValidationFailedError(
-                f"{feature} is degenerate: its keypoints are {np.linalg.norm(vector) * 1e3:.2f} "
-                f"mm apart (need ≥ {MIN_ALONG_M * 1e3:.0f} mm)"
-            )
-    else:
-        vector = np.cross(inputs[0], inputs[1])  # type: ignore[arg-type]
-        if float(np.linalg.norm(vector)) < 1e-6:
-            raise ValidationFailedError(f"{feature} is degenerate: its two axes are parallel")
-    return _vec(tuple(vector / np.linalg.norm(vector)))
+    return _vec(tuple(feature.derive(*inputs)))  # type: ignore[arg-type]
 
 
 def build_feature_table(lifted: LiftedSkill, grounding: Grounding) -> dict[str, ProgramFeature]:
@@ -140,9 +104,9 @@ def build_feature_table(lifted: LiftedSkill, grounding: Grounding) -> dict[str, 
     missing: list[str] = []
     for feature in features:
         text = str(feature)
-        if isinstance(feature, EefTcp | EefAxis | WorldAxis):
+        if feature.role in ("robot", "fixed"):
             table[text] = ProgramFeature(definition=text)
-        elif isinstance(feature, ObjectKeypoint | SurfaceNormal | EdgeTangent):
+        elif feature.role == "grounded":
             entry = _grounded_entry(feature, grounding)
             if entry is None:
                 missing.append(text)
@@ -158,7 +122,7 @@ def build_feature_table(lifted: LiftedSkill, grounding: Grounding) -> dict[str, 
         )
     # Derived features after their inputs: inputs of a derived feature are shorter texts.
     for feature in sorted(
-        (f for f in features if isinstance(f, Along | CrossProd | Negated)),
+        (f for f in features if f.role == "derived"),
         key=lambda f: (len(str(f)), str(f)),
     ):
         table[str(feature)] = ProgramFeature(

@@ -1,54 +1,45 @@
 """Run-time feature values (Table I): the program's feature table + the measured robot state.
 
 :class:`FeatureState` answers "where is this keypoint / which way does this axis point, now",
-in the robot base frame (m, unit vectors):
+in the robot base frame (m, unit vectors). Each kind says how (its ``current`` rule, by its
+role, see :mod:`.base`):
 
-* ``eef_tcp`` and ``eef_x|y|z`` come from the measured TCP pose (its rotation's columns);
-  ``world_x|y|z`` are constant.
-* Object keypoints and object-fixed axes (``surface_normal(k)``, ``edge_tangent(k)``) start at
-  their grounded values from the program's feature table.
-* ``along``, ``crossprod`` and ``-a`` are recomputed on every read from their (possibly
-  moving) inputs; when a derived direction degenerates (two coinciding points, parallel axes)
-  the last well-defined value is returned.
+* robot-state features (``eef_tcp``, ``eef_x|y|z``) come from the measured TCP pose (its
+  rotation's columns); fixed ones (``world_x|y|z``) are constant.
+* Grounded features (object keypoints, ``surface_normal(k)``, ``edge_tangent(k)``) start at
+  their values from the program's feature table (:meth:`FeatureState.stored`).
+* Derived ones (``along``, ``crossprod``, ``-a``) are recomputed on every read from their
+  (possibly moving) inputs; when a derived direction degenerates (two coinciding points,
+  parallel axes) the last well-defined value is returned (:meth:`FeatureState.direction`).
 * An *attached* object moves rigidly with the TCP: at attach time each of its features is
   stored in TCP coordinates and is mapped back through the current TCP pose on every update.
   On detach its features stay where they were released. Objects are attached either because
   the gripper closed on them (``"grasp"``) or because a step controls one of their features
   while nobody holds them (``"carry"``: the robot is assumed to move what it controls, e.g. a
   pushed drawer; see :mod:`common.lib.control.step`).
+
+:class:`Reference` is how a controller reads its reference feature.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from common.contracts.base import Pose
 from common.contracts.errors import ValidationFailedError, did_you_mean
-from common.contracts.features import (
-    Along,
-    AxisFeature,
-    CrossProd,
-    EdgeTangent,
-    EefAxis,
-    EefTcp,
-    Feature,
-    KeypointFeature,
-    Negated,
-    ObjectKeypoint,
-    SurfaceNormal,
-    WorldAxis,
-)
-from common.contracts.program import ProgramFeature
-from common.lib.geometry import EPS, cross, pose_to_arrays
+from common.lib.control.features.base import FeatureBase, KeypointFeature
+from common.lib.geometry import EPS, pose_to_arrays
+
+if TYPE_CHECKING:
+    from common.contracts.program import ProgramFeature
 
 logger = logging.getLogger(__name__)
 
 AttachMode = Literal["grasp", "carry"]
-_AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 
 
 class FeatureState:
@@ -62,14 +53,17 @@ class FeatureState:
             definition = entry.definition
             if entry.object is not None:
                 self._object[text] = entry.object
-            if isinstance(definition, ObjectKeypoint) and entry.value is not None:
+            if definition.role != "grounded" or entry.value is None:
+                continue
+            if isinstance(definition, KeypointFeature):
                 self._points[text] = np.array(entry.value, dtype=float)
-            elif isinstance(definition, SurfaceNormal | EdgeTangent) and entry.value is not None:
-                self._axes[text] = np.array(entry.value, dtype=float)
-                if text not in self._object:
-                    at_entry = table.get(str(definition.at))
-                    if at_entry is not None and at_entry.object is not None:
-                        self._object[text] = at_entry.object
+                continue
+            self._axes[text] = np.array(entry.value, dtype=float)
+            anchor = definition.anchor()
+            if text not in self._object and anchor is not None:
+                anchor_entry = table.get(str(anchor))
+                if anchor_entry is not None and anchor_entry.object is not None:
+                    self._object[text] = anchor_entry.object
         self._tcp_position = np.zeros(3)
         self._tcp_rotation = np.eye(3)
         self._attached: dict[str, AttachMode] = {}
@@ -99,45 +93,36 @@ class FeatureState:
     # --- values -------------------------------------------------------------------------------
     def point(self, feature: KeypointFeature) -> np.ndarray:
         """Current position (m, base frame) of a keypoint."""
-        if isinstance(feature, EefTcp):
-            return self._tcp_position.copy()
-        try:
-            return self._points[feature.name].copy()
-        except KeyError:
-            raise ValidationFailedError(
-                f"keypoint {feature.name!r} has no value in the program"
-                + did_you_mean(feature.name, self._points)
-            ) from None
+        return feature.current(self)
 
-    def axis(self, feature: AxisFeature) -> np.ndarray:
+    def axis(self, feature: FeatureBase) -> np.ndarray:
         """Current unit direction (base frame) of an axis."""
-        if isinstance(feature, EefAxis):
-            return self._tcp_rotation[:, _AXIS_INDEX[feature.axis]].copy()
-        if isinstance(feature, WorldAxis):
-            return np.eye(3)[_AXIS_INDEX[feature.axis]]
-        if isinstance(feature, Negated):
-            return -self.axis(feature.axis)
-        if isinstance(feature, Along):
-            return self._derived(feature, self.point(feature.end) - self.point(feature.start))
-        if isinstance(feature, CrossProd):
-            return self._derived(
-                feature, cross(self.axis(feature.first), self.axis(feature.second))
-            )
+        return feature.current(self)
+
+    def value(self, feature: FeatureBase) -> np.ndarray:
+        """:meth:`point` for keypoints, :meth:`axis` for axes."""
+        return feature.current(self)
+
+    def stored(self, feature: FeatureBase) -> np.ndarray:
+        """The value of a grounded feature: from the program, moved with the TCP if attached."""
         text = str(feature)
+        if isinstance(feature, KeypointFeature):
+            values, what = self._points, "keypoint"
+        else:
+            values, what = self._axes, "axis"
         try:
-            return self._axes[text].copy()
+            return values[text].copy()
         except KeyError:
             raise ValidationFailedError(
-                f"axis {text!r} has no value in the program" + did_you_mean(text, self._axes)
+                f"{what} {text!r} has no value in the program" + did_you_mean(text, values)
             ) from None
 
-    def value(self, feature: Feature) -> np.ndarray:
-        """:meth:`point` for keypoints, :meth:`axis` for axes."""
-        if isinstance(feature, EefTcp | ObjectKeypoint):
-            return self.point(feature)
-        return self.axis(feature)
+    def direction(self, feature: FeatureBase, vector: np.ndarray) -> np.ndarray:
+        """``vector`` normalised: the value of a derived direction ``feature``.
 
-    def _derived(self, feature: Feature, vector: np.ndarray) -> np.ndarray:
+        When ``vector`` degenerates (coinciding points, parallel axes) the last well-defined
+        value of ``feature`` is returned; without one it is a ValidationFailedError.
+        """
         text = str(feature)
         norm = float(np.linalg.norm(vector))
         if norm > 1e-6:
@@ -147,45 +132,36 @@ class FeatureState:
         return self._last_direction[text].copy()
 
     # --- which features move with the robot ---------------------------------------------------
-    def objects_of(self, feature: Feature) -> tuple[str, ...]:
+    def objects_of(self, feature: FeatureBase) -> tuple[str, ...]:
         """The objects a feature lies on (via its keypoints and object-fixed axes), sorted."""
         found: set[str] = set()
         self._collect_objects(feature, found)
         return tuple(sorted(found))
 
-    def _collect_objects(self, feature: Feature, found: set[str]) -> None:
+    def _collect_objects(self, feature: FeatureBase, found: set[str]) -> None:
         text = str(feature)
         if text in self._object:
             found.add(self._object[text])
-        if isinstance(feature, Negated):
-            self._collect_objects(feature.axis, found)
-        elif isinstance(feature, CrossProd):
-            self._collect_objects(feature.first, found)
-            self._collect_objects(feature.second, found)
-        elif isinstance(feature, Along):
-            self._collect_objects(feature.start, found)
-            self._collect_objects(feature.end, found)
+        for source in feature.inputs():
+            self._collect_objects(source, found)
 
-    def moves_with_robot(self, feature: Feature) -> bool:
-        """True if the robot moves this feature: eef features, attached objects, derived."""
-        if isinstance(feature, EefTcp | EefAxis):
+    def moves_with_robot(self, feature: FeatureBase) -> bool:
+        """True if the robot moves this feature: robot-state ones, attached objects' ones and
+        derived ones with such an input."""
+        if feature.role == "robot":
             return True
-        if isinstance(feature, WorldAxis):
+        if feature.role == "fixed":
             return False
-        if isinstance(feature, Negated):
-            return self.moves_with_robot(feature.axis)
-        if isinstance(feature, CrossProd):
-            return self.moves_with_robot(feature.first) or self.moves_with_robot(feature.second)
-        if isinstance(feature, Along):
-            return self.moves_with_robot(feature.start) or self.moves_with_robot(feature.end)
+        if feature.role == "derived":
+            return any(self.moves_with_robot(source) for source in feature.inputs())
         return str(feature) in self._local
 
     def lever_arm(self, feature: KeypointFeature) -> np.ndarray | None:
         """``point − TCP`` (m, base frame) for a point that moves with the TCP, else None."""
-        if isinstance(feature, EefTcp):
-            return np.zeros(3)
-        if feature.name in self._local:
-            return self._points[feature.name] - self._tcp_position
+        if feature.role == "robot":
+            return feature.current(self) - self._tcp_position
+        if str(feature) in self._local:
+            return self._points[str(feature)] - self._tcp_position
         return None
 
     # --- attachment ---------------------------------------------------------------------------
@@ -256,7 +232,7 @@ class Reference:
     lifts the TCP by 15 cm.
     """
 
-    def __init__(self, features: FeatureState, feature: Feature) -> None:
+    def __init__(self, features: FeatureState, feature: FeatureBase) -> None:
         self.feature = feature
         self._frozen = features.value(feature) if features.moves_with_robot(feature) else None
 

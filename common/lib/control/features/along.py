@@ -1,0 +1,57 @@
+"""``along(k1,k2)``: the unit direction from keypoint k1 to keypoint k2 (derived)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, ClassVar, Literal
+
+import numpy as np
+
+from common.contracts.errors import ValidationFailedError
+from common.lib.control.features.base import (
+    AxisFeature,
+    FeatureKind,
+    FeatureRole,
+    Function,
+    KeypointArg,
+    PromptRow,
+)
+
+if TYPE_CHECKING:
+    from common.lib.control.features.state import FeatureState
+
+MIN_ALONG_M = 1e-3
+"""At compile time the two keypoints must be at least this far apart (m)."""
+
+
+class Along(AxisFeature):
+    """Unit direction from keypoint ``start`` to keypoint ``end`` (base frame)."""
+
+    role: ClassVar[FeatureRole] = "derived"
+    kind: Literal["along"] = "along"
+    start: KeypointArg
+    end: KeypointArg
+
+    def __str__(self) -> str:
+        return f"along({self.start},{self.end})"
+
+    def current(self, state: FeatureState) -> np.ndarray:
+        return state.direction(self, state.point(self.end) - state.point(self.start))
+
+    def derive(self, *inputs: np.ndarray) -> np.ndarray:
+        start, end = inputs
+        vector = end - start
+        if float(np.linalg.norm(vector)) < MIN_ALONG_M:
+            raise ValidationFailedError(
+                f"{self} is degenerate: its keypoints are {np.linalg.norm(vector) * 1e3:.2f} "
+                f"mm apart (need ≥ {MIN_ALONG_M * 1e3:.0f} mm)"
+            )
+        return vector / np.linalg.norm(vector)
+
+
+KIND = FeatureKind(
+    schema=Along,
+    syntax=Function(),
+    hint="along(k1,k2)",
+    prompt=PromptRow("`along(k1,k2)`", "unit direction from keypoint k1 to keypoint k2"),
+    order=70,
+)

@@ -1,0 +1,48 @@
+"""``eef_x|eef_y|eef_z``: the end-effector axes (robot state)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, ClassVar, Literal
+
+import numpy as np
+
+from common.lib.control.features.base import (
+    AxisFeature,
+    FeatureKind,
+    FeatureRole,
+    PromptRow,
+    Spelled,
+)
+
+if TYPE_CHECKING:
+    from common.lib.control.features.state import FeatureState
+
+
+class EefAxis(AxisFeature):
+    """An end-effector axis: x orthogonal, y pinch (finger closing), z approach.
+
+    Its value is a column of the measured TCP rotation (base frame).
+    """
+
+    role: ClassVar[FeatureRole] = "robot"
+    kind: Literal["eef_axis"] = "eef_axis"
+    axis: Literal["x", "y", "z"]
+
+    def __str__(self) -> str:
+        return f"eef_{self.axis}"
+
+    def current(self, state: FeatureState) -> np.ndarray:
+        return state.tcp_rotation[:, "xyz".index(self.axis)].copy()
+
+
+KIND = FeatureKind(
+    schema=EefAxis,
+    syntax=Spelled(("eef_x", "eef_y", "eef_z"), lambda text: EefAxis(axis=text[-1])),
+    hint="eef_x|y|z",
+    prompt=PromptRow(
+        "`eef_x`, `eef_y`, `eef_z`",
+        "gripper axes: x orthogonal to the fingers, y the pinch (finger-closing) direction, z "
+        "the approach direction (out of the gripper, towards the fingertips)",
+    ),
+    order=30,
+)

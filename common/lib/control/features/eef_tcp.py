@@ -1,0 +1,40 @@
+"""``eef_tcp``: the end effector's tool centre point (robot state)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, ClassVar, Literal
+
+import numpy as np
+
+from common.lib.control.features.base import (
+    FeatureKind,
+    FeatureRole,
+    KeypointFeature,
+    PromptRow,
+    Spelled,
+)
+
+if TYPE_CHECKING:
+    from common.lib.control.features.state import FeatureState
+
+
+class EefTcp(KeypointFeature):
+    """The end effector's tool centre point (between the fingertips), m, base frame."""
+
+    role: ClassVar[FeatureRole] = "robot"
+    kind: Literal["eef_tcp"] = "eef_tcp"
+
+    def __str__(self) -> str:
+        return "eef_tcp"
+
+    def current(self, state: FeatureState) -> np.ndarray:
+        return state.tcp_position.copy()
+
+
+KIND = FeatureKind(
+    schema=EefTcp,
+    syntax=Spelled(("eef_tcp",), lambda _: EefTcp()),
+    hint="eef_tcp",
+    prompt=PromptRow("`eef_tcp`", "the gripper's tool centre point, between the fingertips"),
+    order=10,
+)
