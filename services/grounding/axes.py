@@ -34,10 +34,11 @@ from common.contracts.features import (
     WorldAxis,
 )
 from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint
+from common.lib.perception.held import tool_frame
 from common.lib.perception.normals import local_normal
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.shapes import principal_direction
-from services.grounding.objects import ObjectView, tool_frame
+from services.grounding.objects import ObjectView
 from services.grounding.tools import working_edge_direction
 
 NORMAL_RADIUS_M = 0.02

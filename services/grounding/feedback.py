@@ -6,7 +6,8 @@ Accepted phrases (case-insensitive; several joined by ``;``, ``.``, or ``and``):
   ``move <keypoint> 2 cm left`` — shift that keypoint by the distance (mm, cm or m) in the
   direction: ``left`` (+y), ``right`` (−y), ``forward``/``front``/``away`` (+x, away from the
   robot), ``back``/``backward``/``toward the robot`` (−x), ``up``/``higher`` (+z),
-  ``down``/``lower`` (−z) — robot base frame;
+  ``down``/``lower`` (−z) — robot base frame (the words and units of
+  :mod:`common.lib.perception.phrases`);
 * ``<keypoint> is 2 cm too far left`` (and every other direction) — shift the opposite way;
 * ``use the other <object>`` — ground the keypoints on the object so named on the other
   visible object that the words also fit ("use the other nut" with a black and a silver
@@ -24,36 +25,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
-from common.lib.perception.labels import candidate_labels
+from common.lib.perception.phrases import (
+    DIRECTION_PHRASE,
+    amount_pattern,
+    direction_vector,
+    to_si_amount,
+)
 
-DIRECTIONS: dict[str, tuple[float, float, float]] = {
-    "left": (0.0, 1.0, 0.0),
-    "right": (0.0, -1.0, 0.0),
-    "forward": (1.0, 0.0, 0.0),
-    "forwards": (1.0, 0.0, 0.0),
-    "front": (1.0, 0.0, 0.0),
-    "away": (1.0, 0.0, 0.0),
-    "away from the robot": (1.0, 0.0, 0.0),
-    "back": (-1.0, 0.0, 0.0),
-    "backward": (-1.0, 0.0, 0.0),
-    "backwards": (-1.0, 0.0, 0.0),
-    "toward the robot": (-1.0, 0.0, 0.0),
-    "towards the robot": (-1.0, 0.0, 0.0),
-    "up": (0.0, 0.0, 1.0),
-    "higher": (0.0, 0.0, 1.0),
-    "down": (0.0, 0.0, -1.0),
-    "lower": (0.0, 0.0, -1.0),
-}
-UNITS = {"mm": 0.001, "cm": 0.01, "m": 1.0}
-_DIRECTION = "|".join(sorted((re.escape(d) for d in DIRECTIONS), key=len, reverse=True))
-_AMOUNT = r"(?P<n>\d+(?:\.\d+)?)\s*(?P<unit>mm|cm|m)"
+_AMOUNT = amount_pattern("length")
+_DIRECTION = DIRECTION_PHRASE
 _NAME = r"(?P<kp>[a-z0-9][a-z0-9_\-]*)"
 _SHIFT = [
-    re.compile(rf"^move\s+{_NAME}\s+(?:by\s+)?{_AMOUNT}\s+(?:to\s+the\s+)?(?P<dir>{_DIRECTION})$"),
+    re.compile(rf"^move\s+{_NAME}\s+(?:by\s+)?{_AMOUNT}\s+{_DIRECTION}$"),
     re.compile(
-        rf"^{_NAME}\s+(?:is|should\s+be|must\s+be|needs\s+to\s+be)\s+{_AMOUNT}\s+"
-        rf"(?:(?P<too>too\s+far)\s+|further\s+|farther\s+|more\s+|to\s+the\s+)?"
-        rf"(?:to\s+the\s+)?(?P<dir>{_DIRECTION})$"
+        rf"^{_NAME}\s+(?:is|should\s+be|must\s+be|needs\s+to\s+be)\s+{_AMOUNT}\s+{_DIRECTION}$"
     ),
 ]
 _OTHER = re.compile(r"^use\s+the\s+other\s+(?P<phrase>[a-z0-9][a-z0-9 _\-]*)$")
@@ -104,42 +89,12 @@ def parse_feedback(text: str) -> list[Correction]:
                 + FORMS,
                 hint="or give a structured edit: gta2 edit RUN --stage grounding <kp>=x,y,z",
             )
-        sign = -1.0 if match.groupdict().get("too") else 1.0
-        amount = float(match["n"]) * UNITS[match["unit"]] * sign
-        offset = tuple(amount * c for c in DIRECTIONS[match["dir"]])
+        amount = to_si_amount(match["n"], match["unit"], "length")
+        offset = tuple(amount * c for c in direction_vector(match["dir"], too=bool(match["too"])))
         corrections.append(Shift(match["kp"].replace("-", "_"), offset, sentence))  # type: ignore[arg-type]
     if not corrections:
         raise GroundingError("empty feedback; it accepts: " + FORMS)
     return corrections
-
-
-def other_label(phrase: str, current: set[str], labels: list[str]) -> tuple[str, str]:
-    """(label now used, label to use instead) for "use the other <phrase>"."""
-    matching = candidate_labels(phrase, labels)
-    used = sorted(set(matching) & current)
-    if not used:
-        raise GroundingError(
-            f"'use the other {phrase}': no grounded keypoint lies on a {phrase}; grounded "
-            f"objects: {', '.join(sorted(current)) or 'none'}"
-        )
-    others = [label for label in matching if label not in used]
-    if not others:
-        # "bolt" is a subset of "other bolt": look for labels that contain the words
-        others = [
-            label
-            for label in labels
-            if label not in used and set(phrase.split()) <= set(label.split())
-        ]
-    if len(others) != 1:
-        raise GroundingError(
-            f"'use the other {phrase}': "
-            + (
-                f"which one? candidates: {', '.join(others)}"
-                if others
-                else f"no other {phrase} is visible; visible: {', '.join(labels)}"
-            )
-        )
-    return used[0], others[0]
 
 
 def shifted(position: tuple[float, float, float], shift: Shift) -> tuple[float, float, float]:

@@ -30,12 +30,11 @@ from common.contracts.features import (
 )
 from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
 from common.contracts.observation import Observation
-from common.lib.perception.labels import KeypointName, split_keypoint
+from common.lib.perception.keypoint_names import KeypointName, all_words, parse_part, split_keypoint
 from common.lib.perception.pointcloud import SceneCloud, project
 from services.grounding.axes import AxisGrounder
 from services.grounding.keypoints import compute_keypoint
 from services.grounding.objects import ObjectView
-from services.grounding.vocabulary import all_words, parse_part
 
 
 class GroundingContext:

@@ -1,6 +1,6 @@
 """Geometric keypoints: a parsed part query on one object → a point with its evidence.
 
-Dispatch from :class:`~services.grounding.vocabulary.PartQuery` to the geometry in
+Dispatch from :class:`~common.lib.perception.keypoint_names.PartQuery` to the geometry in
 :mod:`parts`, :mod:`containers` and :mod:`tools`. Sides move a point from the centre of a
 horizontal region (top, bottom, rim, surface) to the middle of that side of its rectangle
 (two sides: to the corner); on their own, sides name a vertical face.
@@ -11,13 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from common.contracts.errors import GroundingError
+from common.lib.perception.keypoint_names import PartQuery
 from common.lib.perception.shapes import OrientedRect
 from services.grounding import parts
 from services.grounding.containers import Container
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
 from services.grounding.tools import working_end_center
-from services.grounding.vocabulary import PartQuery
 
 
 def _move_to_sides(

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
+from common.lib.perception.keypoint_names import SideWord as Side
 from common.lib.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
 from services.grounding.objects import ObjectView
-from services.grounding.vocabulary import SideWord as Side
 
 SPHERE_TOLERANCE_M = 0.002
 SPHERE_MIN_INLIERS = 0.5
@@ -32,8 +32,6 @@ TOP_MIN_POINTS = 8
 TOP_BAND_M = 0.01
 TOP_BAND_FRACTION = 0.25
 """The top region of an object: points within 1 cm (or a quarter of its height) of its top."""
-STANDING_GAP_FRACTION = 0.3
-"""A lowest visible point less than 30% of the height above the support is the support."""
 FACE_BIN_M = 0.005
 FACE_NORMAL_COS = float(np.cos(np.radians(35.0)))
 SURFACE_COS = float(np.cos(np.radians(45.0)))
@@ -68,8 +66,8 @@ def body_center(view: ObjectView) -> PartPoint:
     """The centre of the object's bulk: a sphere's centre when the visible points are
     mostly one sphere; an ellipsoid's when they all lie on one upright ellipsoid; else the
     centre of its top region seen from above (a single view shows the whole top of a box, a
-    can or a lying fruit, but not its far side), halfway between its underside
-    (:func:`standing_bottom`) and its top."""
+    can or a lying fruit, but not its far side), at the extents' mid height (halfway between
+    its underside and its top)."""
     extents = view.extents
     largest = float(2.0 * extents.footprint.half.max())
     sphere = fit_sphere(
@@ -102,24 +100,12 @@ def body_center(view: ObjectView) -> PartPoint:
     top = view.points[:, 2] >= extents.top_z - top_band
     rect = min_area_rect(view.points[top, :2]) if top.sum() >= TOP_MIN_POINTS else None
     centre = rect.center if rect is not None else extents.footprint.center
-    bottom = standing_bottom(view)
     return PartPoint(
-        np.array([centre[0], centre[1], 0.5 * (bottom + extents.top_z)]),
+        np.array([centre[0], centre[1], extents.mid_z]),
         len(view.cloud),
         f"centre of the top {top_band * 100:.1f} cm seen from above, halfway between bottom "
-        f"({bottom:.3f} m) and top ({extents.top_z:.3f} m)",
+        f"({extents.underside_z:.3f} m) and top ({extents.top_z:.3f} m)",
     )
-
-
-def standing_bottom(view: ObjectView) -> float:
-    """Height (m) of the object's underside: the surface it stands on when its lowest
-    visible point is close to it (a round body's underside is hidden), else that point
-    (an object held up by a smaller part, a handset on its cradle)."""
-    extents = view.extents
-    gap = extents.bottom_z - extents.support_z
-    if gap <= STANDING_GAP_FRACTION * max(extents.height_m, 1e-3):
-        return min(extents.support_z, extents.bottom_z)
-    return extents.bottom_z
 
 
 def top_center(view: ObjectView) -> PartPoint:
@@ -172,7 +158,9 @@ def face_center(view: ObjectView, side: Side) -> PartPoint:
     note = f"{side} face of the footprint" + (
         f", on the visible face plane ({n} points)" if n else " (face not visible)"
     )
-    return PartPoint(np.array([xy[0], xy[1], view.mid_height()]), n or len(view.cloud), note)
+    return PartPoint(
+        np.array([xy[0], xy[1], view.extents.visible_mid_z]), n or len(view.cloud), note
+    )
 
 
 def end_point(view: ObjectView, side: Side) -> PartPoint:
@@ -182,7 +170,7 @@ def end_point(view: ObjectView, side: Side) -> PartPoint:
     direction = side_direction(view, side, np.array([*rect.center, 0.0]))
     midpoint, _ = rect.side_midpoint(direction)
     return PartPoint(
-        np.array([midpoint[0], midpoint[1], view.mid_height()]),
+        np.array([midpoint[0], midpoint[1], view.extents.visible_mid_z]),
         len(view.cloud),
         f"{side} end of the footprint along its {'long' if _is_long(rect, direction) else 'short'}"
         " axis",
@@ -212,9 +200,9 @@ def surface_center(view: ObjectView) -> PartPoint:
 
 def bottom_center(view: ObjectView) -> PartPoint:
     """The centre of the object's underside: the footprint centre at the height it stands
-    at (:func:`standing_bottom`)."""
+    at (the extents' underside)."""
     centre = view.extents.footprint.center
-    z = standing_bottom(view)
+    z = view.extents.underside_z
     return PartPoint(
         np.array([centre[0], centre[1], z]), len(view.cloud), "footprint centre at the bottom"
     )

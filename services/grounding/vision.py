@@ -19,9 +19,10 @@ from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
 from common.lib.edits import apply_edit
+from common.lib.perception.labels import other_label
 from common.lib.providers.base import Provider
 from common.runtime.settings import GroundingSettings
-from services.grounding.feedback import Shift, UseOther, other_label, parse_feedback, shifted
+from services.grounding.feedback import Shift, UseOther, parse_feedback, shifted
 from services.grounding.grounder import (
     GeometricLocator,
     GroundingContext,

@@ -1,10 +1,25 @@
-"""Robust extents of one object from its visible points: top, bottom, support, footprint.
+"""The one object measurer: top, bottom, support, underside, footprint, widths, centre.
 
-Single view: an object is seen from one side, so its extents are what the camera sees. The
-*footprint* is the minimum-area rectangle around the horizontal projection of every visible
-point (vertical side faces facing the camera and top edges give the full outline of a box or
-a container); the *support* is the surface the object stands on, measured on the segments
-around it, not on the object.
+Used by the Vision Module and the heuristic agents alike (robot base frame, metres, angles
+about world z from world x). Single view: an object is seen from one side, so its extents
+are what the camera sees, made robust where one stray pixel could decide:
+
+* ``top_z`` / ``bottom_z``: the 99.5th / 0.5th percentile of the visible points' heights;
+* ``support_z``: the surface the object stands on — the median height of the pixels in a
+  ring around its mask that are not above its lowest point (measured on the segments around
+  it, not on the object);
+* ``underside_z``: where its underside is — on the support when the lowest visible point is
+  near it (within 30 % of the height) or the footprint is round (a ball's lower half is
+  hidden), else that lowest point (a handset held up by its cradle);
+* ``footprint``: the minimum-area rectangle around the horizontal projection of every
+  visible point (vertical faces toward the camera and top edges give the outline of a box or
+  a container), completed under objects lying on it; the same points give ``width_m`` (the
+  narrowest width), ``width_yaw`` (the direction across it: the way a parallel gripper
+  pinches it), ``length_m`` (the widest) and ``roundness`` (their ratio: 1 for a circle, 0.71
+  for a square);
+* ``center``: the footprint's centre at ``mid_z``, halfway between underside and top (a
+  body's middle); ``visible_mid_z`` is halfway between the lowest and highest visible points
+  (the middle of a face as seen).
 """
 
 from __future__ import annotations
@@ -15,7 +30,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
-from common.lib.perception.shapes import OrientedRect, min_area_rect
+from common.lib.perception.shapes import Calipers, OrientedRect, calipers, min_area_rect
 
 TOP_PERCENTILE = 99.5
 BOTTOM_PERCENTILE = 0.5
@@ -27,6 +42,12 @@ OCCLUSION_DEPTH_M = 0.005
 MIN_OCCLUDING_PIXELS = 10
 NOT_RESTING = frozenset({"table", "robot"})
 """Labels never taken for an object lying on another (the support itself, the arm)."""
+STANDING_GAP_FRACTION = 0.3
+"""A lowest visible point less than this fraction of the height above the support: the
+object stands on the support (its underside is just hidden)."""
+ROUND_FOOTPRINT = 0.8
+"""A footprint this round (narrow / wide side) whose bottom is hidden is a round body resting
+on the support (the camera sees only its upper part)."""
 
 
 @dataclass(frozen=True)
@@ -45,11 +66,13 @@ class ObjectExtents:
     bottom_z: float
     support_z: float
     footprint: OrientedRect
+    widths: Calipers
     n_points: int
     hidden_by: tuple[str, ...] = ()
 
     @property
     def height_m(self) -> float:
+        """Height above the support (m)."""
         return self.top_z - self.support_z
 
     @property
@@ -62,15 +85,71 @@ class ObjectExtents:
         """Footprint side lengths (m), longest first."""
         return np.sort(2.0 * self.footprint.half)[::-1]
 
+    @property
+    def width_m(self) -> float:
+        """The footprint's narrowest width (m)."""
+        return self.widths.width_m
 
-def footprint(cloud: ObjectCloud) -> OrientedRect:
-    """Minimum-area rectangle of the object's visible points seen from above."""
-    rect = min_area_rect(cloud.points[:, :2])
-    if rect is None:
+    @property
+    def length_m(self) -> float:
+        """The footprint's widest width, its diameter (m): a square's diagonal."""
+        return self.widths.length_m
+
+    @property
+    def width_yaw(self) -> float:
+        """Direction across the narrowest width (rad about world z, in [0, π))."""
+        return self.widths.width_yaw
+
+    @property
+    def roundness(self) -> float:
+        """Narrowest over widest width (1 for a circle, 0.71 for a square)."""
+        return self.widths.roundness
+
+    @property
+    def underside_z(self) -> float:
+        """Height of the object's underside (m): the support when the lowest visible point
+        is near it or the footprint is round, else that point (see the module docstring)."""
+        gap = self.bottom_z - self.support_z
+        near = gap <= STANDING_GAP_FRACTION * max(self.height_m, 1e-3)
+        if near or self.roundness >= ROUND_FOOTPRINT:
+            return min(self.support_z, self.bottom_z)
+        return self.bottom_z
+
+    @property
+    def mid_z(self) -> float:
+        """Halfway between underside and top (m)."""
+        return 0.5 * (self.underside_z + self.top_z)
+
+    @property
+    def visible_mid_z(self) -> float:
+        """Halfway between the lowest and highest visible points (m): the middle of what the
+        camera sees of a vertical face."""
+        return 0.5 * (self.bottom_z + self.top_z)
+
+    @property
+    def center(self) -> np.ndarray:
+        """(x, y, z): the footprint's centre at :attr:`mid_z` (m)."""
+        x, y = self.footprint.center
+        return np.array([x, y, self.mid_z])
+
+
+def extent_along(cloud: ObjectCloud, yaw: float) -> float:
+    """Horizontal extent (m) of the object's visible points along the direction ``yaw``
+    (rad about world z from world x)."""
+    projection = cloud.points[:, :2] @ np.array([np.cos(yaw), np.sin(yaw)])
+    return float(projection.max() - projection.min())
+
+
+def footprint(cloud: ObjectCloud, xy: np.ndarray | None = None) -> tuple[OrientedRect, Calipers]:
+    """Minimum-area rectangle and widths of the object's visible points seen from above (or
+    of the horizontal points ``xy`` standing for them)."""
+    xy = cloud.points[:, :2] if xy is None else xy
+    rect, widths = min_area_rect(xy), calipers(xy)
+    if rect is None or widths is None:
         raise GroundingError(
             f"object {cloud.label!r} has too few visible points ({len(cloud)}) for a footprint"
         )
-    return rect
+    return rect, widths
 
 
 def _dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
@@ -115,12 +194,14 @@ def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
 def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     cloud = scene.object(label)
     z = cloud.points[:, 2]
+    rect, widths = footprint(cloud)
     return ObjectExtents(
         label=label,
         top_z=float(np.percentile(z, TOP_PERCENTILE)),
         bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
         support_z=support_height(scene, cloud),
-        footprint=footprint(cloud),
+        footprint=rect,
+        widths=widths,
         n_points=len(cloud),
     )
 
@@ -180,23 +261,34 @@ def object_extents(scene: SceneCloud, label: str, *, amodal: bool = True) -> Obj
     hide (:func:`resting_on`): the visible outline mirrored through the centre of each such
     object is added, on the assumption that a thing put on another is put near its middle
     (a handset on its base, a lid on a box). Without it, only the visible points count.
+    Computed once per scene and label.
     """
-    visible = visible_extents(scene, label)
     if not amodal:
-        return visible
+        return visible_extents(scene, label)
+    key = ("object_extents", label)
+    if key not in scene.memo:
+        scene.memo[key] = _amodal_extents(scene, label)
+    result = scene.memo[key]
+    assert isinstance(result, ObjectExtents)
+    return result
+
+
+def _amodal_extents(scene: SceneCloud, label: str) -> ObjectExtents:
+    visible = visible_extents(scene, label)
     covers = resting_on(scene, label, visible)
     if not covers:
         return visible
-    xy = scene.object(label).points[:, :2]
+    cloud = scene.object(label)
+    xy = cloud.points[:, :2]
     mirrored = [2.0 * visible_extents(scene, other).footprint.center - xy for other in covers]
-    rect = min_area_rect(np.vstack([xy, *mirrored]))
-    assert rect is not None
+    rect, widths = footprint(cloud, np.vstack([xy, *mirrored]))
     return ObjectExtents(
         label=label,
         top_z=visible.top_z,
         bottom_z=visible.bottom_z,
         support_z=visible.support_z,
         footprint=rect,
+        widths=widths,
         n_points=visible.n_points,
         hidden_by=tuple(covers),
     )

@@ -121,6 +121,41 @@ def min_area_rect(xy: np.ndarray) -> OrientedRect | None:
     return OrientedRect(center=center, axes=axes, half=(hi - lo) / 2.0)
 
 
+@dataclass(frozen=True)
+class Calipers:
+    """Widths of a horizontal point set (m): the narrowest, the direction across it (rad
+    about world z from world x, in [0, π)) and the widest (its diameter)."""
+
+    width_m: float
+    width_yaw: float
+    length_m: float
+
+    @property
+    def roundness(self) -> float:
+        """Narrowest over widest width: 1 for a circle, 0.71 for a square, 0 for a line."""
+        return self.width_m / max(self.length_m, 1e-9)
+
+
+def calipers(xy: np.ndarray) -> Calipers | None:
+    """The :class:`Calipers` of horizontal points (N, 2), or None for < 3 points.
+
+    On the convex hull: the narrowest width lies across one of its edges (the largest
+    distance of a hull point from that edge's line), the widest is its diameter.
+    """
+    hull = _hull_2d(xy)
+    if len(hull) < _MIN_POINTS:
+        return None
+    edges = np.roll(hull, -1, axis=0) - hull
+    lengths = np.linalg.norm(edges, axis=1)
+    keep = lengths > 1e-9
+    normals = np.column_stack([-edges[keep, 1], edges[keep, 0]]) / lengths[keep, None]
+    spans = np.ptp(hull @ normals.T, axis=0)
+    k = int(np.argmin(spans))
+    diameter = float(np.linalg.norm(hull[:, None, :] - hull[None, :, :], axis=-1).max())
+    yaw = float(np.arctan2(normals[k, 1], normals[k, 0]) % np.pi)
+    return Calipers(width_m=float(spans[k]), width_yaw=yaw, length_m=diameter)
+
+
 def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
     """Least-squares circle (centre (2,), radius) through horizontal points, or None."""
     pts = np.asarray(xy, dtype=float)

@@ -110,7 +110,9 @@ def test_use_the_other_object(renders):
         skill, rendered.observation, feedback=feedback(text="use the other bolt"), previous=before
     ).grounding
     assert bolt.keypoints["bolt_top_center"].object == "other bolt"
-    with pytest.raises(GroundingError, match="no other ball is visible"):
+    with pytest.raises(
+        GroundingError, match="no other visible object of the same kind as the ball"
+    ):
         VISION.ground(
             skill_for(["ball_body_center"]),
             renders.get("ball_basket", 0).observation,

@@ -13,7 +13,7 @@ from common.lib.perception.extents import height_map, object_extents, resting_on
 from common.lib.perception.pointcloud import SceneCloud, project
 from services.sim_robot.sim import SimRobot
 
-SCENES = [("ball_basket", 0), ("cut", 0), ("phone_call", 4)]
+SCENES = [("ball_basket", 0), ("ball_basket", 2), ("cut", 0), ("phone_call", 4)]
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +22,10 @@ def views():
     with SimRobot() as robot:
         for scene, seed in SCENES:
             robot.reset(ResetRequest(scene=scene, seed=seed))
-            out[scene] = (SceneCloud(robot.observe()), robot.scene)
+            out[scene if seed == 0 or scene == "phone_call" else f"{scene}/{seed}"] = (
+                SceneCloud(robot.observe()),
+                robot.scene,
+            )
     return out
 
 
@@ -35,6 +38,16 @@ def test_heights_and_support(views):
     assert abs(max(basket.size_xy) - 2 * (scene.basket_half + 0.008)) < 0.004
     ball = object_extents(cloud, "ball")
     assert abs(ball.top_z - 2 * scene.ball_r) < 0.002
+
+
+def test_a_round_body_stands_on_its_support_and_its_centre_is_halfway_up(views):
+    for key in ("ball_basket", "ball_basket/2"):
+        cloud, scene = views[key]
+        ball = object_extents(cloud, "ball")
+        assert ball.bottom_z > ball.support_z + 0.01  # the lower part is hidden…
+        assert abs(ball.underside_z) < 0.002  # …but the ball stands on the table
+        assert abs(ball.mid_z - scene.ball_r) < 0.002
+        assert ball.roundness > 0.7 and ball.center[2] == ball.mid_z
 
 
 def test_support_is_the_surface_under_the_object(views):
@@ -53,7 +66,10 @@ def test_footprint_covers_what_an_object_on_top_hides(views):
     assert np.linalg.norm(visible.footprint_center - centre) > 0.02  # the handset hides half
     assert np.linalg.norm(amodal.footprint_center - centre) < 0.005
     assert amodal.hidden_by == ("handset",)
-    assert object_extents(cloud, "handset").hidden_by == ()
+    handset = object_extents(cloud, "handset")
+    assert handset.hidden_by == ()
+    assert handset.length_m > 3 * handset.width_m  # a bar: pinched across
+    assert handset.underside_z > handset.support_z  # held up by its cradle
 
 
 def test_height_map_counts_each_cell_once():

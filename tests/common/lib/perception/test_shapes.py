@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from common.lib.perception.shapes import (
     angle_between,
+    calipers,
     fit_circle,
     fit_sphere,
     fit_upright_ellipsoid,
@@ -117,3 +119,16 @@ def test_principal_direction_and_angles():
     assert linearity > 0.99
     assert principal_direction(np.zeros((1, 3))) is None
     assert abs(angle_between([1, 0, 0], [0, 2, 0]) - np.pi / 2) < 1e-12
+
+
+def test_calipers_tell_a_square_from_a_circle():
+    square = calipers(rectangle_points([0.3, 0.1], np.array([0.02, 0.02]), 0.4))
+    assert square.width_m == pytest.approx(0.04, abs=1e-6)
+    assert square.length_m == pytest.approx(0.04 * np.sqrt(2), abs=1e-6)
+    assert abs(np.sin(2 * (square.width_yaw - 0.4))) < 1e-4  # across one side or the other
+    angles = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    circle = calipers(0.03 * np.column_stack([np.cos(angles), np.sin(angles)]))
+    assert circle.roundness > 0.99 and square.roundness == pytest.approx(1 / np.sqrt(2), abs=1e-6)
+    bar = calipers(rectangle_points([0, 0], np.array([0.1, 0.01]), 1.0))
+    assert bar.width_m == pytest.approx(0.02, abs=1e-6)
+    assert bar.width_yaw == pytest.approx(1.0 + np.pi / 2, abs=1e-4)

@@ -1,19 +1,22 @@
-"""The part/location words of keypoint names and how they combine (see README.md).
+"""Keypoint names ``<object>_<part>_<location>``: the object's label and the part words.
 
-A keypoint name is ``<object>_<part>_<location>``; once the object words are matched to a
-visible label (:func:`common.lib.perception.labels.split_keypoint`), the remaining words are
-parsed here into a :class:`PartQuery`: one part, an optional location, and sides. Word order
-is free ("left_end" = "end_left"); synonyms map onto the canonical words below; an unknown
-word is an error that lists the vocabulary.
+:func:`split_keypoint` finds the object words of a name against the visible labels (the rule
+of :mod:`common.lib.perception.labels`, longest prefix first); :func:`parse_part` reads the
+remaining words as a :class:`PartQuery`: one part, an optional location, and sides. Word
+order is free ("left_end" = "end_left"); synonyms map onto the canonical words below; an
+unknown word is an error that lists the vocabulary. The Vision Module grounds these parts;
+the heuristic agents read them to tell where a keypoint will lie.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 from common.contracts.errors import GroundingError
-from common.lib.perception.labels import singular
+from common.lib.perception.labels import candidate_labels
+from common.lib.perception.words import IGNORED_LABELS, singular, words_of
 
 Part = Literal[
     "body", "top", "bottom", "surface", "rim", "inside", "lip", "handle", "end", "face", "tool"
@@ -139,3 +142,59 @@ def _check_sides(sides: list[SideWord], keypoint: str) -> None:
             raise GroundingError(f"keypoint {keypoint!r} names opposite sides {a} and {b}")
     if len(set(sides)) != len(sides):
         raise GroundingError(f"keypoint {keypoint!r} repeats a side")
+
+
+@dataclass(frozen=True)
+class KeypointName:
+    """A keypoint name split into the object it lies on and the words naming the part."""
+
+    name: str
+    label: str
+    object_words: tuple[str, ...]
+    part_words: tuple[str, ...]
+
+
+def split_keypoint(
+    name: str, labels: Iterable[str], part_words: Sequence[str] = ()
+) -> KeypointName:
+    """Split ``<object>_<part>_<location>`` at the longest object prefix naming a label.
+
+    Prefixes are tried longest first, exact label matches before looser ones, and a prefix
+    always leaves at least one word for the part. ``part_words`` (the part/location
+    vocabulary) are never taken as object words by the loose rules. Unknown objects raise a
+    GroundingError listing the visible labels.
+    """
+    tokens = tuple(t for t in name.lower().split("_") if t)
+    labels = sorted(set(labels))
+    vocabulary = {singular(w) for w in part_words}
+    if len(tokens) < 2:
+        raise GroundingError(
+            f"keypoint {name!r} must be <object>_<part>_<location>, e.g. ball_body_center"
+        )
+    ambiguous: list[str] = []
+    for exact_only in (True, False):
+        for cut in range(len(tokens) - 1, 0, -1):
+            prefix = tokens[:cut]
+            phrase = " ".join(prefix)
+            if not exact_only and vocabulary & set(words_of(phrase)):
+                continue
+            query = words_of(phrase)
+            if exact_only:
+                found = [lb for lb in labels if words_of(lb) == query]
+            else:
+                found = candidate_labels(phrase, labels)
+            if len(found) == 1:
+                return KeypointName(name, found[0], prefix, tokens[cut:])
+            if len(found) > 1 and not ambiguous:
+                ambiguous = found
+    if ambiguous:
+        raise GroundingError(
+            f"keypoint {name!r}: the object could be any of {', '.join(ambiguous)}",
+            hint="name the object more precisely (e.g. with its colour)",
+        )
+    shown = [lb for lb in labels if lb not in IGNORED_LABELS]
+    raise GroundingError(
+        f"keypoint {name!r}: unknown object {' '.join(tokens[:-1])!r} (or a prefix of it); "
+        f"visible: {', '.join(shown) or 'nothing'}",
+        hint="name one of the visible objects, words joined by '_' (e.g. white_bowl_rim_center)",
+    )
