@@ -1,11 +1,11 @@
-"""Rotations, quaternions, task frames and small vector utilities (numpy).
+"""Rotations, quaternions and small vector utilities (numpy).
 
 Conventions: right-handed frames; rotation matrices map frame coordinates to base coordinates
 (their columns are the frame's axes expressed in the base frame); quaternions are (w, x, y, z)
 with w ≥ 0 on output; angles in radians; a rotation vector is axis · angle (rad).
 
-:func:`task_frame` fixes the one deterministic rule that turns an axis into a full frame. It is
-used for PosWaypoint 3-vector offsets and for the planes of the DMP controllers.
+The controllers' rule that turns an axis into a full frame lives with them:
+:mod:`common.lib.control.frames`.
 """
 
 from __future__ import annotations
@@ -17,12 +17,6 @@ from common.contracts.errors import ValidationFailedError
 
 EPS = 1e-9
 """Below this norm a vector has no direction."""
-
-TASK_FRAME_SWITCH = 0.9
-"""|axis · world_x| above which :func:`task_frame` builds its x axis from world_z instead."""
-
-_WORLD_X = np.array([1.0, 0.0, 0.0])
-_WORLD_Z = np.array([0.0, 0.0, 1.0])
 
 
 def as_vec3(value: object, what: str = "vector") -> np.ndarray:
@@ -119,26 +113,6 @@ def arrays_to_pose(position: np.ndarray, rotation: np.ndarray) -> Pose:
         position=(float(position[0]), float(position[1]), float(position[2])),
         quaternion=(float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])),
     )
-
-
-def task_frame(axis: np.ndarray) -> np.ndarray:
-    """The frame whose z is ``axis``: a rotation matrix with columns (x, y, z), base frame.
-
-    Rule: x is the normalised projection of world_x onto the plane ⟂ axis, unless
-    |axis · world_x| > 0.9 (axis nearly along world_x), then the projection of world_z;
-    y = z × x. So for axis = world_z the frame is the base frame, and for a vertical board
-    facing the robot (axis = -world_x) x points up.
-    """
-    z = normalize(axis, "task axis")
-    seed = _WORLD_Z if abs(float(z @ _WORLD_X)) > TASK_FRAME_SWITCH else _WORLD_X
-    x = normalize(seed - (seed @ z) * z, "task frame x")
-    y = cross(z, x)
-    return np.column_stack((x, y, z))
-
-
-def plane_basis(axis: np.ndarray) -> np.ndarray:
-    """Two orthonormal in-plane directions ⟂ ``axis`` as rows (2×3): task frame x and y."""
-    return task_frame(axis)[:, :2].T
 
 
 def signed_angle_about(a: np.ndarray, b: np.ndarray, about: np.ndarray) -> float:

@@ -12,8 +12,8 @@ time or dict-order dependence). It is
   box (:mod:`.plan`), DMP peak speeds ≤ the step's speed. A violation is a
   :class:`~common.contracts.errors.SafetyViolationError` naming the step, the controller, the value
   and the limit;
-* **sane** — positive radii/heights, control axes the robot can turn (not world axes),
-  AxisAlign without ``about`` only with angle 0.
+* **sane** — each controller kind's own rule (positive radii/heights, AxisAlign without
+  ``about`` only with angle 0), control axes the robot can turn (not world axes).
 
 Defaults: a step's speed is :data:`DEFAULT_SPEED_MPS` (capped by the envelope). Its duration
 is ``max(MIN_DURATION_S, 1.875·path/speed, 1.875·turn/ω)`` rounded up to 0.1 s — 1.875 is the
@@ -28,18 +28,14 @@ import math
 
 import numpy as np
 
-from common.contracts.controllers import (
-    ControllerBase,
-    ForceConstant,
-    PosDMPLetter,
-    PosDMPSpiral,
-)
+from common.contracts.controllers import ControllerBase
 from common.contracts.errors import SafetyViolationError, ValidationFailedError
 from common.contracts.features import is_keypoint
 from common.contracts.grounding import Grounding
 from common.contracts.program import Program, ProgramFeature, ProgramStep
 from common.contracts.robot import SafetyEnvelope
 from common.contracts.skill import LiftedSkill, LiftedStep, ParameterAssignment
+from common.lib.control.controllers.registry import kind_of
 from common.lib.control.features import FeatureState
 from common.lib.control.library import controller_label
 from services.compiler.feature_table import build_feature_table
@@ -65,10 +61,9 @@ def _axis_text(point: np.ndarray) -> str:
 
 
 def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> None:
-    if isinstance(spec, PosDMPSpiral) and float(spec.radius) <= 0.0:
-        raise ValidationFailedError(f"{where}: radius must be > 0 m, got {spec.radius}")
-    if isinstance(spec, PosDMPLetter) and float(spec.height) <= 0.0:
-        raise ValidationFailedError(f"{where}: height must be > 0 m, got {spec.height}")
+    problem = kind_of(spec).check(spec)
+    if problem is not None:
+        raise ValidationFailedError(f"{where}: {problem}")
     control = getattr(spec, "control", None)
     world_fixed = (
         control is not None
@@ -83,17 +78,11 @@ def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> 
         )
 
 
-def _check_safety(
-    plan: StepPlan,
-    step: list[ControllerBase],
-    labels: list[str],
-    where: str,
-    envelope: SafetyEnvelope,
-) -> None:
-    for label, spec in zip(labels, step, strict=True):
-        if isinstance(spec, ForceConstant) and abs(float(spec.force)) > envelope.max_force_n:
+def _check_safety(plan: StepPlan, where: str, envelope: SafetyEnvelope) -> None:
+    for label, force in plan.forces:
+        if force > envelope.max_force_n:
             raise SafetyViolationError(
-                f"{where} [{label}]: force {abs(float(spec.force)):.1f} N exceeds max_force_n "
+                f"{where} [{label}]: force {force:.1f} N exceeds max_force_n "
                 f"{envelope.max_force_n:.1f} N"
             )
     low, high = envelope.workspace_min_m, envelope.workspace_max_m
@@ -169,7 +158,7 @@ def _compile_step(
         plan = planner.plan(labels, controllers)
     except ValidationFailedError as exc:
         raise ValidationFailedError(f"{where}: {exc.message}") from None
-    _check_safety(plan, controllers, labels, where, envelope)
+    _check_safety(plan, where, envelope)
     duration = _duration(duration_given, plan, speed, where, envelope)
     return ProgramStep(
         name=lifted_step.subtask,

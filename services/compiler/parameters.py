@@ -2,23 +2,10 @@
 
 Every used placeholder must have a value and every value must belong to a declared
 placeholder. A value is converted to SI by its declaration (:mod:`common.contracts.units`), and the
-declaration must match what the controller field expects:
-
-=======================  ==========  ============================
-field                    quantity    shapes
-=======================  ==========  ============================
-PosAlign.offset          length      scalar (with axis), vector3
-PosWaypoint.offsets      length      scalar_list, vector3_list
-AxisAlign.angle          angle       scalar
-AxisWaypoint.angles      angle       scalar_list
-ForceConstant.force      force       scalar
-GripperControl.time      fraction    scalar
-PosDMPSpiral.radius      length      scalar
-PosDMPLetter.letter      (any)       letter
-PosDMPLetter.height      length      scalar
-step duration            time        scalar
-step speed               speed       scalar
-=======================  ==========  ============================
+declaration must match what the controller field expects: each controller kind declares the
+quantity and shapes of its numeric fields (``ControllerKind.quantities``, e.g. PosAlign.offset:
+length, scalar with an axis or vector3; PosDMPLetter.letter: any quantity, letter), and a
+step's ``duration`` is a scalar time, its ``speed`` a scalar speed.
 
 Numbers are rounded to :data:`DECIMALS` places (µm, µrad, µN) so that output never depends
 on float noise.
@@ -35,20 +22,17 @@ from common.contracts.controllers import ControllerBase, is_placeholder, placeho
 from common.contracts.errors import ValidationFailedError
 from common.contracts.skill import LiftedSkill, ParameterAssignment
 from common.contracts.units import SIValue, to_si
+from common.lib.control.controllers.registry import KINDS
 
 DECIMALS = 6
 
 FIELD_QUANTITIES: MappingProxyType[str, tuple[str | None, frozenset[str]]] = MappingProxyType(
     {
-        "PosAlign.offset": ("length", frozenset({"scalar", "vector3"})),
-        "PosWaypoint.offsets": ("length", frozenset({"scalar_list", "vector3_list"})),
-        "AxisAlign.angle": ("angle", frozenset({"scalar"})),
-        "AxisWaypoint.angles": ("angle", frozenset({"scalar_list"})),
-        "ForceConstant.force": ("force", frozenset({"scalar"})),
-        "GripperControl.time": ("fraction", frozenset({"scalar"})),
-        "PosDMPSpiral.radius": ("length", frozenset({"scalar"})),
-        "PosDMPLetter.letter": (None, frozenset({"letter"})),
-        "PosDMPLetter.height": ("length", frozenset({"scalar"})),
+        **{
+            f"{kind.name}.{name}": (expected.quantity, frozenset(expected.shapes))
+            for kind in KINDS
+            for name, expected in kind.quantities.items()
+        },
         "step.duration": ("time", frozenset({"scalar"})),
         "step.speed": ("speed", frozenset({"scalar"})),
     }

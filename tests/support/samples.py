@@ -16,17 +16,8 @@ from common.contracts import (
     robot,
     skill,
 )
+from common.contracts import controllers as ctl
 from common.contracts.base import Model, Pose
-from common.contracts.controllers import (
-    AxisAlign,
-    AxisWaypoint,
-    ForceConstant,
-    GripperControl,
-    PosAlign,
-    PosDMPLetter,
-    PosDMPSpiral,
-    PosWaypoint,
-)
 from common.contracts.registry import MODELS
 
 NOW = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
@@ -76,23 +67,25 @@ def lifted_skill() -> skill.LiftedSkill:
             skill.LiftedStep(
                 subtask="approach",
                 controllers=[
-                    PosAlign(
+                    ctl.PosAlign(
                         control="eef_tcp",
                         reference="ball_body_center",
                         axis="world_z",
                         offset="$hover_height",
                     ),
-                    PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_x"),
-                    AxisAlign(control="eef_z", reference="-world_z"),
+                    ctl.PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_x"),
+                    ctl.AxisAlign(control="eef_z", reference="-world_z"),
                 ],
                 duration="$approach_time",
             ),
-            skill.LiftedStep(subtask="grasp", controllers=[GripperControl(state="close", time=1)]),
+            skill.LiftedStep(
+                subtask="grasp", controllers=[ctl.GripperControl(state="close", time=1)]
+            ),
             skill.LiftedStep(
                 subtask="erase",
                 controllers=[
-                    ForceConstant(axis="-surface_normal(board_surface_center)", force="$force"),
-                    PosDMPSpiral(
+                    ctl.ForceConstant(axis="-surface_normal(board_surface_center)", force="$force"),
+                    ctl.PosDMPSpiral(
                         center="board_surface_center",
                         axis="surface_normal(board_surface_center)",
                         radius=0.05,
@@ -102,16 +95,16 @@ def lifted_skill() -> skill.LiftedSkill:
             skill.LiftedStep(
                 subtask="misc",
                 controllers=[
-                    PosWaypoint(
+                    ctl.PosWaypoint(
                         control="eef_tcp",
                         reference="ball_body_center",
                         axis="world_z",
                         offsets=[0.1, (0.0, 0.05, 0.1)],
                     ),
-                    AxisWaypoint(
+                    ctl.AxisWaypoint(
                         control="eef_x", reference="world_x", about="world_z", angles=[0.5, 1.0]
                     ),
-                    PosDMPLetter(origin="board_surface_center", axis="world_z", letter="G"),
+                    ctl.PosDMPLetter(origin="board_surface_center", axis="world_z", letter="G"),
                 ],
             ),
         ],
@@ -148,7 +141,7 @@ def program_sample() -> program.Program:
                 timeout_s=8.0,
                 max_speed_mps=0.25,
                 controllers=[
-                    PosAlign(
+                    ctl.PosAlign(
                         control="eef_tcp", reference="ball_body_center", axis="world_z", offset=0.1
                     )
                 ],

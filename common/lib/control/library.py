@@ -1,59 +1,24 @@
-"""The controller library: schema controller (Table II) → its run-time implementation."""
+"""The controller library at run time: a grounded schema controller → its implementation.
+
+The implementations are the controller kinds of :mod:`common.lib.control.controllers`
+(one module per type); this module looks them up by ``type``.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from types import MappingProxyType
-from typing import Any, Protocol
+from common.contracts.errors import SchemaError, ValidationFailedError
+from common.lib.control.controllers.base import ControllerBase
+from common.lib.control.controllers.kind import TaskController, evaluated_last
+from common.lib.control.controllers.registry import controller_kind
+from common.lib.control.features import FeatureBase, FeatureState
 
-from common.contracts.controllers import (
-    CONTROLLER_TYPES,
-    AxisAlign,
-    AxisWaypoint,
-    ControllerBase,
-    ForceConstant,
-    GripperControl,
-    PosAlign,
-    PosDMPLetter,
-    PosDMPSpiral,
-    PosWaypoint,
-)
-from common.contracts.errors import ValidationFailedError
-from common.contracts.features import FeatureBase
-from common.lib.control.features import FeatureState
-from common.lib.control.force import ForceConstantController
-from common.lib.control.gripper import GripperController
-from common.lib.control.objective import Objective, TickContext
-from common.lib.control.orientation import AxisAlignController, AxisWaypointController
-from common.lib.control.position import PosAlignController, PosWaypointController
-from common.lib.control.shapes import PosDMPLetterController, PosDMPSpiralController
-
-
-class TaskController(Protocol):
-    """A grounded controller at run time: one objective per tick."""
-
-    label: str
-
-    def objective(self, ctx: TickContext) -> Objective:
-        """This tick's objective."""
-        ...
-
-
-_Factory = Callable[[Any, str, FeatureState, float], TaskController]
-_FACTORIES: MappingProxyType[type, _Factory] = MappingProxyType(
-    {
-        PosAlign: lambda spec, label, features, _: PosAlignController(spec, label, features),
-        PosWaypoint: PosWaypointController,
-        AxisAlign: lambda spec, label, features, _: AxisAlignController(spec, label, features),
-        AxisWaypoint: AxisWaypointController,
-        ForceConstant: lambda spec, label, features, _: ForceConstantController(
-            spec, label, features
-        ),
-        GripperControl: lambda spec, label, features, _: GripperController(spec, label, features),
-        PosDMPSpiral: PosDMPSpiralController,
-        PosDMPLetter: PosDMPLetterController,
-    }
-)
+__all__ = [
+    "TaskController",
+    "build_controller",
+    "controlled_features",
+    "controller_label",
+    "evaluated_last",
+]
 
 
 def controller_label(index: int, spec: ControllerBase) -> str:
@@ -72,13 +37,11 @@ def build_controller(
         raise ValidationFailedError(
             f"{label}: placeholders {', '.join(spec.placeholders())} are not assigned"
         )
-    factory = _FACTORIES.get(type(spec))
-    if factory is not None:
-        return factory(spec, label, features, duration_s)
-    raise ValidationFailedError(
-        f"{label}: no implementation for controller type {spec.type!r}; valid: "
-        + ", ".join(CONTROLLER_TYPES)
-    )
+    try:
+        kind = controller_kind(spec.type)
+    except SchemaError as exc:
+        raise ValidationFailedError(f"{label}: no implementation: {exc.message}") from None
+    return kind.build(spec, label, features, duration_s)
 
 
 def controlled_features(spec: ControllerBase) -> tuple[FeatureBase, ...]:

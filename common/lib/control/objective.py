@@ -25,10 +25,9 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from common.runtime.settings import ExecutorSettings
-
 if TYPE_CHECKING:
     from common.lib.control.features import FeatureState
+    from common.runtime.settings import ExecutorSettings
 
 ObjectiveKind = Literal["translational", "rotational", "force", "gripper"]
 GripperAction = Literal["open", "close"]
@@ -95,3 +94,36 @@ class TickContext:
 def saturate(rates: np.ndarray, limit: float) -> np.ndarray:
     """Clip each desired rate to ``[-limit, limit]``."""
     return np.clip(rates, -limit, limit)
+
+
+TrackingKind = Literal["translational", "rotational"]
+
+
+def tracking(
+    label: str,
+    ctx: TickContext,
+    kind: TrackingKind,
+    *,
+    rows: np.ndarray,
+    rates: np.ndarray,
+    errors: np.ndarray,
+    complete: bool = True,
+    lever_arm: np.ndarray | None = None,
+) -> Objective:
+    """A translational or rotational objective, done when ``complete`` and ``|errors|`` is
+    within the position (m) or angle (rad) tolerance. ``lever_arm`` (translational only):
+    the control point − TCP, m; None for a point on the TCP."""
+    settings = ctx.settings
+    tolerance = (
+        settings.position_tolerance_m if kind == "translational" else settings.angle_tolerance_rad
+    )
+    return Objective(
+        label=label,
+        kind=kind,
+        rows=rows,
+        rates=rates,
+        errors=errors,
+        done=complete and bool(np.linalg.norm(errors) <= tolerance),
+        complete=complete,
+        lever_arm=np.zeros(3) if lever_arm is None else lever_arm,
+    )

@@ -31,8 +31,12 @@ from common.contracts.program import ProgramStep
 from common.contracts.robot import RobotState, SafetyEnvelope
 from common.lib.control.composition import TaskCommand, compose, force_subspace, limit_twist
 from common.lib.control.features import FeatureState
-from common.lib.control.gripper import GripperController
-from common.lib.control.library import build_controller, controlled_features, controller_label
+from common.lib.control.library import (
+    build_controller,
+    controlled_features,
+    controller_label,
+    evaluated_last,
+)
 from common.lib.control.objective import GripperAction, Objective, TickContext
 from common.runtime.settings import ExecutorSettings
 
@@ -109,7 +113,7 @@ class StepRun:
         ctx = self._context(state, elapsed_s, dt_s)
         objectives: list[Objective | None] = [None] * len(self.controllers)
         for i, controller in enumerate(self.controllers):
-            if not isinstance(controller, GripperController):
+            if not evaluated_last(controller):
                 objectives[i] = controller.objective(ctx)
         others = [o for o in objectives if o is not None]
         forces, _ = force_subspace([o for o in others if o.kind == "force"])
@@ -117,7 +121,7 @@ class StepRun:
         self._others_ticks = self._others_ticks + 1 if others_done else 0
         ctx = replace(ctx, others_done=self._others_ticks >= self.settings.settle_ticks)
         for i, controller in enumerate(self.controllers):
-            if isinstance(controller, GripperController):
+            if evaluated_last(controller):
                 objectives[i] = controller.objective(ctx)
         self.objectives = [o for o in objectives if o is not None]
         command = limit_twist(

@@ -1,4 +1,4 @@
-"""Rotations, quaternions and the task-frame rule (common.lib.geometry)."""
+"""Rotations, quaternions and vector utilities (common.lib.geometry)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 
 from common.contracts.errors import ValidationFailedError
 from common.lib.geometry import (
-    TASK_FRAME_SWITCH,
     arrays_to_pose,
     clip_norm,
     matrix_to_quat,
@@ -25,7 +24,6 @@ from common.lib.geometry import (
     rotvec_to_matrix,
     signed_angle_about,
     skew,
-    task_frame,
     wrap_angle,
 )
 
@@ -37,32 +35,7 @@ unit_vectors = (
 angles = st.floats(-math.pi + 1e-6, math.pi - 1e-6)
 
 
-@given(unit_vectors)
-def test_task_frame_is_a_rotation_whose_z_is_the_axis(axis):
-    frame = task_frame(axis)
-    np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
-    assert np.linalg.det(frame) == pytest.approx(1.0)
-    np.testing.assert_allclose(frame[:, 2], axis, atol=1e-12)
-
-
-@given(unit_vectors)
-def test_task_frame_x_follows_the_documented_rule(axis):
-    frame = task_frame(axis)
-    seed = np.array([0.0, 0.0, 1.0]) if abs(axis[0]) > TASK_FRAME_SWITCH else np.eye(3)[0]
-    expected = seed - (seed @ axis) * axis
-    np.testing.assert_allclose(frame[:, 0], expected / np.linalg.norm(expected), atol=1e-9)
-
-
-def test_task_frame_of_world_z_is_the_base_frame_and_a_board_facing_the_robot_has_x_up():
-    np.testing.assert_allclose(task_frame(np.array([0.0, 0.0, 1.0])), np.eye(3), atol=1e-12)
-    board = task_frame(np.array([-1.0, 0.0, 0.0]))
-    np.testing.assert_allclose(board[:, 0], [0.0, 0.0, 1.0], atol=1e-12)
-    np.testing.assert_allclose(board[:, 1], [0.0, 1.0, 0.0], atol=1e-12)
-
-
-def test_a_zero_axis_has_no_task_frame():
-    with pytest.raises(ValidationFailedError, match="task axis"):
-        task_frame(np.zeros(3))
+def test_a_zero_vector_has_no_direction():
     with pytest.raises(ValidationFailedError, match="no direction"):
         normalize(np.array([0.0, 1e-12, 0.0]))
 

@@ -1,0 +1,119 @@
+"""What every controller schema shares: the base class, parameter placeholders, field types.
+
+A *lifted* controller may hold parameter placeholders (``"$hover_height"``) wherever a number
+goes; a *grounded* controller (inside a :class:`~common.contracts.program.Program`) holds only
+numbers. Feature fields are feature definitions in their textual form
+(:mod:`common.lib.control.features`).
+
+Numbers are SI in the robot base frame: metres, newtons, radians; ``time`` is normalised
+subtask time in [0, 1].
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Annotated, Any
+
+from pydantic import AfterValidator, Field
+from pydantic_core import PydanticUndefined
+
+from common.contracts.base import Model, Vec3
+from common.lib.control.features import GRAMMAR, FeatureBase
+from common.lib.control.features.base import feature_values
+
+PLACEHOLDER_PATTERN = r"^\$[a-z][a-z0-9_]*$"
+_PLACEHOLDER = re.compile(PLACEHOLDER_PATTERN)
+
+
+def _check_placeholder(value: str) -> str:
+    if not _PLACEHOLDER.match(value):
+        raise ValueError(
+            f"{value!r} is neither a number nor a placeholder; placeholders look like "
+            "'$hover_height' (a '$', then lower-case letters, digits and '_')"
+        )
+    return value
+
+
+Placeholder = Annotated[
+    str,
+    AfterValidator(_check_placeholder),
+    Field(description="a parameter placeholder: '$' + name, e.g. '$hover_height'"),
+]
+"""A named parameter, filled by the Parameter Setter."""
+
+ScalarParam = float | Placeholder
+VectorParam = Vec3 | Placeholder
+OffsetParam = float | Vec3 | Placeholder
+OffsetListParam = list[float | Vec3] | Placeholder
+AngleListParam = list[float] | Placeholder
+LetterParam = Annotated[str, Field(pattern=r"^([A-Za-z]|\$[a-z][a-z0-9_]*)$")]
+
+
+def is_placeholder(value: Any) -> bool:
+    """True if ``value`` is a placeholder string such as ``"$radius"``."""
+    return isinstance(value, str) and bool(_PLACEHOLDER.match(value))
+
+
+def placeholder_name(value: str) -> str:
+    """``"$radius"`` → ``"radius"``."""
+    return value[1:]
+
+
+def require_items(value: Any, message: str) -> None:
+    """A list given (not a placeholder) must hold at least one item; else ValueError."""
+    if isinstance(value, list) and not value:
+        raise ValueError(message)
+
+
+def keypoint_field(meaning: str, default: Any = PydanticUndefined) -> Any:
+    """A keypoint field described by ``meaning`` and the feature grammar (JSON Schema)."""
+    return Field(default, description=f"{meaning}; a keypoint feature: {GRAMMAR}")
+
+
+def axis_field(meaning: str, default: Any = PydanticUndefined) -> Any:
+    """An axis field described by ``meaning`` and the feature grammar (JSON Schema)."""
+    return Field(default, description=f"{meaning}; an axis feature: {GRAMMAR}")
+
+
+def _render(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_render(v) for v in value) + "]"
+    return str(value)
+
+
+class ControllerBase(Model):
+    """Behaviour shared by every controller type."""
+
+    type: str
+
+    def features(self) -> tuple[FeatureBase, ...]:
+        """Every feature definition this controller reads, in field order."""
+        return feature_values(self)
+
+    def placeholders(self) -> tuple[str, ...]:
+        """Names (without ``$``) of every placeholder in this controller, in field order."""
+        return tuple(
+            placeholder_name(value)
+            for name in type(self).model_fields
+            if is_placeholder(value := getattr(self, name))
+        )
+
+    def is_grounded(self) -> bool:
+        """True when no field is a placeholder."""
+        return not self.placeholders()
+
+    def render(self) -> str:
+        """One line in the paper's notation, e.g. ``ForceConstant(-world_z, force=5)``."""
+        args = []
+        for name in type(self).model_fields:
+            if name == "type":
+                continue
+            value = getattr(self, name)
+            if value is None:
+                continue
+            required = type(self).model_fields[name].is_required()
+            positional = isinstance(value, FeatureBase) and required
+            args.append(_render(value) if positional else f"{name}={_render(value)}")
+        return f"{self.type}({', '.join(args)})"
