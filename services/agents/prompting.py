@@ -4,7 +4,10 @@ A prompt file (``prompts/<role>.md``) has sections marked ``<!-- system -->``,
 ``<!-- user -->`` and ``<!-- refinement -->``; text above the first marker documents the file
 and is not sent. Sections hold ``{{slot}}`` markers, filled here; ``{{image}}`` in the user
 section is where the scene image goes. ``prompts/library.md`` supplies the shared
-``{{controller_library}}`` (Table II) and ``{{feature_vocabulary}}`` (Table I).
+``{{controller_library}}`` (Table II) and ``{{feature_vocabulary}}`` (Table I); their tables
+(``{{controller_table}}``, ``{{feature_table}}``) are built here from the rows each controller
+and feature kind declares (:mod:`common.lib.control.controllers`,
+:mod:`common.lib.control.features`).
 
 On refinement (``previous`` and ``feedback`` given) the refinement section is appended to the
 user message, carrying the role's previous output and the user's text feedback.
@@ -28,6 +31,8 @@ from common.contracts.observation import Observation
 from common.contracts.robot import SafetyEnvelope
 from common.contracts.skill import Decomposition, LiftedSkill
 from common.contracts.units import UNIT_FACTORS
+from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
+from common.lib.control.features.registry import KINDS as FEATURE_KINDS
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
 from common.lib.providers.images import observation_png
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
@@ -87,6 +92,30 @@ def split_at_image(template: str, *, where: str) -> tuple[str, str]:
     if len(pieces) != 2:
         raise ConfigError(f"{where}: the user section must hold {{{{image}}}} exactly once")
     return pieces[0].rstrip(), pieces[1].lstrip()
+
+
+# --- the shared library tables ---------------------------------------------------------------
+
+
+def feature_table() -> str:
+    """Table I as a markdown table: one row per feature kind, in its order."""
+    rows = [f"| {kind.prompt.text} | {kind.prompt.meaning} |" for kind in FEATURE_KINDS]
+    return "\n".join(["| text | meaning |", "|---|---|", *rows])
+
+
+def controller_table() -> str:
+    """Table II as a markdown table: one row per controller kind, ``type(fields)`` first."""
+    rows = [f"| `{kind.signature}` | {kind.prompt} |" for kind in CONTROLLER_KINDS]
+    return "\n".join(["| controller (fields) | objective |", "|---|---|", *rows])
+
+
+def library_sections() -> dict[str, str]:
+    """The shared sections of ``prompts/library.md`` with their tables filled in."""
+    tables = {"feature_table": feature_table(), "controller_table": controller_table()}
+    return {
+        name: fill(text, tables, where=str(LIBRARY_FILE))
+        for name, text in read_sections(LIBRARY_FILE).items()
+    }
 
 
 # --- renderings of the inputs -----------------------------------------------------------------
@@ -192,7 +221,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
     """The CompletionRequest of ``role`` for ``inputs`` (see the module docstring)."""
     spec = role_spec(role)
     sections = read_sections(spec.prompt_file)
-    library = read_sections(LIBRARY_FILE)
+    library = library_sections()
     missing = [name for name in _SECTIONS if name not in sections]
     if missing:
         raise ConfigError(f"prompt file {spec.prompt_file} lacks section(s) {', '.join(missing)}")

@@ -15,7 +15,7 @@ from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignme
 from common.lib.providers.base import ImagePart, TextPart
 from common.lib.providers.images import observation_png
 from services.agents import prompting
-from services.agents.prompting import AgentInputs, build_request, fill, read_sections
+from services.agents.prompting import AgentInputs, build_request, fill
 from services.agents.roles import LIBRARY_FILE, ROLES
 from tests.support.samples import decomposition, lifted_skill, observation_sample
 
@@ -121,7 +121,7 @@ def test_unknown_slot_is_a_config_error_naming_it():
 
 
 def test_library_names_every_controller_field_and_feature_form():
-    library = read_sections(LIBRARY_FILE)
+    library = prompting.library_sections()
     table = library["controller_library"]
     for type_name in CONTROLLER_TYPES:
         fields = [f for f in getattr(controllers, type_name).model_fields if f != "type"]
@@ -139,6 +139,14 @@ def test_library_names_every_controller_field_and_feature_form():
         "<object>_<part>_<location>",
     ):
         assert form in vocabulary, form
+
+
+def test_the_library_tables_have_one_row_per_kind_in_order():
+    controller_rows = prompting.controller_table().splitlines()[2:]
+    assert [row.split("`")[1].split("(")[0] for row in controller_rows] == list(CONTROLLER_TYPES)
+    feature_rows = prompting.feature_table().splitlines()[2:]
+    assert feature_rows[0].startswith("| `eef_tcp` |") and feature_rows[-1].startswith("| `-a` |")
+    assert "{{" not in "".join(prompting.library_sections().values())
 
 
 def test_library_examples_are_valid_skill_json():
