@@ -44,6 +44,12 @@ def deployment(tmp_path, request):
             router.kill()
 
 
+@pytest.fixture
+def store(deployment):
+    """The store service of ``deployment``, alive."""
+    return deployment.start_alive("store")
+
+
 @pytest.fixture(params=DIALECTS, ids=lambda d: d.name)
 def dialect(request, monkeypatch) -> Dialect:
     """Each chat API dialect (Anthropic, OpenAI-compatible), with a test API key set."""

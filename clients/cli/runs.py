@@ -63,32 +63,29 @@ def follow(
     return 0 if detail.run.status == "completed" and detail.run.success else 1
 
 
-def cmd_submit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+def _submit_and_follow(
+    client: Gta2Client, args: argparse.Namespace, out: Out, instruction: str, skill: str | None
+) -> int:
     request = TaskRequest(
-        instruction=args.instruction,
+        instruction=instruction,
         scene=args.scene,
         seed=args.seed,
         robot_id=args.robot,
+        skill=skill,
         tags=parse_pairs(args.tag or [], "tag"),
     )
     run_id = client.submit(request)
     out(run_id)
     return follow(client, run_id, args, out)
+
+
+def cmd_submit(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    return _submit_and_follow(client, args, out, args.instruction, None)
 
 
 def cmd_reuse(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     skill = client.store.skill(args.skill)
-    request = TaskRequest(
-        instruction=args.instruction or skill.instruction,
-        scene=args.scene,
-        seed=args.seed,
-        robot_id=args.robot,
-        skill=skill.name,
-        tags=parse_pairs(args.tag or [], "tag"),
-    )
-    run_id = client.submit(request)
-    out(run_id)
-    return follow(client, run_id, args, out)
+    return _submit_and_follow(client, args, out, args.instruction or skill.instruction, skill.name)
 
 
 def cmd_runs(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:

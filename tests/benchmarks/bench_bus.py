@@ -88,13 +88,7 @@ def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int) -> Non
 def bench_store(client: StoreClient, commits: int) -> None:
     run_id = client.submit(samples.request())
     client.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage="observation",
-            inputs={"request": 1},
-            provenance=Provenance(producer="bench"),
-            content=samples.observation_sample(),
-        )
+        samples.artifact_commit(run_id, "observation", {"request": 1}, samples.observation_sample())
     )
     start = time.perf_counter()
     for i in range(commits):

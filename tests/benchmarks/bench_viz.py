@@ -20,28 +20,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from services.viz.recording import RunLogger, write_recording
 from services.viz.scene import depth_to_points
 from tests.services.viz.builders import full_run, table_observation
-
-
-class _Counting:
-    def __init__(self, rec: rr.RecordingStream) -> None:
-        self.rec, self.calls = rec, 0
-
-    def __getattr__(self, name: str):
-        attribute = getattr(self.rec, name)
-        if name not in ("log", "send_columns"):
-            return attribute
-
-        def counted(*args, **kwargs):
-            self.calls += 1
-            return attribute(*args, **kwargs)
-
-        return counted
+from tests.services.viz.readback import CountingStream
 
 
 def _log_calls(record, directory: Path) -> int:
     rec = rr.RecordingStream("gta2", recording_id="bench-count")
     rec.set_sinks(rr.FileSink(directory / "count.rrd"))
-    counting = _Counting(rec)
+    counting = CountingStream(rec)
     RunLogger(counting).update(record)
     with rec:
         pass

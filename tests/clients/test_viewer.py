@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import socket
 import subprocess
 import urllib.request
 
@@ -15,21 +14,13 @@ from common.contracts.errors import ConfigError, NotFoundError
 from common.runtime.settings import load_settings
 from services.viz.recording import write_recording
 from tests.services.viz.builders import RUN_ID, full_run
-from tests.support.deployment import free_port, wait_for
+from tests.support.deployment import free_port, listening, wait_for
 
 
 def _answers(url: str) -> bool:
     try:
         with urllib.request.urlopen(url, timeout=1) as response:
             return response.status == 200
-    except OSError:
-        return False
-
-
-def _listening(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
-            return True
     except OSError:
         return False
 
@@ -65,9 +56,9 @@ def test_web_viewer_serves_a_recording_on_loopback(tmp_path):
     viewer = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         wait_for(lambda: _answers(f"http://127.0.0.1:{web_port}/"), 30, "the web viewer")
-        assert _listening(grpc_port)
+        assert listening(grpc_port)
         assert f"127.0.0.1:{web_port}" in view.web_url(web_port, grpc_port)
     finally:
         viewer.terminate()
         viewer.wait(timeout=10)
-    assert not _listening(grpc_port)  # stopping the process stopped the viewer
+    assert not listening(grpc_port)  # stopping the process stopped the viewer

@@ -19,6 +19,7 @@ import zenoh
 from common.contracts import codec
 from common.contracts.artifact import Feedback, TaskRequest
 from common.contracts.messages import Empty, ErrorReply, Health, SkillSave
+from common.contracts.stages import downstream
 from common.runtime.client import Gta2Client
 from common.runtime.recordings import recording_path
 from tests.e2e.conftest import gta2
@@ -81,15 +82,7 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
         client.wait(run_id, timeout_s=900, since=detail)
         final = versions(client, run_id)
         assert final["observation"] == after["observation"]
-        for stage in (
-            "decomposition",
-            "lifted_skill",
-            "parameters",
-            "grounding",
-            "program",
-            "execution",
-            "evaluation",
-        ):
+        for stage in ("decomposition", *downstream("decomposition")):
             assert final[stage] == after[stage] + 1, stage
 
         client.store.save_skill(SkillSave(run_id=run_id, name="e2e-ball", overwrite=True))

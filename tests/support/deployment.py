@@ -12,12 +12,12 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from common.runtime.bus import Bus
 from common.runtime.settings import REPO_ROOT, Settings, load_settings
+from common.runtime.store_client import wait_until
 
 
 def free_port() -> int:
@@ -27,16 +27,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def listening(port: int) -> bool:
+    """True when something accepts TCP connections on 127.0.0.1:``port``."""
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
 def wait_for(condition, timeout_s: float, what: str, interval_s: float = 0.05):
-    """Poll ``condition`` until truthy; AssertionError naming ``what`` after ``timeout_s``."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = condition()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
-        time.sleep(interval_s)
+    """Poll ``condition`` until truthy (:func:`common.runtime.store_client.wait_until`); a
+    TimeoutError naming ``what`` fails the test after ``timeout_s``."""
+    return wait_until(condition, timeout_s, interval_s, what=what)
 
 
 @dataclass
@@ -131,6 +134,15 @@ class Deployment:
             )
         process = ServiceProcess(name, popen, log_path)
         self.processes.append(process)
+        return process
+
+    def start_alive(
+        self, module: str, *args: str, env: dict[str, str] | None = None, timeout_s: float = 60.0
+    ) -> ServiceProcess:
+        """:meth:`start`, then wait until the service holds its liveliness token."""
+        process = self.start(module, *args, env=env)
+        with self.bus() as bus:
+            wait_alive(bus, module, timeout_s=timeout_s)
         return process
 
     def cli(self, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from common.contracts.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
+from common.contracts.artifact import Feedback, TaskRequest
 from common.contracts.messages import Empty, Health
 from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import render
+from tests.support import samples
 from tests.support.deployment import wait_alive, wait_for
 
 INSTRUCTION = "Put the ball into the basket"
@@ -29,15 +30,7 @@ def versions(client: StoreClient, run_id: str) -> dict[str, list[int]]:
 
 def start_run(client: StoreClient, observation) -> str:
     run_id = client.submit(TaskRequest(instruction=INSTRUCTION, scene="ball_basket", seed=0))
-    client.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage="observation",
-            inputs={"request": 1},
-            provenance=Provenance(producer="test"),
-            content=observation,
-        )
-    )
+    client.commit(samples.artifact_commit(run_id, "observation", {"request": 1}, observation))
     return run_id
 
 
@@ -104,15 +97,7 @@ def test_work_committed_while_down_is_caught_up_and_bad_instructions_are_errors(
         client = StoreClient(bus)
         good = start_run(client, observation)  # committed before the agents run
         bad = client.submit(TaskRequest(instruction="Sing a song", scene="ball_basket"))
-        client.commit(
-            ArtifactCommit(
-                run_id=bad,
-                stage="observation",
-                inputs={"request": 1},
-                provenance=Provenance(producer="test"),
-                content=observation,
-            )
-        )
+        client.commit(samples.artifact_commit(bad, "observation", {"request": 1}, observation))
         deployment.start("agents", "--roles", "task_decomposer")
         wait_for(lambda: has(client, good, "decomposition", 1), 60, "caught-up decomposition", 0.2)
         errors = wait_for(lambda: client.run(bad).errors, 60, "an error record", 0.2)

@@ -6,7 +6,7 @@ import sqlite3
 
 import pytest
 
-from common.contracts.artifact import ArtifactCommit, ErrorRecord, Feedback, Provenance
+from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
 from services.store.db import SCHEMA_VERSION, StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
@@ -79,13 +79,7 @@ def test_repeated_commit_is_idempotent(db):
     run_id, _ = db.create_run(samples.request())
     first = commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
     artifact, created = db.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage="observation",
-            inputs={"request": 1},
-            provenance=Provenance(producer="again"),
-            content=samples.observation_sample(),
-        )
+        samples.artifact_commit(run_id, "observation", {"request": 1}, samples.observation_sample())
     )
     assert not created and artifact.version == first.version == 1
 

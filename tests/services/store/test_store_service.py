@@ -20,14 +20,6 @@ from tests.support import samples
 from tests.support.deployment import wait_alive, wait_for
 
 
-@pytest.fixture
-def store(deployment):
-    process = deployment.start("store")
-    with deployment.bus() as bus:
-        wait_alive(bus, "store")
-    return process
-
-
 def commit(client, run_id, stage, inputs, content, feedback_id=None):
     return client.commit(samples.artifact_commit(run_id, stage, inputs, content, feedback_id))
 

@@ -6,6 +6,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import rerun as rr
 from rerun.chunk import Chunk, RrdReader
 
 
@@ -69,3 +70,22 @@ def blueprint_fields(path: Path) -> dict[str, list]:
             if name.startswith(("ViewBlueprint:", "TimePanelBlueprint:", "ContainerBlueprint:")):
                 fields[name] += [v for row in batch.column(name).to_pylist() for v in row or []]
     return fields
+
+
+class CountingStream:
+    """A real recording stream that counts its log and send_columns calls."""
+
+    def __init__(self, rec: rr.RecordingStream) -> None:
+        self.rec = rec
+        self.calls = 0
+
+    def __getattr__(self, name):
+        attribute = getattr(self.rec, name)
+        if name not in ("log", "send_columns"):
+            return attribute
+
+        def counted(*args, **kwargs):
+            self.calls += 1
+            return attribute(*args, **kwargs)
+
+        return counted

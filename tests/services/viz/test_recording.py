@@ -21,7 +21,7 @@ from tests.services.viz.builders import (
     rows_of,
     table_observation,
 )
-from tests.services.viz.readback import blueprint_fields, p, read
+from tests.services.viz.readback import CountingStream, blueprint_fields, p, read
 from tests.support import samples
 
 LABEL = "approach/0:PosAlign"  # the controller label of samples.trajectory()
@@ -136,25 +136,6 @@ def test_trajectory_log_calls_do_not_grow_with_the_samples(tmp_path):
         assert back.rows(p(ent.controller_error(LABEL)), static=False) == 2 * n
     assert counts[10] == counts[4000]
     assert max(counts[4000].values()) == 2  # one bulk send per execution version
-
-
-class CountingStream:
-    """A real recording stream that counts its log and send_columns calls."""
-
-    def __init__(self, rec: rr.RecordingStream) -> None:
-        self.rec = rec
-        self.calls = 0
-
-    def __getattr__(self, name):
-        attribute = getattr(self.rec, name)
-        if name not in ("log", "send_columns"):
-            return attribute
-
-        def counted(*args, **kwargs):
-            self.calls += 1
-            return attribute(*args, **kwargs)
-
-        return counted
 
 
 def test_log_calls_do_not_depend_on_the_number_of_samples(tmp_path):

@@ -4,7 +4,6 @@ kill -9 catches up from the store when it comes back."""
 from __future__ import annotations
 
 import signal
-import socket
 import subprocess
 from pathlib import Path
 
@@ -19,24 +18,13 @@ from services.viz import entities as ent
 from tests.services.viz.builders import ball_grounding, execution, rows_of, table_observation
 from tests.services.viz.readback import p, read
 from tests.support import samples
-from tests.support.deployment import free_port, wait_alive, wait_for
+from tests.support.deployment import free_port, listening, wait_alive, wait_for
 
 FAST = {"GTA2_VIZ__DEBOUNCE_S": "0.1", "GTA2_VIZ__MAX_DELAY_S": "0.5"}
 
 
-@pytest.fixture
-def store(deployment):
-    process = deployment.start("store")
-    with deployment.bus() as bus:
-        wait_alive(bus, "store")
-    return process
-
-
 def start_viz(deployment):
-    process = deployment.start("viz", env=FAST)
-    with deployment.bus() as bus:
-        wait_alive(bus, "viz")
-    return process
+    return deployment.start_alive("viz", env=FAST)
 
 
 def commit(client, run_id, stage, inputs, content):
@@ -152,7 +140,7 @@ def live_viewer(tmp_path):
     ]
     server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        wait_for(lambda: _listening(port), 30, "the rerun server")
+        wait_for(lambda: listening(port), 30, "the rerun server")
         yield view.grpc_url(port), server, saved
     finally:
         if server.poll() is None:
@@ -165,14 +153,6 @@ def _holds_rows(saved: Path, entity: str, n: int) -> bool:
     try:
         return read(saved).rows(entity, static=False) >= n
     except Exception:  # not written yet, or its last chunk still being written
-        return False
-
-
-def _listening(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
-            return True
-    except OSError:
         return False
 
 
