@@ -18,6 +18,7 @@ from common.contracts.grounding import Grounding
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
 from common.contracts.program import Program
+from common.contracts.robot import SensingCondition
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.contracts.stages import Stage
 
@@ -32,13 +33,15 @@ class TaskRequest(Model):
 
     ``scene`` and ``seed`` tell the robot which world to reset to (on a real arm a person sets
     the scene); agents never see them. ``skill`` names a stored skill to re-ground instead of
-    calling the Task Decomposer and Skill Generator.
+    calling the Task Decomposer and Skill Generator. ``condition`` is the simulator's sensing
+    condition (``ideal`` or ``realistic``, DESIGN §8); agents never see it either.
     """
 
     kind: Literal["request"] = "request"
     instruction: str = Field(min_length=1, max_length=2000)
     scene: str
     seed: int = 0
+    condition: SensingCondition = "ideal"
     robot_id: str = "sim0"
     skill: str | None = None
     tags: dict[str, str] = Field(default_factory=dict)

@@ -109,12 +109,22 @@ class StepRequest(Model):
     duration_s: float = Field(gt=0, le=1.0)
 
 
+SensingCondition = Literal["ideal", "realistic"]
+"""How the simulator senses its world (DESIGN §8): ``ideal`` (fixed camera, exact depth,
+renderer segments; regression) or ``realistic`` (camera pose and calibration error, depth
+noise and holes, a detector's segments and labels, clutter, wide placements)."""
+
+
 class ResetRequest(Model):
-    """Reset the robot's world to a task scene and seed (the simulator rebuilds it)."""
+    """Reset the robot's world to a task scene and seed (the simulator rebuilds it).
+
+    ``condition`` selects the simulator's sensing condition; a real arm ignores it.
+    """
 
     scene: str
     seed: int = 0
     run_id: str | None = None
+    condition: SensingCondition = "ideal"
 
 
 class ResetReply(Model):

@@ -136,12 +136,20 @@ class SimRobotService(Service):
         """Render the run's scene in the scratch world; the live world is left alone."""
         request = item.request
         scene_class(request.scene)  # unknown scene → a clear error before any work
-        self.scratch.reset(ResetRequest(scene=request.scene, seed=request.seed, run_id=item.run_id))
+        self.scratch.reset(
+            ResetRequest(
+                scene=request.scene,
+                seed=request.seed,
+                run_id=item.run_id,
+                condition=request.condition,
+            )
+        )
         observation = self.scratch.observe()
+        condition = "" if request.condition == "ideal" else f"/{request.condition}"
         return StageOutput(
             content=observation,
             provider=f"mujoco/{self.robot_id}",
-            model=f"{request.scene}#{request.seed}",
+            model=f"{request.scene}#{request.seed}{condition}",
         )
 
     # --- robot interface ----------------------------------------------------------------

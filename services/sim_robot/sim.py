@@ -34,6 +34,7 @@ from common.contracts.robot import (
     RobotState,
     StepRequest,
 )
+from services.sim_robot import sensing
 from services.sim_robot.camera import Camera, camera_pose, intrinsics_for
 from services.sim_robot.controller import CartesianController, ControlReport, ControlTarget
 from services.sim_robot.envelope import SetpointFilter, command_target
@@ -49,7 +50,15 @@ from services.sim_robot.robot_model import (
     RobotModel,
 )
 from services.sim_robot.scenes import Scene, scene_class
-from services.sim_robot.world import CAMERA_NAME, PhysicsOptions, base_world_spec
+from services.sim_robot.scenes.clutter import add_clutter
+from services.sim_robot.sensors.rig import sample_rig
+from services.sim_robot.world import (
+    CAMERA_LOOK_AT_M,
+    CAMERA_NAME,
+    CAMERA_POSITION_M,
+    PhysicsOptions,
+    base_world_spec,
+)
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +104,7 @@ class SimRobot:
         self._camera: Camera | None = None
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
+        self._sensor: sensing.RealisticSensor | None = None
 
     # --- context management -----------------------------------------------------------
     def __enter__(self) -> SimRobot:
@@ -120,14 +130,20 @@ class SimRobot:
     def reset(self, request: ResetRequest) -> ResetReply:
         """Build ``request.scene`` for ``request.seed``, settle it, start the episode."""
         scene = scene_class(request.scene)(request.seed)
-        spec = base_world_spec(self.physics, self.width, self.height)
+        rig = None
+        if request.condition == "realistic":
+            rig = sample_rig(request.scene, request.seed, CAMERA_POSITION_M, CAMERA_LOOK_AT_M)
+        spec = base_world_spec(self.physics, self.width, self.height, rig)
         scene.build(spec)
+        if rig is not None:
+            add_clutter(spec, scene, rig.clutter_rng())
         model = spec.compile()
         if scene.noslip_iterations is not None:
             model.opt.noslip_iterations = scene.noslip_iterations
         data = mujoco.MjData(model)
         self.close()
         self.model, self.data, self._scene = model, data, scene
+        self._sensor = sensing.RealisticSensor(rig) if rig is not None else None
         self._bind_robot(scene)
         scene.bind(model, data)
         scene.prepare()
@@ -137,24 +153,51 @@ class SimRobot:
         self._tick = 0  # monitors run on multiples of monitor_every steps of episode time
         scene.start_episode()
         self._violations = []
-        log.info("robot %s reset to %s seed %d", self.robot_id, request.scene, request.seed)
+        log.info(
+            "robot %s reset to %s seed %d (%s)",
+            self.robot_id,
+            request.scene,
+            request.seed,
+            request.condition,
+        )
         return ResetReply(robot_state=self.state(), scene=request.scene, seed=request.seed)
 
     def observe(self) -> Observation:
-        """Render RGB, depth and segmentation of the fixed camera (time does not advance)."""
+        """Render RGB, depth and segmentation of the camera (time does not advance).
+
+        ``ideal``: the renderer's arrays and segments, the true camera pose. ``realistic``:
+        the same arrays through the rig's sensor models (``sensing.sense``); the n-th
+        observation after a reset draws the n-th frame's noise.
+        """
         model, data = self._loaded()
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)
         if self._camera is None:
             self._camera = Camera(model, CAMERA_NAME, self.width, self.height)
-        rgb, depth, segmentation = self._camera.render(data, self._geom_segment)
+        camera_id = self._camera.camera_id
+        rendered = self._camera.render(data, self._geom_segment)
+        intrinsics = intrinsics_for(model, camera_id, self.width, self.height)
+        pose = camera_pose(data, camera_id)
+        labels = dict(self._labels)
+        rgb, depth, segmentation = rendered
+        if self._sensor is not None:
+            rgb, depth, segmentation, labels, pose = self._sensor.observe(
+                model,
+                data,
+                geom_segment=self._geom_segment,
+                labels=labels,
+                camera_id=camera_id,
+                rendered=rendered,
+                intrinsics=intrinsics,
+                pose=pose,
+            )
         return Observation(
             rgb=rgb,
             depth_m=depth,
             segmentation=segmentation,
-            labels=dict(self._labels),
-            intrinsics=intrinsics_for(model, self._camera.camera_id, self.width, self.height),
-            camera_pose=camera_pose(data, self._camera.camera_id),
+            labels=labels,
+            intrinsics=intrinsics,
+            camera_pose=pose,
             robot_state=self.state(),
             camera_name=CAMERA_NAME,
         )

@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 
 from services.sim_robot.robot_model import load_robot_spec
+from services.sim_robot.sensors.camera import scaled_fovy_deg
+from services.sim_robot.sensors.rig import SensingRig
 
 TABLE_HALF_SIZE_M = (0.65, 0.6, 0.02)
 TABLE_CENTER_XY_M = (0.35, 0.0)
@@ -117,8 +119,14 @@ def add_sliding_pair(  # noqa: PLR0917 - a contact is its two geoms and its coef
     )
 
 
-def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480) -> mujoco.MjSpec:
-    """Robot + table + light + calibrated camera, with the physics options set."""
+def base_world_spec(
+    options: PhysicsOptions, width: int = 640, height: int = 480, rig: SensingRig | None = None
+) -> mujoco.MjSpec:
+    """Robot + table + lights + camera, with the physics options set.
+
+    Without ``rig`` (the ``ideal`` condition) the lights and the camera are the nominal ones;
+    with it, the rig's lights and camera mount (pose and focal length) of its seed.
+    """
     spec = load_robot_spec()
     spec.modelname = "gta2_world"
     opt = spec.option
@@ -143,6 +151,14 @@ def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480
     )
     for tip in FINGERTIPS:
         add_sliding_pair(spec, tip, "table_top", FINGERTIP_TABLE_FRICTION)
+    if rig is None:
+        _add_nominal_lights_and_camera(world)
+    else:
+        _add_rig_lights_and_camera(world, rig)
+    return spec
+
+
+def _add_nominal_lights_and_camera(world: mujoco.MjsBody) -> None:
     world.add_light(
         name="key_light",
         pos=[0.6, -0.4, 2.0],
@@ -163,4 +179,22 @@ def base_world_spec(options: PhysicsOptions, width: int = 640, height: int = 480
         quat=look_at_quat(CAMERA_POSITION_M, CAMERA_LOOK_AT_M).tolist(),
         fovy=CAMERA_FOVY_DEG,
     )
-    return spec
+
+
+def _add_rig_lights_and_camera(world: mujoco.MjsBody, rig: SensingRig) -> None:
+    for light in rig.lights:
+        world.add_light(
+            name=light.name,
+            pos=list(light.position_m),
+            dir=list(light.direction),
+            castshadow=light.cast_shadow,
+            diffuse=[light.diffuse] * 3,
+        )
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rig.mount.rotation().flatten())
+    world.add_camera(
+        name=CAMERA_NAME,
+        pos=rig.mount.position_m.tolist(),
+        quat=quat.tolist(),
+        fovy=scaled_fovy_deg(CAMERA_FOVY_DEG, rig.mount.focal_scale),
+    )

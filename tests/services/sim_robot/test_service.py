@@ -100,3 +100,32 @@ def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
         assert stored.content == evaluation and stored.inputs == {"execution": 1}
         with pytest.raises(RemoteError, match="is on run"):
             robot.evaluate(EvaluateRequest(run_id=other, execution_version=1))
+
+
+def test_a_realistic_run_gets_the_realistic_observation_of_its_scene_and_seed(
+    deployment, robot_service
+):
+    with deployment.bus() as bus, SimRobot("local") as local:
+        store = StoreClient(bus)
+        run_id = store.submit(
+            TaskRequest(
+                instruction="put the ball into the basket",
+                scene="ball_basket",
+                seed=3,
+                condition="realistic",
+                robot_id="simA",
+            )
+        )
+        wait_for(
+            lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts),
+            60,
+            "the observation of the run",
+        )
+        stored = store.read(run_id, "observation")
+        local.reset(ResetRequest(scene="ball_basket", seed=3, condition="realistic"))
+        expected = local.observe()
+        assert np.array_equal(stored.content.depth_m, expected.depth_m)
+        assert np.array_equal(stored.content.rgb, expected.rgb)
+        assert stored.content.labels == expected.labels
+        assert stored.content.camera_pose == expected.camera_pose
+        assert stored.provenance.model == "ball_basket#3/realistic"

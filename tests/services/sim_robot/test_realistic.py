@@ -1,0 +1,105 @@
+"""The ``realistic`` condition end to end in real MuJoCo: camera mount and calibration error,
+detector labels, missed detections, determinism, and physically valid scenes."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from common.contracts.robot import ResetRequest
+from services.sim_robot.scenes.clutter import CATALOGUE, FRUIT_WORDS
+from services.sim_robot.sensors.detector import COLOUR_NAMES
+from services.sim_robot.sensors.rig import category_of
+from services.sim_robot.sim import SimRobot
+from services.sim_robot.world import CAMERA_POSITION_M
+
+CASES = [("ball_basket", 0), ("fix_typo", 1), ("separate_objects", 2), ("unscrew_nut", 3)]
+SETTLE_CASES = [*CASES, ("close_drawer", 1), ("cube_drawer", 1), ("pour", 0), ("sweep", 1)]
+TASK_WORDS = {"other", "target", "goal", "spare", "trash 1", "letter", "typo", "word"}
+
+
+def _realistic(robot: SimRobot, scene: str, seed: int):
+    robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+    return robot.observe()
+
+
+def test_labels_are_category_words_never_letters_roles_or_task_words():
+    with SimRobot() as robot:
+        for scene, seed in CASES:
+            obs = _realistic(robot, scene, seed)
+            assert {"table", "robot"} <= set(obs.labels.values())
+            for label in obs.labels.values():
+                words = label.split()
+                assert all(len(w) > 1 and not re.search(r"\d", w) for w in words), label
+                assert not TASK_WORDS & {label, *words}, label
+                if len(words) > 1 and words[0] in COLOUR_NAMES:
+                    same = [v for v in obs.labels.values() if v.endswith(" " + words[-1])]
+                    assert len(set(same)) > 1, f"{label}: a colour without a look-alike"
+            ids = {int(i) for i in np.unique(obs.segmentation) if i >= 0}
+            assert ids <= set(obs.labels), f"{scene}/{seed}: unlabelled segment ids"
+
+
+def test_the_camera_moves_per_seed_and_its_reported_pose_carries_a_small_error():
+    with SimRobot() as robot:
+        positions = []
+        for scene, seed in CASES[:3]:
+            obs = _realistic(robot, scene, seed)
+            true = robot.data.cam_xpos[robot._camera.camera_id]
+            reported = np.array(obs.camera_pose.position)
+            assert 0.0 < np.linalg.norm(reported - true) <= 0.004
+            assert np.all(np.abs(true - CAMERA_POSITION_M) <= 0.08)
+            positions.append(true.copy())
+        assert len({tuple(np.round(p, 4)) for p in positions}) == 3
+
+
+def test_realistic_differs_from_ideal_and_is_reproducible():
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="ball_basket", seed=5))
+        ideal = robot.observe()
+        first = _realistic(robot, "ball_basket", 5)
+        second_frame = robot.observe()
+        again = _realistic(robot, "ball_basket", 5)
+    assert not np.array_equal(ideal.rgb, first.rgb)
+    assert not np.array_equal(ideal.depth_m, first.depth_m)
+    assert np.array_equal(first.rgb, again.rgb) and np.array_equal(first.depth_m, again.depth_m)
+    assert np.array_equal(first.segmentation, again.segmentation)
+    assert not np.array_equal(first.rgb, second_frame.rgb)  # each frame draws its own noise
+
+
+def test_a_small_object_is_missed_in_some_frames():
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="unscrew_nut", seed=1, condition="realistic"))
+        seen = ["nut" in robot.observe().labels.values() for _ in range(16)]
+    assert 0 < sum(seen) < len(seen), seen
+
+
+@pytest.mark.parametrize(("scene", "seed"), SETTLE_CASES)
+def test_realistic_scenes_settle_at_rest_without_interpenetration(scene, seed):
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+        data = robot.data
+        distractors = [o for o in robot.scene.objects if o.body.startswith("distractor_")]
+        assert 1 <= len(distractors) <= 3
+        worst = min((float(data.contact[i].dist) for i in range(data.ncon)), default=0.0)
+        assert worst > -0.002, f"{scene}/{seed}: contact {worst * 1000:.1f} mm deep"
+        bodies = robot.scene.free_bodies()
+        before = {b: data.xpos[b].copy() for b in bodies}
+        for _ in range(round(0.5 / robot.model.opt.timestep)):
+            robot._physics_step()
+        moved = max((np.linalg.norm(data.xpos[b] - p) for b, p in before.items()), default=0.0)
+        assert moved < 0.002, f"{scene}/{seed}: an object moved {moved * 1000:.1f} mm at rest"
+
+
+def test_distractors_come_from_the_catalogue_and_never_share_a_task_category():
+    assert len({d.category for d in CATALOGUE}) >= 8
+    with SimRobot() as robot:
+        for scene, seed in [("separate_objects", 0), ("pour", 1), ("ball_basket", 2)]:
+            robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+            objects = robot.scene.objects
+            extra = [category_of(o.label) for o in objects if o.body.startswith("distractor_")]
+            task = {category_of(o.label) for o in objects if not o.body.startswith("distractor_")}
+            assert extra and not set(extra) & task, (scene, extra, task)
+            if scene == "separate_objects":
+                assert not set(extra) & FRUIT_WORDS
