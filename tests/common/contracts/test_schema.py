@@ -17,9 +17,13 @@ from common.contracts.errors import SchemaError
 from common.contracts.features import parse_axis, parse_feature, parse_keypoint
 from common.contracts.registry import MODELS
 from common.contracts.skill import LiftedSkill
+from common.lib.control.features import KINDS
+from common.lib.control.features.base import Function
 from tests.support.samples import all_samples
 
 SAMPLES = all_samples()
+FUNCTIONS = sorted(kind.name for kind in KINDS if isinstance(kind.syntax, Function))
+"""The feature functions (today along, crossprod, edge_tangent, surface_normal)."""
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
@@ -104,7 +108,7 @@ def test_textual_forms_are_forgiving_about_case_and_spaces():
     ("text", "message"),
     [
         ("surface_normal(world_z)", "is an axis, but a keypoint is required"),
-        ("frobnicate(ball_body_center)", "valid: along, crossprod, edge_tangent, surface_normal"),
+        ("frobnicate(ball_body_center)", "valid: " + ", ".join(FUNCTIONS)),
         ("eef_w", "valid: eef_tcp, eef_x, eef_y, eef_z"),
         ("along(ball_body_center)", "along takes 2 argument(s), got 1"),
         ("crossprod(world_z,world_x", "must end with ')'"),

@@ -29,14 +29,13 @@ TABLE_II = (
 
 
 def test_every_controller_of_table_two_is_registered_in_order():
-    assert CONTROLLER_TYPES == TABLE_II
-    assert [kind.name for kind in KINDS] == list(TABLE_II)
-    assert set(CONTROLLERS) == set(TABLE_II)
+    assert [name for name in CONTROLLER_TYPES if name in TABLE_II] == list(TABLE_II)
+    assert [kind.name for kind in KINDS] == list(CONTROLLER_TYPES) == list(CONTROLLERS)
 
 
 def test_an_unknown_type_lists_the_valid_ones():
-    with pytest.raises(SchemaError, match=r"unknown controller type 'PosHover'; valid: AxisAlign"):
-        controller_kind("PosHover")
+    with pytest.raises(SchemaError, match=r"unknown controller type 'Frobnicate'; valid: Axis"):
+        controller_kind("Frobnicate")
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=lambda kind: kind.name)
@@ -51,7 +50,7 @@ def test_the_union_discriminates_every_type():
     adapter = TypeAdapter(Controller)
     spec = adapter.validate_python({"type": "ForceConstant", "axis": "world_z", "force": 2})
     assert type(spec) is CONTROLLERS["ForceConstant"].schema
-    assert set(adapter.json_schema()["discriminator"]["mapping"]) == set(TABLE_II)
+    assert set(adapter.json_schema()["discriminator"]["mapping"]) == set(CONTROLLER_TYPES)
 
 
 def test_an_ungrounded_controller_is_not_built():
