@@ -189,7 +189,10 @@ OTHERS = {
     "marker": ((0.1, 0.1, 0.1), "capsule", (0.011, 0.06)),
 }
 BOWL_R = 0.085
+BOWL_H = 0.06
 CONTAINER_HALF = (0.09, 0.11)
+CONTAINER_H = 0.07
+SORT_WALL = 0.006  # wall and floor thickness of bowl and container
 
 
 class SeparateObjects(Scene):
@@ -202,7 +205,10 @@ class SeparateObjects(Scene):
         "Fruits go in the white bowl; put the other objects in the pink container",
         "Separate the objects: fruit into the white bowl, non-fruit into the pink container",
     )
-    predicate = "every fruit inside the white bowl and every other object inside the pink container"
+    predicate = (
+        "every fruit inside the white bowl and every other object inside the pink container "
+        "(centre above the floor and below the rim), released and at rest"
+    )
 
     def build(self, spec) -> None:
         rng = self.rng
@@ -212,11 +218,13 @@ class SeparateObjects(Scene):
         radii = [0.11, 0.13] + [0.05] * 4
         spots = parts.place_apart(rng, radii, x_range=(0.36, 0.76), y_range=(-0.34, 0.34))
         bowl = parts.static_body(spec, "white_bowl", [*spots[0], 0.0])
-        parts.ring(bowl, "white_bowl", BOWL_R, 0.06, 0.006, [0.95, 0.95, 0.95, 1.0])
+        parts.ring(bowl, "white_bowl", BOWL_R, BOWL_H, SORT_WALL, [0.95, 0.95, 0.95, 1.0])
         box = parts.static_body(
             spec, "pink_container", [*spots[1], 0.0], parts.yaw_quat(float(rng.uniform(-0.4, 0.4)))
         )
-        parts.open_box(box, "pink_container", CONTAINER_HALF, 0.07, 0.006, [1.0, 0.5, 0.75, 1.0])
+        parts.open_box(
+            box, "pink_container", CONTAINER_HALF, CONTAINER_H, SORT_WALL, [1.0, 0.5, 0.75, 1.0]
+        )
         self.add_object("white_bowl", "white bowl")
         self.add_object("pink_container", "pink container")
         for (label, _), spot in zip(self.items, spots[2:], strict=True):
@@ -253,20 +261,33 @@ class SeparateObjects(Scene):
             )
         self.add_object(body_name, label)
 
+    def bind(self, model, data) -> None:
+        super().bind(model, data)
+        self.gripper_geoms = parts.body_geoms(model, ROBOT_ROOT_BODY)
+
     def _inside(self, body: str, fruit: bool) -> bool:
+        """Centre inside the container's inner volume: above its floor, below its rim."""
         point = parts.body_pos(self.data, body)
         if fruit:
             local = parts.world_to_local(self.data, "white_bowl", point)
-            return bool(np.linalg.norm(local[:2]) < BOWL_R and local[2] < 0.12)
+            radial = float(np.linalg.norm(local[:2]))
+            return bool(radial < BOWL_R and SORT_WALL <= local[2] <= BOWL_H)
         local = parts.world_to_local(self.data, "pink_container", point)
-        return parts.inside_box(local, CONTAINER_HALF, (0.0, 0.14))
+        return parts.inside_box(local, CONTAINER_HALF, (SORT_WALL, CONTAINER_H))
+
+    def _placed(self, body: str, fruit: bool) -> bool:
+        """Inside its container, released (not touching the gripper) and at rest."""
+        released = not parts.touching(
+            self.data, self.gripper_geoms, parts.body_geoms(self.model, body)
+        )
+        resting = parts.body_speed(self.model, self.data, body) < AT_REST_MPS
+        return self._inside(body, fruit) and released and resting
 
     def evaluate(self) -> Evaluation:
         metrics = {}
         for label, fruit in self.items:
-            metrics[f"{label.replace(' ', '_')}_placed"] = self._inside(
-                label.replace(" ", "_"), fruit
-            )
+            body = label.replace(" ", "_")
+            metrics[f"{body}_placed"] = self._placed(body, fruit)
         return self.result(all(metrics.values()), metrics)
 
     def ground_truth_keypoints(self) -> dict[str, np.ndarray]:
