@@ -65,7 +65,7 @@ class ReferencedController:
     def __init__(
         self, spec: Any, label: str, features: FeatureState, duration_s: float = 0.0
     ) -> None:
-        del duration_s  # trajectory controllers time themselves over it
+        del duration_s  # a set-point has no timing; a trajectory subclass uses it itself
         self.spec = spec
         self.label = label
         self.reference = Reference(features, spec.reference)

@@ -88,7 +88,7 @@ class FeatureBase(Model):
         return state.stored(self)
 
     def derive(self, *inputs: np.ndarray) -> np.ndarray:
-        """A derived feature's unit vector from its inputs' values, at compile time.
+        """At compile time, a derived feature's value (m, or a unit vector) from its inputs'.
 
         Strict: a degenerate input (coinciding points, parallel axes) is a
         ValidationFailedError. Only derived kinds implement it.
