@@ -9,7 +9,6 @@ from common.contracts.artifact import Artifact, ErrorRecord, Feedback, TaskReque
 from common.contracts.errors import ConfigError
 from common.contracts.messages import RunDetail, SkillSave
 from common.contracts.stages import stage_named
-from common.contracts.summaries import summarize, summarize_error
 from common.runtime.client import Event, Gta2Client
 
 Out = Callable[[str], None]
@@ -31,11 +30,11 @@ def print_event(out: Out) -> Callable[[Event], None]:
 
     def show(event: Event) -> None:
         if isinstance(event, ErrorRecord):
-            out("  " + summarize_error(event))
+            out("  " + event.summary())
         elif isinstance(event, Artifact):
             latency = event.provenance.latency_s
             timing = f" [{latency:.2f} s]" if latency else ""
-            out(f"  {summarize(event)}{timing}")
+            out(f"  {event.summary()}{timing}")
 
     return show
 
@@ -115,9 +114,9 @@ def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
             f"\n== {header.stage} v{header.version} (from {inputs}; by {made_by}; "
             f"{header.provenance.latency_s:.2f} s){why}"
         )
-        out(summarize(artifact, detail=args.detail).split(": ", 1)[1])
+        out(artifact.summary(detail=args.detail).split(": ", 1)[1])
     for error in detail.errors:
-        out("\n!! " + summarize_error(error))
+        out("\n!! " + error.summary())
     return 0
 
 

@@ -46,6 +46,15 @@ class TaskRequest(Model):
     skill: str | None = None
     tags: dict[str, str] = Field(default_factory=dict)
 
+    def summary(self, detail: bool = False) -> str:
+        """The instruction, robot, scene and seed (and the reused skill)."""
+        del detail
+        skill = f", skill {self.skill}" if self.skill else ""
+        return (
+            f"{self.instruction!r} on robot {self.robot_id}, scene {self.scene} "
+            f"seed {self.seed}{skill}"
+        )
+
 
 StageContent = Annotated[
     TaskRequest
@@ -123,6 +132,10 @@ class Artifact(ArtifactHeader):
         """The header alone (for listings that must not carry images)."""
         return ArtifactHeader.model_validate(self.model_dump(exclude={"content"}))
 
+    def summary(self, detail: bool = False) -> str:
+        """``stage vN: <the content's summary>``."""
+        return f"{self.stage} v{self.version}: {self.content.summary(detail)}"
+
 
 class ArtifactCommit(Model):
     """A request to the store to commit a new version of a stage.
@@ -159,6 +172,12 @@ class ErrorRecord(Model):
     producer: str = ""
     created_at: datetime = Field(default_factory=utc_now)
     id: int | None = None
+
+    def summary(self, detail: bool = False) -> str:
+        """``stage FAILED [code]: reason (hint: …)``."""
+        del detail
+        hint = f" (hint: {self.hint})" if self.hint else ""
+        return f"{self.stage} FAILED [{self.code}]: {self.reason}{hint}"
 
 
 class Feedback(Model):

@@ -56,6 +56,10 @@ class GroundedAxis(Model):
         return value
 
 
+def _triple(values: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{c:.3f}" for c in values) + ")"
+
+
 def _canonical_keys(mapping: dict) -> dict:
     return {str(parse_feature(name)): value for name, value in mapping.items()}
 
@@ -72,3 +76,16 @@ class Grounding(Model):
 
     _canonical_kp = field_validator("keypoints")(classmethod(lambda cls, v: _canonical_keys(v)))
     _canonical_ax = field_validator("axes")(classmethod(lambda cls, v: _canonical_keys(v)))
+
+    def summary(self, detail: bool = False) -> str:
+        """Counts; ``detail``: every keypoint (m, base frame) and axis with its method."""
+        if not detail:
+            return f"{len(self.keypoints)} keypoints, {len(self.axes)} axes"
+        lines = [
+            f"{k} → {_triple(v.position)} [{v.evidence.method}]"
+            for k, v in sorted(self.keypoints.items())
+        ]
+        lines += [
+            f"{k} → {_triple(v.vector)} [{v.evidence.method}]" for k, v in sorted(self.axes.items())
+        ]
+        return "\n".join(lines)

@@ -63,3 +63,10 @@ class Observation(Model):
                     f"got {array.dtype.name} {array.shape}"
                 )
         return self
+
+    def summary(self, detail: bool = False) -> str:
+        """One line: image size and the segment labels."""
+        del detail
+        labels = ", ".join(sorted(set(self.labels.values())))
+        h, w = self.depth_m.shape
+        return f"{w}×{h} RGB-D, segments: {labels}"

@@ -63,6 +63,16 @@ class Execution(Model):
     reason: str = ""
     trajectory: Trajectory | None = None
 
+    def summary(self, detail: bool = False) -> str:
+        """Status, robot and wall time, every step's status, the reason of a stop."""
+        del detail
+        steps = ", ".join(f"{s.name}:{s.status}" for s in self.steps)
+        reason = f"; {self.reason}" if self.reason else ""
+        return (
+            f"{self.status} in {self.sim_time_s:.1f} s robot time "
+            f"({self.wall_time_s:.1f} s wall); {steps}{reason}"
+        )
+
 
 class Evaluation(Model):
     """The task's success predicate, measured from simulator state after an execution."""
@@ -72,3 +82,9 @@ class Evaluation(Model):
     predicate: str = Field(description="what was checked, in words")
     metrics: dict[str, float] = Field(default_factory=dict)
     message: str = ""
+
+    def summary(self, detail: bool = False) -> str:
+        """``SUCCESS|FAILURE: predicate — message``."""
+        del detail
+        verdict = "SUCCESS" if self.success else "FAILURE"
+        return f"{verdict}: {self.predicate}" + (f" — {self.message}" if self.message else "")

@@ -68,3 +68,9 @@ class Program(Model):
                             "which is not in the program's feature table"
                         )
         return self
+
+    def summary(self, detail: bool = False) -> str:
+        """Counts; ``detail``: the compiler's human-readable rendering."""
+        return (
+            self.rendering if detail else f"{len(self.steps)} steps, {len(self.features)} features"
+        )

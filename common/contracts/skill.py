@@ -50,6 +50,12 @@ class Decomposition(Model):
             raise ValueError(f"subtask names must be unique; repeated: {', '.join(duplicates)}")
         return self
 
+    def summary(self, detail: bool = False) -> str:
+        """The subtask names in order; ``detail``: one numbered line each, with its description."""
+        if not detail:
+            return " → ".join(s.name for s in self.subtasks)
+        return "\n".join(f"{i}. {s.name}: {s.description}" for i, s in enumerate(self.subtasks, 1))
+
 
 Quantity = Literal["length", "force", "angle", "time", "fraction", "speed", "count"]
 """The physical quantity of a parameter; fixes which units its value may use."""
@@ -137,6 +143,20 @@ class LiftedSkill(Model):
         """The declaration of placeholder ``name`` (without ``$``), if any."""
         return next((p for p in self.parameters if p.name == name), None)
 
+    def summary(self, detail: bool = False) -> str:
+        """Counts and placeholders; ``detail``: each step with its controllers by priority."""
+        head = (
+            f"{len(self.steps)} steps, {sum(len(s.controllers) for s in self.steps)} controllers, "
+            f"placeholders: {', '.join('$' + p.name for p in self.parameters) or 'none'}"
+        )
+        if not detail:
+            return head
+        lines = [head]
+        for i, step in enumerate(self.steps, 1):
+            lines.append(f"{i}. {step.subtask}")
+            lines.extend(f"   [{j}] {c.render()}" for j, c in enumerate(step.controllers, 1))
+        return "\n".join(lines)
+
 
 ParameterNumber = float | list[float] | list[list[float]] | str
 """A parameter value: a number, a 3-vector, a list of numbers or vectors, or a letter."""
@@ -164,3 +184,8 @@ class ParameterAssignment(Model):
     @classmethod
     def _strip_dollar(cls, values: dict[str, ParameterValue]) -> dict[str, ParameterValue]:
         return {name.lstrip("$"): value for name, value in values.items()}
+
+    def summary(self, detail: bool = False) -> str:
+        """``name=value unit`` for every placeholder, sorted."""
+        del detail
+        return ", ".join(f"{k}={v.value} {v.unit}" for k, v in sorted(self.values.items()))

@@ -1,14 +1,14 @@
 """Markdown text documents of a run: one per artifact version, the run overview, failures.
 
-The body of each document is :func:`common.contracts.summaries.summarize` with ``detail=True``; the
-head says where the version came from (inputs, the feedback that made it, the provider).
+The body of each document is :meth:`~common.contracts.artifact.Artifact.summary` with
+``detail=True``; the head says where the version came from (inputs, the feedback that made it,
+the provider).
 """
 
 from __future__ import annotations
 
 from common.contracts.artifact import Artifact, ArtifactHeader, ErrorRecord, Feedback
 from common.contracts.messages import RunDetail
-from common.contracts.summaries import summarize, summarize_error
 
 
 def feedback_text(feedback: Feedback) -> str:
@@ -59,7 +59,7 @@ def stage_document(artifact: Artifact, detail: RunDetail) -> str:
         f"- {_provenance(artifact)}",
         "",
         "```text",
-        summarize(artifact, detail=True),
+        artifact.summary(detail=True),
         "```",
     ]
     return "\n".join(lines)
@@ -71,7 +71,7 @@ def errors_document(stage: str, errors: list[ErrorRecord]) -> str:
     for error in errors:
         when = error.created_at.isoformat(timespec="seconds")
         retry = "retryable" if error.retryable else "not retryable"
-        lines.append(f"- {when} ({retry}): {summarize_error(error)}")
+        lines.append(f"- {when} ({retry}): {error.summary()}")
     return "\n".join(lines)
 
 
@@ -103,7 +103,7 @@ def run_document(detail: RunDetail) -> str:
         lines += [f"- {feedback_text(f)} → {made.get(f.id, 'pending')}" for f in detail.feedback]
     if detail.errors:
         lines += ["", "## failures", ""]
-        lines += [f"- {summarize_error(e)}" for e in detail.errors]
+        lines += [f"- {e.summary()}" for e in detail.errors]
     return "\n".join(lines)
 
 
@@ -111,7 +111,7 @@ def evaluation_document(artifact: Artifact) -> str:
     """Markdown of the latest verdict with its measured metrics."""
     evaluation = artifact.content
     lines = [
-        f"# {summarize(artifact)}",
+        f"# {artifact.summary()}",
         "",
         f"of execution v{artifact.inputs.get('execution', '?')}",
     ]
