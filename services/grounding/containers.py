@@ -1,7 +1,7 @@
 """Containers and their parts: rim, inside (floor), lip (the open side), handle.
 
 A container is seen as walls around a floor. Seen from straight above (a height map of 5 mm
-cells, see :func:`common.lib.perception.extents.height_map`), its walls are the high cells; its
+cells, see :func:`common.lib.perception.heightmap.height_map`), its walls are the high cells; its
 *rim height* is the most common height of those cells (a taller front panel or a lower
 handle cover fewer cells than the walls); its *rim* is every point of the cells at or above
 that height; the *opening* is the minimum-area rectangle of the rim, and the rim centre is
@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from common.contracts.errors import GroundingError
-from common.lib.perception.extents import HeightMap, height_map
+from common.lib.perception.heightmap import HeightMap, height_map
 from common.lib.perception.shapes import OrientedRect, fit_circle, min_area_rect
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
@@ -73,15 +73,15 @@ def _near(cells: np.ndarray, targets: np.ndarray, reach: int) -> np.ndarray:
 
 
 def _scene_height_map(view: ObjectView, label: str) -> HeightMap | None:
-    key = ("height_map", label, HEIGHT_CELL_M)
-    memo = view.scene.memo
-    if key not in memo:
+    """The height map of the object labelled ``label`` (None when it shows no points)."""
+
+    def compute() -> HeightMap | None:
         try:
-            memo[key] = height_map(view.scene.object(label).points, HEIGHT_CELL_M)
+            return height_map(view.scene.object(label).points, HEIGHT_CELL_M)
         except GroundingError:
-            memo[key] = None
-    result = memo[key]
-    return result if isinstance(result, HeightMap) else None
+            return None
+
+    return view.scene.memoised(("height_map", label, HEIGHT_CELL_M), compute)
 
 
 def _weighted_mode(values: np.ndarray, weights: np.ndarray, bin_m: float) -> float:

@@ -40,13 +40,7 @@ def _move_to_sides(
 
 
 def _container(view: ObjectView) -> Container:
-    key = ("container", view.label)
-    memo = view.scene.memo
-    if key not in memo:
-        memo[key] = Container(view)
-    container = memo[key]
-    assert isinstance(container, Container)
-    return container
+    return view.scene.memoised(("container", view.label), lambda: Container(view))
 
 
 def compute_keypoint(view: ObjectView, query: PartQuery, keypoint: str) -> PartPoint:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -116,25 +117,20 @@ def _describe(names: Sequence[str], labels: dict[str, str], marks: dict[int, str
     return "\n".join(lines)
 
 
+@dataclass
 class PointingLocator:
-    """Object keypoints from a pointing provider (a VLM, or the heuristic rules)."""
+    """Object keypoints from a pointing provider (a VLM, or the heuristic rules): with
+    numbered ``marks`` on the image, lifted with the depth median of a (2·``window_px``+1)²
+    window, snapped onto the object's mask within ``snap_radius_px``; ``feedback`` on the
+    ``previous`` answer is sent with it."""
 
-    def __init__(
-        self,
-        provider: Provider,
-        *,
-        marks: bool = True,
-        window_px: int = 3,
-        snap_radius_px: float = 12.0,
-        feedback: str | None = None,
-        previous: Grounding | None = None,
-    ) -> None:
-        self.provider = provider
-        self.marks = marks
-        self.window_px = window_px
-        self.snap_radius_px = snap_radius_px
-        self.feedback = feedback
-        self.previous = previous
+    provider: Provider
+    _: KW_ONLY
+    marks: bool = True
+    window_px: int = 3
+    snap_radius_px: float = 12.0
+    feedback: str | None = None
+    previous: Grounding | None = None
 
     def request(
         self, names: list[str], labels: dict[str, str], context: GroundingContext

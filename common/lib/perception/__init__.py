@@ -23,7 +23,9 @@ open3d loads only where normals are used):
     ``bottom_z``, ``support_z`` (the surface it stands on), ``underside_z``, ``mid_z``,
     ``height_m``, ``footprint`` (minimum-area rectangle seen from above, completed under
     objects lying on it), ``width_m``/``width_yaw``/``length_m``/``roundness``, ``center``;
-    ``visible_extents`` (no completion), ``extent_along``, ``resting_on``, ``height_map``.
+    ``visible_extents`` (no completion), ``extent_along``, ``resting_on``.
+``heightmap``
+    ``height_map(points) -> HeightMap``: the highest point per square cell seen from above.
 ``held``
     the tool in hand: ``held_label(scene)``, ``tool_frame(observation)``, ``working_end``.
 ``phrases``

@@ -24,30 +24,17 @@ are what the camera sees, made robust where one stray pixel could decide:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
-from common.lib.perception.shapes import Calipers, OrientedRect, calipers, min_area_rect
+from common.lib.perception.shapes import OrientedRect, calipers, min_area_rect
 
-TOP_PERCENTILE = 99.5
-BOTTOM_PERCENTILE = 0.5
-SUPPORT_BAND_PX = 6
-"""Width of the ring of pixels around an object's mask where its support is looked for."""
-SUPPORT_ABOVE_BOTTOM_M = 0.01
-"""Ring points more than this above the object's lowest point are neighbours, not support."""
-OCCLUSION_DEPTH_M = 0.005
-MIN_OCCLUDING_PIXELS = 10
-NOT_RESTING = frozenset({"table", "robot"})
-"""Labels never taken for an object lying on another (the support itself, the arm)."""
-STANDING_GAP_FRACTION = 0.3
-"""A lowest visible point less than this fraction of the height above the support: the
-object stands on the support (its underside is just hidden)."""
-ROUND_FOOTPRINT = 0.8
-"""A footprint this round (narrow / wide side) whose bottom is hidden is a round body resting
-on the support (the camera sees only its upper part)."""
+TOP_PERCENTILE, BOTTOM_PERCENTILE = 99.5, 0.5
+"""The top and the bottom of an object: these percentiles of its visible points' heights."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +44,8 @@ class ObjectExtents:
     * ``top_z`` / ``bottom_z``: highest / lowest visible point (robust percentiles);
     * ``support_z``: height of the surface around and below the object (the table, a board);
     * ``footprint``: minimum-area rectangle of the visible points seen from above;
+    * ``width_m`` / ``width_yaw`` / ``length_m``: the narrowest width, the direction across
+      it (rad about world z, in [0, π)) and the widest width (a square's diagonal);
     * ``height_m``: ``top_z − support_z``, the object's height above what it stands on;
     * ``hidden_by``: objects lying on it whose hidden part the footprint includes.
     """
@@ -66,7 +55,9 @@ class ObjectExtents:
     bottom_z: float
     support_z: float
     footprint: OrientedRect
-    widths: Calipers
+    width_m: float
+    width_yaw: float
+    length_m: float
     n_points: int
     hidden_by: tuple[str, ...] = ()
 
@@ -86,24 +77,9 @@ class ObjectExtents:
         return np.sort(2.0 * self.footprint.half)[::-1]
 
     @property
-    def width_m(self) -> float:
-        """The footprint's narrowest width (m)."""
-        return self.widths.width_m
-
-    @property
-    def length_m(self) -> float:
-        """The footprint's widest width, its diameter (m): a square's diagonal."""
-        return self.widths.length_m
-
-    @property
-    def width_yaw(self) -> float:
-        """Direction across the narrowest width (rad about world z, in [0, π))."""
-        return self.widths.width_yaw
-
-    @property
     def roundness(self) -> float:
         """Narrowest over widest width (1 for a circle, 0.71 for a square)."""
-        return self.widths.roundness
+        return self.width_m / max(self.length_m, 1e-9)
 
     @property
     def underside_z(self) -> float:
@@ -133,6 +109,13 @@ class ObjectExtents:
         return np.array([x, y, self.mid_z])
 
 
+STANDING_GAP_FRACTION = 0.3
+"""A lowest visible point less than this fraction of the height above the support: the
+object stands on the support (its underside is just hidden)."""
+ROUND_FOOTPRINT = 0.8
+"""A footprint this round whose bottom is hidden is a round body resting on the support."""
+
+
 def extent_along(cloud: ObjectCloud, yaw: float) -> float:
     """Horizontal extent (m) of the object's visible points along the direction ``yaw``
     (rad about world z from world x)."""
@@ -140,16 +123,22 @@ def extent_along(cloud: ObjectCloud, yaw: float) -> float:
     return float(projection.max() - projection.min())
 
 
-def footprint(cloud: ObjectCloud, xy: np.ndarray | None = None) -> tuple[OrientedRect, Calipers]:
-    """Minimum-area rectangle and widths of the object's visible points seen from above (or
-    of the horizontal points ``xy`` standing for them)."""
+def outline(cloud: ObjectCloud, xy: np.ndarray | None = None) -> dict[str, object]:
+    """The footprint (minimum-area rectangle) and the widths of the object's visible points
+    seen from above (or of the horizontal points ``xy`` standing for them), as the
+    :class:`ObjectExtents` fields ``footprint``, ``width_m``, ``width_yaw``, ``length_m``."""
     xy = cloud.points[:, :2] if xy is None else xy
     rect, widths = min_area_rect(xy), calipers(xy)
     if rect is None or widths is None:
         raise GroundingError(
             f"object {cloud.label!r} has too few visible points ({len(cloud)}) for a footprint"
         )
-    return rect, widths
+    return {
+        "footprint": rect,
+        "width_m": widths.width_m,
+        "width_yaw": widths.width_yaw,
+        "length_m": widths.length_m,
+    }
 
 
 def _dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
@@ -162,6 +151,12 @@ def _dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
         step[:, :-1] |= grown[:, 1:]
         grown = step
     return grown
+
+
+SUPPORT_BAND_PX = 6
+"""Width of the ring of pixels around an object's mask where its support is looked for."""
+SUPPORT_ABOVE_BOTTOM_M = 0.01
+"""Ring points more than this above the object's lowest point are neighbours, not support."""
 
 
 def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
@@ -183,27 +178,26 @@ def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
 
 def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     """The extents of exactly what is visible of the object labelled ``label``."""
-    key = ("visible_extents", label)
-    if key not in scene.memo:
-        scene.memo[key] = _visible_extents(scene, label)
-    result = scene.memo[key]
-    assert isinstance(result, ObjectExtents)
-    return result
+    return scene.memoised(("visible_extents", label), lambda: _visible_extents(scene, label))
 
 
 def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     cloud = scene.object(label)
     z = cloud.points[:, 2]
-    rect, widths = footprint(cloud)
     return ObjectExtents(
         label=label,
         top_z=float(np.percentile(z, TOP_PERCENTILE)),
         bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
         support_z=support_height(scene, cloud),
-        footprint=rect,
-        widths=widths,
         n_points=len(cloud),
+        **outline(cloud),  # type: ignore[arg-type]
     )
+
+
+OCCLUSION_DEPTH_M = 0.005
+MIN_OCCLUDING_PIXELS = 10
+NOT_RESTING = frozenset({"table", "robot"})
+"""Labels never taken for an object lying on another (the support itself, the arm)."""
 
 
 def occluding_pixels(scene: SceneCloud, label: str, other: str) -> int:
@@ -265,12 +259,7 @@ def object_extents(scene: SceneCloud, label: str, *, amodal: bool = True) -> Obj
     """
     if not amodal:
         return visible_extents(scene, label)
-    key = ("object_extents", label)
-    if key not in scene.memo:
-        scene.memo[key] = _amodal_extents(scene, label)
-    result = scene.memo[key]
-    assert isinstance(result, ObjectExtents)
-    return result
+    return scene.memoised(("object_extents", label), lambda: _amodal_extents(scene, label))
 
 
 def _amodal_extents(scene: SceneCloud, label: str) -> ObjectExtents:
@@ -281,50 +270,6 @@ def _amodal_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     cloud = scene.object(label)
     xy = cloud.points[:, :2]
     mirrored = [2.0 * visible_extents(scene, other).footprint.center - xy for other in covers]
-    rect, widths = footprint(cloud, np.vstack([xy, *mirrored]))
-    return ObjectExtents(
-        label=label,
-        top_z=visible.top_z,
-        bottom_z=visible.bottom_z,
-        support_z=visible.support_z,
-        footprint=rect,
-        widths=widths,
-        n_points=visible.n_points,
-        hidden_by=tuple(covers),
+    return dataclasses.replace(
+        visible, hidden_by=tuple(covers), **outline(cloud, np.vstack([xy, *mirrored]))
     )
-
-
-@dataclass(frozen=True)
-class HeightMap:
-    """The object seen from straight above: the highest visible point per square cell.
-
-    Each cell counts once whatever the viewing angle, so a histogram of cell heights is not
-    biased toward surfaces the camera sees face-on (vertical faces fall into the cells of
-    their top edge).
-    """
-
-    cell_m: float
-    cells: np.ndarray  # (M, 2) integer cell coordinates (x, y) / cell_m
-    top_z: np.ndarray  # (M,) highest point of each cell (m)
-    point_cell: np.ndarray  # (N,) index into ``cells`` of every point
-
-    def point_top(self) -> np.ndarray:
-        """(N,) the top height of the cell of every point."""
-        return self.top_z[self.point_cell]
-
-    def cell_centers(self) -> np.ndarray:
-        """(M, 2) base-frame xy of the cell centres."""
-        return (self.cells + 0.5) * self.cell_m
-
-
-def height_map(points: np.ndarray, cell_m: float = 0.005) -> HeightMap:
-    """The :class:`HeightMap` of (N, 3) base-frame points on ``cell_m`` square cells."""
-    pts = np.asarray(points, dtype=float)
-    keys = np.floor(pts[:, :2] / cell_m).astype(np.int64)
-    _, first, point_cell = np.unique(
-        keys[:, 0] * 2**32 + keys[:, 1], return_index=True, return_inverse=True
-    )
-    cells = keys[first]
-    top = np.full(len(cells), -np.inf)
-    np.maximum.at(top, point_cell.reshape(-1), pts[:, 2])
-    return HeightMap(cell_m=cell_m, cells=cells, top_z=top, point_cell=point_cell.reshape(-1))

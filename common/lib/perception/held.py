@@ -18,17 +18,6 @@ from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
-HELD_DISTANCE_M = 0.04
-"""A segment with visible points this close to the TCP is at the fingers."""
-NEVER_HELD = frozenset({"robot", "table"})
-END_BAND_M = 0.01
-"""Points within this distance of the far end along eef z form the working end."""
-END_BAND_FRACTION = 0.25
-"""…or within this fraction of the tool's length, whichever is smaller."""
-END_PERCENTILE = 99.5
-"""The far end is this percentile of the points' depths along eef z (robust to one pixel)."""
-MIN_END_POINTS = 8
-
 
 @dataclass(frozen=True)
 class ToolFrame:
@@ -57,14 +46,15 @@ def tool_frame(observation: Observation) -> ToolFrame:
     return ToolFrame(origin=matrix[:3, 3].copy(), rotation=matrix[:3, :3].copy())
 
 
+HELD_DISTANCE_M = 0.04
+"""A segment with visible points this close to the TCP is at the fingers."""
+NEVER_HELD = frozenset({"robot", "table"})
+
+
 def held_label(scene: SceneCloud) -> str | None:
     """The label of the object in the gripper at capture time, or None (see the module
     docstring). Computed once per scene."""
-    key = ("held_label",)
-    if key not in scene.memo:
-        scene.memo[key] = _held_label(scene)
-    result = scene.memo[key]
-    return result if isinstance(result, str) else None
+    return scene.memoised(("held_label",), lambda: _held_label(scene))
 
 
 def _held_label(scene: SceneCloud) -> str | None:
@@ -81,6 +71,14 @@ def _held_label(scene: SceneCloud) -> str | None:
         if near > most:
             best, most = label, near
     return best
+
+
+END_BAND_M, END_BAND_FRACTION = 0.01, 0.25
+"""The working end: the points within 1 cm of the far end along eef z, or within a quarter
+of the tool's length when that is less."""
+END_PERCENTILE = 99.5
+"""The far end is this percentile of the points' depths along eef z (robust to one pixel)."""
+MIN_END_POINTS = 8
 
 
 @dataclass(frozen=True)

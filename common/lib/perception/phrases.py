@@ -167,3 +167,11 @@ def find_adjustment(text: str) -> Adjustment | None:
             if re.search(rf"\b{_phrase_pattern(phrase)}\b", text):
                 return Adjustment(kind, sign, phrase)
     return None
+
+
+def phrase_words() -> frozenset[str]:
+    """Every word of the grammar (directions, their lead words, adjustments): the words of a
+    feedback text that say how to change, not what."""
+    phrases = [*DIRECTIONS, *MORE_WORDS, "too far"]
+    phrases += [p for _, _, group in ADJUSTMENTS for p in group]
+    return frozenset(word for phrase in phrases for word in phrase.split())

@@ -13,12 +13,16 @@ features come from open3d on the local neighbourhood (:mod:`common.lib.perceptio
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from common.contracts.errors import GroundingError, did_you_mean
 from common.contracts.observation import Observation
+
+T = TypeVar("T")
 
 DEPTH_JUMP_FRACTION = 0.03
 """Neighbouring pixels whose depths differ by more than this fraction are not one surface."""
@@ -164,6 +168,12 @@ class SceneCloud:
         self._objects: dict[str, ObjectCloud] = {}
         self.memo: dict[tuple, object] = {}
         """Results derived from this observation, kept by the functions that compute them."""
+
+    def memoised(self, key: tuple, compute: Callable[[], T]) -> T:
+        """``compute()``, computed once per scene and ``key`` and kept in :attr:`memo`."""
+        if key not in self.memo:
+            self.memo[key] = compute()
+        return self.memo[key]  # type: ignore[return-value]
 
     def segment_ids(self, label: str) -> list[int]:
         """Segment ids whose label is exactly ``label``."""

@@ -96,17 +96,27 @@ def _hull_2d(xy: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def min_area_rect(xy: np.ndarray) -> OrientedRect | None:
-    """The minimum-area rectangle around horizontal points (N, 2), or None for < 3 points.
-
-    Rotating calipers on the convex hull: one side of the optimum lies on a hull edge.
-    """
+def _hull_edges(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The convex hull of horizontal points and the unit directions of its edges, or None
+    when the hull has fewer than three corners."""
     hull = _hull_2d(xy)
     if len(hull) < _MIN_POINTS:
         return None
     edges = np.roll(hull, -1, axis=0) - hull
     lengths = np.linalg.norm(edges, axis=1)
-    edges = edges[lengths > 1e-9] / lengths[lengths > 1e-9, None]
+    keep = lengths > 1e-9
+    return hull, edges[keep] / lengths[keep, None]
+
+
+def min_area_rect(xy: np.ndarray) -> OrientedRect | None:
+    """The minimum-area rectangle around horizontal points (N, 2), or None for < 3 points.
+
+    Rotating calipers on the convex hull: one side of the optimum lies on a hull edge.
+    """
+    found = _hull_edges(xy)
+    if found is None:
+        return None
+    hull, edges = found
     best: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
     for e in edges:
         axes = np.array([e, [-e[1], e[0]]])
@@ -142,13 +152,11 @@ def calipers(xy: np.ndarray) -> Calipers | None:
     On the convex hull: the narrowest width lies across one of its edges (the largest
     distance of a hull point from that edge's line), the widest is its diameter.
     """
-    hull = _hull_2d(xy)
-    if len(hull) < _MIN_POINTS:
+    found = _hull_edges(xy)
+    if found is None:
         return None
-    edges = np.roll(hull, -1, axis=0) - hull
-    lengths = np.linalg.norm(edges, axis=1)
-    keep = lengths > 1e-9
-    normals = np.column_stack([-edges[keep, 1], edges[keep, 0]]) / lengths[keep, None]
+    hull, edges = found
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]])
     spans = np.ptp(hull @ normals.T, axis=0)
     k = int(np.argmin(spans))
     diameter = float(np.linalg.norm(hull[:, None, :] - hull[None, :, :], axis=-1).max())
@@ -156,30 +164,23 @@ def calipers(xy: np.ndarray) -> Calipers | None:
     return Calipers(width_m=float(spans[k]), width_yaw=yaw, length_m=diameter)
 
 
-def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Least-squares circle (centre (2,), radius) through horizontal points, or None."""
-    pts = np.asarray(xy, dtype=float)
-    if len(pts) < _MIN_POINTS:
-        return None
-    a = np.column_stack([2 * pts, np.ones(len(pts))])
-    b = (pts**2).sum(axis=1)
-    solution, *_ = np.linalg.lstsq(a, b, rcond=None)
-    center = solution[:2]
-    r2 = solution[2] + center @ center
-    if not np.isfinite(r2) or r2 <= 0:
-        return None
-    return center, float(np.sqrt(r2))
-
-
-def _sphere_lstsq(points: np.ndarray) -> tuple[np.ndarray, float] | None:
+def _nsphere_lstsq(points: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Algebraic least-squares circle (2-D points) or sphere (3-D): centre and radius."""
+    dims = points.shape[1]
     a = np.column_stack([2 * points, np.ones(len(points))])
     b = (points**2).sum(axis=1)
     solution, *_ = np.linalg.lstsq(a, b, rcond=None)
-    center = solution[:3]
-    r2 = solution[3] + center @ center
+    center = solution[:dims]
+    r2 = solution[dims] + center @ center
     if not np.isfinite(r2) or r2 <= 0:
         return None
     return center, float(np.sqrt(r2))
+
+
+def fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Least-squares circle (centre (2,), radius) through horizontal points, or None."""
+    pts = np.asarray(xy, dtype=float)
+    return _nsphere_lstsq(pts) if len(pts) >= _MIN_POINTS else None
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ def fit_sphere(
         inliers = np.abs(np.linalg.norm(pts - best[0], axis=1) - best[1]) < tolerance_m
         if inliers.sum() < 4:
             return None
-        refined = _sphere_lstsq(pts[inliers])
+        refined = _nsphere_lstsq(pts[inliers])
         if refined is None or refined[1] > max_radius_m:
             break
         best = refined

@@ -6,26 +6,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.contracts.artifact import ArtifactCommit, Feedback, Provenance, TaskRequest
+from common.contracts.artifact import Feedback, TaskRequest
 from common.contracts.messages import Empty, Health
 from common.contracts.skill import Decomposition, Subtask
 from common.runtime.store_client import StoreClient
 from tests.services.grounding.helpers import skill_for
 from tests.support.deployment import wait_alive, wait_for
+from tests.support.samples import artifact_commit
 
 FEATURES = ["ball_body_center", "basket_rim_center", "along(eef_tcp,ball_body_center)"]
 
 
 def commit(store, run_id, stage, inputs, content):
-    return store.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage=stage,
-            inputs=inputs,
-            provenance=Provenance(producer="test"),
-            content=content,
-        )
-    )
+    return store.commit(artifact_commit(run_id, stage, inputs, content))
 
 
 def start_run(store, observation, features) -> str:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
-from common.lib.perception.extents import height_map, object_extents, resting_on, visible_extents
+from common.lib.perception.extents import object_extents, resting_on, visible_extents
+from common.lib.perception.heightmap import height_map
 from common.lib.perception.pointcloud import SceneCloud, project
 from services.sim_robot.sim import SimRobot
 

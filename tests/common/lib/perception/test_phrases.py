@@ -11,24 +11,24 @@ from common.lib.perception.phrases import (
     find_direction,
 )
 
+DIRECTIONS = {
+    "further left": (0, 1, 0),
+    "a bit to the right": (0, -1, 0),
+    "move it forward": (1, 0, 0),
+    "2 cm toward the robot": (-1, 0, 0),
+    "toward robot": (-1, 0, 0),
+    "release higher": (0, 0, 1),
+    "too far left": (0, -1, 0),
+    "too low": (0, 0, 1),
+    "too high": (0, 0, -1),
+}
 
-@pytest.mark.parametrize(
-    ("text", "vector"),
-    [
-        ("further left", (0, 1, 0)),
-        ("a bit to the right", (0, -1, 0)),
-        ("move it forward", (1, 0, 0)),
-        ("2 cm toward the robot", (-1, 0, 0)),
-        ("toward robot", (-1, 0, 0)),
-        ("release higher", (0, 0, 1)),
-        ("too far left", (0, -1, 0)),
-        ("too low", (0, 0, 1)),
-        ("too high", (0, 0, -1)),
-    ],
-)
-def test_directions_are_the_robots_and_too_turns_them_round(text, vector):
-    found = find_direction(text)
-    assert found is not None and found.vector == pytest.approx(vector), text
+
+def test_directions_are_the_robots_and_too_turns_them_round():
+    found = {text: find_direction(text) for text in DIRECTIONS}
+    assert {text: d.vector if d else None for text, d in found.items()} == {
+        text: tuple(float(c) for c in v) for text, v in DIRECTIONS.items()
+    }
 
 
 def test_direction_filters():
