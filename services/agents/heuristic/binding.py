@@ -13,11 +13,12 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from common.contracts.errors import AgentError
+from common.lib.perception.labels import Mention, find_mentions, naming_labels
+from common.lib.perception.words import CATEGORIES, in_category, words_of
 from services.agents.heuristic.context import is_container, is_obstacle
 from services.agents.heuristic.families import DESTINATION_WORDS
-from services.agents.heuristic.language import Mention, find_mentions, words_of
 from services.agents.heuristic.measure import SceneMeasure
-from services.agents.heuristic.vocabulary import CATEGORIES, COMPLEMENT_WORDS, SYNONYMS
+from services.agents.heuristic.vocabulary import COMPLEMENT_WORDS
 
 IGNORED = ("table", "robot")
 SUPPORT_WORDS = frozenset({"base", "stand", "holder", "cradle", "dock", "bolt", "board"})
@@ -104,11 +105,10 @@ class Binding:
         return next((label for label in self.objects if is_obstacle(label)), None)
 
     def with_words(self, words: set[str], *, mentioned_first: bool = True) -> list[str]:
-        """Visible labels with any of ``words`` (or their synonyms), mentioned ones first."""
-        expanded = set(words)
-        for word in words:
-            expanded |= {s for s in SYNONYMS.get(word, ()) if " " not in s}
-        found = [label for label in self.objects if set(words_of(label)) & expanded]
+        """Visible labels any of ``words`` names (by the perception library's rule: "board"
+        names the whiteboard and the cutting board), mentioned ones first."""
+        named = {label for word in words for label in naming_labels(word, self.objects)}
+        found = [label for label in self.objects if label in named]
         if mentioned_first:
             said = [m.label for m in self.mentions]
             found.sort(key=lambda label: said.index(label) if label in said else len(said))
@@ -142,4 +142,4 @@ class Binding:
 
     def in_category(self, label: str, category: str) -> bool:
         """True if ``label`` names a member of ``category`` (e.g. a fruit)."""
-        return bool(set(words_of(label)) & CATEGORIES[category])
+        return in_category(label, category)

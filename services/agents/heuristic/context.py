@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from common.contracts.errors import AgentError
+from common.lib.perception.words import SYNONYMS, slug, words_of
 from services.agents.heuristic.draft import SkillDraft, keypoint
-from services.agents.heuristic.language import slug, words_of
 from services.agents.heuristic.subtasks import ReadSubtask
-from services.agents.heuristic.vocabulary import DEFAULT_TOOL_PART, SYNONYMS, TOOL_PARTS
+from services.agents.heuristic.vocabulary import DEFAULT_TOOL_PART, TOOL_PARTS
 
 CONTAINER_WORDS = frozenset(
     {"basket", "drawer", "bowl", "container", "box", "bin", "tray", "pan", "dustpan", "cup"}
@@ -70,6 +70,10 @@ class SkillContext:
             others = [o for o in others if not is_obstacle(o)]
         containers = [o for o in others if is_container(o)]
         return self.require(sub, "target", containers or others)
+
+    def slow_speed(self) -> str:
+        """The ``$slow_speed`` placeholder of slow moves near objects (declared once)."""
+        return self.draft.param("slow_speed", "speed", "speed of slow moves near objects")
 
     # --- keypoints -----------------------------------------------------------------------
     def grasp_point(self, label: str) -> str:

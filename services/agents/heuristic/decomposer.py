@@ -16,12 +16,12 @@ from typing import Any
 from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, Subtask
+from common.lib.perception.words import slug, words_of
 from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.binding import Binding
 from services.agents.heuristic.context import is_container
 from services.agents.heuristic.families import recognise
 from services.agents.heuristic.feedback import refine_decomposition
-from services.agents.heuristic.language import slug, words_of
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.typo import find_typo, letter_of
 
@@ -119,10 +119,7 @@ def _press_button(b: Binding, plan: Plan) -> str:
     appliance = next((o for o in b.mentioned() if o != button), None)
     of = f" of the {appliance}" if appliance else ""
     s = slug(button)
-    plan.add(
-        f"approach_{s}",
-        f"Point the closed gripper at the {button}{of} from in front of it.",
-    )
+    plan.add(f"approach_{s}", f"Point the closed gripper at the {button}{of} from in front of it.")
     plan.add(f"press_{s}", f"Push the {button} in until it stops.")
     plan.add("back_off", f"Move the gripper back from the {button}.")
     return f"Starting means pressing the {button}{of} with the closed fingers."

@@ -9,17 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from common.contracts.controllers import (
-    AxisAlign,
-    AxisWaypoint,
-    ForceConstant,
-    GripperControl,
-    PosAlign,
-    PosDMPSpiral,
-)
+from common.contracts import controllers as ctl
 from common.contracts.errors import AgentError
 from common.contracts.skill import LiftedSkill, LiftedStep, ParameterSpec, Quantity, Shape
-from services.agents.heuristic.language import slug
+from common.lib.perception.words import slug
 
 
 def keypoint(label: str, part: str) -> str:
@@ -75,48 +68,48 @@ class SkillDraft:
 # --- controller helpers (textual features) ----------------------------------------------------
 
 
-def align(control: str, reference: str, axis: str | None = None, offset=0.0) -> PosAlign:
-    """PosAlign: drive ``axis·(control − reference)`` to ``offset`` (all rows without axis)."""
+def align(control: str, reference: str, axis: str | None = None, offset=0.0) -> ctl.PosAlign:
+    """ctl.PosAlign: drive ``axis·(control − reference)`` to ``offset`` (all rows without axis)."""
     if axis is None and offset == 0.0:
         offset = (0.0, 0.0, 0.0)
-    return PosAlign(control=control, reference=reference, axis=axis, offset=offset)
+    return ctl.PosAlign(control=control, reference=reference, axis=axis, offset=offset)
 
 
-def point_down() -> AxisAlign:
+def point_down() -> ctl.AxisAlign:
     """The gripper's approach axis straight down."""
-    return AxisAlign(control="eef_z", reference="-world_z")
+    return ctl.AxisAlign(control="eef_z", reference="-world_z")
 
 
-def point_along(axis: str) -> AxisAlign:
+def point_along(axis: str) -> ctl.AxisAlign:
     """The gripper's approach axis along ``axis``."""
-    return AxisAlign(control="eef_z", reference=axis)
+    return ctl.AxisAlign(control="eef_z", reference=axis)
 
 
-def pinch_yaw(angle: str | float) -> AxisAlign:
+def pinch_yaw(angle: str | float) -> ctl.AxisAlign:
     """The pinch axis (eef y) turned ``angle`` about world z from world x."""
-    return AxisAlign(control="eef_y", reference="world_x", about="world_z", angle=angle)
+    return ctl.AxisAlign(control="eef_y", reference="world_x", about="world_z", angle=angle)
 
 
-def pinch_along(axis: str) -> AxisAlign:
+def pinch_along(axis: str) -> ctl.AxisAlign:
     """The pinch axis (eef y) along the horizontal part of ``axis`` (turning about world z)."""
-    return AxisAlign(control="eef_y", reference=axis, about="world_z")
+    return ctl.AxisAlign(control="eef_y", reference=axis, about="world_z")
 
 
-def gripper(state: str, time: float = 0.0) -> GripperControl:
+def gripper(state: str, time: float = 0.0) -> ctl.GripperControl:
     """Open or close the gripper at normalised step time ``time``."""
-    return GripperControl(state=state, time=time)
+    return ctl.GripperControl(state=state, time=time)
 
 
-def push(axis: str, force: str | float) -> ForceConstant:
+def push(axis: str, force: str | float) -> ctl.ForceConstant:
     """Push with ``force`` newtons along ``axis``."""
-    return ForceConstant(axis=axis, force=force)
+    return ctl.ForceConstant(axis=axis, force=force)
 
 
-def turn(about: str, angles: str, control: str = "eef_x") -> AxisWaypoint:
+def turn(about: str, angles: str, control: str = "eef_x") -> ctl.AxisWaypoint:
     """Turn ``control`` about ``about`` through ``angles`` relative to where it starts."""
-    return AxisWaypoint(control=control, reference=control, about=about, angles=angles)
+    return ctl.AxisWaypoint(control=control, reference=control, about=about, angles=angles)
 
 
-def spiral(center: str, axis: str, radius: str | float, control: str) -> PosDMPSpiral:
+def spiral(center: str, axis: str, radius: str | float, control: str) -> ctl.PosDMPSpiral:
     """A spiral of ``radius`` around ``center`` in the plane ⟂ ``axis``, traced by ``control``."""
-    return PosDMPSpiral(center=center, axis=axis, radius=radius, control=control)
+    return ctl.PosDMPSpiral(center=center, axis=axis, radius=radius, control=control)

@@ -16,8 +16,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from common.contracts.errors import AgentError
-from services.agents.heuristic.language import contains, find_mentions, normalise
-from services.agents.heuristic.vocabulary import CATEGORIES, COMPLEMENT_WORDS
+from common.lib.perception.labels import find_mentions
+from common.lib.perception.words import CATEGORIES
+from services.agents.heuristic.language import contains, normalise
+from services.agents.heuristic.vocabulary import COMPLEMENT_WORDS
 
 MIN_SCORE = 3.0
 DESTINATION_WORDS = ("into", "in", "inside", "onto", "on", "to", "over")

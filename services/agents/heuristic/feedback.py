@@ -19,10 +19,11 @@ phrase                                        change
 ===========================================  ================================================
 
 Directions are the robot's: left = +y, right = −y, forward / away = +x, back / toward the
-robot = −x. "by 5 cm", "2 mm", "3 N" set the amount. Words naming a placeholder, a step or an
-object ("lift", "release", "the ball") narrow the change to the placeholders whose names or
-descriptions contain them: "lift the ball higher before moving" changes only
-``lift_height``.
+robot = −x; "too far left", "too high", "too low" ask for the other way. "by 5 cm", "2 mm",
+"3 N" set the amount (the words and units of :mod:`common.lib.perception.phrases`). Words
+naming a placeholder, a step or an object ("lift", "release", "the ball") narrow the change
+to the placeholders whose names or descriptions contain them: "lift the ball higher before
+moving" changes only ``lift_height``.
 
 Skill Generator and Task Decomposer: "use the other <object>" (or "use the <label>
 instead") swaps the object everywhere for the other visible object of that kind (the
@@ -35,74 +36,33 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from common.contracts.errors import AgentError
+from common.contracts.errors import AgentError, GroundingError
 from common.contracts.observation import Observation
 from common.contracts.skill import (
     Decomposition,
     LiftedSkill,
     ParameterAssignment,
+    ParameterSpec,
     ParameterValue,
     Subtask,
 )
-from common.contracts.units import unit_factor
-from services.agents.heuristic.language import normalise, slug, words_of
+from common.contracts.units import SI_UNITS, to_si
+from common.lib.perception.labels import find_mentions, other_label
+from common.lib.perception.phrases import (
+    find_adjustment,
+    find_amount,
+    find_direction,
+    phrase_words,
+)
+from common.lib.perception.words import slug, words_of
+from services.agents.heuristic.language import normalise
 
 HEIGHT_STEP_M, SHIFT_STEP_M, FORCE_FACTOR, SPEED_FACTOR = 0.03, 0.02, 1.5, 1.5
 HEIGHT_STEMS = ("lift_height", "pickup_height", "wall_clearance", "hover_height")
 RAISED_OFFSETS = ("place_offset", "pour_offset")
 PLACEMENT_OFFSETS = ("place_offset", "slot_offset", "aside_offset", "pour_offset")
-DIRECTIONS = {
-    "left": (1, 1.0),
-    "right": (1, -1.0),
-    "forward": (0, 1.0),
-    "away": (0, 1.0),
-    "further out": (0, 1.0),
-    "back": (0, -1.0),
-    "backward": (0, -1.0),
-    "toward robot": (0, -1.0),
-    "closer": (0, -1.0),
-}
-PHRASE_WORDS = frozenset(
-    (
-        "higher",
-        "lower",
-        "raise",
-        "more",
-        "less",
-        "force",
-        "harder",
-        "firmer",
-        "softer",
-        "gentler",
-        "lighter",
-        "slower",
-        "faster",
-        "quicker",
-        "slowly",
-        "quickly",
-        "further",
-        "farther",
-        "left",
-        "right",
-        "forward",
-        "back",
-        "backward",
-        "away",
-        "toward",
-        "closer",
-        "by",
-        "clearance",
-        "bit",
-        "little",
-        "much",
-        "lot",
-        "please",
-        "it",
-        "be",
-        "should",
-        "too",
-    )
-)
+PHRASE_WORDS = phrase_words() | {"by", "much", "lot", "please", "it", "be", "should"}
+"""Words of a feedback text that say how to change; the others narrow what changes."""
 PARAMETER_PHRASES = (
     '"higher", "lower", "more force", "less force", "slower", "faster", "further left", '
     '"further right", "further forward", "further back" (optionally "by 5 cm", and words '
@@ -120,54 +80,37 @@ class Change:
     axis: int | None = None
 
 
-def _amount(text: str, quantity: str) -> float | None:
-    match = re.search(r"by\s+(-?\d+(?:\.\d+)?)\s*([a-zA-Z/]+)?", text) or re.search(
-        r"(-?\d+(?:\.\d+)?)\s*(cm|mm|m|n)\b", text
-    )
-    if not match:
-        return None
-    value, unit = float(match.group(1)), match.group(2) or ("m" if quantity == "length" else "N")
-    if quantity == "force" and unit.lower() == "n":
-        unit = "N"
-    try:
-        return value * unit_factor(unit, quantity)  # type: ignore[arg-type]
-    except Exception:
-        return None
-
-
-_SIMPLE: tuple[tuple[str, str, float, str | None], ...] = (
-    (r"\b(more force|harder|firmer|stronger|more pressure)\b", "force", 1.0, "force"),
-    (r"\b(less force|softer|gentler|lighter|less pressure)\b", "force", -1.0, "force"),
-    (r"\b(slower|more slowly|too fast)\b", "speed", -1.0, None),
-    (r"\b(faster|quicker|more quickly|too slow)\b", "speed", 1.0, None),
-)
-_HEIGHTS: tuple[tuple[str, float], ...] = (
-    (r"\b(higher|raise|more clearance|too low)\b", 1.0),
-    (r"\b(lower|too high|less clearance)\b", -1.0),
-)
+MOTION_VERBS = r"\b(?:move|put|place|release|drop)\b"
+"""A verb before a horizontal direction asks for a shift ("put it to the left")."""
 
 
 def _shift(t: str) -> Change | None:
-    for phrase, (axis, sign) in DIRECTIONS.items():
-        if re.search(rf"\b(further|farther|more|bit|little)\s+{phrase}\b", t) or re.search(
-            rf"\b(move|put|place|release|drop)\b.*\b{phrase}\b", t
-        ):
-            return Change("shift", sign, _amount(t, "length"), axis)
-    return None
+    """A horizontal shift: "further left", "a bit back", "too far right", "put it left"."""
+    direction = find_direction(t, axes=(0, 1), need_more=True)
+    verb = re.search(MOTION_VERBS, t)
+    if direction is None and verb is not None:
+        direction = find_direction(t[verb.end() :], axes=(0, 1))
+    if direction is None:
+        return None
+    return Change("shift", direction.sign, find_amount(t, "length"), direction.axis)
 
 
 def parse_change(text: str) -> Change | None:
-    """The parameter change a feedback text asks for, or None if it asks for none."""
+    """The parameter change a feedback text asks for, or None if it asks for none
+    (the phrase grammar of :mod:`common.lib.perception.phrases`)."""
     t = " ".join(normalise(text))
-    for pattern, kind, sign, quantity in _SIMPLE:
-        if re.search(pattern, t):
-            return Change(kind, sign, _amount(t, quantity) if quantity else None)
+    adjustment = find_adjustment(t)
+    if adjustment is not None and adjustment.kind == "force":
+        return Change("force", adjustment.sign, find_amount(t, "force"))
+    if adjustment is not None and adjustment.kind == "speed":
+        return Change("speed", adjustment.sign)
     shift = _shift(t)
     if shift is not None:
         return shift
-    for pattern, sign in _HEIGHTS:
-        if re.search(pattern, t):
-            return Change("height", sign, _amount(t, "length"))
+    vertical = find_direction(t, axes=(2,))
+    if adjustment is not None or vertical is not None:
+        sign = adjustment.sign if adjustment is not None else vertical.sign  # type: ignore[union-attr]
+        return Change("height", sign, find_amount(t, "length"))
     return None
 
 
@@ -214,11 +157,14 @@ def _targets(change: Change, skill: LiftedSkill, feedback: str, labels: list[str
     return chosen
 
 
-def _si(value: ParameterValue, quantity: str) -> object:
-    factor = unit_factor(value.unit, quantity) if value.unit not in ("", "1") else 1.0  # type: ignore[arg-type]
-    if isinstance(value.value, list):
-        return [[c * factor for c in v] if isinstance(v, list) else v * factor for v in value.value]
-    return value.value * factor if isinstance(value.value, int | float) else value.value
+def _si(value: ParameterValue, spec: ParameterSpec) -> object:
+    """The value in SI, with vectors as lists (so that they can be changed)."""
+    si = to_si(value, spec.quantity, spec.shape, f"${spec.name}")
+    if isinstance(si, tuple):
+        return list(si)
+    if isinstance(si, list):
+        return [list(v) if isinstance(v, tuple) else v for v in si]
+    return si
 
 
 def _scaled(value: object, factor: float) -> object:
@@ -250,9 +196,6 @@ def _rounded(value: object) -> object:
     return round(float(value), 5) if isinstance(value, int | float) else value
 
 
-SI_UNIT = {"length": "m", "force": "N", "speed": "m/s", "time": "s", "angle": "rad"}
-
-
 def refine_parameters(
     previous: ParameterAssignment,
     feedback: str,
@@ -280,11 +223,11 @@ def refine_parameters(
         spec = skill.spec(name)
         if spec is None or name not in values:
             continue
-        old = _si(values[name], spec.quantity)
+        old = _si(values[name], spec)
         new = _rounded(_changed(old, change, spec.quantity))
         values[name] = ParameterValue(
             value=new,
-            unit=SI_UNIT.get(spec.quantity, values[name].unit),
+            unit=SI_UNITS[spec.quantity],
             rationale=f"{values[name].rationale}; changed for feedback {feedback!r}".lstrip("; "),
         )
     return previous.model_copy(
@@ -295,29 +238,45 @@ def refine_parameters(
 # --- object swaps (Skill Generator, Task Decomposer) -----------------------------------------
 
 
-def _swap(feedback: str, labels: list[str], used: list[str]) -> tuple[str, str] | None:
-    """(old label, new label) for "use the other <object>" / "use the <label> instead"."""
-    tokens = normalise(feedback)
-    text = " ".join(tokens)
-    if not re.search(r"\b(other|instead|different|another|wrong)\b", text):
+SWAP_WORDS = r"\b(other|instead|different|another|wrong)\b"
+"""Words that ask for an object swap."""
+IGNORED = ("table", "robot")
+
+
+def _swap_phrase(tokens: tuple[str, ...], labels: list[str]) -> str | None:
+    """The words naming the object in a swap request: the first mention after the swap
+    word ("use the other nut" → "nut"), else the first mention ("the silver nut instead")."""
+    mentions = find_mentions(tokens, labels, exclude=IGNORED)
+    if not mentions:
         return None
-    named = [label for label in labels if set(words_of(label)) & set(tokens)]
-    for old in used:
-        heads = set(words_of(old))
-        others = [
-            label
-            for label in labels
-            if label != old and label not in ("table", "robot") and heads & set(words_of(label))
-        ]
-        wanted = [label for label in others if label in named and label not in used]
-        candidates = wanted or others
-        if candidates and (not named or old in named or wanted or heads & set(tokens)):
-            return old, candidates[0]
-    return None
+    cue = re.search(SWAP_WORDS, " ".join(tokens))
+    at = len(" ".join(tokens)[: cue.start()].split()) if cue else 0
+    after = [m for m in mentions if m.start > at] or mentions
+    return " ".join(tokens[after[0].start : after[0].end])
 
 
-def _asks_swap(feedback: str) -> bool:
-    return bool(re.search(r"\b(other|instead|different|another)\b", " ".join(normalise(feedback))))
+def _swap(feedback: str, labels: list[str], used: list[str], role: str) -> tuple[str, str]:
+    """(old label, new label) for "use the other <object>" / "use the <label> instead"
+    (:func:`common.lib.perception.labels.other_label`); an AgentError when the feedback asks
+    for no swap or none is possible."""
+    tokens = normalise(feedback)
+    phrase = _swap_phrase(tokens, labels) if re.search(SWAP_WORDS, " ".join(tokens)) else None
+    if phrase is None:
+        understood = OBJECT_PHRASES
+        if role == "task decomposer":
+            understood += ' and "skip <word of a subtask name>"'
+        raise AgentError(
+            f"the heuristic {role} does not understand the feedback {feedback!r}; it "
+            f"understands {understood}",
+            hint=UNDERSTOOD_HINTS[role],
+        )
+    try:
+        return other_label(phrase, used, labels)
+    except GroundingError as exc:
+        raise AgentError(
+            f"the heuristic {role} cannot follow {feedback!r}: {exc.message}",
+            hint="name the object to use by its label",
+        ) from exc
 
 
 def _replace_in(text: str, old: str, new: str) -> str:
@@ -332,6 +291,11 @@ def _used_labels(texts: list[str], labels: list[str]) -> list[str]:
 
 
 OBJECT_PHRASES = '"use the other <object>", "use the <label> instead"'
+UNDERSTOOD_HINTS = {
+    "skill generator": "numbers (heights, forces, speeds) are the Parameter Setter's: send "
+    "'higher', 'more force', … to --stage parameters",
+    "task decomposer": "or set GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER to anthropic/openai",
+}
 
 
 def refine_skill(previous: LiftedSkill, feedback: str, observation: Observation) -> LiftedSkill:
@@ -339,28 +303,8 @@ def refine_skill(previous: LiftedSkill, feedback: str, observation: Observation)
     labels = sorted(set(observation.labels.values()))
     data = previous.model_dump(mode="json")
     used = _used_labels([str(data)], labels)
-    swap = _swap(feedback, labels, used)
-    if swap is None and _asks_swap(feedback):
-        raise _no_swap(feedback, labels, used, "skill generator")
-    if swap is None:
-        raise AgentError(
-            f"the heuristic skill generator does not understand the feedback {feedback!r}; it "
-            f"understands {OBJECT_PHRASES}",
-            hint="numbers (heights, forces, speeds) are the Parameter Setter's: send "
-            "'higher', 'more force', … to --stage parameters",
-        )
-    old, new = swap
+    old, new = _swap(feedback, labels, used, "skill generator")
     return LiftedSkill.model_validate(_replace_tree(data, old, new))
-
-
-def _no_swap(feedback: str, labels: list[str], used: list[str], role: str) -> AgentError:
-    kinds = ", ".join(used) or "none"
-    return AgentError(
-        f"the heuristic {role} cannot follow {feedback!r}: no other visible object of the same "
-        f"kind as the ones used ({kinds}); visible: "
-        + ", ".join(label for label in labels if label not in ("table", "robot")),
-        hint="name the object to use by its label",
-    )
 
 
 def _replace_tree(node: object, old: str, new: str) -> object:
@@ -388,16 +332,7 @@ def refine_decomposition(
         if kept and len(kept) < len(previous.subtasks):
             return previous.model_copy(update={"subtasks": kept})
     used = _used_labels([f"{s.name} {s.description}" for s in previous.subtasks], labels)
-    swap = _swap(feedback, labels, used)
-    if swap is None and _asks_swap(feedback):
-        raise _no_swap(feedback, labels, used, "task decomposer")
-    if swap is None:
-        raise AgentError(
-            f"the heuristic task decomposer does not understand the feedback {feedback!r}; it "
-            f'understands {OBJECT_PHRASES} and "skip <word of a subtask name>"',
-            hint="or set GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER to anthropic/openai",
-        )
-    old, new = swap
+    old, new = _swap(feedback, labels, used, "task decomposer")
     subtasks = [
         Subtask(
             name=_replace_in(s.name, old, new), description=_replace_in(s.description, old, new)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from services.agents.heuristic.scene_facts import Rule, SceneFacts
+from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
 UNSCREW_TURNS = 2.25
 """Turns the unscrewing strokes add up to: a nut comes off a short thread in about two."""
@@ -34,16 +34,6 @@ def _drawer_reference(facts: SceneFacts, name: str) -> tuple[float | None, float
     return kp_z, size.top_z if size else None
 
 
-def standoff(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.06, "m", "6 cm in front of the face: the fingers stay clear until pushing"
-
-
-def beside_handle(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.08, "m", "8 cm to the side: clear of a handle up to 14 cm long"
-
-
 def above_drawer(facts: SceneFacts, name: str) -> Rule:
     kp_z, top = _drawer_reference(facts, name)
     if kp_z is None or top is None:
@@ -60,22 +50,7 @@ def push_height(facts: SceneFacts, name: str) -> Rule:
     return round(tcp_z - kp_z, 4), "m", "palm just above the cabinet top, fingers on the front"
 
 
-def push_force(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 6.0, "N", "beats the slide's friction gently; converges when the drawer is shut"
-
-
-def back_off(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.08, "m", "8 cm back from the face"
-
-
 # --- button, eraser, iron, knife, brush -------------------------------------------------------
-
-
-def button_standoff(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.045, "m", "fingertips 3 cm in front of the button"
 
 
 def press_force(facts: SceneFacts, name: str) -> Rule:
@@ -84,16 +59,6 @@ def press_force(facts: SceneFacts, name: str) -> Rule:
         return 6.0, "N", "enough to push a button's spring most of its travel"
     force = 4.0 if facts.gentle else 5.0
     return force, "N", "firm enough to wipe, gentle on the board"
-
-
-def contact_force(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 2.5, "N", "light: the tool comes down at about 4 cm/s and touches without a knock"
-
-
-def hover_height(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.05, "m", "tool face 5 cm off the surface before contact"
 
 
 def spiral_radius(facts: SceneFacts, name: str) -> Rule:
@@ -128,17 +93,6 @@ def wipe_duration(facts: SceneFacts, name: str) -> Rule:
     return round(max(6.0, length / 0.03), 1), "s", "three turns at about 3 cm/s"
 
 
-def iron_force(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 3.5, "N", "light and steady: 2–15 N presses a cloth flat without dragging it"
-
-
-def iron_speed(facts: SceneFacts, name: str) -> Rule:
-    del name
-    speed = 0.04 if facts.gentle else 0.05
-    return speed, "m/s", "a steady stroke"
-
-
 def cut_depth(facts: SceneFacts, name: str) -> Rule:
     """To 4 mm under the object's bottom: the board stops the blade there (within the 5 mm
     position tolerance), so the edge has passed the whole height."""
@@ -152,11 +106,6 @@ def cut_depth(facts: SceneFacts, name: str) -> Rule:
     return round(depth, 4), "m", f"through its {size.height_m * 100:.1f} cm onto the board"
 
 
-def cut_speed(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.04, "m/s", "a slow, even cut"
-
-
 def behind_distance(facts: SceneFacts, name: str) -> Rule:
     """Brush behind the piece: the piece's half size plus the brush's half width plus 1.5 cm."""
     piece = _object(facts, name)
@@ -168,26 +117,11 @@ def behind_distance(facts: SceneFacts, name: str) -> Rule:
     return round(distance, 4), "m", "brush just behind the piece, not on it"
 
 
-def sweep_height(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.004, "m", "4 mm over the dustpan's floor: over its lip, under every piece's top"
-
-
-def sweep_end(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.01, "m", "the brush stops just short of the dustpan's centre, the piece beyond it"
-
-
 def lip_stop(facts: SceneFacts, name: str) -> Rule:
     """The brush stops this far before the lip: the piece in front of it reaches the lip."""
     tool_size = facts.size(facts.tool) if facts.tool else None
     half_brush = tool_size.width_m / 2 if tool_size else 0.02
     return round(half_brush + 0.03, 4), "m", "the piece just in front of the lip"
-
-
-def sweep_speed(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.06, "m/s", "slow enough that the pieces are pushed, not thrown"
 
 
 # --- turning and pouring ----------------------------------------------------------------------
@@ -226,55 +160,48 @@ POUR_CLEARANCE = 0.2
 and the gripper swing well clear of the target's walls."""
 
 
-def pour_offset(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return [0.0, 0.0, POUR_CLEARANCE], "m", "mouth over the middle, the cup clear of the walls"
-
-
-def pour_angles(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return list(POUR_TILTS_RAD), "rad", "tipped well past horizontal so everything pours out"
-
-
-def upright_angles(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return [0.0], "rad", "back to pointing straight down: the cup upright again"
-
-
-def pour_duration(facts: SceneFacts, name: str) -> Rule:
-    del name
-    del facts
-    return 4.0, "s", "a slow, smooth tilt"
-
-
-CONTACT_RULES = {
-    "standoff": standoff,
-    "beside_handle": beside_handle,
+CONTACT_RULES: dict[str, RuleFn] = {
+    "standoff": fixed(0.06, "m", "6 cm in front of the face: the fingers stay clear until pushing"),
+    "beside_handle": fixed(0.08, "m", "8 cm to the side: clear of a handle up to 14 cm long"),
     "above_drawer": above_drawer,
     "push_height": push_height,
-    "push_force": push_force,
-    "back_off": back_off,
-    "button_standoff": button_standoff,
+    "push_force": fixed(
+        6.0, "N", "beats the slide's friction gently; converges when the drawer is shut"
+    ),
+    "back_off": fixed(0.08, "m", "8 cm back from the face"),
+    "button_standoff": fixed(0.045, "m", "fingertips 3 cm in front of the button"),
     "press_force": press_force,
-    "hover_height": hover_height,
-    "contact_force": contact_force,
+    "hover_height": fixed(0.05, "m", "tool face 5 cm off the surface before contact"),
+    "contact_force": fixed(
+        2.5, "N", "light: the tool comes down at about 4 cm/s and touches without a knock"
+    ),
     "spiral_radius": spiral_radius,
     "wipe_duration": wipe_duration,
-    "iron_force": iron_force,
-    "iron_speed": iron_speed,
+    "iron_force": fixed(
+        3.5, "N", "light and steady: 2–15 N presses a cloth flat without dragging it"
+    ),
+    "iron_speed": gentle(0.05, 0.04, "m/s", "a steady stroke"),
     "cut_depth": cut_depth,
-    "cut_speed": cut_speed,
+    "cut_speed": fixed(0.04, "m/s", "a slow, even cut"),
     "behind": behind_distance,
-    "sweep_height": sweep_height,
-    "sweep_end": sweep_end,
+    "sweep_height": fixed(
+        0.004, "m", "4 mm over the dustpan's floor: over its lip, under every piece's top"
+    ),
+    "sweep_end": fixed(
+        0.01, "m", "the brush stops just short of the dustpan's centre, the piece beyond it"
+    ),
     "lip_stop": lip_stop,
-    "sweep_speed": sweep_speed,
+    "sweep_speed": fixed(0.06, "m/s", "slow enough that the pieces are pushed, not thrown"),
     "turn_angles": turn_angles,
     "turn_back_angles": turn_back_angles,
     "turn_duration": turn_duration,
-    "pour_angles": pour_angles,
-    "pour_offset": pour_offset,
-    "upright_angles": upright_angles,
-    "pour_duration": pour_duration,
+    "pour_angles": fixed(
+        list(POUR_TILTS_RAD), "rad", "tipped well past horizontal so everything pours out"
+    ),
+    "pour_offset": fixed(
+        [0.0, 0.0, POUR_CLEARANCE], "m", "mouth over the middle, the cup clear of the walls"
+    ),
+    "upright_angles": fixed([0.0], "rad", "back to pointing straight down: the cup upright again"),
+    "pour_duration": fixed(4.0, "s", "a slow, smooth tilt"),
 }
 """Placeholder stem → rule."""

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from services.agents.heuristic.context import is_obstacle
 from services.agents.heuristic.measure import pinch_angle
 from services.agents.heuristic.rules_contact import POUR_CLEARANCE
-from services.agents.heuristic.scene_facts import Rule, SceneFacts
+from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 from services.agents.heuristic.typo import find_typo
 
 FINGER_BELOW_TCP = 0.015
@@ -112,7 +113,7 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
         across = facts.measure.width_along(label, base + np.pi / 2)
         if across <= MAX_PINCH_WIDTH_M:
             options.append(base + np.pi / 2)
-    centre = size.centre[:2]
+    centre = size.center[:2]
     offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
     places = [(centre, ()), *_known_placement(facts, label)]
 
@@ -146,7 +147,7 @@ def _known_placement(facts: SceneFacts, label: str) -> list[tuple[np.ndarray, tu
     typo = find_typo(facts.measure)
     if label != typo.spare:
         return []
-    return [(facts.measure.size(typo.wrong).centre[:2], (typo.wrong,))]
+    return [(facts.measure.size(typo.wrong).center[:2], (typo.wrong,))]
 
 
 MIN_LIFT = 0.12
@@ -167,13 +168,8 @@ def lift_height(facts: SceneFacts, name: str) -> Rule:
         if label not in ("table", "robot", held, facts.tool)
     ]
     tallest = max((o.top_z for o in others if o is not None), default=0.0)
-    lift = max(MIN_LIFT, tallest + CLEARANCE - size.bottom_z)
+    lift = max(MIN_LIFT, tallest + CLEARANCE - size.underside_z)
     return round(lift, 4), "m", f"its bottom {CLEARANCE * 100:.0f} cm above the tallest object"
-
-
-def pickup_height(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.2, "m", "20 cm: well clear of where it rested"
 
 
 def _held_below_keypoint(facts: SceneFacts, label: str, keypoint: str | None) -> float:
@@ -186,7 +182,7 @@ def _held_below_keypoint(facts: SceneFacts, label: str, keypoint: str | None) ->
     tcp_z = grasp_tcp_z(facts, label)
     if tcp_z is not None:
         fingertips = kp_z - (tcp_z - FINGER_BELOW_TCP)
-    return max(kp_z - size.bottom_z, fingertips, 0.0)
+    return max(kp_z - size.underside_z, fingertips, 0.0)
 
 
 def wall_clearance(facts: SceneFacts, name: str) -> Rule:
@@ -213,7 +209,7 @@ def place_offset(facts: SceneFacts, name: str) -> Rule:
     top = target_size.top_z if target_size else (ref_z or 0.0)
     z = top - (ref_z if ref_z is not None else top) + below + CLEARANCE
     why = f"its bottom {CLEARANCE * 100:.0f} cm above the {target}'s top"
-    obstacle = next((o for o in facts.measure.labels if o in ("wall", "barrier", "obstacle")), None)
+    obstacle = next((o for o in facts.measure.labels if is_obstacle(o)), None)
     obstacle_size = facts.size(obstacle) if obstacle else None
     if obstacle_size is not None and ref_z is not None:
         over = obstacle_size.top_z - ref_z + below + CLEARANCE + 0.01
@@ -244,7 +240,7 @@ def release_height(facts: SceneFacts, name: str) -> Rule:
     kp_z = facts.keypoint_z(control) if control else None
     if held_size is None or target_size is None or ref_z is None or kp_z is None:
         return 0.03, "m", "let go 3 cm above the target"
-    below = kp_z - held_size.bottom_z
+    below = kp_z - held_size.underside_z
     if reference and reference.endswith(("rim_center", "inside_center")):
         z = target_size.top_z - ref_z + below + 0.01
         return round(z, 4), "m", f"its bottom 1 cm above the {target}'s rim"
@@ -258,8 +254,8 @@ def _row_offset(facts: SceneFacts, name: str, extra_x: float) -> Rule:
     neighbour = facts.object_in(reference) if reference else None
     held, control = _carried(facts, name)
     typo = find_typo(facts.measure)
-    slot = facts.measure.size(typo.wrong).centre
-    anchor = facts.measure.size(neighbour or typo.neighbour).centre
+    slot = facts.measure.size(typo.wrong).center
+    anchor = facts.measure.size(neighbour or typo.neighbour).center
     below = _held_below_keypoint(facts, held, control) if held else 0.03
     top = max(facts.measure.size(label).top_z for label in typo.row)
     ref_z = facts.keypoint_z(reference) if reference else anchor[2]
@@ -280,17 +276,6 @@ def aside_offset(facts: SceneFacts, name: str) -> Rule:
     return value, unit, "10 cm toward the robot from its place in the row"
 
 
-def retreat_height(facts: SceneFacts, name: str) -> Rule:
-    del facts, name
-    return 0.1, "m", "10 cm straight up"
-
-
-def slow_speed(facts: SceneFacts, name: str) -> Rule:
-    del name
-    speed = 0.04 if facts.gentle else 0.06
-    return speed, "m/s", "slow near objects" + (" (gently)" if facts.gentle else "")
-
-
 def carry_speed(facts: SceneFacts, name: str) -> Rule:
     """Moderate with an object in hand; slow with an open container of contents or when
     asked to be gentle."""
@@ -300,19 +285,19 @@ def carry_speed(facts: SceneFacts, name: str) -> Rule:
     return 0.12, "m/s", "moderate: the grasped object does not swing"
 
 
-PICK_RULES = {
+PICK_RULES: dict[str, RuleFn] = {
     "carry_speed": carry_speed,
     "approach_offset": approach_offset,
     "grasp_offset": grasp_offset,
     "grasp_yaw": grasp_yaw,
     "lift_height": lift_height,
-    "pickup_height": pickup_height,
+    "pickup_height": fixed(0.2, "m", "20 cm: well clear of where it rested"),
     "wall_clearance": wall_clearance,
     "place_offset": place_offset,
     "release_height": release_height,
     "slot_offset": slot_offset,
     "aside_offset": aside_offset,
-    "retreat_height": retreat_height,
-    "slow_speed": slow_speed,
+    "retreat_height": fixed(0.1, "m", "10 cm straight up"),
+    "slow_speed": gentle(0.06, 0.04, "m/s", "slow near objects"),
 }
 """Placeholder stem → rule."""

@@ -2,13 +2,17 @@
 
 :class:`SceneFacts` answers, for a placeholder: which object its name ends with, which
 controllers use it (and so which keypoints it is measured from), where a keypoint lies in
-height — estimated from the object's point cloud the way the Vision Module will ground it
-(``body``/``handle``/``front`` at mid height, ``top``/``rim``/``surface``/``end`` at the top,
-``inside``/``lip``/``bottom`` on the support) — and what the held object is at that step.
+height — estimated from the object's extents the way the Vision Module will ground it (the
+keypoint name read by :mod:`common.lib.perception.keypoint_names`: ``top``/``rim``/
+``surface`` at the top, ``inside``/``lip``/``bottom`` at the underside, faces and ends at
+the middle of what is seen of them, a tool's working end where
+:func:`common.lib.perception.held.working_end` puts it, a body or a handle at mid height) —
+and what the held object is at that step.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -16,14 +20,51 @@ from common.contracts.controllers import ControllerBase, GripperControl, is_plac
 from common.contracts.errors import GroundingError
 from common.contracts.features import ObjectKeypoint
 from common.contracts.skill import LiftedSkill, LiftedStep
-from services.agents.heuristic.language import slug
-from services.agents.heuristic.measure import ObjectSize, SceneMeasure
+from common.lib.perception.extents import ObjectExtents
+from common.lib.perception.held import tool_frame, working_end
+from common.lib.perception.keypoint_names import all_words, parse_part, split_keypoint
+from common.lib.perception.words import slug
+from services.agents.heuristic.measure import SceneMeasure
 
 Rule = tuple[object, str, str]
 """What a parameter rule returns: (SI value, unit, rationale)."""
+RuleFn = Callable[["SceneFacts", str], Rule]
+"""A parameter rule: the facts and the placeholder's name → its value."""
 
-TOP_PARTS = ("top", "rim", "surface", "end", "lid")
-SUPPORT_PARTS = ("inside", "lip", "bottom", "floor", "base")
+
+def fixed(value: object, unit: str, why: str) -> RuleFn:
+    """A rule whose value does not depend on the scene (lists are copied for each use)."""
+
+    def rule(facts: SceneFacts, name: str) -> Rule:
+        del facts, name
+        return (list(value) if isinstance(value, list) else value), unit, why
+
+    return rule
+
+
+def gentle(value: float, gentle_value: float, unit: str, why: str) -> RuleFn:
+    """``value``, or ``gentle_value`` when the instruction asks to be gentle."""
+
+    def rule(facts: SceneFacts, name: str) -> Rule:
+        del name
+        if facts.gentle:
+            return gentle_value, unit, f"{why} (gently)"
+        return value, unit, why
+
+    return rule
+
+
+PART_HEIGHTS = {
+    "top": "top_z",
+    "rim": "top_z",
+    "surface": "top_z",
+    "inside": "underside_z",
+    "lip": "underside_z",
+    "bottom": "underside_z",
+    "face": "visible_mid_z",
+    "end": "visible_mid_z",
+}
+"""Part → the height of the extents it lies at (anything else, a body or a handle: mid_z)."""
 
 
 @dataclass(frozen=True)
@@ -88,7 +129,7 @@ class SceneFacts:
                 return str(control)
         return None
 
-    def size(self, label: str) -> ObjectSize | None:
+    def size(self, label: str) -> ObjectExtents | None:
         """The measured size of ``label``, or None if it is not visible enough."""
         try:
             return self.measure.size(label)
@@ -96,24 +137,24 @@ class SceneFacts:
             return None
 
     def keypoint_z(self, keypoint: str) -> float | None:
-        """Estimated height (m) of ``keypoint`` from its object's cloud."""
-        label = self.object_in(keypoint)
-        size = self.size(label) if label else None
+        """Estimated height (m) of ``keypoint`` from its object's extents; None when the name
+        or the object cannot be read."""
+        try:
+            name = split_keypoint(keypoint, self.measure.labels, all_words())
+            part = parse_part(name.part_words, keypoint=keypoint).part
+        except GroundingError:
+            return None
+        size = self.size(name.label)
         if size is None:
             return None
-        part = keypoint[len(slug(label)) + 1 :]
-        if label == self.tool:
-            return self.tool_face_z(label)
-        if any(word in part for word in SUPPORT_PARTS):
-            return size.bottom_z
-        if any(word in part for word in TOP_PARTS):
-            return size.top_z
-        return size.mid_z
+        if name.label == self.tool or part == "tool":
+            return self.tool_face_z(name.label)
+        return float(getattr(size, PART_HEIGHTS.get(part, "mid_z")))
 
     def tool_face_z(self, label: str) -> float:
-        """Height of the lowest part of a tool in hand (its working face), m."""
-        points = self.measure.points(label).points
-        return float(points[:, 2].min())
+        """Height of the working face of the tool in hand (m)."""
+        end = working_end(self.measure.points(label), tool_frame(self.measure.observation))
+        return float(end.center[2])
 
     def held_at(self, step_index: int) -> str | None:
         """The object held during step ``step_index`` (grasped earlier, not released)."""

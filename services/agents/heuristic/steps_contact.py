@@ -7,6 +7,8 @@ the measured push reaches the commanded force, so no surface height has to be kn
 
 from __future__ import annotations
 
+from common.lib.perception.labels import mentioned_labels
+from common.lib.perception.words import words_of
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import (
     align,
@@ -18,9 +20,7 @@ from services.agents.heuristic.draft import (
     push,
     spiral,
 )
-from services.agents.heuristic.language import words_of
 from services.agents.heuristic.subtasks import ReadSubtask
-from services.agents.heuristic.vocabulary import COLOURS
 
 
 def contact_force(ctx: SkillContext) -> str:
@@ -47,14 +47,17 @@ def _drawer(ctx: SkillContext, sub: ReadSubtask) -> str:
     return ctx.require(sub, "drawer", drawers)
 
 
+BESIDE_HANDLE = ("beside_handle", "length", "sideways along the drawer face, clear of the handle")
+PUSH_HEIGHT = ("push_height", "length", "TCP above the drawer front's centre while pushing")
+"""Placeholders several drawer steps share: (name, quantity, description)."""
+
+
 def _drawer_rows(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, list]:
     """The drawer's front keypoint, and the TCP held in front of its face beside the handle."""
     front = keypoint(_drawer(ctx, sub), "front_center")
     d = ctx.draft
     standoff = d.param("standoff", "length", "TCP in front of the drawer face before pushing")
-    beside = d.param(
-        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
-    )
+    beside = d.param(*BESIDE_HANDLE)
     normal = _normal(front)
     return front, [
         align("eef_tcp", front, normal, standoff),
@@ -62,47 +65,34 @@ def _drawer_rows(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, list]:
     ]
 
 
+def _in_front(
+    ctx: SkillContext, sub: ReadSubtask, height: tuple[str, str, str], *, height_first: bool
+) -> list:
+    """The TCP in front of the drawer face at the ``height`` placeholder above its centre,
+    pointing down, the pinch across the face (the height row first or after the others)."""
+    front, rows = _drawer_rows(ctx, sub)
+    over = align("eef_tcp", front, "world_z", ctx.draft.param(*height))
+    ordered = [over, *rows] if height_first else [*rows, over]
+    return [*ordered, point_down(), pinch_along(_normal(front))]
+
+
 def drawer_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Closed gripper above and in front of the drawer face, beside its handle."""
-    front, rows = _drawer_rows(ctx, sub)
-    d = ctx.draft
-    above = d.param("above_drawer", "length", "TCP above the drawer front's centre on the way in")
-    d.add(
-        sub.name,
-        [
-            *rows,
-            align("eef_tcp", front, "world_z", above),
-            point_down(),
-            pinch_along(_normal(front)),
-            gripper("close"),
-        ],
-    )
+    above = ("above_drawer", "length", "TCP above the drawer front's centre on the way in")
+    rows = _in_front(ctx, sub, above, height_first=False)
+    ctx.draft.add(sub.name, [*rows, gripper("close")])
 
 
 def drawer_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Down to pushing height in front of the drawer face."""
-    front, rows = _drawer_rows(ctx, sub)
-    d = ctx.draft
-    height = d.param("push_height", "length", "TCP above the drawer front's centre while pushing")
-    d.add(
-        sub.name,
-        [
-            align("eef_tcp", front, "world_z", height),
-            *rows,
-            point_down(),
-            pinch_along(_normal(front)),
-        ],
-    )
+    ctx.draft.add(sub.name, _in_front(ctx, sub, PUSH_HEIGHT, height_first=True))
 
 
 def drawer_push(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Push into the face until the drawer stops (shut): converges on the push force."""
     front = keypoint(_drawer(ctx, sub), "front_center")
     d = ctx.draft
-    beside = d.param(
-        "beside_handle", "length", "sideways along the drawer face, clear of the handle"
-    )
-    height = d.param("push_height", "length", "TCP above the drawer front's centre while pushing")
+    beside, height = d.param(*BESIDE_HANDLE), d.param(*PUSH_HEIGHT)
     force = d.param("push_force", "force", "force pushing the drawer shut")
     normal = _normal(front)
     d.add(
@@ -137,20 +127,21 @@ def _button_rows(front: str) -> list:
     return [align("eef_tcp", front, across(normal), 0.0), align("eef_tcp", front, "world_z", 0.0)]
 
 
-def button_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Closed gripper pointing at the button from in front of it."""
+def _in_front_of_button(ctx: SkillContext, sub: ReadSubtask) -> list:
+    """The TCP on the button's normal, the standoff in front of it, pointing at it."""
     front = _button(ctx, sub)
     normal = _normal(front)
     standoff = ctx.draft.param("button_standoff", "length", "TCP in front of the button face")
-    ctx.draft.add(
-        sub.name,
-        [
-            align("eef_tcp", front, normal, standoff),
-            *_button_rows(front),
-            point_along(f"-{normal}"),
-            gripper("close"),
-        ],
-    )
+    return [
+        align("eef_tcp", front, normal, standoff),
+        *_button_rows(front),
+        point_along(f"-{normal}"),
+    ]
+
+
+def button_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Closed gripper pointing at the button from in front of it."""
+    ctx.draft.add(sub.name, [*_in_front_of_button(ctx, sub), gripper("close")])
 
 
 def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
@@ -158,7 +149,7 @@ def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
     front = _button(ctx, sub)
     normal = _normal(front)
     force = ctx.draft.param("press_force", "force", "force pressing the button in")
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
         [push(f"-{normal}", force), *_button_rows(front), point_along(f"-{normal}")],
@@ -168,31 +159,16 @@ def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 def button_back_off(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Back out along the button's normal."""
-    front = _button(ctx, sub)
-    normal = _normal(front)
-    standoff = ctx.draft.param("button_standoff", "length", "TCP in front of the button face")
-    ctx.draft.add(
-        sub.name,
-        [
-            align("eef_tcp", front, normal, standoff),
-            *_button_rows(front),
-            point_along(f"-{normal}"),
-        ],
-    )
+    ctx.draft.add(sub.name, _in_front_of_button(ctx, sub))
 
 
 # --- erase a scribble -------------------------------------------------------------------------
 
 
 def _scribble(ctx: SkillContext, sub: ReadSubtask) -> str:
-    marks = [o for o in sub.objects if o not in (ctx.tool,) and "scribble" in words_of(o)]
-    if not marks:
-        wanted = {w for w in ctx.instruction if w in COLOURS}
-        marks = [
-            o
-            for o in ctx.labels
-            if "scribble" in words_of(o) and (not wanted or wanted & set(words_of(o)))
-        ]
+    """The scribble a subtask names, else the one the instruction names, else any."""
+    said = [*sub.objects, *mentioned_labels(ctx.instruction, ctx.labels), *ctx.labels]
+    marks = [o for o in said if o != ctx.tool and "scribble" in words_of(o)]
     return keypoint(ctx.require(sub, "scribble", marks), "surface_center")
 
 
@@ -217,7 +193,7 @@ def erase_contact(ctx: SkillContext, sub: ReadSubtask) -> None:
     tool, mark = ctx.tool_point(), _scribble(ctx, sub)
     normal = _normal(mark)
     force = contact_force(ctx)
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
         [push(f"-{normal}", force), *over(tool, mark), point_along(f"-{normal}")],

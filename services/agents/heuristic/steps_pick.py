@@ -8,6 +8,7 @@ Parameter Setter knows the stems (see the package README).
 
 from __future__ import annotations
 
+from common.lib.perception.words import slug
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import (
     align,
@@ -17,7 +18,6 @@ from services.agents.heuristic.draft import (
     pinch_yaw,
     point_down,
 )
-from services.agents.heuristic.language import slug
 from services.agents.heuristic.subtasks import ReadSubtask
 
 
@@ -37,41 +37,32 @@ def _pinch(ctx: SkillContext, label: str):
     )
 
 
+def _at_grasp_point(ctx: SkillContext, label: str, stem: str, text: str) -> list:
+    """The TCP at the ``<stem>_<object>`` offset from the grasp point, pointing down, turned
+    to pinch the object."""
+    offset = ctx.draft.param(f"{stem}_{slug(label)}", "length", text, "vector3")
+    return [
+        align("eef_tcp", ctx.grasp_point(label), offset=offset),
+        point_down(),
+        _pinch(ctx, label),
+    ]
+
+
 def approach(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Open gripper above the object's grasp point, pointing down, turned to pinch it."""
     label = ctx.object_of(sub)
-    offset = ctx.draft.param(
-        f"approach_offset_{slug(label)}",
-        "length",
-        f"TCP above the {label}'s grasp point before descending (x, y, z; base frame)",
-        "vector3",
-    )
+    text = f"TCP above the {label}'s grasp point before descending (x, y, z; base frame)"
     ctx.draft.add(
-        sub.name,
-        [
-            align("eef_tcp", ctx.grasp_point(label), offset=offset),
-            point_down(),
-            _pinch(ctx, label),
-            gripper("open"),
-        ],
+        sub.name, [*_at_grasp_point(ctx, label, "approach_offset", text), gripper("open")]
     )
 
 
 def descend(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Down around the grasp point, slowly."""
     label = ctx.object_of(sub)
-    offset = ctx.draft.param(
-        f"grasp_offset_{slug(label)}",
-        "length",
-        f"TCP relative to the {label}'s grasp point when closing (x, y, z; base frame)",
-        "vector3",
-    )
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
-    ctx.draft.add(
-        sub.name,
-        [align("eef_tcp", ctx.grasp_point(label), offset=offset), point_down(), _pinch(ctx, label)],
-        speed=speed,
-    )
+    text = f"TCP relative to the {label}'s grasp point when closing (x, y, z; base frame)"
+    rows = _at_grasp_point(ctx, label, "grasp_offset", text)
+    ctx.draft.add(sub.name, rows, speed=ctx.slow_speed())
 
 
 def grasp(ctx: SkillContext, sub: ReadSubtask) -> None:
@@ -155,7 +146,7 @@ def lower(ctx: SkillContext, sub: ReadSubtask) -> None:
         "length",
         f"height of the {ctx.held}'s keypoint above the {target}'s when letting go",
     )
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
         [align(ctx.held_point(), ctx.place_point(target), "world_z", height), point_down()],

@@ -9,9 +9,10 @@ the surface.
 from __future__ import annotations
 
 from common.contracts.controllers import AxisAlign
+from common.lib.perception.labels import mentioned_labels
+from common.lib.perception.words import slug, words_of
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import align, keypoint, pinch_along, point_down, push
-from services.agents.heuristic.language import mentioned_labels, slug, words_of
 from services.agents.heuristic.steps_contact import across, contact_force, over
 from services.agents.heuristic.subtasks import ReadSubtask
 
@@ -47,7 +48,7 @@ def iron_contact(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Down onto the cloth's left end until pressing with the ironing force."""
     start, end = _strip_ends(ctx, sub)
     force = contact_force(ctx)
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
         [
@@ -208,7 +209,7 @@ def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
     glides over the dustpan's lip instead of catching on it)."""
     piece, inside = _sweep_objects(ctx, sub)
     behind, square = _behind_piece(ctx, sub, piece)
-    speed = ctx.draft.param("slow_speed", "speed", "speed of slow moves near objects")
+    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name, [_sweep_height(ctx, inside), *behind, point_down(), square], speed=speed
     )

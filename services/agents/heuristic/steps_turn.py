@@ -14,31 +14,25 @@ from services.agents.heuristic.draft import align, gripper, keypoint, point_down
 from services.agents.heuristic.subtasks import ReadSubtask
 
 
+def _turn_step(ctx: SkillContext, sub: ReadSubtask, angles: str, text: str, first=()) -> None:
+    """Turn the gripper about world z through the ``angles`` placeholder, pointing down."""
+    d = ctx.draft
+    turns = d.param(angles, "angle", text, "scalar_list")
+    duration = d.param("turn_duration", "time", "how long one unscrewing stroke takes")
+    d.add(sub.name, [*first, turn("world_z", turns), point_down()], duration=duration)
+
+
 def unscrew_turn(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Turn the grasped nut counter-clockwise (seen from above), gripper pointing down."""
-    d = ctx.draft
-    angles = d.param(
-        "turn_angles",
-        "angle",
-        "turn of the gripper per unscrewing stroke (counter-clockwise)",
-        "scalar_list",
-    )
-    duration = d.param("turn_duration", "time", "how long one unscrewing stroke takes")
-    d.add(sub.name, [turn("world_z", angles), point_down()], duration=duration)
+    text = "turn of the gripper per unscrewing stroke (counter-clockwise)"
+    _turn_step(ctx, sub, "turn_angles", text)
 
 
 def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Let go and turn back (clockwise) to grasp again for the next stroke."""
-    d = ctx.draft
-    angles = d.param(
-        "turn_back_angles",
-        "angle",
-        "turn back between strokes (clockwise: negative)",
-        "scalar_list",
-    )
-    duration = d.param("turn_duration", "time", "how long one unscrewing stroke takes")
     ctx.held = None
-    d.add(sub.name, [gripper("open"), turn("world_z", angles), point_down()], duration=duration)
+    text = "turn back between strokes (clockwise: negative)"
+    _turn_step(ctx, sub, "turn_back_angles", text, first=(gripper("open"),))
 
 
 def _over_target(ctx: SkillContext, sub: ReadSubtask):
@@ -52,6 +46,14 @@ def _over_target(ctx: SkillContext, sub: ReadSubtask):
     return align(rim, ctx.place_point(ctx.target_of(sub)), offset=offset)
 
 
+def _tilt_step(ctx: SkillContext, sub: ReadSubtask, angles: str, text: str) -> None:
+    """Tilt the held cup through the ``angles`` placeholder, its rim over the target."""
+    d = ctx.draft
+    tilts = d.param(angles, "angle", text, "scalar_list")
+    duration = d.param("pour_duration", "time", "how long tilting the cup takes")
+    d.add(sub.name, [_tilt(tilts), _over_target(ctx, sub)], duration=duration)
+
+
 def pour_tilt(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Tip the held cup over the target, its mouth kept over the target's middle.
 
@@ -60,14 +62,7 @@ def pour_tilt(ctx: SkillContext, sub: ReadSubtask) -> None:
     centre (attached to the gripper since the grasp) is held over the target meanwhile;
     the executor moves the TCP around it through the lever arm.
     """
-    d = ctx.draft
-    angles = d.param("pour_angles", "angle", "tilt of the cup while pouring", "scalar_list")
-    duration = d.param("pour_duration", "time", "how long tilting the cup takes")
-    d.add(
-        sub.name,
-        [_tilt(angles), _over_target(ctx, sub)],
-        duration=duration,
-    )
+    _tilt_step(ctx, sub, "pour_angles", "tilt of the cup while pouring")
 
 
 def _tilt(angles: str) -> AxisWaypoint:
@@ -77,16 +72,4 @@ def _tilt(angles: str) -> AxisWaypoint:
 
 def pour_upright(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Turn the cup back upright over the target, as smoothly as it was tilted."""
-    d = ctx.draft
-    angles = d.param(
-        "upright_angles",
-        "angle",
-        "tilt from straight down to end at (0: upright)",
-        "scalar_list",
-    )
-    duration = d.param("pour_duration", "time", "how long tilting the cup takes")
-    d.add(
-        sub.name,
-        [_tilt(angles), _over_target(ctx, sub)],
-        duration=duration,
-    )
+    _tilt_step(ctx, sub, "upright_angles", "tilt from straight down to end at (0: upright)")

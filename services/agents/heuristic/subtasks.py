@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from common.contracts.skill import Subtask
-from services.agents.heuristic.language import find_mentions, normalise
+from common.lib.perception.labels import find_mentions
+from services.agents.heuristic.language import normalise
 
 ACTIONS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
     {

@@ -60,7 +60,7 @@ def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
             f"fixing a typo needs a word of letter blocks; visible letter blocks: "
             f"{', '.join(blocks) or 'none'}"
         )
-    centres = {label: measure.size(label).centre for label in blocks}
+    centres = {label: measure.size(label).center for label in blocks}
     xs = np.array([centres[label][0] for label in blocks])
     line_x = float(np.median(xs))
     row = [label for label in blocks if abs(centres[label][0] - line_x) <= ROW_TOLERANCE_M]

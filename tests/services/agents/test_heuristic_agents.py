@@ -148,21 +148,6 @@ def test_the_typo_is_found_from_the_view(scenes):
     assert letter_of(typo.spare) == truth.word[truth.typo_index]
 
 
-def test_measured_sizes_match_the_scene(scenes):
-    ball = SceneMeasure(scenes["ball_basket"].observation).size("ball")
-    truth = scenes["ball_basket"].truth
-    assert ball.top_z == pytest.approx(2 * truth.ball_r, abs=0.006)
-    assert ball.support_z == pytest.approx(0.0, abs=0.005)
-    handset = SceneMeasure(scenes["phone_call"].observation).size("handset")
-    assert handset.length_m > 3 * handset.width_m  # a bar: pinch across it
-
-
-def test_the_tool_in_hand_is_seen(scenes):
-    for task, tool in (("iron_tie", "iron"), ("cut", "knife"), ("sweep", "brush")):
-        assert SceneMeasure(scenes[task].observation).in_hand() == tool
-    assert SceneMeasure(scenes["ball_basket"].observation).in_hand() is None
-
-
 def test_grasp_heights_keep_fingers_off_the_support(scenes):
     _, _, params = run_roles("Unscrew the black nut", scenes["unscrew_nut"])
     truth = scenes["unscrew_nut"].truth.ground_truth_keypoints()

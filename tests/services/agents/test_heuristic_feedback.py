@@ -59,6 +59,7 @@ def labels(scene) -> list[str]:
         ("faster please", {"slow_speed", "carry_speed"}),
         ("further left", {"place_offset_ball"}),
         ("put it a bit further forward", {"place_offset_ball"}),
+        ("the ball went too far left", {"place_offset_ball"}),
     ],
 )
 def test_each_parameter_phrase_changes_only_its_target(ball, phrase, expected):
@@ -80,6 +81,8 @@ def test_directions_and_amounts(ball):
     assert after.value[0] == before[0] and after.value[2] == before[2]
     back = refine_parameters(parameters, "further back", skill, names)
     assert back.values["place_offset_ball"].value[0] == pytest.approx(before[0] - 0.02)
+    too_far = refine_parameters(parameters, "you put it 3 cm too far left", skill, names)
+    assert too_far.values["place_offset_ball"].value[1] == pytest.approx(before[1] - 0.03)
     slower = refine_parameters(parameters, "slower", skill, names)
     assert slower.values["slow_speed"].value < parameters.values["slow_speed"].value
 
@@ -121,6 +124,7 @@ def test_use_the_other_object_swaps_only_that_object(scenes):
     assert [type(c) for s in swapped.steps for c in s.controllers] == [
         type(c) for s in skill.steps for c in s.controllers
     ]
+    assert refine_skill(skill, "use the silver nut instead", scene.observation) == swapped
     renamed = refine_decomposition(decomposition, "use the other nut", scene.observation)
     assert all("black" not in s.name for s in renamed.subtasks)
     assert [s.name.replace("silver", "black") for s in renamed.subtasks] == [
