@@ -93,6 +93,17 @@ class ProviderCall(Model):
     output: Any = None
 
 
+class _ContentOfItsStage(Model):
+    """Checks that ``content`` is of ``stage`` (the ``kind`` of the content model)."""
+
+    @model_validator(mode="after")
+    def _content_matches_stage(self) -> Any:
+        content, stage = getattr(self, "content"), getattr(self, "stage")  # noqa: B009
+        if content.kind != stage:
+            raise ValueError(f"content is a {content.kind!r}, but stage is {stage!r}")
+        return self
+
+
 class Provenance(Model):
     """Who produced an artifact and at what cost."""
 
@@ -117,16 +128,10 @@ class ArtifactHeader(Model):
     created_at: datetime
 
 
-class Artifact(ArtifactHeader):
+class Artifact(ArtifactHeader, _ContentOfItsStage):
     """A committed artifact: header plus the stage's content."""
 
     content: StageContent
-
-    @model_validator(mode="after")
-    def _content_matches_stage(self) -> Artifact:
-        if self.content.kind != self.stage:
-            raise ValueError(f"content is a {self.content.kind!r}, but stage is {self.stage!r}")
-        return self
 
     def header(self) -> ArtifactHeader:
         """The header alone (for listings that must not carry images)."""
@@ -137,7 +142,7 @@ class Artifact(ArtifactHeader):
         return f"{self.stage} v{self.version}: {self.content.summary(detail)}"
 
 
-class ArtifactCommit(Model):
+class ArtifactCommit(_ContentOfItsStage):
     """A request to the store to commit a new version of a stage.
 
     Committing the same (run, stage, inputs, feedback_id) twice returns the first version:
@@ -150,12 +155,6 @@ class ArtifactCommit(Model):
     feedback_id: str | None = None
     provenance: Provenance
     content: StageContent
-
-    @model_validator(mode="after")
-    def _content_matches_stage(self) -> ArtifactCommit:
-        if self.content.kind != self.stage:
-            raise ValueError(f"content is a {self.content.kind!r}, but stage is {self.stage!r}")
-        return self
 
 
 class ErrorRecord(Model):

@@ -17,6 +17,7 @@ Observations are cached per (run, version). Keys: ``manifest.toml`` beside this 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from common.contracts.artifact import Feedback
 from common.contracts.base import Model
@@ -90,15 +91,7 @@ class AgentRole:
             return StageOutput(content=edited, provider="edit", model="structured edit")
         if feedback is not None and feedback.text:
             previous = self.service.store.read(item.run_id, self.spec.stage).content
-            inputs = AgentInputs(
-                instruction=inputs.instruction,
-                observation=inputs.observation,
-                decomposition=inputs.decomposition,
-                lifted_skill=inputs.lifted_skill,
-                previous=previous,
-                feedback=feedback.text,
-                safety=inputs.safety,
-            )
+            inputs = dataclasses.replace(inputs, previous=previous, feedback=feedback.text)
         self.completions += 1
         completion = self.provider.complete(build_request(self.spec.name, inputs))
         return StageOutput(
