@@ -129,7 +129,7 @@ class SimRobot:
     # --- Robot protocol ---------------------------------------------------------------
     def reset(self, request: ResetRequest) -> ResetReply:
         """Build ``request.scene`` for ``request.seed``, settle it, start the episode."""
-        scene = scene_class(request.scene)(request.seed)
+        scene = scene_class(request.scene)(request.seed, request.condition)
         rig = None
         if request.condition == "realistic":
             rig = sample_rig(request.scene, request.seed, CAMERA_POSITION_M, CAMERA_LOOK_AT_M)

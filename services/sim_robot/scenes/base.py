@@ -1,7 +1,9 @@
 """The scene framework: one class per task, seeded randomisation, predicate, ground truth.
 
-A :class:`Scene` is built for one seed: ``build`` samples its parameters from ``self.rng``
-and adds bodies to the world spec; after compilation ``bind`` gives it the model and data.
+A :class:`Scene` is built for one seed and sensing condition: ``build`` samples its
+parameters from ``self.rng`` (``draw`` widens a range and ``scaled`` varies a size in the
+``realistic`` condition, without changing the ``ideal`` draws) and adds bodies to the spec;
+after compilation ``bind`` gives it the model and data.
 During an episode ``monitor`` runs every ``monitor_every`` physics steps (contact-driven
 task state: wiped cells, ironed length, cuts, forbidden contacts, latched buttons).
 
@@ -19,7 +21,12 @@ import mujoco
 import numpy as np
 
 from common.contracts.outcome import Evaluation
+from common.contracts.robot import SensingCondition
 from services.sim_robot.robot_model import Payload
+
+SIZE_STREAM = 0x512E
+SIZE_JITTER = 0.15  # realistic: object sizes ±15% within a category
+Range = tuple[float | np.ndarray | list[float], float | np.ndarray | list[float]]
 
 
 @dataclass(frozen=True)
@@ -56,9 +63,11 @@ class Scene(ABC):
     noslip_iterations: ClassVar[int | None] = None
     """Override of the world's noslip iterations (their cost grows with the contact count)."""
 
-    def __init__(self, seed: int) -> None:
+    def __init__(self, seed: int, condition: SensingCondition = "ideal") -> None:
         self.seed = seed
+        self.condition = condition
         self.rng = np.random.default_rng(seed)
+        self._size_rng = np.random.default_rng([seed, SIZE_STREAM])
         self.objects: list[SceneObject] = []
         self.tool: Tool | None = None
         self._model: mujoco.MjModel | None = None
@@ -111,6 +120,20 @@ class Scene(ABC):
         """The simulation data (after ``bind``)."""
         assert self._data is not None, "scene is not bound to a model yet"
         return self._data
+
+    def draw(self, ideal: Range, realistic: Range | None = None) -> float | np.ndarray:
+        """One uniform draw from ``self.rng`` over the ``ideal`` range, or over the wider
+        ``realistic`` one in that condition (the same draw count: the rest of the scene's
+        randomisation is unchanged). Bounds are scalars or arrays (m, rad)."""
+        lo, hi = realistic if realistic is not None and self.condition == "realistic" else ideal
+        value = self.rng.uniform(lo, hi)
+        return float(value) if np.ndim(value) == 0 else value
+
+    def scaled(self, size: float) -> float:
+        """A size (m) as drawn in ``ideal``; × U(0.85, 1.15) in ``realistic`` (own stream)."""
+        if self.condition != "realistic":
+            return size
+        return float(size * self._size_rng.uniform(1 - SIZE_JITTER, 1 + SIZE_JITTER))
 
     def add_object(self, body: str, label: str) -> None:
         """Register a labelled object (one segment per label)."""

@@ -19,6 +19,8 @@ BALL_COLOURS = {
 }
 BASKET_COLOURS = {"brown": (0.55, 0.35, 0.2), "grey": (0.5, 0.5, 0.52), "tan": (0.8, 0.7, 0.5)}
 AT_REST_MPS = 0.05
+BALL_Y = ((0.05, 0.22), (0.08, 0.32))  # |y| of the ball (m): ideal, realistic
+BASKET_Y = ((0.1, 0.2), (0.15, 0.32))  # |y| of the basket, on the other side
 WALL = 0.008
 
 
@@ -36,9 +38,9 @@ class BallBasket(Scene):
 
     def build(self, spec) -> None:
         rng = self.rng
-        self.ball_r = float(rng.uniform(0.025, 0.035))
-        self.basket_half = float(rng.uniform(0.075, 0.095))
-        self.basket_h = float(rng.uniform(0.07, 0.10))
+        self.ball_r = self.scaled(float(rng.uniform(0.025, 0.035)))
+        self.basket_half = self.scaled(float(rng.uniform(0.075, 0.095)))
+        self.basket_h = self.scaled(float(rng.uniform(0.07, 0.10)))
         ball_xy, basket_xy = self._layout()
         _, ball_rgba = parts.pick_colour(rng, BALL_COLOURS)
         _, basket_rgba = parts.pick_colour(rng, BASKET_COLOURS)
@@ -54,7 +56,7 @@ class BallBasket(Scene):
             friction=[1.0, 0.01, 0.002],
         )
         basket = parts.static_body(
-            spec, "basket", [*basket_xy, 0.0], parts.yaw_quat(float(rng.uniform(-0.5, 0.5)))
+            spec, "basket", [*basket_xy, 0.0], parts.yaw_quat(self.draw((-0.5, 0.5), (-0.8, 0.8)))
         )
         parts.open_box(
             basket, "basket", (self.basket_half, self.basket_half), self.basket_h, WALL, basket_rgba
@@ -65,8 +67,8 @@ class BallBasket(Scene):
     def _layout(self) -> tuple[np.ndarray, np.ndarray]:
         rng = self.rng
         side = 1.0 if rng.random() < 0.5 else -1.0
-        ball = np.array([rng.uniform(0.42, 0.62), side * rng.uniform(0.05, 0.22)])
-        basket = np.array([rng.uniform(0.45, 0.62), -side * rng.uniform(0.1, 0.2)])
+        ball = np.array([self.draw((0.42, 0.62), (0.36, 0.72)), side * self.draw(*BALL_Y)])
+        basket = np.array([self.draw((0.45, 0.62), (0.4, 0.7)), -side * self.draw(*BASKET_Y)])
         return ball, basket
 
     def bind(self, model, data) -> None:
@@ -146,7 +148,7 @@ class BallBasketObstacle(BallBasket):
     def _layout(self) -> tuple[np.ndarray, np.ndarray]:
         rng = self.rng
         side = 1.0 if rng.random() < 0.5 else -1.0
-        x = rng.uniform(0.47, 0.6)
+        x = self.draw((0.47, 0.6), (0.42, 0.66))
         self._ball_xy = np.array([x + rng.uniform(-0.03, 0.03), side * rng.uniform(0.17, 0.22)])
         self._basket_xy = np.array([x + rng.uniform(-0.03, 0.03), -side * rng.uniform(0.15, 0.2)])
         return self._ball_xy, self._basket_xy
@@ -216,11 +218,20 @@ class SeparateObjects(Scene):
         others = list(rng.choice(sorted(OTHERS), size=2, replace=False))
         self.items = [(str(n), True) for n in fruits] + [(str(n), False) for n in others]
         radii = [0.11, 0.13] + [0.05] * 4
-        spots = parts.place_apart(rng, radii, x_range=(0.36, 0.76), y_range=(-0.34, 0.34))
+        wide = self.condition == "realistic"
+        spots = parts.place_apart(
+            rng,
+            radii,
+            x_range=(0.32, 0.8) if wide else (0.36, 0.76),
+            y_range=(-0.42, 0.42) if wide else (-0.34, 0.34),
+        )
         bowl = parts.static_body(spec, "white_bowl", [*spots[0], 0.0])
         parts.ring(bowl, "white_bowl", BOWL_R, BOWL_H, SORT_WALL, [0.95, 0.95, 0.95, 1.0])
         box = parts.static_body(
-            spec, "pink_container", [*spots[1], 0.0], parts.yaw_quat(float(rng.uniform(-0.4, 0.4)))
+            spec,
+            "pink_container",
+            [*spots[1], 0.0],
+            parts.yaw_quat(self.draw((-0.4, 0.4), (-0.8, 0.8))),
         )
         parts.open_box(
             box, "pink_container", CONTAINER_HALF, CONTAINER_H, SORT_WALL, [1.0, 0.5, 0.75, 1.0]

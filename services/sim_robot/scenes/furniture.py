@@ -20,6 +20,7 @@ PLATE = 0.01  # panel thickness
 FRONT_CLEARANCE = 0.002  # gap between the drawer front and the cabinet's side walls
 TRAY_FLOOR_Z = 0.02  # drawer floor bottom above the table (local)
 DRAWER_TRAVEL_M = 0.20
+CUBE_XY = ([0.36, 0.0], [0.66, 0.3])  # realistic cube placement box (m)
 CABINET_COLOURS = {
     "white": (0.92, 0.92, 0.9),
     "wood": (0.65, 0.45, 0.28),
@@ -27,9 +28,10 @@ CABINET_COLOURS = {
 }
 
 
-def _front_yaw(rng: np.random.Generator) -> float:
-    """Yaw of a front that faces +y, turned 10–30° toward the camera (+x)."""
-    return float(np.pi / 2 - rng.uniform(0.17, 0.52))
+def _front_yaw(scene: Scene) -> float:
+    """Yaw of a front that faces +y, turned toward the camera (+x) by 10–30° (ideal) or by
+    −10–40° (realistic)."""
+    return float(np.pi / 2 - scene.draw((0.17, 0.52), (-0.17, 0.70)))
 
 
 class _DrawerScene(Scene):
@@ -40,9 +42,9 @@ class _DrawerScene(Scene):
     def build(self, spec) -> None:
         rng = self.rng
         self.opening = float(rng.uniform(*self.open_range))
-        pos = [float(rng.uniform(0.5, 0.6)), float(rng.uniform(-0.30, -0.24)), 0.0]
+        pos = [self.draw((0.5, 0.6), (0.46, 0.64)), self.draw((-0.30, -0.24), (-0.34, -0.2)), 0.0]
         _, rgba = parts.pick_colour(rng, CABINET_COLOURS)
-        self.cabinet_xy, self.cabinet_yaw = np.array(pos[:2]), _front_yaw(rng)
+        self.cabinet_xy, self.cabinet_yaw = np.array(pos[:2]), _front_yaw(self)
         cab = parts.static_body(spec, "cabinet", pos, parts.yaw_quat(self.cabinet_yaw))
         hd, hw = CAB_D / 2, CAB_W / 2
         parts.geom(
@@ -199,8 +201,8 @@ class CubeDrawer(_DrawerScene):
 
     def build(self, spec) -> None:
         super().build(spec)
-        self.cube_half = float(self.rng.uniform(0.02, 0.025))
-        xy = self._clear_of_drawer(lambda: self.rng.uniform([0.42, 0.02], [0.58, 0.2]))
+        self.cube_half = self.scaled(float(self.rng.uniform(0.02, 0.025)))
+        xy = self._clear_of_drawer(lambda: self.draw(([0.42, 0.02], [0.58, 0.2]), CUBE_XY))
         colours = {"red": (0.85, 0.1, 0.1), "blue": (0.1, 0.3, 0.85), "green": (0.1, 0.65, 0.2)}
         _, rgba = parts.pick_colour(self.rng, colours)
         cube = parts.free_body(
@@ -283,14 +285,14 @@ class Microwave(Scene):
 
     def build(self, spec) -> None:
         rng = self.rng
-        pos = [float(rng.uniform(0.52, 0.6)), float(rng.uniform(-0.36, -0.32)), 0.0]
+        pos = [self.draw((0.52, 0.6), (0.48, 0.64)), self.draw((-0.36, -0.32), (-0.38, -0.28)), 0.0]
         shell = {
             "white": (0.93, 0.93, 0.93),
             "black": (0.12, 0.12, 0.13),
             "silver": (0.7, 0.7, 0.72),
         }
         _, rgba = parts.pick_colour(rng, shell)
-        mw = parts.static_body(spec, "microwave", pos, parts.yaw_quat(_front_yaw(rng)))
+        mw = parts.static_body(spec, "microwave", pos, parts.yaw_quat(_front_yaw(self)))
         parts.geom(
             mw,
             "microwave_body",
@@ -388,8 +390,8 @@ class PhoneCall(Scene):
 
     def build(self, spec) -> None:
         rng = self.rng
-        pos = [float(rng.uniform(0.45, 0.62)), float(rng.uniform(-0.2, 0.2)), 0.0]
-        yaw = float(rng.uniform(-0.5, 0.5))
+        pos = [self.draw((0.45, 0.62), (0.38, 0.7)), self.draw((-0.2, 0.2), (-0.32, 0.32)), 0.0]
+        yaw = self.draw((-0.5, 0.5), (-0.8, 0.8))
         colours = {"black": (0.1, 0.1, 0.1), "white": (0.9, 0.9, 0.88), "red": (0.7, 0.1, 0.1)}
         _, rgba = parts.pick_colour(rng, colours)
         base = parts.static_body(spec, "phone_base", pos, parts.yaw_quat(yaw))

@@ -39,8 +39,8 @@ class Pour(Scene):
     def build(self, spec) -> None:
         rng = self.rng
         side = 1.0 if rng.random() < 0.5 else -1.0
-        cup_xy = [float(rng.uniform(0.45, 0.55)), side * float(rng.uniform(0.1, 0.18))]
-        box_xy = [float(rng.uniform(0.5, 0.6)), -side * float(rng.uniform(0.12, 0.2))]
+        cup_xy = [self.draw((0.45, 0.55), (0.4, 0.62)), side * self.draw((0.1, 0.18), (0.1, 0.26))]
+        box_xy = [self.draw((0.5, 0.6), (0.45, 0.66)), -side * self.draw((0.12, 0.2), (0.12, 0.28))]
         colours = {"white": (0.93, 0.93, 0.9), "blue": (0.2, 0.4, 0.8), "red": (0.8, 0.2, 0.2)}
         _, rgba = parts.pick_colour(rng, colours)
         # the handle points toward +x (away from the robot) turned by up to ±40°
@@ -68,7 +68,7 @@ class Pour(Scene):
                 mass=0.005,
             )
         box = parts.static_body(
-            spec, "box", [*box_xy, 0.0], parts.yaw_quat(float(rng.uniform(-0.4, 0.4)))
+            spec, "box", [*box_xy, 0.0], parts.yaw_quat(self.draw((-0.4, 0.4), (-0.8, 0.8)))
         )
         # a 2 cm floor: a bead falling 20 cm (2 m/s) must not tunnel through it in one step
         parts.open_box(box, "box", BOX_HALF, BOX_H, 0.006, [0.6, 0.45, 0.3, 1], floor=BOX_FLOOR)
@@ -222,7 +222,7 @@ class FixTypo(Scene):
                 )
             self.wrong = str(rng.choice(alphabet))
         shown = self._shown()
-        self.row_x = float(rng.uniform(0.5, 0.56))
+        self.row_x = self.draw((0.5, 0.56), (0.44, 0.62))
         y0 = -PITCH * (len(self.word) - 1) / 2 + float(rng.uniform(-0.05, 0.05))
         self.letters = [*shown, self.word[self.typo_index]]
         for i, letter in enumerate(shown):
@@ -323,7 +323,13 @@ class UnscrewNut(Scene):
 
     def build(self, spec) -> None:
         rng = self.rng
-        spots = parts.place_apart(rng, [0.06, 0.06], x_range=(0.45, 0.62), y_range=(-0.18, 0.18))
+        wide = self.condition == "realistic"
+        spots = parts.place_apart(
+            rng,
+            [0.06, 0.06],
+            x_range=(0.4, 0.68) if wide else (0.45, 0.62),
+            y_range=(-0.28, 0.28) if wide else (-0.18, 0.18),
+        )
         self._bolt(spec, "", spots[0], "black nut", [0.08, 0.08, 0.08, 1])
         self.has_distractor = bool(rng.random() < 0.5)
         if self.has_distractor:

@@ -82,8 +82,10 @@ class Sweep(Scene):
             ),
             HANDLE_HALF[1],
         )
-        pan_xy = np.array([float(rng.uniform(0.52, 0.6)), float(rng.uniform(-0.3, -0.24))])
-        yaw = float(np.pi / 2 + rng.uniform(-0.3, 0.3))  # open lip (+x local) faces +y
+        pan_xy = np.array(
+            [self.draw((0.52, 0.6), (0.48, 0.64)), self.draw((-0.3, -0.24), (-0.34, -0.2))]
+        )
+        yaw = float(np.pi / 2 + self.draw((-0.3, 0.3), (-0.6, 0.6)))  # open lip (+x local) faces +y
         pan = parts.static_body(spec, "dustpan", [*pan_xy, 0.0], parts.yaw_quat(yaw))
         parts.open_box(
             pan, "dustpan", DUSTPAN_HALF, 0.03, 0.003, [0.2, 0.45, 0.8, 1], open_side="+x"
@@ -107,7 +109,7 @@ class Sweep(Scene):
         for i in range(self.n_trash):
             xy = lip + normal * rng.uniform(0.08, 0.16) + lateral * rng.uniform(-0.05, 0.05)
             xy += lateral * (i - (self.n_trash - 1) / 2) * 0.03
-            half = float(rng.uniform(0.008, 0.012))
+            half = self.scaled(float(rng.uniform(0.008, 0.012)))
             body = parts.free_body(
                 spec,
                 f"trash_{i + 1}",

@@ -123,10 +123,10 @@ class IronTie(_StripTask):
             ),
             HANDLE_HALF[1],
         )
-        self.length = float(rng.uniform(0.36, 0.42))
-        self.width = float(rng.uniform(0.05, 0.08))
+        self.length = self.scaled(float(rng.uniform(0.36, 0.42)))
+        self.width = self.scaled(float(rng.uniform(0.05, 0.08)))
         yaw = float(np.pi / 2 + rng.uniform(-0.44, 0.44))
-        pos = [float(rng.uniform(0.5, 0.58)), float(rng.uniform(-0.04, 0.04)), 0.0]
+        pos = [self.draw((0.5, 0.58), (0.45, 0.62)), self.draw((-0.04, 0.04), (-0.1, 0.1)), 0.0]
         colours = {
             "navy": (0.1, 0.15, 0.45),
             "red": (0.7, 0.08, 0.1),
@@ -212,8 +212,8 @@ class EraseScribble(_StripTask):
         self.tilt = float(rng.uniform(0.0, np.radians(15)))
         self.board_half = (0.14, 0.2, 0.006)
         pos = [
-            float(rng.uniform(0.5, 0.56)),
-            float(rng.uniform(-0.05, 0.05)),
+            self.draw((0.5, 0.56), (0.46, 0.6)),
+            self.draw((-0.05, 0.05), (-0.1, 0.1)),
             self.board_half[2] + np.sin(self.tilt) * self.board_half[0],
         ]
         board = parts.static_body(
@@ -347,8 +347,8 @@ class Cut(_StripTask):
             tool_payload([(0.05, (0, 0, -0.01)), (0.08, (0.03, 0, 0.04))], mount_z(spec)),
             HANDLE_HALF[1],
         )
-        pos = [float(rng.uniform(0.5, 0.58)), float(rng.uniform(-0.08, 0.08)), 0.0]
-        yaw = float(rng.uniform(-0.35, 0.35))
+        pos = [self.draw((0.5, 0.58), (0.46, 0.62)), self.draw((-0.08, 0.08), (-0.15, 0.15)), 0.0]
+        yaw = self.draw((-0.35, 0.35), (-0.6, 0.6))
         board = parts.static_body(spec, "cutting_board", pos, parts.yaw_quat(yaw))
         parts.geom(
             board,
@@ -367,9 +367,9 @@ class Cut(_StripTask):
             friction_timeconst_s=TOOL_FACE_FRICTION_TIMECONST_S,
         )
         self.dough_half = (
-            float(rng.uniform(0.03, 0.045)),
-            float(rng.uniform(0.045, 0.06)),
-            float(rng.uniform(0.015, 0.025)),
+            self.scaled(float(rng.uniform(0.03, 0.045))),
+            self.scaled(float(rng.uniform(0.045, 0.06))),
+            self.scaled(float(rng.uniform(0.015, 0.025))),
         )
         dough = board.add_body(name="dough", pos=[0, 0, 0.016])
         dough.add_geom(

@@ -1,61 +1,33 @@
 """The ``ideal`` condition is bit-identical to the simulator before ``realistic`` existed.
 
-The digests below were taken from the simulator at commit f4b4fdf (before the sensing
-conditions), with ``MUJOCO_GL=egl`` (Mesa llvmpipe) on the project's test machine: same
-settled state (qpos), same render, same segments, same labels, intrinsics and camera pose
-for every case. A different GL driver may rasterise differently; the qpos, labels and camera
-digests do not depend on it.
+The digests in ``ideal_digests.json`` were taken from the simulator at commit f4b4fdf
+(before the sensing conditions; a ``git archive`` of that tree, every scene × seeds 0–2)
+with ``MUJOCO_GL=egl`` (Mesa llvmpipe) on the project's test machine: same settled state
+(qpos), same render, same segments, same labels, intrinsics and camera pose. A different GL
+driver may rasterise differently; the qpos, labels and camera digests do not depend on it.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from common.contracts.observation import Observation
 from common.contracts.robot import ResetRequest
+from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot
 
+DIGESTS = Path(__file__).with_name("ideal_digests.json")
+"""``scene/seed`` → digests, for the 14 scenes × seeds 0, 1, 2, taken at commit f4b4fdf."""
 PINNED = {
-    ("ball_basket", 0): {
-        "rgb": "1b2b04d3710afdb9",
-        "depth_m": "9bca6c09bd16d091",
-        "segmentation": "997d70ab75b4d8c6",
-        "meta": "1e119696d4c78367",
-        "qpos": "93a26223663cb696",
-    },
-    ("ball_basket", 1): {
-        "rgb": "597f64a7759a9335",
-        "depth_m": "473d40eefb9c1655",
-        "segmentation": "93ded7b8754ea8fa",
-        "meta": "1e119696d4c78367",
-        "qpos": "7b6e51b7a0c13ba3",
-    },
-    ("separate_objects", 2): {
-        "rgb": "09c72ab999a387c4",
-        "depth_m": "ac480fb30d2de525",
-        "segmentation": "8c30ebfbda60849e",
-        "meta": "18600052e3adddfe",
-        "qpos": "b3d32a29b586e7ca",
-    },
-    ("fix_typo", 0): {
-        "rgb": "12eba132cff69611",
-        "depth_m": "b7c9c7afaab6f2a8",
-        "segmentation": "dfb56b509d3aae52",
-        "meta": "f21404c877e7ce66",
-        "qpos": "098390abacd36415",
-    },
-    ("unscrew_nut", 1): {
-        "rgb": "18407be28558ee5e",
-        "depth_m": "c0f4ab988fdf37b8",
-        "segmentation": "37575c9c594486eb",
-        "meta": "cb4d62471be9a983",
-        "qpos": "4b013bb9689a630c",
-    },
+    (key.split("/")[0], int(key.split("/")[1])): value
+    for key, value in json.loads(DIGESTS.read_text()).items()
 }
+FAST = [(scene, i % 3) for i, scene in enumerate(sorted(SCENES))]  # one seed per scene
 
 
 def _sha(data: bytes) -> str:
@@ -74,9 +46,22 @@ def digest(obs: Observation, qpos: np.ndarray) -> dict[str, str]:
     return out
 
 
-@pytest.mark.parametrize("request_kwargs", [{}, {"condition": "ideal"}], ids=["default", "ideal"])
-def test_ideal_observation_is_bit_identical_to_the_pinned_digests(request_kwargs):
+def _check(cases, **request_kwargs) -> None:
     with SimRobot() as robot:
-        for (scene, seed), expected in PINNED.items():
+        for scene, seed in cases:
             robot.reset(ResetRequest(scene=scene, seed=seed, **request_kwargs))
-            assert digest(robot.observe(), robot.data.qpos) == expected, f"{scene}/{seed}"
+            got = digest(robot.observe(), robot.data.qpos)
+            assert got == PINNED[scene, seed], f"{scene}/{seed}"
+
+
+def test_every_scene_in_ideal_is_bit_identical_to_the_pinned_digests():
+    _check(FAST, condition="ideal")
+
+
+def test_a_request_without_a_condition_is_ideal():
+    _check([("ball_basket", 0), ("separate_objects", 2)])
+
+
+@pytest.mark.slow
+def test_every_scene_and_seed_in_ideal_is_bit_identical_to_the_pinned_digests():
+    _check(sorted(PINNED), condition="ideal")

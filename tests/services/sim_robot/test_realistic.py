@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
+from services.sim_robot.scenes import SCENES
 from services.sim_robot.scenes.clutter import CATALOGUE, FRUIT_WORDS
 from services.sim_robot.sensors.detector import COLOUR_NAMES
 from services.sim_robot.sensors.rig import category_of
@@ -75,21 +76,42 @@ def test_a_small_object_is_missed_in_some_frames():
     assert 0 < sum(seen) < len(seen), seen
 
 
+def _settles_in_view(robot: SimRobot, scene: str, seed: int) -> None:
+    robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+    data = robot.data
+    distractors = [o for o in robot.scene.objects if o.body.startswith("distractor_")]
+    assert 1 <= len(distractors) <= 3
+    worst = min((float(data.contact[i].dist) for i in range(data.ncon)), default=0.0)
+    assert worst > -0.002, f"{scene}/{seed}: contact {worst * 1000:.1f} mm deep"
+    bodies = robot.scene.free_bodies()
+    before = {b: data.xpos[b].copy() for b in bodies}
+    for _ in range(round(0.5 / robot.model.opt.timestep)):
+        robot._physics_step()
+    moved = max((np.linalg.norm(data.xpos[b] - p) for b, p in before.items()), default=0.0)
+    assert moved < 0.002, f"{scene}/{seed}: an object moved {moved * 1000:.1f} mm at rest"
+    robot.observe()
+    _, _, segments = robot._camera.render(data, robot._geom_segment)
+    for seg_id, label in robot._labels.items():  # the renderer's view: placements in sight
+        if label != "beads" and not label.startswith("distractor"):
+            assert (segments == seg_id).sum() >= 80, f"{scene}/{seed}: {label} out of view"
+
+
 @pytest.mark.parametrize(("scene", "seed"), SETTLE_CASES)
-def test_realistic_scenes_settle_at_rest_without_interpenetration(scene, seed):
+def test_realistic_scenes_settle_at_rest_without_interpenetration_in_view(scene, seed):
     with SimRobot() as robot:
-        robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
-        data = robot.data
-        distractors = [o for o in robot.scene.objects if o.body.startswith("distractor_")]
-        assert 1 <= len(distractors) <= 3
-        worst = min((float(data.contact[i].dist) for i in range(data.ncon)), default=0.0)
-        assert worst > -0.002, f"{scene}/{seed}: contact {worst * 1000:.1f} mm deep"
-        bodies = robot.scene.free_bodies()
-        before = {b: data.xpos[b].copy() for b in bodies}
-        for _ in range(round(0.5 / robot.model.opt.timestep)):
-            robot._physics_step()
-        moved = max((np.linalg.norm(data.xpos[b] - p) for b, p in before.items()), default=0.0)
-        assert moved < 0.002, f"{scene}/{seed}: an object moved {moved * 1000:.1f} mm at rest"
+        _settles_in_view(robot, scene, seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", sorted(SCENES))
+def test_every_realistic_scene_settles_in_view_and_its_predicate_works(scene):
+    with SimRobot() as robot:
+        for seed in (0, 1):
+            _settles_in_view(robot, scene, seed)
+        robot.reset(ResetRequest(scene=scene, seed=3, condition="realistic"))
+        assert not robot.evaluate().success
+        robot.scene.script_success()
+        assert robot.evaluate().success
 
 
 def test_distractors_come_from_the_catalogue_and_never_share_a_task_category():
