@@ -16,50 +16,7 @@ see that package's docstring for why there is no cycle).
 
 from __future__ import annotations
 
-from common.lib.control.controllers import (
-    CONTROLLER_TYPES,
-    PLACEHOLDER_PATTERN,
-    AngleListParam,
-    AxisAlign,
-    AxisWaypoint,
-    Controller,
-    ControllerBase,
-    ForceConstant,
-    GripperControl,
-    LetterParam,
-    OffsetListParam,
-    OffsetParam,
-    Placeholder,
-    PosAlign,
-    PosDMPLetter,
-    PosDMPSpiral,
-    PosWaypoint,
-    ScalarParam,
-    VectorParam,
-    is_placeholder,
-    placeholder_name,
-)
+from common.lib.control import controllers as _vocabulary
+from common.lib.control.controllers import *  # noqa: F403  (named once, in the package's __all__)
 
-__all__ = [
-    "CONTROLLER_TYPES",
-    "PLACEHOLDER_PATTERN",
-    "AngleListParam",
-    "AxisAlign",
-    "AxisWaypoint",
-    "Controller",
-    "ControllerBase",
-    "ForceConstant",
-    "GripperControl",
-    "LetterParam",
-    "OffsetListParam",
-    "OffsetParam",
-    "Placeholder",
-    "PosAlign",
-    "PosDMPLetter",
-    "PosDMPSpiral",
-    "PosWaypoint",
-    "ScalarParam",
-    "VectorParam",
-    "is_placeholder",
-    "placeholder_name",
-]
+__all__ = _vocabulary.__all__

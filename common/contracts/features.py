@@ -35,50 +35,7 @@ package's docstring).
 
 from __future__ import annotations
 
-from common.lib.control.features import (
-    GRAMMAR,
-    Along,
-    AxisFeature,
-    AxisText,
-    CrossProd,
-    EdgeTangent,
-    EefAxis,
-    EefTcp,
-    Feature,
-    FeatureBase,
-    FeatureText,
-    KeypointFeature,
-    KeypointText,
-    Negated,
-    ObjectKeypoint,
-    SurfaceNormal,
-    WorldAxis,
-    is_keypoint,
-    parse_axis,
-    parse_feature,
-    parse_keypoint,
-)
+from common.lib.control import features as _vocabulary
+from common.lib.control.features import *  # noqa: F403  (named once, in the package's __all__)
 
-__all__ = [
-    "GRAMMAR",
-    "Along",
-    "AxisFeature",
-    "AxisText",
-    "CrossProd",
-    "EdgeTangent",
-    "EefAxis",
-    "EefTcp",
-    "Feature",
-    "FeatureBase",
-    "FeatureText",
-    "KeypointFeature",
-    "KeypointText",
-    "Negated",
-    "ObjectKeypoint",
-    "SurfaceNormal",
-    "WorldAxis",
-    "is_keypoint",
-    "parse_axis",
-    "parse_feature",
-    "parse_keypoint",
-]
+__all__ = _vocabulary.__all__
