@@ -19,8 +19,17 @@ from common.contracts import (
 from common.contracts import controllers as ctl
 from common.contracts.base import Model, Pose
 from common.contracts.registry import MODELS
+from common.contracts.stages import STAGE_INPUTS
 
 NOW = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
+
+
+def committed(client, run_id: str, stage: str, content, inputs=None, feedback_id=None):
+    """Commit ``content`` as ``stage`` through a store client; ``inputs`` default to version
+    1 of each of the stage's inputs (the stage table)."""
+    if inputs is None:
+        inputs = dict.fromkeys(STAGE_INPUTS[stage], 1)
+    return client.commit(artifact_commit(run_id, stage, inputs, content, feedback_id))
 
 
 def artifact_commit(

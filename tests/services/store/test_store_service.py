@@ -20,10 +20,6 @@ from tests.support import samples
 from tests.support.deployment import wait_alive, wait_for
 
 
-def commit(client, run_id, stage, inputs, content, feedback_id=None):
-    return client.commit(samples.artifact_commit(run_id, stage, inputs, content, feedback_id))
-
-
 def test_submit_commit_announce_read_pending(deployment, store):
     with deployment.bus() as bus:
         client = StoreClient(bus)
@@ -38,7 +34,7 @@ def test_submit_commit_announce_read_pending(deployment, store):
         assert [i.run_id for i in client.pending("observation", robot_id="sim0")] == [run_id]
         assert client.pending("observation", robot_id="other") == []
 
-        reply = commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
+        reply = samples.committed(client, run_id, "observation", samples.observation_sample())
         assert reply.created and reply.header.version == 1
         wait_for(
             lambda: any(a.header.stage == "observation" for a in announced),
@@ -58,7 +54,7 @@ def test_feedback_is_acknowledged_and_announced(deployment, store):
         got: list[Feedback] = []
         bus.subscribe(bus.keys.run_feedback_announcements(), lambda m, _k: got.append(m), Feedback)
         run_id = client.submit(samples.request())
-        commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
+        samples.committed(client, run_id, "observation", samples.observation_sample())
         with pytest.raises(RemoteError, match="no decomposition output yet"):
             client.feedback(Feedback(run_id=run_id, stage="decomposition", text="more steps"))
         stored = client.feedback(Feedback(run_id=run_id, stage="observation", retry=True))
@@ -71,21 +67,9 @@ def test_skill_submission_skips_the_language_stages(deployment, store):
     with deployment.bus() as bus:
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
-        commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
-        commit(
-            client,
-            run_id,
-            "decomposition",
-            {"request": 1, "observation": 1},
-            samples.decomposition(),
-        )
-        commit(
-            client,
-            run_id,
-            "lifted_skill",
-            {"decomposition": 1, "observation": 1},
-            samples.lifted_skill(),
-        )
+        samples.committed(client, run_id, "observation", samples.observation_sample())
+        samples.committed(client, run_id, "decomposition", samples.decomposition())
+        samples.committed(client, run_id, "lifted_skill", samples.lifted_skill())
         client.save_skill(SkillSave(run_id=run_id, name="ball-basket"))
         assert [s.name for s in client.skills()] == ["ball-basket"]
 
@@ -94,7 +78,7 @@ def test_skill_submission_skips_the_language_stages(deployment, store):
         )
         headers = {h.stage: h for h in client.run(reused).artifacts}
         assert headers["lifted_skill"].provenance.provider == "skill"
-        commit(client, reused, "observation", {"request": 1}, samples.observation_sample())
+        samples.committed(client, reused, "observation", samples.observation_sample())
         assert client.pending("decomposition", run_id=reused) == []
         assert client.pending("parameters", run_id=reused)[0].inputs == {
             "lifted_skill": 1,
@@ -162,7 +146,7 @@ def test_acknowledged_commits_survive_kill_9(deployment, store):
     with deployment.bus() as bus:
         client = StoreClient(bus, patience_s=60)
         run_id = client.submit(samples.request())
-        commit(client, run_id, "observation", {"request": 1}, samples.observation_sample())
+        samples.committed(client, run_id, "observation", samples.observation_sample())
         errors: list[BaseException] = []
 
         def load() -> None:
@@ -171,13 +155,8 @@ def test_acknowledged_commits_survive_kill_9(deployment, store):
                     content = Decomposition(
                         subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
                     )
-                    reply = commit(
-                        client,
-                        run_id,
-                        "decomposition",
-                        {"request": 1, "observation": 1},
-                        content,
-                        f"load-{i}",
+                    reply = samples.committed(
+                        client, run_id, "decomposition", content, feedback_id=f"load-{i}"
                     )
                     acked[i] = reply.header.version
             except BaseException as exc:  # surfaced by the assertion below

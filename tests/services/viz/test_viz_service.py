@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from clients import viewer as view
-from common.contracts.artifact import ArtifactCommit, ErrorRecord, Provenance
+from common.contracts.artifact import ErrorRecord
 from common.contracts.messages import Empty, Health, TelemetryBatch
 from common.runtime.recordings import recording_path
 from common.runtime.store_client import StoreClient
@@ -25,18 +25,6 @@ FAST = {"GTA2_VIZ__DEBOUNCE_S": "0.1", "GTA2_VIZ__MAX_DELAY_S": "0.5"}
 
 def start_viz(deployment):
     return deployment.start_alive("viz", env=FAST)
-
-
-def commit(client, run_id, stage, inputs, content):
-    return client.commit(
-        ArtifactCommit(
-            run_id=run_id,
-            stage=stage,
-            inputs=inputs,
-            provenance=Provenance(producer="test"),
-            content=content,
-        )
-    )
 
 
 def holds(path, *entities):
@@ -54,14 +42,8 @@ def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         path = recording_path(directory, run_id)
-        commit(client, run_id, "observation", {"request": 1}, table_observation())
-        commit(
-            client,
-            run_id,
-            "decomposition",
-            {"request": 1, "observation": 1},
-            samples.decomposition(),
-        )
+        samples.committed(client, run_id, "observation", table_observation())
+        samples.committed(client, run_id, "decomposition", samples.decomposition())
         wait_for(
             lambda: holds(path, ent.RGB, ent.POINTS, ent.stage_document("decomposition", 1)),
             30,
@@ -71,14 +53,8 @@ def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store
         assert health.detail["recordings"] == str(directory)
 
         viz.kill(signal.SIGKILL)
-        commit(
-            client,
-            run_id,
-            "lifted_skill",
-            {"decomposition": 1, "observation": 1},
-            samples.lifted_skill(),
-        )
-        commit(client, run_id, "grounding", {"lifted_skill": 1, "observation": 1}, ball_grounding())
+        samples.committed(client, run_id, "lifted_skill", samples.lifted_skill())
+        samples.committed(client, run_id, "grounding", ball_grounding())
         client.commit_error(
             ErrorRecord(
                 run_id=run_id, stage="parameters", code="agent", reason="no value for $hover_height"
@@ -113,7 +89,7 @@ def test_a_viz_started_before_the_store_catches_up_once_it_answers(deployment, s
     with deployment.bus() as bus:
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
-        commit(client, run_id, "observation", {"request": 1}, table_observation())
+        samples.committed(client, run_id, "observation", table_observation())
     assert store.stop() == 0
     start_viz(deployment)  # its first catch-up finds no store
     deployment.start("store")
@@ -165,7 +141,7 @@ def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_
         wait_alive(bus, "viz")
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
-        commit(client, run_id, "observation", {"request": 1}, table_observation())
+        samples.committed(client, run_id, "observation", table_observation())
 
         def health() -> Health:
             return bus.request(bus.keys.health("viz"), Empty(), Health)
@@ -183,7 +159,7 @@ def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_
                 ),
             )
         wait_for(lambda: int(health().detail["live_sent"]) >= 3, 30, "the telemetry sent")
-        commit(client, run_id, "execution", {}, execution(n))
+        samples.committed(client, run_id, "execution", execution(n), inputs={})
         path = recording_path(deployment.settings().recordings_dir, run_id)
         wait_for(lambda: holds(path, ent.stage_document("execution", 1)), 30, "the recording")
         wait_for(
