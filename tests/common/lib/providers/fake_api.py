@@ -133,17 +133,15 @@ class FakeApi:
 # Response bodies
 
 
-def anthropic_tool_reply(
-    answer: Any, *, tool: str, tokens: tuple[int, int] = (120, 30), stop: str = "tool_use"
-) -> Scripted:
-    """A Messages API answer calling ``tool`` with ``answer`` as its input."""
+def _anthropic_message(block: dict[str, Any], stop: str, tokens: tuple[int, int]) -> Scripted:
+    """A Messages API answer holding one content block."""
     return Scripted(
         body={
             "id": "msg_fake",
             "type": "message",
             "role": "assistant",
             "model": "claude-fake",
-            "content": [{"type": "tool_use", "id": "toolu_fake1", "name": tool, "input": answer}],
+            "content": [block],
             "stop_reason": stop,
             "stop_sequence": None,
             "usage": {"input_tokens": tokens[0], "output_tokens": tokens[1]},
@@ -151,20 +149,17 @@ def anthropic_tool_reply(
     )
 
 
+def anthropic_tool_reply(
+    answer: Any, *, tool: str, tokens: tuple[int, int] = (120, 30), stop: str = "tool_use"
+) -> Scripted:
+    """A Messages API answer calling ``tool`` with ``answer`` as its input."""
+    block = {"type": "tool_use", "id": "toolu_fake1", "name": tool, "input": answer}
+    return _anthropic_message(block, stop, tokens)
+
+
 def anthropic_text_reply(text: str, *, tokens: tuple[int, int] = (120, 30)) -> Scripted:
     """A Messages API answer in plain text (no tool call)."""
-    return Scripted(
-        body={
-            "id": "msg_fake",
-            "type": "message",
-            "role": "assistant",
-            "model": "claude-fake",
-            "content": [{"type": "text", "text": text}],
-            "stop_reason": "end_turn",
-            "stop_sequence": None,
-            "usage": {"input_tokens": tokens[0], "output_tokens": tokens[1]},
-        }
-    )
+    return _anthropic_message({"type": "text", "text": text}, "end_turn", tokens)
 
 
 def anthropic_error(status: int, kind: str, message: str, **headers: str) -> Scripted:
