@@ -112,8 +112,9 @@ def imports_of(path: Path, root: Path) -> Iterator[Import]:
         elif isinstance(node, ast.ImportFrom):
             module = _absolute(node, package)
             yield Import(relative, node.lineno, module)
-            for alias in node.names:  # "from services import grounding" imports a service
-                yield Import(relative, node.lineno, f"{module}.{alias.name}")
+            if "." not in module:  # "from services import grounding" imports a service
+                for alias in node.names:
+                    yield Import(relative, node.lineno, f"{module}.{alias.name}")
 
 
 def violations(root: Path, rules: tuple[Rule, ...] = RULES) -> list[str]:
