@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from services.sim_robot.sensors.noise import standard_normal
+
 DARK_LUMA = 0.12  # rgb luminance (0..1) below which the projector's pattern is lost
 
 
@@ -61,7 +63,7 @@ class DepthModel:
         z = depth_m.astype(np.float64)
         z = flying_pixels(z, valid, self.edge_jump_m, self.flying_fraction, rng)
         shadow = stereo_shadow(z, valid, focal_px * self.baseline_m)
-        z = z + rng.normal(size=z.shape) * self.sigma_m(z)
+        z = z + standard_normal(rng, z.shape) * self.sigma_m(z)
         luma = rgb.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32) / 255.0
         poor = luma < DARK_LUMA
         if specular is not None:
@@ -78,15 +80,16 @@ def flying_pixels(
 ) -> np.ndarray:
     """Depth with a ``fraction`` of the discontinuity pixels moved between near and far."""
     padded = np.pad(np.where(valid, z, -np.inf), 1, mode="edge")
-    neighbours = np.stack(
-        [padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]]
+    far = np.maximum(  # invalid neighbours (no return) do not make an edge
+        np.maximum(padded[:-2, 1:-1], padded[2:, 1:-1]),
+        np.maximum(padded[1:-1, :-2], padded[1:-1, 2:]),
     )
-    far = neighbours.max(axis=0)  # invalid neighbours (no return) do not make an edge
-    edge = valid & (far - z > jump_m)
-    pick = edge & (rng.random(z.shape) < fraction)
+    rows, cols = np.nonzero(valid & (far - z > jump_m))
+    pick = rng.random(len(rows)) < fraction
+    rows, cols = rows[pick], cols[pick]
     out = z.copy()
-    t = rng.uniform(0.1, 0.9, size=int(pick.sum()))
-    out[pick] = z[pick] + t * (far[pick] - z[pick])
+    near_m, far_m = z[rows, cols], far[rows, cols]
+    out[rows, cols] = near_m + rng.uniform(0.1, 0.9, size=len(rows)) * (far_m - near_m)
     return out
 
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from services.sim_robot.sensors.noise import standard_normal
+
 EXPOSURE_JITTER = 0.15
 WHITE_BALANCE_JITTER = 0.06
 
@@ -31,7 +33,7 @@ class RgbModel:
         gain = self.exposure * np.asarray(self.white_balance, dtype=np.float32)
         signal = rgb.astype(np.float32) * gain
         sigma = np.sqrt(self.read_noise_dn**2 + self.shot_noise_dn * np.maximum(signal, 0.0))
-        noisy = signal + sigma * rng.standard_normal(signal.shape, dtype=np.float32)
+        noisy = signal + sigma * standard_normal(rng, signal.shape)
         return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
 
 

@@ -10,6 +10,7 @@ import pytest
 from services.sim_robot.sensors.camera import look_at_rotation, sample_mount, scaled_fovy_deg
 from services.sim_robot.sensors.depth import DepthModel, stereo_shadow
 from services.sim_robot.sensors.detector import Candidate, DetectorModel, morph
+from services.sim_robot.sensors.noise import standard_normal
 from services.sim_robot.sensors.rgb import RgbModel, sample_lights
 from services.sim_robot.sensors.rig import category_of
 from services.sim_robot.world import CAMERA_LOOK_AT_M, CAMERA_POSITION_M, look_at_quat
@@ -204,3 +205,11 @@ def test_touching_objects_of_one_category_merge_in_some_frames():
 )
 def test_scene_labels_become_detector_category_words(label, category):
     assert category_of(label) == category
+
+
+def test_table_noise_is_standard_normal_and_reproducible():
+    a = standard_normal(np.random.default_rng(7), (400, 500))
+    b = standard_normal(np.random.default_rng(7), (400, 500))
+    assert a.dtype == np.float32 and np.array_equal(a, b)
+    assert abs(float(a.mean())) < 0.01 and float(a.std()) == pytest.approx(1.0, abs=0.01)
+    assert float((np.abs(a) > 1.96).mean()) == pytest.approx(0.05, abs=0.003)
