@@ -103,7 +103,9 @@ class DetectorModel:
         for _, new_id, mask, label in sorted(detections, key=lambda d: -d[0]):
             out[mask] = new_id
             out_labels[new_id] = label
-        return out, dict(sorted(out_labels.items()))
+        present = set(np.unique(out).tolist())  # an eroded or covered mask may be gone
+        kept = {i: v for i, v in out_labels.items() if i < len(stuff) or i in present}
+        return out, dict(sorted(kept.items()))
 
     def _missed(self, cand: Candidate, count: int, rng: np.random.Generator) -> bool:
         hidden = cand.expected_px > 0 and count < self.occluded_below * cand.expected_px

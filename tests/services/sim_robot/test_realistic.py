@@ -125,3 +125,27 @@ def test_distractors_come_from_the_catalogue_and_never_share_a_task_category():
             assert extra and not set(extra) & task, (scene, extra, task)
             if scene == "separate_objects":
                 assert not set(extra) & FRUIT_WORDS
+
+
+def test_a_realistic_depth_frame_carries_the_model_noise_and_holes_on_the_real_render():
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="unscrew_nut", seed=0, condition="realistic"))
+        obs = robot.observe()
+        rgb, truth, segments = robot._camera.render(robot.data, robot._geom_segment)
+        model = robot._sensor.rig.depth
+    table = (segments == 0) & (truth > 0)
+    interior = table.copy()  # away from every edge: no flying pixels, no shadow
+    for axis in (0, 1):
+        for shift in (-3, 3):
+            interior &= np.roll(table, shift, axis=axis)
+    error = obs.depth_m.astype(float) - truth
+    for lo, hi in ((0.9, 1.0), (1.25, 1.35)):
+        band = interior & (truth > lo) & (truth < hi) & (obs.depth_m > 0)
+        assert band.sum() > 2000
+        expected = np.sqrt(model.sigma_m((lo + hi) / 2) ** 2 + model.quantum_m**2 / 12)
+        assert float(np.std(error[band])) == pytest.approx(expected, rel=0.15), (lo, hi)
+    dark_or_shiny = (truth > 0) & (rgb.mean(axis=2) < 25)
+    nut = segments == next(i for i, v in robot._labels.items() if v == "black nut")
+    holes = (obs.depth_m == 0) & (truth > 0)
+    assert holes[dark_or_shiny | nut].mean() > 0.1  # the black nut and dark pixels lose depth
+    assert holes[interior].mean() < 0.03  # the table keeps it (but in dark shadows)

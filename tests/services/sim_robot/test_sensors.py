@@ -213,3 +213,14 @@ def test_table_noise_is_standard_normal_and_reproducible():
     assert a.dtype == np.float32 and np.array_equal(a, b)
     assert abs(float(a.mean())) < 0.01 and float(a.std()) == pytest.approx(1.0, abs=0.01)
     assert float((np.abs(a) > 1.96).mean()) == pytest.approx(0.05, abs=0.003)
+
+
+def test_a_detection_whose_mask_erodes_away_is_not_listed():
+    seg = np.full((H, W), 0, np.int32)
+    seg[100:111, 100:105] = 6  # 55 px, 5 px wide: gone after an erosion by 3 px
+    for seed in range(20):
+        out, labels = DetectorModel(miss_rate=0.0, min_pixels=40).detect(
+            seg, [Candidate(6, "pin", (0, 0, 0))], STUFF, np.random.default_rng(seed)
+        )
+        ids = set(np.unique(out).tolist())
+        assert all(i in ids for i in labels), f"seed {seed}: a label without pixels"
