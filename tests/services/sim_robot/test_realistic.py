@@ -7,7 +7,9 @@ import re
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
+from common.contracts.artifact import TaskRequest
 from common.contracts.robot import ResetRequest
 from services.sim_robot.scenes import SCENES
 from services.sim_robot.scenes.clutter import CATALOGUE, FRUIT_WORDS
@@ -149,3 +151,12 @@ def test_a_realistic_depth_frame_carries_the_model_noise_and_holes_on_the_real_r
     holes = (obs.depth_m == 0) & (truth > 0)
     assert holes[dark_or_shiny | nut].mean() > 0.1  # the black nut and dark pixels lose depth
     assert holes[interior].mean() < 0.03  # the table keeps it (but in dark shadows)
+
+
+def test_the_condition_defaults_to_ideal_on_the_wire_and_rejects_unknown_values():
+    old = ResetRequest.model_validate_json('{"scene": "ball_basket", "seed": 2}')
+    assert old.condition == "ideal"
+    task = TaskRequest.model_validate_json('{"instruction": "x", "scene": "ball_basket"}')
+    assert task.condition == "ideal"
+    with pytest.raises(ValidationError, match="'ideal' or 'realistic'"):
+        ResetRequest(scene="ball_basket", condition="noisy")
