@@ -105,7 +105,7 @@ def feature_table() -> str:
 
 def controller_table() -> str:
     """Table II as a markdown table: one row per controller kind, ``type(fields)`` first."""
-    rows = [f"| `{kind.signature}` | {kind.prompt} |" for kind in CONTROLLER_KINDS]
+    rows = [f"| `{kind.signature()}` | {kind.prompt} |" for kind in CONTROLLER_KINDS]
     return "\n".join(["| controller (fields) | objective |", "|---|---|", *rows])
 
 

@@ -35,7 +35,6 @@ from common.contracts.grounding import Grounding
 from common.contracts.program import Program, ProgramFeature, ProgramStep
 from common.contracts.robot import SafetyEnvelope
 from common.contracts.skill import LiftedSkill, LiftedStep, ParameterAssignment
-from common.lib.control.controllers.registry import kind_of
 from common.lib.control.features import FeatureState
 from common.lib.control.library import controller_label
 from services.compiler.feature_table import build_feature_table
@@ -61,7 +60,7 @@ def _axis_text(point: np.ndarray) -> str:
 
 
 def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> None:
-    problem = kind_of(spec).check(spec)
+    problem = spec.check()
     if problem is not None:
         raise ValidationFailedError(f"{where}: {problem}")
     control = getattr(spec, "control", None)

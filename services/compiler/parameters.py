@@ -3,7 +3,7 @@
 Every used placeholder must have a value and every value must belong to a declared
 placeholder. A value is converted to SI by its declaration (:mod:`common.contracts.units`), and the
 declaration must match what the controller field expects: each controller kind declares the
-quantity and shapes of its numeric fields (``ControllerKind.quantities``, e.g. PosAlign.offset:
+quantity and shapes of its numeric fields (``ControllerBase.quantities``, e.g. PosAlign.offset:
 length, scalar with an axis or vector3; PosDMPLetter.letter: any quantity, letter), and a
 step's ``duration`` is a scalar time, its ``speed`` a scalar speed.
 
@@ -29,7 +29,7 @@ DECIMALS = 6
 FIELD_QUANTITIES: MappingProxyType[str, tuple[str | None, frozenset[str]]] = MappingProxyType(
     {
         **{
-            f"{kind.name}.{name}": (expected.quantity, frozenset(expected.shapes))
+            f"{kind.type_name()}.{name}": (expected.quantity, frozenset(expected.shapes))
             for kind in KINDS
             for name, expected in kind.quantities.items()
         },

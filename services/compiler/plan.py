@@ -33,7 +33,6 @@ from common.contracts.features import is_keypoint
 from common.contracts.grounding import Grounding
 from common.contracts.program import ProgramFeature
 from common.lib.control.controllers.kind import PlanContext, PlanHint
-from common.lib.control.controllers.registry import kind_of
 from common.lib.control.features import FeatureState
 from common.lib.control.library import build_controller, controlled_features
 from common.lib.geometry import arrays_to_pose
@@ -129,7 +128,7 @@ class Planner:
             key = str(control) if control is not None and is_keypoint(control) else None
             if key is not None:
                 starts.setdefault(key, self.features.point(control))  # type: ignore[arg-type]
-            hint = kind_of(spec).plan(spec, controller, context)
+            hint = spec.plan(controller, context)
             if key is not None and hint.end is not None:
                 ends[key] = hint.reached(ends.get(key, starts[key]))
             result.add(label, hint)

@@ -19,7 +19,6 @@ from __future__ import annotations
 from common.contracts.controllers import ControllerBase
 from common.contracts.features import FeatureBase
 from common.contracts.program import Program, ProgramStep
-from common.lib.control.controllers.registry import kind_of
 from common.lib.control.notation import triple
 
 
@@ -34,7 +33,7 @@ class _Renderer:
         return f"{feature} @ {triple(entry.value)}"
 
     def controller(self, c: ControllerBase) -> str:
-        return kind_of(c).render(c, self.feature)
+        return c.listing(self.feature)
 
     def step(self, number: int, step: ProgramStep) -> list[str]:
         lines = [

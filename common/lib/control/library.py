@@ -1,7 +1,8 @@
 """The controller library at run time: a grounded schema controller → its implementation.
 
-The implementations are the controller kinds of :mod:`common.lib.control.controllers`
-(one module per type); this module looks them up by ``type``.
+The implementations are the run-time classes the controller types of
+:mod:`common.lib.control.controllers` declare (one module per type); this module looks them
+up by ``type``.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def build_controller(
         kind = controller_kind(spec.type)
     except SchemaError as exc:
         raise ValidationFailedError(f"{label}: no implementation: {exc.message}") from None
-    return kind.build(spec, label, features, duration_s)
+    return kind.runtime(spec, label, features, duration_s)
 
 
 def controlled_features(spec: ControllerBase) -> tuple[FeatureBase, ...]:

@@ -22,7 +22,7 @@ from common.lib.control.features.base import Function
 from tests.support.samples import all_samples
 
 SAMPLES = all_samples()
-FUNCTIONS = sorted(kind.name for kind in KINDS if isinstance(kind.syntax, Function))
+FUNCTIONS = sorted(kind.kind_name() for kind in KINDS if isinstance(kind.syntax, Function))
 """The feature functions (today along, crossprod, edge_tangent, surface_normal)."""
 
 

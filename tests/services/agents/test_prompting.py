@@ -124,7 +124,7 @@ def test_library_names_every_controller_field_and_feature_form():
     library = prompting.library_sections()
     table = library["controller_library"]
     for type_name in CONTROLLER_TYPES:
-        fields = [f for f in CONTROLLERS[type_name].schema.model_fields if f != "type"]
+        fields = [f for f in CONTROLLERS[type_name].model_fields if f != "type"]
         assert f"`{type_name}({', '.join(fields)})`" in table, type_name
     vocabulary = library["feature_vocabulary"]
     for form in (

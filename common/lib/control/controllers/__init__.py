@@ -1,26 +1,27 @@
 """The controller vocabulary (Table II): one module per controller type, as mink has one per task.
 
 Each controller module (``pos_align``, ``pos_waypoint``, ``axis_align``, ``axis_waypoint``,
-``force_constant``, ``gripper_control``, ``pos_dmp_spiral``, ``pos_dmp_letter``) holds, in
-one place: the pydantic schema (the wire form, with its field units), its run-time controller
-(one objective per tick), its line in the program listing, its compile-time facts for the
-compiler's walk and safety checks, its placeholder quantities and its row of the prompt's
-controller table, bundled as ``KIND`` (:class:`~.kind.ControllerKind`). :mod:`.registry`
-collects them; adding a controller is adding a module (and its tests).
+``force_constant``, ``gripper_control``, ``pos_dmp_spiral``, ``pos_dmp_letter``) holds one
+typed schema class and its run-time controller (one objective per tick). The schema class is
+the wire form, with its field units, and declares everything else about its type: its
+run-time class, its line in the program listing, its compile-time facts for the compiler's
+walk and safety checks, its placeholder quantities and its row of the prompt's controller
+table (:class:`~.base.ControllerBase`). :mod:`.registry` collects them; adding a controller
+is adding a module (and its tests).
 
 * :mod:`.base` — ``ControllerBase``, parameter placeholders, field helpers
-* :mod:`.kind` — the ``ControllerKind`` record, ``PlanHint``/``PlanContext``, the
-  ``TaskController`` protocol
+* :mod:`.kind` — ``PlanHint``/``PlanContext``, ``FieldQuantity``, the ``TaskController``
+  protocol
 * :mod:`.planar_dmp` — what the two DMP controllers share
 * :mod:`.registry` — ``CONTROLLERS``, ``CONTROLLER_TYPES``, the ``Controller`` union,
   ``controller_kind``
 
-Layers: :mod:`common.contracts.controllers` re-exports this package, and
+Layers: :mod:`common.contracts.controllers` re-exports this package (its ``__all__``), and
 ``common.contracts.skill``/``program`` take the ``Controller`` union from it — the wire
 contracts import the controller vocabulary (stated exception to "contracts import nothing
 from lib"). This package imports from contracts only ``base`` and ``errors`` (``skill`` under
 ``TYPE_CHECKING``), and from lib the control modules (features, objective, frames, profile,
-dmp, demos) and geometry, none of which imports ``skill`` or ``program``: no cycle.
+dmp, demos, kinds) and geometry, none of which imports ``skill`` or ``program``: no cycle.
 """
 
 from common.lib.control.controllers.axis_align import AxisAlign
@@ -40,7 +41,7 @@ from common.lib.control.controllers.base import (
 )
 from common.lib.control.controllers.force_constant import ForceConstant
 from common.lib.control.controllers.gripper_control import GripperControl
-from common.lib.control.controllers.kind import ControllerKind, PlanContext, PlanHint
+from common.lib.control.controllers.kind import PlanContext, PlanHint
 from common.lib.control.controllers.pos_align import PosAlign
 from common.lib.control.controllers.pos_dmp_letter import PosDMPLetter
 from common.lib.control.controllers.pos_dmp_spiral import PosDMPSpiral
@@ -50,8 +51,8 @@ from common.lib.control.controllers.registry import (
     CONTROLLERS,
     KINDS,
     Controller,
+    ControllerKind,
     controller_kind,
-    kind_of,
 )
 
 __all__ = [
@@ -81,6 +82,5 @@ __all__ = [
     "VectorParam",
     "controller_kind",
     "is_placeholder",
-    "kind_of",
     "placeholder_name",
 ]

@@ -25,12 +25,12 @@ from pydantic import Field
 from common.contracts.errors import ValidationFailedError
 from common.lib.control.controllers.base import ControllerBase, ScalarParam, axis_field
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
     ReferencedController,
+    field_quantities,
     relation,
 )
 from common.lib.control.features import AxisText, FeatureState
@@ -38,21 +38,6 @@ from common.lib.control.frames import plane_basis, task_frame
 from common.lib.control.notation import degrees
 from common.lib.control.objective import Objective, TickContext, saturate, tracking
 from common.lib.geometry import clip_norm, cross, rotation_about, signed_angle_about
-
-
-class AxisAlign(ControllerBase):
-    """Rotate about ``about`` until ``control`` meets ``reference`` turned by ``angle`` (rad).
-
-    Without ``about``, full alignment of ``control`` with ``reference`` (two rotational rows).
-    """
-
-    type: Literal["AxisAlign"] = "AxisAlign"
-    control: AxisText = axis_field("the axis that is turned (an eef axis or a held object's)")
-    reference: AxisText = axis_field("the axis it is aligned with")
-    about: AxisText | None = axis_field("the axis to turn about; none: full alignment", None)
-    angle: ScalarParam = Field(
-        0.0, description="rad, right-hand rule about `about`; 0 without `about`"
-    )
 
 
 def alignment_rotvec(control: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -101,31 +86,40 @@ class AxisAlignController(ReferencedController):
         return tracking(self.label, ctx, "rotational", rows=rows, rates=rates, errors=errors)
 
 
-def render(c: AxisAlign, show: FeatureShow) -> str:
-    """``AxisAlign(eef_z → -world_z @ (…), full alignment)`` or ``…, about …, angle 32.0°)``."""
-    if c.about is None:
-        return f"AxisAlign({relation(c, show)}, full alignment)"
-    return (
-        f"AxisAlign({relation(c, show)}, about {show(c.about)}, "
-        f"angle {degrees(float(c.angle))})"  # type: ignore[arg-type]
+class AxisAlign(ControllerBase):
+    """Rotate about ``about`` until ``control`` meets ``reference`` turned by ``angle`` (rad).
+
+    Without ``about``, full alignment of ``control`` with ``reference`` (two rotational rows).
+    """
+
+    type: Literal["AxisAlign"] = "AxisAlign"
+    control: AxisText = axis_field("the axis that is turned (an eef axis or a held object's)")
+    reference: AxisText = axis_field("the axis it is aligned with")
+    about: AxisText | None = axis_field("the axis to turn about; none: full alignment", None)
+    angle: ScalarParam = Field(
+        0.0, description="rad, right-hand rule about `about`; 0 without `about`"
     )
 
+    prompt = (
+        "rotational: turn about the axis `about` until the axis `control` meets the axis "
+        "`reference` turned by `angle` (rad). Without `about`: align `control` fully with "
+        "`reference` (`angle` 0), e.g. `AxisAlign(eef_z, -world_z)` points the gripper straight "
+        "down"
+    )
+    order = 30
+    quantities = field_quantities(angle=FieldQuantity("angle", frozenset({"scalar"})))
+    runtime = AxisAlignController
 
-def plan(c: AxisAlign, controller: AxisAlignController, ctx: PlanContext) -> PlanHint:
-    """An alignment's turn is not known before it runs: the context's assumed turn."""
-    del c, controller
-    return PlanHint(turn_rad=ctx.assumed_turn_rad)
+    def listing(self, show: FeatureShow) -> str:
+        """``AxisAlign(eef_z → -world_z @ (…), full alignment)`` or ``…, about …, angle 32.0°)``."""
+        if self.about is None:
+            return f"AxisAlign({relation(self, show)}, full alignment)"
+        return (
+            f"AxisAlign({relation(self, show)}, about {show(self.about)}, "
+            f"angle {degrees(float(self.angle))})"  # type: ignore[arg-type]
+        )
 
-
-KIND = ControllerKind(
-    schema=AxisAlign,
-    build=AxisAlignController,
-    render=render,
-    plan=plan,
-    quantities={"angle": FieldQuantity("angle", frozenset({"scalar"}))},
-    prompt="rotational: turn about the axis `about` until the axis `control` meets the axis "
-    "`reference` turned by `angle` (rad). Without `about`: align `control` fully with "
-    "`reference` (`angle` 0), e.g. `AxisAlign(eef_z, -world_z)` points the gripper straight "
-    "down",
-    order=30,
-)
+    def plan(self, controller: AxisAlignController, ctx: PlanContext) -> PlanHint:
+        """An alignment's turn is not known before it runs: the context's assumed turn."""
+        del controller
+        return PlanHint(turn_rad=ctx.assumed_turn_rad)

@@ -24,12 +24,12 @@ from common.lib.control.controllers.base import (
     require_items,
 )
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
     ReferencedController,
+    field_quantities,
     relation,
 )
 from common.lib.control.features import AxisText, FeatureState
@@ -37,24 +37,6 @@ from common.lib.control.notation import degrees
 from common.lib.control.objective import Objective, TickContext, saturate, tracking
 from common.lib.control.profile import PolylineProfile
 from common.lib.geometry import signed_angle_about, wrap_angle
-
-
-class AxisWaypoint(ControllerBase):
-    """Like AxisAlign through a sequence of angles (rad) about ``about`` (e.g. unscrewing)."""
-
-    type: Literal["AxisWaypoint"] = "AxisWaypoint"
-    control: AxisText = axis_field("the axis that is turned (an eef axis or a held object's)")
-    reference: AxisText = axis_field("the axis the angles are measured from")
-    about: AxisText = axis_field("the axis to turn about")
-    angles: AngleListParam = Field(
-        description="angles in order, rad, cumulative from the reference and not wrapped "
-        "([6.283] is one full turn)"
-    )
-
-    @model_validator(mode="after")
-    def _non_empty(self) -> AxisWaypoint:
-        require_items(self.angles, "angles: give at least one waypoint angle")
-        return self
 
 
 class AxisWaypointController(ReferencedController):
@@ -96,25 +78,37 @@ class AxisWaypointController(ReferencedController):
         )
 
 
-def render(c: AxisWaypoint, show: FeatureShow) -> str:
-    """``AxisWaypoint(eef_x → …, about eef_z, angles [28.6°, 57.3°])``."""
-    angles = ", ".join(degrees(a) for a in c.angles)  # type: ignore[union-attr]
-    return f"AxisWaypoint({relation(c, show)}, about {show(c.about)}, angles [{angles}])"
+class AxisWaypoint(ControllerBase):
+    """Like AxisAlign through a sequence of angles (rad) about ``about`` (e.g. unscrewing)."""
 
+    type: Literal["AxisWaypoint"] = "AxisWaypoint"
+    control: AxisText = axis_field("the axis that is turned (an eef axis or a held object's)")
+    reference: AxisText = axis_field("the axis the angles are measured from")
+    about: AxisText = axis_field("the axis to turn about")
+    angles: AngleListParam = Field(
+        description="angles in order, rad, cumulative from the reference and not wrapped "
+        "([6.283] is one full turn)"
+    )
 
-def plan(c: AxisWaypoint, controller: AxisWaypointController, ctx: PlanContext) -> PlanHint:
-    """The turn is the angle profile's length (rad)."""
-    del c, ctx
-    return PlanHint(turn_rad=controller.profile.length)
+    prompt = (
+        "as AxisAlign through the list `angles` (rad, cumulative from the reference, not "
+        "wrapped: [6.283] is one full turn), e.g. turning a nut or a knob"
+    )
+    order = 40
+    quantities = field_quantities(angles=FieldQuantity("angle", frozenset({"scalar_list"})))
+    runtime = AxisWaypointController
 
+    @model_validator(mode="after")
+    def _non_empty(self) -> AxisWaypoint:
+        require_items(self.angles, "angles: give at least one waypoint angle")
+        return self
 
-KIND = ControllerKind(
-    schema=AxisWaypoint,
-    build=AxisWaypointController,
-    render=render,
-    plan=plan,
-    quantities={"angles": FieldQuantity("angle", frozenset({"scalar_list"}))},
-    prompt="as AxisAlign through the list `angles` (rad, cumulative from the reference, not "
-    "wrapped: [6.283] is one full turn), e.g. turning a nut or a knob",
-    order=40,
-)
+    def listing(self, show: FeatureShow) -> str:
+        """``AxisWaypoint(eef_x → …, about eef_z, angles [28.6°, 57.3°])``."""
+        angles = ", ".join(degrees(a) for a in self.angles)  # type: ignore[union-attr]
+        return f"AxisWaypoint({relation(self, show)}, about {show(self.about)}, angles [{angles}])"
+
+    def plan(self, controller: AxisWaypointController, ctx: PlanContext) -> PlanHint:
+        """The turn is the angle profile's length (rad)."""
+        del ctx
+        return PlanHint(turn_rad=controller.profile.length)

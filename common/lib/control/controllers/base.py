@@ -7,17 +7,30 @@ numbers. Feature fields are feature definitions in their textual form
 
 Numbers are SI in the robot base frame: metres, newtons, radians; ``time`` is normalised
 subtask time in [0, 1].
+
+A controller type is its schema class: besides its fields it declares, as class attributes,
+everything else about the type (:class:`ControllerBase`), so each module of this package is
+one schema class and its run-time class.
 """
 
 from __future__ import annotations
 
 import re
-from typing import Annotated, Any
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Annotated, Any, ClassVar
 
 from pydantic import AfterValidator, Field
 from pydantic_core import PydanticUndefined
 
 from common.contracts.base import Model, Vec3
+from common.lib.control.controllers.kind import (
+    ControllerFactory,
+    FeatureShow,
+    FieldQuantity,
+    PlanContext,
+    PlanHint,
+)
 from common.lib.control.features import GRAMMAR, FeatureBase
 from common.lib.control.features.base import feature_values
 
@@ -84,9 +97,60 @@ def _render(value: Any) -> str:
 
 
 class ControllerBase(Model):
-    """Behaviour shared by every controller type."""
+    """Behaviour shared by every controller type, and what each type declares of itself.
+
+    A controller type (one of Table II) declares, besides its fields:
+
+    * ``runtime`` — its run-time controller, ``runtime(spec, label, features, duration_s)``,
+      whose ``objective(ctx)`` is called every tick
+      (:class:`~common.lib.control.controllers.kind.TaskController`);
+    * ``prompt`` — the objective column of its row in the prompt's controller table; the first
+      column (:meth:`signature`) comes from its fields;
+    * ``order`` — its row in Table II (the prompt table, ``CONTROLLER_TYPES`` and the union);
+    * ``quantities`` — the physical quantity and shapes a placeholder in each numeric field
+      must be declared with (:class:`~common.lib.control.controllers.kind.FieldQuantity`);
+    * :meth:`listing` — its line in the program listing;
+    * :meth:`plan` — its compile-time facts for the compiler's walk, when it has any;
+    * :meth:`check` — a sanity rule on grounded values, when it has one.
+    """
 
     type: str
+
+    runtime: ClassVar[ControllerFactory]
+    prompt: ClassVar[str]
+    order: ClassVar[int]
+    quantities: ClassVar[Mapping[str, FieldQuantity]] = MappingProxyType({})
+
+    @classmethod
+    def type_name(cls) -> str:
+        """The ``type`` literal, e.g. ``"PosAlign"``."""
+        return str(cls.model_fields["type"].default)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The fields other than ``type``, in order."""
+        return tuple(name for name in cls.model_fields if name != "type")
+
+    @classmethod
+    def signature(cls) -> str:
+        """``PosAlign(control, reference, axis, offset)``: the prompt table's first column."""
+        return f"{cls.type_name()}({', '.join(cls.field_names())})"
+
+    def listing(self, show: FeatureShow) -> str:
+        """Its line in the program listing, given a function that shows a feature with its
+        grounded value (``"ball_body_center @ (0.512, -0.103, 0.031)"``)."""
+        raise NotImplementedError
+
+    def plan(self, controller: Any, ctx: PlanContext) -> PlanHint:
+        """Compile-time facts for the compiler's walk (targets to keep in the workspace, where
+        it drives its point, path length, turn, DMP peak speed, push force, gripper action),
+        from the built ``controller`` and ``ctx``; by default none."""
+        del controller, ctx
+        return PlanHint()
+
+    def check(self) -> str | None:
+        """A sanity rule on grounded values: a message, or None when fine (the default)."""
+        return None
 
     def features(self) -> tuple[FeatureBase, ...]:
         """Every feature definition this controller reads, in field order."""

@@ -18,22 +18,14 @@ from pydantic import Field
 
 from common.lib.control.controllers.base import ControllerBase, ScalarParam, axis_field
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
+    field_quantities,
 )
 from common.lib.control.features import AxisText, FeatureState
 from common.lib.control.objective import Objective, TickContext
-
-
-class ForceConstant(ControllerBase):
-    """Hold a force of ``force`` newtons along ``axis``; that direction leaves motion control."""
-
-    type: Literal["ForceConstant"] = "ForceConstant"
-    axis: AxisText = axis_field("the direction to push along")
-    force: ScalarParam = Field(description="N, pushed along the axis (negative: against it)")
 
 
 def measured_push(wrench: np.ndarray, direction: np.ndarray) -> float:
@@ -69,24 +61,26 @@ class ForceConstantController:
         )
 
 
-def render(c: ForceConstant, show: FeatureShow) -> str:
-    """``ForceConstant(along -surface_normal(…) @ (…), 5.0 N)``."""
-    return f"ForceConstant(along {show(c.axis)}, {float(c.force):.1f} N)"  # type: ignore[arg-type]
+class ForceConstant(ControllerBase):
+    """Hold a force of ``force`` newtons along ``axis``; that direction leaves motion control."""
 
+    type: Literal["ForceConstant"] = "ForceConstant"
+    axis: AxisText = axis_field("the direction to push along")
+    force: ScalarParam = Field(description="N, pushed along the axis (negative: against it)")
 
-def plan(c: ForceConstant, controller: ForceConstantController, ctx: PlanContext) -> PlanHint:
-    """The push's size, for the envelope's force limit."""
-    del controller, ctx
-    return PlanHint(force_n=abs(float(c.force)))  # type: ignore[arg-type]
+    prompt = (
+        "push with `force` newtons along `axis`; that direction leaves position control. "
+        "`ForceConstant(-world_z, 5)` presses down with 5 N"
+    )
+    order = 50
+    quantities = field_quantities(force=FieldQuantity("force", frozenset({"scalar"})))
+    runtime = ForceConstantController
 
+    def listing(self, show: FeatureShow) -> str:
+        """``ForceConstant(along -surface_normal(…) @ (…), 5.0 N)``."""
+        return f"ForceConstant(along {show(self.axis)}, {float(self.force):.1f} N)"  # type: ignore[arg-type]
 
-KIND = ControllerKind(
-    schema=ForceConstant,
-    build=ForceConstantController,
-    render=render,
-    plan=plan,
-    quantities={"force": FieldQuantity("force", frozenset({"scalar"}))},
-    prompt="push with `force` newtons along `axis`; that direction leaves position control. "
-    "`ForceConstant(-world_z, 5)` presses down with 5 N",
-    order=50,
-)
+    def plan(self, controller: ForceConstantController, ctx: PlanContext) -> PlanHint:
+        """The push's size, for the envelope's force limit."""
+        del controller, ctx
+        return PlanHint(force_n=abs(float(self.force)))  # type: ignore[arg-type]

@@ -16,11 +16,11 @@ from pydantic import Field, model_validator
 
 from common.lib.control.controllers.base import ControllerBase, ScalarParam
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
+    field_quantities,
 )
 from common.lib.control.features import FeatureState
 from common.lib.control.objective import Objective, TickContext
@@ -33,24 +33,6 @@ STILL_FOR_S = 0.1
 
 WIDTH_FILTER_S = 0.05
 """Time constant of the width's low-pass filter (s)."""
-
-
-class GripperControl(ControllerBase):
-    """Set the gripper to ``state`` at normalised subtask time ``time`` ∈ [0, 1]."""
-
-    type: Literal["GripperControl"] = "GripperControl"
-    state: Literal["open", "close"] = Field(description="'open' or 'close'")
-    time: ScalarParam = Field(
-        0.0,
-        description="normalised step time in [0, 1] at which to act; 1: once every other "
-        "objective of the step has converged",
-    )
-
-    @model_validator(mode="after")
-    def _time_in_range(self) -> GripperControl:
-        if isinstance(self.time, float) and not 0.0 <= self.time <= 1.0:
-            raise ValueError(f"time: normalised subtask time must be in [0, 1], got {self.time}")
-        return self
 
 
 class GripperController:
@@ -94,27 +76,40 @@ class GripperController:
         return Objective(label=self.label, kind="gripper", done=settled, gripper=self.spec.state)
 
 
-def render(c: GripperControl, show: FeatureShow) -> str:
-    """``GripperControl(open at t = 0.00)``, ``GripperControl(close once the others converge)``."""
-    del show
-    time = float(c.time)  # type: ignore[arg-type]
-    when = "once the others converge" if time >= 1.0 else f"at t = {time:.2f}"
-    return f"GripperControl({c.state} {when})"
+class GripperControl(ControllerBase):
+    """Set the gripper to ``state`` at normalised subtask time ``time`` ∈ [0, 1]."""
 
+    type: Literal["GripperControl"] = "GripperControl"
+    state: Literal["open", "close"] = Field(description="'open' or 'close'")
+    time: ScalarParam = Field(
+        0.0,
+        description="normalised step time in [0, 1] at which to act; 1: once every other "
+        "objective of the step has converged",
+    )
 
-def plan(c: GripperControl, controller: GripperController, ctx: PlanContext) -> PlanHint:
-    """The gripper action: the compiler's walk attaches or releases objects by it."""
-    del controller, ctx
-    return PlanHint(gripper=c.state)
+    prompt = (
+        '`state` is "open" or "close", applied at normalised step time `time` in [0, 1]; '
+        "`time` 1 means once every other objective of the step has converged"
+    )
+    order = 60
+    quantities = field_quantities(time=FieldQuantity("fraction", frozenset({"scalar"})))
+    runtime = GripperController
 
+    @model_validator(mode="after")
+    def _time_in_range(self) -> GripperControl:
+        if isinstance(self.time, float) and not 0.0 <= self.time <= 1.0:
+            raise ValueError(f"time: normalised subtask time must be in [0, 1], got {self.time}")
+        return self
 
-KIND = ControllerKind(
-    schema=GripperControl,
-    build=GripperController,
-    render=render,
-    plan=plan,
-    quantities={"time": FieldQuantity("fraction", frozenset({"scalar"}))},
-    prompt='`state` is "open" or "close", applied at normalised step time `time` in [0, 1]; '
-    "`time` 1 means once every other objective of the step has converged",
-    order=60,
-)
+    def listing(self, show: FeatureShow) -> str:
+        """``GripperControl(open at t = 0.00)`` or ``GripperControl(close once the others
+        converge)``."""
+        del show
+        time = float(self.time)  # type: ignore[arg-type]
+        when = "once the others converge" if time >= 1.0 else f"at t = {time:.2f}"
+        return f"GripperControl({self.state} {when})"
+
+    def plan(self, controller: GripperController, ctx: PlanContext) -> PlanHint:
+        """The gripper action: the compiler's walk attaches or releases objects by it."""
+        del controller, ctx
+        return PlanHint(gripper=self.state)

@@ -1,21 +1,14 @@
-"""The :class:`ControllerKind` record every controller module fills in, and what it speaks.
+"""What a controller type speaks to the executor and the compiler.
 
-A controller kind bundles, for one ``type`` of Table II:
+* :class:`TaskController` — the run-time controller's protocol: one objective per tick;
+  :class:`ReferencedController`, the start of every "control relative to reference" one;
+* :data:`FeatureShow` and :func:`relation` — for a type's line in the program listing;
+* :class:`PlanContext` and :class:`PlanHint` — what its compile-time rule reads and returns;
+* :class:`FieldQuantity` — what a placeholder in one of its numeric fields is declared as
+  (:func:`field_quantities`).
 
-* ``schema`` — the pydantic class (the wire form, lifted or grounded);
-* ``build`` — its run-time controller, ``build(spec, label, features, duration_s)``, whose
-  ``objective(ctx)`` is called every tick (:class:`TaskController`);
-* ``render`` — its line in the program listing, given a function that shows a feature with
-  its grounded value (``"ball_body_center @ (0.512, -0.103, 0.031)"``);
-* ``plan`` — its compile-time facts for the compiler's walk (:class:`PlanHint`: targets to
-  keep in the workspace, where it drives its point, path length, turn, DMP peak speed, push
-  force, gripper action), from the built controller and a :class:`PlanContext`;
-* ``check`` — a sanity rule on grounded values (a message, or None when fine);
-* ``quantities`` — the physical quantity and shapes a placeholder in each numeric field must
-  be declared with (:class:`FieldQuantity`);
-* ``prompt`` — the objective column of its row in the prompt's controller table; the first
-  column (``PosAlign(control, reference, axis, offset)``) comes from the schema's fields;
-* ``order`` — its row in Table II (the prompt table, ``CONTROLLER_TYPES`` and the union).
+The type itself (schema, run-time class, listing, plan, prompt row, order) is its schema
+class (:class:`~common.lib.control.controllers.base.ControllerBase`).
 """
 
 from __future__ import annotations
@@ -27,7 +20,6 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from common.lib.control.controllers.base import ControllerBase
 from common.lib.control.features import FeatureBase, FeatureState, KeypointFeature, Reference
 from common.lib.control.objective import GripperAction, Objective, TickContext
 
@@ -150,43 +142,10 @@ class FieldQuantity:
     shapes: frozenset[Shape]
 
 
-def no_problem(spec: Any) -> str | None:
-    """The default sanity rule: every grounded value is fine."""
-    del spec
-    return None
+def field_quantities(**fields: FieldQuantity) -> Mapping[str, FieldQuantity]:
+    """A controller type's ``quantities``: field name → what its placeholder is declared as."""
+    return MappingProxyType(fields)
 
 
 ControllerFactory = Callable[[Any, str, FeatureState, float], TaskController]
 """``(spec, label, features, duration_s)`` → the run-time controller."""
-
-
-@dataclass(frozen=True)
-class ControllerKind:
-    """One controller type of Table II, everything about it in one record (module doc)."""
-
-    schema: type[ControllerBase]
-    build: ControllerFactory
-    render: Callable[[Any, FeatureShow], str]
-    plan: Callable[[Any, Any, PlanContext], PlanHint]
-    prompt: str
-    order: int
-    quantities: Mapping[str, FieldQuantity] = field(default_factory=dict)
-    check: Callable[[Any], str | None] = no_problem
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "quantities", MappingProxyType(dict(self.quantities)))
-
-    @property
-    def name(self) -> str:
-        """The ``type`` literal, e.g. ``"PosAlign"``."""
-        return str(self.schema.model_fields["type"].default)
-
-    @property
-    def fields(self) -> tuple[str, ...]:
-        """The schema's fields other than ``type``, in order."""
-        return tuple(name for name in self.schema.model_fields if name != "type")
-
-    @property
-    def signature(self) -> str:
-        """``PosAlign(control, reference, axis, offset)``: the prompt table's first column."""
-        return f"{self.name}({', '.join(self.fields)})"

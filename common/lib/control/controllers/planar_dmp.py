@@ -9,15 +9,18 @@ translational rows (``x_t``, ``y_t``): rate = feed-forward velocity + ``k·`` in
 norm clipped to ``v_max``. Motion along ``a`` is not claimed: it is held, or left to a
 ForceConstant. Done when τ ≥ 1 and the in-plane error is within tolerance.
 
-This module holds no controller kind of its own.
+This module holds no controller type of its own: :class:`PlanarDMP` is the schema base both
+share (their compile-time facts and size check), :class:`PlanarDMPController` the run-time
+base.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from common.lib.control.controllers.base import ControllerBase
 from common.lib.control.controllers.kind import PlanContext, PlanHint
 from common.lib.control.demos import fitted
 from common.lib.control.dmp import Rollout
@@ -77,10 +80,27 @@ class PlanarDMPController:
         )
 
 
-def plan_dmp(spec: Any, controller: PlanarDMPController, ctx: PlanContext) -> PlanHint:
-    """Every point of the path is a target; its length and peak speed (1 s duration)."""
-    del spec, ctx
-    path = controller.path()
-    segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    speeds = np.linalg.norm(controller.rollout.velocity, axis=1)
-    return PlanHint(targets=path, path_m=float(segments.sum()), peak_speed_mps=float(speeds.max()))
+class PlanarDMP(ControllerBase):
+    """The schema side both share: the path's facts for the compiler, a positive size.
+
+    Subclasses name their size field (m, > 0) in ``size_field`` and have ``control`` and
+    ``axis`` fields; this class adds no field (each subclass's fields keep their order).
+    """
+
+    size_field: ClassVar[str]
+    """The field that scales the path (``radius``, ``height``)."""
+
+    def plan(self, controller: PlanarDMPController, ctx: PlanContext) -> PlanHint:
+        """Every point of the path is a target; its length and peak speed (1 s duration)."""
+        del ctx
+        path = controller.path()
+        segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        speeds = np.linalg.norm(controller.rollout.velocity, axis=1)
+        return PlanHint(
+            targets=path, path_m=float(segments.sum()), peak_speed_mps=float(speeds.max())
+        )
+
+    def check(self) -> str | None:
+        """The path needs a positive size."""
+        size = getattr(self, self.size_field)
+        return f"{self.size_field} must be > 0 m, got {size}" if float(size) <= 0.0 else None

@@ -26,49 +26,18 @@ from common.lib.control.controllers.base import (
     keypoint_field,
 )
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
     ReferencedController,
+    field_quantities,
     relation,
 )
 from common.lib.control.features import AxisText, FeatureState, KeypointText
 from common.lib.control.notation import triple
 from common.lib.control.objective import Objective, TickContext, saturate, tracking
 from common.lib.geometry import clip_norm
-
-
-class PosAlign(ControllerBase):
-    """Drive ``axis·(control − reference)`` to ``offset`` (m): one translational row.
-
-    Without ``axis``, all three translational rows: ``control − reference`` is driven to the
-    ``offset`` 3-vector (base frame; a scalar here must be 0).
-    """
-
-    type: Literal["PosAlign"] = "PosAlign"
-    control: KeypointText = keypoint_field("the keypoint that is moved")
-    reference: KeypointText = keypoint_field("the keypoint it is placed relative to")
-    axis: AxisText | None = axis_field(
-        "the task axis (unit); none: all three base-frame directions", None
-    )
-    offset: OffsetParam = Field(
-        0.0,
-        description="target of axis·(control − reference), m; without an axis a 3-vector "
-        "[x, y, z] in m, base frame",
-    )
-
-    @model_validator(mode="after")
-    def _offset_matches_axis(self) -> PosAlign:
-        if self.axis is not None and isinstance(self.offset, tuple):
-            raise ValueError("offset: with an axis the offset is a scalar along it (m)")
-        if self.axis is None and isinstance(self.offset, float) and self.offset != 0.0:
-            raise ValueError(
-                "offset: without an axis the offset is a 3-vector in the base frame (m); "
-                "give an axis for a scalar offset"
-            )
-        return self
 
 
 class PosAlignController(ReferencedController):
@@ -106,36 +75,61 @@ class PosAlignController(ReferencedController):
         )
 
 
-def render(c: PosAlign, show: FeatureShow) -> str:
-    """``PosAlign(eef_tcp → ball_body_center @ (…), along world_z, offset 0.100 m)``."""
-    if c.axis is None:
-        return f"PosAlign({relation(c, show)}, offset {triple(c.offset)} m)"  # type: ignore[arg-type]
-    return (
-        f"PosAlign({relation(c, show)}, along {show(c.axis)}, "
-        f"offset {float(c.offset):.3f} m)"  # type: ignore[arg-type]
+class PosAlign(ControllerBase):
+    """Drive ``axis·(control − reference)`` to ``offset`` (m): one translational row.
+
+    Without ``axis``, all three translational rows: ``control − reference`` is driven to the
+    ``offset`` 3-vector (base frame; a scalar here must be 0).
+    """
+
+    type: Literal["PosAlign"] = "PosAlign"
+    control: KeypointText = keypoint_field("the keypoint that is moved")
+    reference: KeypointText = keypoint_field("the keypoint it is placed relative to")
+    axis: AxisText | None = axis_field(
+        "the task axis (unit); none: all three base-frame directions", None
+    )
+    offset: OffsetParam = Field(
+        0.0,
+        description="target of axis·(control − reference), m; without an axis a 3-vector "
+        "[x, y, z] in m, base frame",
     )
 
-
-def plan(c: PosAlign, controller: PosAlignController, ctx: PlanContext) -> PlanHint:
-    """The target ``p2 + o·a`` (checked when its inputs are known); the point moves there,
-    along the axis only when there is one."""
-    target = controller.target(ctx.features)
-    checked = ctx.checkable(c.reference, c.axis)
-    return PlanHint(
-        targets=target[None, :] if checked else np.zeros((0, 3)),
-        end=target,
-        end_along=None if c.axis is None else ctx.features.axis(c.axis),
+    prompt = (
+        "translational: drive `axis·(control − reference)` to `offset` (m). `control` and "
+        "`reference` are keypoints. Without `axis`, all three directions: `control − reference` "
+        "is driven to the 3-vector `offset` [x, y, z] (base frame, m)"
     )
+    order = 10
+    quantities = field_quantities(offset=FieldQuantity("length", frozenset({"scalar", "vector3"})))
+    runtime = PosAlignController
 
+    @model_validator(mode="after")
+    def _offset_matches_axis(self) -> PosAlign:
+        if self.axis is not None and isinstance(self.offset, tuple):
+            raise ValueError("offset: with an axis the offset is a scalar along it (m)")
+        if self.axis is None and isinstance(self.offset, float) and self.offset != 0.0:
+            raise ValueError(
+                "offset: without an axis the offset is a 3-vector in the base frame (m); "
+                "give an axis for a scalar offset"
+            )
+        return self
 
-KIND = ControllerKind(
-    schema=PosAlign,
-    build=PosAlignController,
-    render=render,
-    plan=plan,
-    quantities={"offset": FieldQuantity("length", frozenset({"scalar", "vector3"}))},
-    prompt="translational: drive `axis·(control − reference)` to `offset` (m). `control` and "
-    "`reference` are keypoints. Without `axis`, all three directions: `control − reference` "
-    "is driven to the 3-vector `offset` [x, y, z] (base frame, m)",
-    order=10,
-)
+    def listing(self, show: FeatureShow) -> str:
+        """``PosAlign(eef_tcp → ball_body_center @ (…), along world_z, offset 0.100 m)``."""
+        if self.axis is None:
+            return f"PosAlign({relation(self, show)}, offset {triple(self.offset)} m)"  # type: ignore[arg-type]
+        return (
+            f"PosAlign({relation(self, show)}, along {show(self.axis)}, "
+            f"offset {float(self.offset):.3f} m)"  # type: ignore[arg-type]
+        )
+
+    def plan(self, controller: PosAlignController, ctx: PlanContext) -> PlanHint:
+        """The target ``p2 + o·a`` (checked when its inputs are known); the point moves there,
+        along the axis only when there is one."""
+        target = controller.target(ctx.features)
+        checked = ctx.checkable(self.reference, self.axis)
+        return PlanHint(
+            targets=target[None, :] if checked else np.zeros((0, 3)),
+            end=target,
+            end_along=None if self.axis is None else ctx.features.axis(self.axis),
+        )

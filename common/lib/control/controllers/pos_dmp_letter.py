@@ -15,30 +15,18 @@ import numpy as np
 from pydantic import Field
 
 from common.lib.control.controllers.base import (
-    ControllerBase,
     LetterParam,
     ScalarParam,
     axis_field,
     keypoint_field,
 )
-from common.lib.control.controllers.kind import ControllerKind, FeatureShow, FieldQuantity
-from common.lib.control.controllers.planar_dmp import PlanarDMPController, plan_dmp
+from common.lib.control.controllers.kind import FeatureShow, FieldQuantity, field_quantities
+from common.lib.control.controllers.planar_dmp import PlanarDMP, PlanarDMPController
 from common.lib.control.dmp import similarity
 from common.lib.control.features import AxisText, EefTcp, KeypointFeature, KeypointText
 
 LETTER_TO_PLANE = np.array([[0.0, 1.0], [-1.0, 0.0]])
 """Letter coordinates (u right, v up) → task-plane coordinates (x_t, y_t): x_t = v, y_t = −u."""
-
-
-class PosDMPLetter(ControllerBase):
-    """A learned stroke of ``letter`` (``height`` m tall) at ``origin`` in the plane ⟂ ``axis``."""
-
-    type: Literal["PosDMPLetter"] = "PosDMPLetter"
-    origin: KeypointText = keypoint_field("the keypoint at the letter's lower-left corner")
-    axis: AxisText = axis_field("the normal of the writing plane")
-    letter: LetterParam = Field(description="one letter A-Z (either case)")
-    height: ScalarParam = Field(0.05, description="the letter's height, m (> 0)")
-    control: KeypointText = keypoint_field("the point that writes", EefTcp())
 
 
 class PosDMPLetterController(PlanarDMPController):
@@ -55,31 +43,32 @@ class PosDMPLetterController(PlanarDMPController):
         )
 
 
-def render(c: PosDMPLetter, show: FeatureShow) -> str:
-    """``PosDMPLetter(eef_tcp writes 'S' 0.040 m tall from …, plane ⟂ …)``."""
-    return (
-        f"PosDMPLetter({c.control} writes {c.letter.upper()!r} "
-        f"{float(c.height):.3f} m tall from {show(c.origin)}, "  # type: ignore[arg-type]
-        f"plane ⟂ {show(c.axis)})"
+class PosDMPLetter(PlanarDMP):
+    """A learned stroke of ``letter`` (``height`` m tall) at ``origin`` in the plane ⟂ ``axis``."""
+
+    type: Literal["PosDMPLetter"] = "PosDMPLetter"
+    origin: KeypointText = keypoint_field("the keypoint at the letter's lower-left corner")
+    axis: AxisText = axis_field("the normal of the writing plane")
+    letter: LetterParam = Field(description="one letter A-Z (either case)")
+    height: ScalarParam = Field(0.05, description="the letter's height, m (> 0)")
+    control: KeypointText = keypoint_field("the point that writes", EefTcp())
+
+    prompt = (
+        "a learned stroke of the single letter `letter`, `height` (m, default 0.05) tall, "
+        "at keypoint `origin` in the plane perpendicular to `axis`"
     )
+    size_field = "height"
+    order = 80
+    quantities = field_quantities(
+        letter=FieldQuantity(None, frozenset({"letter"})),
+        height=FieldQuantity("length", frozenset({"scalar"})),
+    )
+    runtime = PosDMPLetterController
 
-
-def check(c: PosDMPLetter) -> str | None:
-    """A letter needs a positive height."""
-    return f"height must be > 0 m, got {c.height}" if float(c.height) <= 0.0 else None  # type: ignore[arg-type]
-
-
-KIND = ControllerKind(
-    schema=PosDMPLetter,
-    build=PosDMPLetterController,
-    render=render,
-    plan=plan_dmp,
-    check=check,
-    quantities={
-        "letter": FieldQuantity(None, frozenset({"letter"})),
-        "height": FieldQuantity("length", frozenset({"scalar"})),
-    },
-    prompt="a learned stroke of the single letter `letter`, `height` (m, default 0.05) tall, "
-    "at keypoint `origin` in the plane perpendicular to `axis`",
-    order=80,
-)
+    def listing(self, show: FeatureShow) -> str:
+        """``PosDMPLetter(eef_tcp writes 'S' 0.040 m tall from …, plane ⟂ …)``."""
+        return (
+            f"PosDMPLetter({self.control} writes {self.letter.upper()!r} "
+            f"{float(self.height):.3f} m tall from {show(self.origin)}, "  # type: ignore[arg-type]
+            f"plane ⟂ {show(self.axis)})"
+        )

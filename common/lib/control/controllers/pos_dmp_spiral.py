@@ -14,28 +14,14 @@ import numpy as np
 from pydantic import Field
 
 from common.lib.control.controllers.base import (
-    ControllerBase,
     ScalarParam,
     axis_field,
     keypoint_field,
 )
-from common.lib.control.controllers.kind import ControllerKind, FeatureShow, FieldQuantity
-from common.lib.control.controllers.planar_dmp import PlanarDMPController, plan_dmp
+from common.lib.control.controllers.kind import FeatureShow, FieldQuantity, field_quantities
+from common.lib.control.controllers.planar_dmp import PlanarDMP, PlanarDMPController
 from common.lib.control.dmp import similarity
 from common.lib.control.features import AxisText, EefTcp, KeypointFeature, KeypointText
-
-
-class PosDMPSpiral(ControllerBase):
-    """A learned spiral of radius ``radius`` (m) around ``center`` in the plane ⟂ ``axis``.
-
-    ``control`` is the point that traces it (the TCP unless a held tool's tip is named).
-    """
-
-    type: Literal["PosDMPSpiral"] = "PosDMPSpiral"
-    center: KeypointText = keypoint_field("the keypoint the spiral turns around")
-    axis: AxisText = axis_field("the normal of the spiral's plane")
-    radius: ScalarParam = Field(description="the spiral's outer radius, m (> 0)")
-    control: KeypointText = keypoint_field("the point that traces it", EefTcp())
 
 
 class PosDMPSpiralController(PlanarDMPController):
@@ -48,28 +34,31 @@ class PosDMPSpiralController(PlanarDMPController):
         return spec.center, "spiral", similarity(np.eye(2), float(spec.radius))
 
 
-def render(c: PosDMPSpiral, show: FeatureShow) -> str:
-    """``PosDMPSpiral(eef_tcp around … , plane ⟂ …, radius 0.040 m)``."""
-    return (
-        f"PosDMPSpiral({c.control} around {show(c.center)}, plane ⟂ {show(c.axis)}, "
-        f"radius {float(c.radius):.3f} m)"  # type: ignore[arg-type]
+class PosDMPSpiral(PlanarDMP):
+    """A learned spiral of radius ``radius`` (m) around ``center`` in the plane ⟂ ``axis``.
+
+    ``control`` is the point that traces it (the TCP unless a held tool's tip is named).
+    """
+
+    type: Literal["PosDMPSpiral"] = "PosDMPSpiral"
+    center: KeypointText = keypoint_field("the keypoint the spiral turns around")
+    axis: AxisText = axis_field("the normal of the spiral's plane")
+    radius: ScalarParam = Field(description="the spiral's outer radius, m (> 0)")
+    control: KeypointText = keypoint_field("the point that traces it", EefTcp())
+
+    prompt = (
+        "a learned spiral of radius `radius` (m) around keypoint `center`, in the plane "
+        "perpendicular to `axis`, traced by `control` (default `eef_tcp`; name a held tool's tip "
+        "to trace with it)"
     )
+    size_field = "radius"
+    order = 70
+    quantities = field_quantities(radius=FieldQuantity("length", frozenset({"scalar"})))
+    runtime = PosDMPSpiralController
 
-
-def check(c: PosDMPSpiral) -> str | None:
-    """A spiral needs a positive radius."""
-    return f"radius must be > 0 m, got {c.radius}" if float(c.radius) <= 0.0 else None  # type: ignore[arg-type]
-
-
-KIND = ControllerKind(
-    schema=PosDMPSpiral,
-    build=PosDMPSpiralController,
-    render=render,
-    plan=plan_dmp,
-    check=check,
-    quantities={"radius": FieldQuantity("length", frozenset({"scalar"}))},
-    prompt="a learned spiral of radius `radius` (m) around keypoint `center`, in the plane "
-    "perpendicular to `axis`, traced by `control` (default `eef_tcp`; name a held tool's tip "
-    "to trace with it)",
-    order=70,
-)
+    def listing(self, show: FeatureShow) -> str:
+        """``PosDMPSpiral(eef_tcp around … , plane ⟂ …, radius 0.040 m)``."""
+        return (
+            f"PosDMPSpiral({self.control} around {show(self.center)}, plane ⟂ {show(self.axis)}, "
+            f"radius {float(self.radius):.3f} m)"  # type: ignore[arg-type]
+        )

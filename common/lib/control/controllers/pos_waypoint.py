@@ -26,12 +26,12 @@ from common.lib.control.controllers.base import (
     require_items,
 )
 from common.lib.control.controllers.kind import (
-    ControllerKind,
     FeatureShow,
     FieldQuantity,
     PlanContext,
     PlanHint,
     ReferencedController,
+    field_quantities,
     relation,
 )
 from common.lib.control.features import AxisText, FeatureState, KeypointText
@@ -40,28 +40,6 @@ from common.lib.control.notation import triple
 from common.lib.control.objective import Objective, TickContext, saturate, tracking
 from common.lib.control.profile import PolylineProfile
 from common.lib.geometry import clip_norm
-
-
-class PosWaypoint(ControllerBase):
-    """Like PosAlign through a sequence of offsets (m).
-
-    Each offset is a scalar along ``axis`` or a 3-vector in the task frame whose z is
-    ``axis`` (see :func:`common.lib.control.frames.task_frame`).
-    """
-
-    type: Literal["PosWaypoint"] = "PosWaypoint"
-    control: KeypointText = keypoint_field("the keypoint that is moved")
-    reference: KeypointText = keypoint_field("the keypoint the offsets are relative to")
-    axis: AxisText = axis_field("the task axis (unit): z of the offsets' task frame")
-    offsets: OffsetListParam = Field(
-        description="waypoints of control − reference in order, m: a number is along the "
-        "axis, a 3-vector [x, y, z] is in the task frame of the axis"
-    )
-
-    @model_validator(mode="after")
-    def _non_empty(self) -> PosWaypoint:
-        require_items(self.offsets, "offsets: give at least one waypoint offset")
-        return self
 
 
 class PosWaypointController(ReferencedController):
@@ -130,36 +108,56 @@ class PosWaypointController(ReferencedController):
         )
 
 
-def render(c: PosWaypoint, show: FeatureShow) -> str:
-    """``PosWaypoint(eef_tcp → … , along world_z, offsets [0.050, 0.000] m)``."""
-    offsets = ", ".join(
-        f"{o:.3f}" if isinstance(o, float) else triple(o)
-        for o in c.offsets  # type: ignore[union-attr]
-    )
-    return f"PosWaypoint({relation(c, show)}, along {show(c.axis)}, offsets [{offsets}] m)"
+class PosWaypoint(ControllerBase):
+    """Like PosAlign through a sequence of offsets (m).
 
+    Each offset is a scalar along ``axis`` or a 3-vector in the task frame whose z is
+    ``axis`` (see :func:`common.lib.control.frames.task_frame`).
+    """
 
-def plan(c: PosWaypoint, controller: PosWaypointController, ctx: PlanContext) -> PlanHint:
-    """Every waypoint (checked when its inputs are known) and the polyline's length; the
-    point ends at the last waypoint, along the axis only for scalar offsets."""
-    points = controller.waypoints(ctx.features)
-    known = ctx.start_known(c.control)
-    return PlanHint(
-        targets=points if ctx.checkable(c.reference, c.axis) else np.zeros((0, 3)),
-        path_m=controller.profile.length if known else ctx.unknown_path_m,
-        end=points[-1],
-        end_along=ctx.features.axis(c.axis) if controller.scalar else None,
+    type: Literal["PosWaypoint"] = "PosWaypoint"
+    control: KeypointText = keypoint_field("the keypoint that is moved")
+    reference: KeypointText = keypoint_field("the keypoint the offsets are relative to")
+    axis: AxisText = axis_field("the task axis (unit): z of the offsets' task frame")
+    offsets: OffsetListParam = Field(
+        description="waypoints of control − reference in order, m: a number is along the "
+        "axis, a 3-vector [x, y, z] is in the task frame of the axis"
     )
 
+    prompt = (
+        "the relative position `control − reference` follows the list `offsets` in order "
+        "over the step's duration; a number is an offset along `axis`, a 3-vector [x, y, z] is in "
+        "the task frame whose z is `axis` (its x is world_x projected perpendicular to `axis`)"
+    )
+    order = 20
+    quantities = field_quantities(
+        offsets=FieldQuantity("length", frozenset({"scalar_list", "vector3_list"}))
+    )
+    runtime = PosWaypointController
 
-KIND = ControllerKind(
-    schema=PosWaypoint,
-    build=PosWaypointController,
-    render=render,
-    plan=plan,
-    quantities={"offsets": FieldQuantity("length", frozenset({"scalar_list", "vector3_list"}))},
-    prompt="the relative position `control − reference` follows the list `offsets` in order "
-    "over the step's duration; a number is an offset along `axis`, a 3-vector [x, y, z] is in "
-    "the task frame whose z is `axis` (its x is world_x projected perpendicular to `axis`)",
-    order=20,
-)
+    @model_validator(mode="after")
+    def _non_empty(self) -> PosWaypoint:
+        require_items(self.offsets, "offsets: give at least one waypoint offset")
+        return self
+
+    def listing(self, show: FeatureShow) -> str:
+        """``PosWaypoint(eef_tcp → … , along world_z, offsets [0.050, 0.000] m)``."""
+        offsets = ", ".join(
+            f"{o:.3f}" if isinstance(o, float) else triple(o)
+            for o in self.offsets  # type: ignore[union-attr]
+        )
+        return (
+            f"PosWaypoint({relation(self, show)}, along {show(self.axis)}, offsets [{offsets}] m)"
+        )
+
+    def plan(self, controller: PosWaypointController, ctx: PlanContext) -> PlanHint:
+        """Every waypoint (checked when its inputs are known) and the polyline's length; the
+        point ends at the last waypoint, along the axis only for scalar offsets."""
+        points = controller.waypoints(ctx.features)
+        known = ctx.start_known(self.control)
+        return PlanHint(
+            targets=points if ctx.checkable(self.reference, self.axis) else np.zeros((0, 3)),
+            path_m=controller.profile.length if known else ctx.unknown_path_m,
+            end=points[-1],
+            end_along=ctx.features.axis(self.axis) if controller.scalar else None,
+        )

@@ -2,13 +2,13 @@
 
 Each kind module (``eef_tcp``, ``object_keypoint``, ``eef_axis``, ``world_axis``,
 ``surface_normal``, ``edge_tangent``, ``along``, ``crossprod``, ``negated``) holds, in one
-place: the kind's schema class (a frozen pydantic model, printed in its textual form), its
-role (where its value comes from, :mod:`.base`), its run-time value rule (``current``), for
-derived kinds its compile-time rule (``derive``), and ``KIND``: its syntax, its parse-error
-hint and its row of the prompt's feature table. :mod:`.registry` collects the kinds; adding a
-kind is adding a module (and its tests).
+place: the kind's schema class (a frozen pydantic model, printed in its textual form), which
+declares its role (where its value comes from, :mod:`.base`), its run-time value rule
+(``current``), for derived kinds its compile-time rule (``derive``), its syntax, its
+parse-error hint and its row of the prompt's feature table. :mod:`.registry` collects the
+kinds; adding a kind is adding a module (and its tests).
 
-* :mod:`.base` — the schema base, roles, syntax forms, the :class:`FeatureKind` record
+* :mod:`.base` — the schema base, roles, syntax forms, prompt rows
 * :mod:`.text` — ``parse_feature``/``parse_keypoint``/``parse_axis`` and the field types
   ``KeypointText``/``AxisText``/``FeatureText``
 * :mod:`.state` — :class:`FeatureState` (values at run time, attachment) and ``Reference``
@@ -26,7 +26,6 @@ from common.lib.control.features.base import (
     AxisFeature,
     Feature,
     FeatureBase,
-    FeatureKind,
     FeatureRole,
     KeypointFeature,
 )
@@ -36,7 +35,7 @@ from common.lib.control.features.eef_axis import EefAxis
 from common.lib.control.features.eef_tcp import EefTcp
 from common.lib.control.features.negated import Negated
 from common.lib.control.features.object_keypoint import ObjectKeypoint
-from common.lib.control.features.registry import FEATURES, KINDS, feature_kind
+from common.lib.control.features.registry import FEATURES, KINDS, FeatureKind, feature_kind
 from common.lib.control.features.state import AttachMode, FeatureState, Reference
 from common.lib.control.features.surface_normal import SurfaceNormal
 from common.lib.control.features.text import (

@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from common.contracts.errors import ValidationFailedError
-from common.lib.control.features.base import (
-    AxisFeature,
-    FeatureKind,
-    FeatureRole,
-    Function,
-    KeypointArg,
-    PromptRow,
-)
+from common.lib.control.features.base import AxisFeature, Function, KeypointArg, PromptRow
 
 if TYPE_CHECKING:
     from common.lib.control.features.state import FeatureState
@@ -26,10 +19,14 @@ MIN_ALONG_M = 1e-3
 class Along(AxisFeature):
     """Unit direction from keypoint ``start`` to keypoint ``end`` (base frame)."""
 
-    role: ClassVar[FeatureRole] = "derived"
     kind: Literal["along"] = "along"
     start: KeypointArg
     end: KeypointArg
+
+    role = "derived"
+    syntax = Function()
+    prompt = PromptRow("`along(k1,k2)`", "unit direction from keypoint k1 to keypoint k2")
+    order = 70
 
     def __str__(self) -> str:
         return f"along({self.start},{self.end})"
@@ -46,12 +43,3 @@ class Along(AxisFeature):
                 f"mm apart (need ≥ {MIN_ALONG_M * 1e3:.0f} mm)"
             )
         return vector / np.linalg.norm(vector)
-
-
-KIND = FeatureKind(
-    schema=Along,
-    syntax=Function(),
-    hint="along(k1,k2)",
-    prompt=PromptRow("`along(k1,k2)`", "unit direction from keypoint k1 to keypoint k2"),
-    order=70,
-)

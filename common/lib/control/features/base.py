@@ -42,13 +42,121 @@ Shape = Literal["keypoint", "axis"]
 _ROLE_LISTING: dict[str, str] = {"robot": "from the robot state", "fixed": "fixed base axis"}
 
 
+# --- syntax --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Spelled:
+    """Fixed spellings, e.g. ``eef_x|eef_y|eef_z``; ``build`` turns one into the feature.
+
+    A text of the same family (the word before its one ``_``) that is none of them is an
+    error listing the family's spellings.
+    """
+
+    names: tuple[str, ...]
+    build: Callable[[str], FeatureBase]
+
+
+@dataclass(frozen=True)
+class Function:
+    """``<kind>(arg, …)``: the arguments are the kind's feature fields, in field order."""
+
+
+@dataclass(frozen=True)
+class Prefix:
+    """``<prefix><feature>``, e.g. ``-world_z``: the feature is the kind's one feature field."""
+
+    prefix: str
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """Any text matching ``regex`` (tried last), e.g. object keypoint names."""
+
+    regex: re.Pattern[str]
+    grammar: str
+    build: Callable[[str], FeatureBase]
+
+
+Syntax = Spelled | Function | Prefix | Pattern
+
+
+@dataclass(frozen=True)
+class PromptRow:
+    """A row of the prompt's feature table: the textual form(s) and what it means."""
+
+    text: str
+    meaning: str
+
+
+# --- the schema base ----------------------------------------------------------------------
+
+
 class FeatureBase(Model):
-    """Common behaviour: features are immutable values printed in their textual form."""
+    """Common behaviour: features are immutable values printed in their textual form.
+
+    A kind (one of Table I) declares, besides its ``kind`` literal and its fields, its
+    ``role``, its ``syntax``, its ``prompt`` row, its ``order`` and, where a parse error lists
+    it otherwise than by its written form, its ``hint``.
+    """
 
     model_config = Model.model_config | {"frozen": True}
 
     role: ClassVar[FeatureRole]
     """Where the value comes from (see the module table)."""
+    syntax: ClassVar[Syntax]
+    """How it is written (see the module docstring)."""
+    prompt: ClassVar[PromptRow]
+    """Its row of the prompt's feature table."""
+    order: ClassVar[int]
+    """Its row in the prompt table, the grammar and the parse errors."""
+    hint: ClassVar[str | None] = None
+    """How a parse error lists it (``"eef_x|y|z"``); None: its written form without the
+    prompt row's backticks (``"along(k1,k2)"``)."""
+
+    @classmethod
+    def kind_name(cls) -> str:
+        """The ``kind`` literal, e.g. ``"along"`` (also a function kind's written name)."""
+        return str(cls.model_fields["kind"].default)
+
+    @classmethod
+    def parse_hint(cls) -> str:
+        """How a parse error lists this kind (:attr:`hint`)."""
+        return cls.hint if cls.hint is not None else cls.prompt.text.strip("`")
+
+    @classmethod
+    def shape(cls) -> Shape:
+        """``"keypoint"`` or ``"axis"``."""
+        return "keypoint" if issubclass(cls, KeypointFeature) else "axis"
+
+    @classmethod
+    def parameters(cls) -> list[tuple[str, Shape]]:
+        """The feature fields (name, shape) a function or prefix kind is written with."""
+        out: list[tuple[str, Shape]] = []
+        for name, info in cls.model_fields.items():
+            annotation: Any = info.annotation
+            if isinstance(annotation, type) and issubclass(annotation, FeatureBase):
+                out.append((name, annotation.shape()))
+        return out
+
+    @classmethod
+    def from_arguments(cls, arguments: list[FeatureBase]) -> FeatureBase:
+        """A function or prefix kind from its parsed arguments, in field order."""
+        names = [name for name, _ in cls.parameters()]
+        return cls(**dict(zip(names, arguments, strict=True)))
+
+    @classmethod
+    def grammar(cls) -> str:
+        """Its form in the JSON Schema's grammar, e.g. ``along(<keypoint>,<keypoint>)``."""
+        syntax = cls.syntax
+        if isinstance(syntax, Spelled):
+            return "|".join(syntax.names)
+        if isinstance(syntax, Pattern):
+            return syntax.grammar
+        shapes = [f"<{shape}>" for _, shape in cls.parameters()]
+        if isinstance(syntax, Prefix):
+            return syntax.prefix + shapes[0]
+        return f"{cls.kind_name()}({','.join(shapes)})"
 
     def __str__(self) -> str:  # pragma: no cover - every kind overrides
         raise NotImplementedError
@@ -142,6 +250,7 @@ class AxisAtKeypoint(AxisFeature):
     """
 
     role: ClassVar[FeatureRole] = "grounded"
+    syntax: ClassVar[Syntax] = Function()
     if TYPE_CHECKING:  # declared by each subclass, after its ``kind``
         at: KeypointFeature
 
@@ -150,107 +259,3 @@ class AxisAtKeypoint(AxisFeature):
 
     def anchor(self) -> KeypointFeature | None:
         return self.at
-
-
-def shape_of(schema: type[FeatureBase]) -> Shape:
-    """``"keypoint"`` or ``"axis"``."""
-    return "keypoint" if issubclass(schema, KeypointFeature) else "axis"
-
-
-# --- syntax --------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Spelled:
-    """Fixed spellings, e.g. ``eef_x|eef_y|eef_z``; ``build`` turns one into the feature.
-
-    A text of the same family (the word before its one ``_``) that is none of them is an
-    error listing the family's spellings.
-    """
-
-    names: tuple[str, ...]
-    build: Callable[[str], FeatureBase]
-
-
-@dataclass(frozen=True)
-class Function:
-    """``<kind>(arg, …)``: the arguments are the kind's feature fields, in field order."""
-
-
-@dataclass(frozen=True)
-class Prefix:
-    """``<prefix><feature>``, e.g. ``-world_z``: the feature is the kind's one feature field."""
-
-    prefix: str
-
-
-@dataclass(frozen=True)
-class Pattern:
-    """Any text matching ``regex`` (tried last), e.g. object keypoint names."""
-
-    regex: re.Pattern[str]
-    grammar: str
-    build: Callable[[str], FeatureBase]
-
-
-Syntax = Spelled | Function | Prefix | Pattern
-
-
-@dataclass(frozen=True)
-class PromptRow:
-    """A row of the prompt's feature table: the textual form(s) and what it means."""
-
-    text: str
-    meaning: str
-
-
-@dataclass(frozen=True)
-class FeatureKind:
-    """One kind of Table I: its schema, how it is written, its place in the tables.
-
-    ``hint`` is how a parse error lists it (``"along(k1,k2)"``); ``order`` is its row in the
-    prompt table, the grammar and the parse errors.
-    """
-
-    schema: type[FeatureBase]
-    syntax: Syntax
-    hint: str
-    prompt: PromptRow
-    order: int
-
-    @property
-    def name(self) -> str:
-        """The ``kind`` literal, e.g. ``"along"`` (also a function kind's written name)."""
-        return str(self.schema.model_fields["kind"].default)
-
-    @property
-    def shape(self) -> Shape:
-        """``"keypoint"`` or ``"axis"``."""
-        return shape_of(self.schema)
-
-    def parameters(self) -> list[tuple[str, Shape]]:
-        """The feature fields (name, shape) a function or prefix kind is written with."""
-        out: list[tuple[str, Shape]] = []
-        for name, info in self.schema.model_fields.items():
-            annotation: Any = info.annotation
-            if isinstance(annotation, type) and issubclass(annotation, FeatureBase):
-                out.append((name, shape_of(annotation)))
-        return out
-
-    def build(self, arguments: list[FeatureBase]) -> FeatureBase:
-        """A function or prefix kind from its parsed arguments, in field order."""
-        names = [name for name, _ in self.parameters()]
-        return self.schema(**dict(zip(names, arguments, strict=True)))
-
-    @property
-    def grammar(self) -> str:
-        """Its form in the JSON Schema's grammar, e.g. ``along(<keypoint>,<keypoint>)``."""
-        syntax = self.syntax
-        if isinstance(syntax, Spelled):
-            return "|".join(syntax.names)
-        if isinstance(syntax, Pattern):
-            return syntax.grammar
-        shapes = [f"<{shape}>" for _, shape in self.parameters()]
-        if isinstance(syntax, Prefix):
-            return syntax.prefix + shapes[0]
-        return f"{self.name}({','.join(shapes)})"

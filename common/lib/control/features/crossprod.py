@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from common.contracts.errors import ValidationFailedError
-from common.lib.control.features.base import (
-    AxisArg,
-    AxisFeature,
-    FeatureKind,
-    FeatureRole,
-    Function,
-    PromptRow,
-)
+from common.lib.control.features.base import AxisArg, AxisFeature, Function, PromptRow
 from common.lib.geometry import cross
 
 if TYPE_CHECKING:
@@ -27,10 +20,14 @@ MIN_CROSS_NORM = 1e-6
 class CrossProd(AxisFeature):
     """Unit vector ``first × second`` (base frame)."""
 
-    role: ClassVar[FeatureRole] = "derived"
     kind: Literal["crossprod"] = "crossprod"
     first: AxisArg
     second: AxisArg
+
+    role = "derived"
+    syntax = Function()
+    prompt = PromptRow("`crossprod(a1,a2)`", "unit vector a1 × a2")
+    order = 80
 
     def __str__(self) -> str:
         return f"crossprod({self.first},{self.second})"
@@ -44,12 +41,3 @@ class CrossProd(AxisFeature):
         if float(np.linalg.norm(vector)) < MIN_CROSS_NORM:
             raise ValidationFailedError(f"{self} is degenerate: its two axes are parallel")
         return vector / np.linalg.norm(vector)
-
-
-KIND = FeatureKind(
-    schema=CrossProd,
-    syntax=Function(),
-    hint="crossprod(a1,a2)",
-    prompt=PromptRow("`crossprod(a1,a2)`", "unit vector a1 × a2"),
-    order=80,
-)

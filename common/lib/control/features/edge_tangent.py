@@ -4,13 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from common.lib.control.features.base import (
-    AxisAtKeypoint,
-    FeatureKind,
-    Function,
-    KeypointArg,
-    PromptRow,
-)
+from common.lib.control.features.base import AxisAtKeypoint, KeypointArg, PromptRow
 
 
 class EdgeTangent(AxisAtKeypoint):
@@ -19,11 +13,5 @@ class EdgeTangent(AxisAtKeypoint):
     kind: Literal["edge_tangent"] = "edge_tangent"
     at: KeypointArg
 
-
-KIND = FeatureKind(
-    schema=EdgeTangent,
-    syntax=Function(),
-    hint="edge_tangent(k)",
-    prompt=PromptRow("`edge_tangent(k)`", "unit tangent of the object edge nearest keypoint k"),
-    order=60,
-)
+    prompt = PromptRow("`edge_tangent(k)`", "unit tangent of the object edge nearest keypoint k")
+    order = 60

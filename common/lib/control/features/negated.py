@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from common.lib.control.features.base import (
-    AxisArg,
-    AxisFeature,
-    FeatureKind,
-    FeatureRole,
-    Prefix,
-    PromptRow,
-)
+from common.lib.control.features.base import AxisArg, AxisFeature, Prefix, PromptRow
 
 if TYPE_CHECKING:
     from common.lib.control.features.state import FeatureState
@@ -22,9 +15,18 @@ if TYPE_CHECKING:
 class Negated(AxisFeature):
     """The opposite direction of another axis (base frame)."""
 
-    role: ClassVar[FeatureRole] = "derived"
     kind: Literal["negated"] = "negated"
     axis: AxisArg
+
+    role = "derived"
+    syntax = Prefix("-")
+    hint = "-<axis>"
+    prompt = PromptRow(
+        "`-a`",
+        "the opposite direction of axis a, e.g. `-world_z` (down), `-surface_normal(k)` (into "
+        "the surface)",
+    )
+    order = 90
 
     def __str__(self) -> str:
         return f"-{self.axis}"
@@ -35,16 +37,3 @@ class Negated(AxisFeature):
     def derive(self, *inputs: np.ndarray) -> np.ndarray:
         (axis,) = inputs
         return -axis
-
-
-KIND = FeatureKind(
-    schema=Negated,
-    syntax=Prefix("-"),
-    hint="-<axis>",
-    prompt=PromptRow(
-        "`-a`",
-        "the opposite direction of axis a, e.g. `-world_z` (down), `-surface_normal(k)` (into "
-        "the surface)",
-    ),
-    order=90,
-)

@@ -3,15 +3,9 @@
 from __future__ import annotations
 
 import re
-from typing import ClassVar, Literal
+from typing import Literal
 
-from common.lib.control.features.base import (
-    FeatureKind,
-    FeatureRole,
-    KeypointFeature,
-    Pattern,
-    PromptRow,
-)
+from common.lib.control.features.base import KeypointFeature, Pattern, PromptRow
 
 _WORD = r"[a-z0-9]+(?:-[a-z0-9]+)*"
 NAME = re.compile(rf"^{_WORD}(?:_{_WORD})+$")
@@ -25,9 +19,19 @@ class ObjectKeypoint(KeypointFeature):
     visible labels.
     """
 
-    role: ClassVar[FeatureRole] = "grounded"
     kind: Literal["object_keypoint"] = "object_keypoint"
     name: str
+
+    role = "grounded"
+    syntax = Pattern(NAME, "<object>_<part>_<location>", lambda text: ObjectKeypoint(name=text))
+    prompt = PromptRow(
+        "`<object>_<part>_<location>`",
+        "a keypoint on a scene object, lower case, words joined by `_`: the object's label "
+        "words, then a part, then a location, e.g. `ball_body_center`, `basket_inside_bottom`, "
+        "`white_bowl_rim_front`, `red_scribble_middle_center`; a combined location joins words "
+        "with `-` (`table_surface_front-left`)",
+    )
+    order = 20
 
     def __str__(self) -> str:
         return self.name
@@ -36,18 +40,3 @@ class ObjectKeypoint(KeypointFeature):
     def tokens(self) -> tuple[str, ...]:
         """The ``_``-separated words of the name."""
         return tuple(self.name.split("_"))
-
-
-KIND = FeatureKind(
-    schema=ObjectKeypoint,
-    syntax=Pattern(NAME, "<object>_<part>_<location>", lambda text: ObjectKeypoint(name=text)),
-    hint="<object>_<part>_<location>",
-    prompt=PromptRow(
-        "`<object>_<part>_<location>`",
-        "a keypoint on a scene object, lower case, words joined by `_`: the object's label "
-        "words, then a part, then a location, e.g. `ball_body_center`, `basket_inside_bottom`, "
-        "`white_bowl_rim_front`, `red_scribble_middle_center`; a combined location joins words "
-        "with `-` (`table_surface_front-left`)",
-    ),
-    order=20,
-)

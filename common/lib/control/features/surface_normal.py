@@ -4,13 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from common.lib.control.features.base import (
-    AxisAtKeypoint,
-    FeatureKind,
-    Function,
-    KeypointArg,
-    PromptRow,
-)
+from common.lib.control.features.base import AxisAtKeypoint, KeypointArg, PromptRow
 
 
 class SurfaceNormal(AxisAtKeypoint):
@@ -19,14 +13,8 @@ class SurfaceNormal(AxisAtKeypoint):
     kind: Literal["surface_normal"] = "surface_normal"
     at: KeypointArg
 
-
-KIND = FeatureKind(
-    schema=SurfaceNormal,
-    syntax=Function(),
-    hint="surface_normal(k)",
-    prompt=PromptRow(
+    prompt = PromptRow(
         "`surface_normal(k)`",
         "unit normal of the surface at keypoint k, pointing out of the surface",
-    ),
-    order=50,
-)
+    )
+    order = 50

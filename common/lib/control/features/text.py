@@ -20,17 +20,16 @@ from common.lib.control.features.base import (
     AxisFeature,
     Feature,
     FeatureBase,
-    FeatureKind,
     Function,
     KeypointFeature,
     Pattern,
     Prefix,
     Spelled,
 )
-from common.lib.control.features.registry import KINDS
+from common.lib.control.features.registry import KINDS, FeatureKind
 
 _PREFIXED = [kind for kind in KINDS if isinstance(kind.syntax, Prefix)]
-_FUNCTIONS = {kind.name: kind for kind in KINDS if isinstance(kind.syntax, Function)}
+_FUNCTIONS = {kind.kind_name(): kind for kind in KINDS if isinstance(kind.syntax, Function)}
 _SPELLED = {
     name: kind for kind in KINDS if isinstance(kind.syntax, Spelled) for name in kind.syntax.names
 }
@@ -73,7 +72,9 @@ def _arguments(kind: FeatureKind, texts: list[str]) -> FeatureBase:
         "axis": parse_axis,
     }
     shapes = [shape for _, shape in kind.parameters()]
-    return kind.build([parsers[shape](text) for shape, text in zip(shapes, texts, strict=True)])
+    return kind.from_arguments(
+        [parsers[shape](text) for shape, text in zip(shapes, texts, strict=True)]
+    )
 
 
 def _parse_function(text: str, original: str) -> FeatureBase:
@@ -106,7 +107,7 @@ def _parse_spelled(text: str, original: str) -> FeatureBase | None:
 
 
 def _expected() -> str:
-    hints = [kind.hint for kind in KINDS]
+    hints = [kind.parse_hint() for kind in KINDS]
     return ", ".join(hints[:-1]) + " or " + hints[-1]
 
 
@@ -177,7 +178,7 @@ def _coerce(parser: Any) -> Any:
 
 
 def _grammar(shape: str) -> str:
-    return " | ".join(kind.grammar for kind in KINDS if kind.shape == shape)
+    return " | ".join(kind.grammar() for kind in KINDS if kind.shape() == shape)
 
 
 GRAMMAR = f"{_grammar('keypoint')} (keypoints); {_grammar('axis')} (axes)"

@@ -44,8 +44,8 @@ ROLES = {
 
 
 def test_every_kind_of_table_one_is_registered_in_order():
-    assert [kind.name for kind in KINDS if kind.name in TABLE_I] == list(TABLE_I)
-    assert list(FEATURES) == [kind.name for kind in KINDS]
+    assert [kind.kind_name() for kind in KINDS if kind.kind_name() in TABLE_I] == list(TABLE_I)
+    assert list(FEATURES) == [kind.kind_name() for kind in KINDS]
     with pytest.raises(SchemaError, match=r"unknown feature kind 'frobnicate'; valid: along"):
         feature_kind("frobnicate")
 
@@ -53,10 +53,10 @@ def test_every_kind_of_table_one_is_registered_in_order():
 @pytest.mark.parametrize("name", TABLE_I)
 def test_each_kind_parses_to_itself_with_its_role(name):
     kind = FEATURES[name]
-    feature = parse_feature(EXAMPLES[kind.name])
-    assert type(feature) is kind.schema and str(feature) == EXAMPLES[kind.name]
-    assert kind.name in ROLES[feature.role]
-    assert kind.grammar in GRAMMAR
+    feature = parse_feature(EXAMPLES[kind.kind_name()])
+    assert type(feature) is kind and str(feature) == EXAMPLES[kind.kind_name()]
+    assert kind.kind_name() in ROLES[feature.role]
+    assert kind.grammar() in GRAMMAR
     assert kind.prompt.text.startswith("`") and kind.prompt.meaning
 
 

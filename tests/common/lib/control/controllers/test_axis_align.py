@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from common.contracts.errors import ValidationFailedError
-from common.lib.control.controllers.axis_align import KIND, AxisAlign, AxisAlignController
+from common.lib.control.controllers.axis_align import AxisAlign, AxisAlignController
 from common.lib.control.controllers.kind import PlanContext
 from common.lib.geometry import arrays_to_pose, rotation_about
 from tests.common.lib.control.helpers import DOWN, context, features_at
@@ -41,11 +41,11 @@ def test_axis_align_full_alignment_rotates_the_control_axis_onto_the_reference()
 
 
 def test_axis_align_lists_full_alignment_or_its_angle_in_degrees():
-    assert KIND.render(AxisAlign(control="eef_z", reference="-world_z"), str) == (
+    assert AxisAlign(control="eef_z", reference="-world_z").listing(str) == (
         "AxisAlign(eef_z → -world_z, full alignment)"
     )
     spec = AxisAlign(control="eef_y", reference="world_x", about="world_z", angle=math.pi / 6)
-    assert KIND.render(spec, str) == "AxisAlign(eef_y → world_x, about world_z, angle 30.0°)"
+    assert spec.listing(str) == "AxisAlign(eef_y → world_x, about world_z, angle 30.0°)"
 
 
 def test_full_alignment_keeps_no_angle():
@@ -58,5 +58,5 @@ def test_an_alignment_plans_the_assumed_turn():
     features = features_at({})
     spec = AxisAlign(control="eef_z", reference="-world_z")
     controller = AxisAlignController(spec, "1", features)
-    hint = KIND.plan(spec, controller, PlanContext(features, True, 0.15, 0.8))
+    hint = spec.plan(controller, PlanContext(features, True, 0.15, 0.8))
     assert hint.turn_rad == 0.8 and hint.targets.size == 0 and hint.end is None

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from common.lib.control.controllers.axis_waypoint import KIND, AxisWaypoint, AxisWaypointController
+from common.lib.control.controllers.axis_waypoint import AxisWaypoint, AxisWaypointController
 from common.lib.control.controllers.kind import PlanContext
 from common.lib.geometry import arrays_to_pose, rotation_about
 from tests.common.lib.control.helpers import DOWN, context, features_at
@@ -31,9 +31,9 @@ def test_axis_waypoint_follows_angles_beyond_a_half_turn():
 def test_axis_waypoint_lists_degrees_and_plans_its_whole_turn():
     features = features_at({}, rotation=DOWN)
     spec = AxisWaypoint(control="eef_x", reference="world_x", about="world_z", angles=[math.pi, 0])
-    assert KIND.render(spec, str) == (
+    assert spec.listing(str) == (
         "AxisWaypoint(eef_x → world_x, about world_z, angles [180.0°, 0.0°])"
     )
     controller = AxisWaypointController(spec, "1", features, duration_s=1.0)
-    hint = KIND.plan(spec, controller, PlanContext(features, True, 0.15, 0.8))
+    hint = spec.plan(controller, PlanContext(features, True, 0.15, 0.8))
     assert hint.turn_rad == pytest.approx(2 * math.pi)

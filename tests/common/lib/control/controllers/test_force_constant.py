@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from common.lib.control.controllers.force_constant import (
-    KIND,
     ForceConstant,
     ForceConstantController,
 )
@@ -34,6 +33,6 @@ def test_force_constant_error_uses_the_reaction_sign_of_the_wrist_sensor():
 def test_force_constant_lists_newtons_and_plans_the_push_size():
     features = features_at({})
     spec = ForceConstant(axis="-world_z", force=-5.0)
-    assert KIND.render(spec, str) == "ForceConstant(along -world_z, -5.0 N)"
+    assert spec.listing(str) == "ForceConstant(along -world_z, -5.0 N)"
     controller = ForceConstantController(spec, "1", features)
-    assert KIND.plan(spec, controller, PlanContext(features, True, 0.15, 0.8)).force_n == 5.0
+    assert spec.plan(controller, PlanContext(features, True, 0.15, 0.8)).force_n == 5.0

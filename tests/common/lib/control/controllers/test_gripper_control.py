@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from common.lib.control.controllers.gripper_control import (
-    KIND,
     GripperControl,
     GripperController,
 )
@@ -51,8 +50,8 @@ def test_gripper_lists_when_it_acts_and_plans_its_action():
     features = features_at({})
     now = GripperControl(state="open", time=0.0)
     last = GripperControl(state="close", time=1.0)
-    assert KIND.render(now, str) == "GripperControl(open at t = 0.00)"
-    assert KIND.render(last, str) == "GripperControl(close once the others converge)"
+    assert now.listing(str) == "GripperControl(open at t = 0.00)"
+    assert last.listing(str) == "GripperControl(close once the others converge)"
     controller = GripperController(last, "1", features)
     assert evaluated_last(controller)
-    assert KIND.plan(last, controller, PlanContext(features, True, 0.15, 0.8)).gripper == "close"
+    assert last.plan(controller, PlanContext(features, True, 0.15, 0.8)).gripper == "close"

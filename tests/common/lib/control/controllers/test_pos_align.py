@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from common.lib.control.controllers.kind import PlanContext
-from common.lib.control.controllers.pos_align import KIND, PosAlign, PosAlignController
+from common.lib.control.controllers.pos_align import PosAlign, PosAlignController
 from common.lib.geometry import arrays_to_pose
 from tests.common.lib.control.helpers import DOWN, context, features_at, table
 
@@ -60,11 +60,11 @@ def context_for(features, tcp_known=True):
 
 def test_pos_align_lists_its_relation_axis_and_offset():
     spec = PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_z", offset=0.1)
-    assert KIND.render(spec, str) == (
+    assert spec.listing(str) == (
         "PosAlign(eef_tcp → ball_body_center, along world_z, offset 0.100 m)"
     )
     full = PosAlign(control="eef_tcp", reference="ball_body_center", offset=(0.0, 0.0, 0.1))
-    assert KIND.render(full, str) == (
+    assert full.listing(str) == (
         "PosAlign(eef_tcp → ball_body_center, offset (0.000, 0.000, 0.100) m)"
     )
 
@@ -72,7 +72,7 @@ def test_pos_align_lists_its_relation_axis_and_offset():
 def test_pos_align_plans_its_target_and_moves_along_its_axis_only():
     features = features_at(BALL, tcp=(0.4, 0.0, 0.3))
     spec = PosAlign(control="eef_tcp", reference="ball_body_center", axis="world_z", offset=0.1)
-    hint = KIND.plan(spec, PosAlignController(spec, "1", features), context_for(features))
+    hint = spec.plan(PosAlignController(spec, "1", features), context_for(features))
     np.testing.assert_allclose(hint.targets, [[0.5, 0.1, 0.13]])
     np.testing.assert_allclose(hint.reached(np.array([0.4, 0.0, 0.3])), [0.4, 0.0, 0.13])
 
@@ -81,5 +81,5 @@ def test_a_target_relative_to_the_unknown_tcp_is_not_checked():
     features = features_at(BALL)
     spec = PosAlign(control="eef_tcp", reference="eef_tcp", axis="world_z", offset=0.1)
     controller = PosAlignController(spec, "1", features)
-    assert KIND.plan(spec, controller, context_for(features, tcp_known=False)).targets.size == 0
-    assert KIND.plan(spec, controller, context_for(features)).targets.shape == (1, 3)
+    assert spec.plan(controller, context_for(features, tcp_known=False)).targets.size == 0
+    assert spec.plan(controller, context_for(features)).targets.shape == (1, 3)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from common.lib.control.controllers.pos_dmp_letter import (
-    KIND,
     PosDMPLetter,
     PosDMPLetterController,
 )
@@ -25,8 +24,8 @@ def test_letter_is_written_upright_from_its_lower_left_origin():
 
 def test_a_letter_lists_itself_and_needs_a_positive_height():
     spec = PosDMPLetter(origin="paper_sheet_corner", axis="world_z", letter="s", height=0.04)
-    assert KIND.render(spec, str) == (
+    assert spec.listing(str) == (
         "PosDMPLetter(eef_tcp writes 'S' 0.040 m tall from paper_sheet_corner, plane ⟂ world_z)"
     )
-    assert KIND.check(spec) is None
-    assert KIND.check(spec.model_copy(update={"height": 0.0})) == "height must be > 0 m, got 0.0"
+    assert spec.check() is None
+    assert spec.model_copy(update={"height": 0.0}).check() == "height must be > 0 m, got 0.0"

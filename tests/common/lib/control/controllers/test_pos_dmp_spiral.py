@@ -7,7 +7,6 @@ import pytest
 
 from common.lib.control.controllers.kind import PlanContext
 from common.lib.control.controllers.pos_dmp_spiral import (
-    KIND,
     PosDMPSpiral,
     PosDMPSpiralController,
 )
@@ -37,16 +36,16 @@ def test_a_spiral_plans_its_path_as_targets_with_its_peak_speed():
     features = features_at(entries, tcp=(0.5, 0.0, 0.1))
     spec = PosDMPSpiral(center="board_surface_center", axis="world_z", radius=0.05)
     controller = PosDMPSpiralController(spec, "1", features, duration_s=1.0)
-    hint = KIND.plan(spec, controller, PlanContext(features, True, 0.15, 0.8))
+    hint = spec.plan(controller, PlanContext(features, True, 0.15, 0.8))
     np.testing.assert_allclose(hint.targets, controller.path())
     assert hint.path_m > 2 * np.pi * 0.05  # three turns out to the radius
     assert hint.peak_speed_mps > 0.0 and hint.end is None
-    assert KIND.render(spec, str) == (
+    assert spec.listing(str) == (
         "PosDMPSpiral(eef_tcp around board_surface_center, plane ⟂ world_z, radius 0.050 m)"
     )
 
 
 def test_a_spiral_needs_a_positive_radius():
     bad = PosDMPSpiral(center="board_surface_center", axis="world_z", radius=-0.01)
-    assert KIND.check(bad) == "radius must be > 0 m, got -0.01"
-    assert KIND.check(bad.model_copy(update={"radius": 0.02})) is None
+    assert bad.check() == "radius must be > 0 m, got -0.01"
+    assert bad.model_copy(update={"radius": 0.02}).check() is None

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from common.lib.control.controllers.kind import PlanContext
-from common.lib.control.controllers.pos_waypoint import KIND, PosWaypoint, PosWaypointController
+from common.lib.control.controllers.pos_waypoint import PosWaypoint, PosWaypointController
 from tests.common.lib.control.helpers import context, features_at, table
 
 BALL = table(ball_body_center=((0.5, 0.1, 0.03), "ball"))
@@ -51,7 +51,7 @@ def test_pos_waypoint_lists_scalar_and_vector_offsets():
     spec = PosWaypoint(
         control="eef_tcp", reference="ball_body_center", axis="world_z", offsets=[0.05, (0, 0, 1)]
     )
-    assert KIND.render(spec, str) == (
+    assert spec.listing(str) == (
         "PosWaypoint(eef_tcp → ball_body_center, along world_z, "
         "offsets [0.050, (0.000, 0.000, 1.000)] m)"
     )
@@ -63,9 +63,9 @@ def test_pos_waypoint_plans_every_waypoint_and_its_path_length():
         control="eef_tcp", reference="ball_body_center", axis="world_z", offsets=[0.2, 0.1]
     )
     controller = PosWaypointController(spec, "1", features, duration_s=1.0)
-    known = KIND.plan(spec, controller, PlanContext(features, True, 0.15, 0.8))
+    known = spec.plan(controller, PlanContext(features, True, 0.15, 0.8))
     np.testing.assert_allclose(known.targets[:, 2], [0.23, 0.13])
     assert known.path_m == pytest.approx(abs(0.2 - 0.27) + 0.1)
     np.testing.assert_allclose(known.reached(np.array([0.4, 0.0, 0.3])), [0.4, 0.0, 0.13])
-    unknown = KIND.plan(spec, controller, PlanContext(features, False, 0.15, 0.8))
+    unknown = spec.plan(controller, PlanContext(features, False, 0.15, 0.8))
     assert unknown.path_m == 0.15
