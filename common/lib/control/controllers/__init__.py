@@ -9,9 +9,10 @@ walk and safety checks, its placeholder quantities and its row of the prompt's c
 table (:class:`~.base.ControllerBase`). :mod:`.registry` collects them; adding a controller
 is adding a module (and its tests).
 
-* :mod:`.base` — ``ControllerBase``, parameter placeholders, field helpers
-* :mod:`.kind` — ``PlanHint``/``PlanContext``, ``FieldQuantity``, the ``TaskController``
-  protocol
+* :mod:`.base` — ``ControllerBase``, parameter placeholders, field helpers, what a type's
+  declarations speak (``FieldQuantity``, ``FeatureShow``, ``relation``)
+* :mod:`.kind` — ``PlanHint``/``PlanContext``, the ``TaskController`` protocol and
+  ``ReferencedController``
 * :mod:`.planar_dmp` — what the two DMP controllers share
 * :mod:`.registry` — ``CONTROLLERS``, ``CONTROLLER_TYPES``, the ``Controller`` union,
   ``controller_kind``

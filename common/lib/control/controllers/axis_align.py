@@ -23,16 +23,16 @@ import numpy as np
 from pydantic import Field
 
 from common.contracts.errors import ValidationFailedError
-from common.lib.control.controllers.base import ControllerBase, ScalarParam, axis_field
-from common.lib.control.controllers.kind import (
+from common.lib.control.controllers.base import (
+    ControllerBase,
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
-    ReferencedController,
+    ScalarParam,
+    axis_field,
     field_quantities,
     relation,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint, ReferencedController
 from common.lib.control.features import AxisText, FeatureState
 from common.lib.control.frames import plane_basis, task_frame
 from common.lib.control.notation import degrees

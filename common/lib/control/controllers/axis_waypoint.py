@@ -20,18 +20,14 @@ from pydantic import Field, model_validator
 from common.lib.control.controllers.base import (
     AngleListParam,
     ControllerBase,
-    axis_field,
-    require_items,
-)
-from common.lib.control.controllers.kind import (
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
-    ReferencedController,
+    axis_field,
     field_quantities,
     relation,
+    require_items,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint, ReferencedController
 from common.lib.control.features import AxisText, FeatureState
 from common.lib.control.notation import degrees
 from common.lib.control.objective import Objective, TickContext, saturate, tracking

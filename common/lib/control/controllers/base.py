@@ -16,23 +16,21 @@ one schema class and its run-time class.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Annotated, Any, ClassVar
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar
 
 from pydantic import AfterValidator, Field
 from pydantic_core import PydanticUndefined
 
 from common.contracts.base import Model, Vec3
-from common.lib.control.controllers.kind import (
-    ControllerFactory,
-    FeatureShow,
-    FieldQuantity,
-    PlanContext,
-    PlanHint,
-)
+from common.lib.control.controllers.kind import ControllerFactory, PlanContext, PlanHint
 from common.lib.control.features import GRAMMAR, FeatureBase
 from common.lib.control.features.base import feature_values
+
+if TYPE_CHECKING:
+    from common.contracts.skill import Quantity, Shape
 
 PLACEHOLDER_PATTERN = r"^\$[a-z][a-z0-9_]*$"
 _PLACEHOLDER = re.compile(PLACEHOLDER_PATTERN)
@@ -88,6 +86,31 @@ def axis_field(meaning: str, default: Any = PydanticUndefined) -> Any:
     return Field(default, description=f"{meaning}; an axis feature: {GRAMMAR}")
 
 
+FeatureShow = Callable[[FeatureBase], str]
+"""Shows a feature in the program listing, with its grounded value if it has one."""
+
+
+def relation(spec: Any, show: FeatureShow) -> str:
+    """``eef_tcp → ball_body_center @ (…)``: a controlled feature and its reference."""
+    return f"{spec.control} → {show(spec.reference)}"
+
+
+@dataclass(frozen=True)
+class FieldQuantity:
+    """What a placeholder in a numeric field must be declared as.
+
+    ``quantity`` None accepts any quantity (e.g. a letter); ``shapes`` the accepted shapes.
+    """
+
+    quantity: Quantity | None
+    shapes: frozenset[Shape]
+
+
+def field_quantities(**fields: FieldQuantity) -> Mapping[str, FieldQuantity]:
+    """A controller type's ``quantities``: field name → what its placeholder is declared as."""
+    return MappingProxyType(fields)
+
+
 def _render(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
@@ -108,7 +131,7 @@ class ControllerBase(Model):
       column (:meth:`signature`) comes from its fields;
     * ``order`` — its row in Table II (the prompt table, ``CONTROLLER_TYPES`` and the union);
     * ``quantities`` — the physical quantity and shapes a placeholder in each numeric field
-      must be declared with (:class:`~common.lib.control.controllers.kind.FieldQuantity`);
+      must be declared with (:class:`FieldQuantity`);
     * :meth:`listing` — its line in the program listing;
     * :meth:`plan` — its compile-time facts for the compiler's walk, when it has any;
     * :meth:`check` — a sanity rule on grounded values, when it has one.

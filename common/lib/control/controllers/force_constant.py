@@ -16,14 +16,15 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from common.lib.control.controllers.base import ControllerBase, ScalarParam, axis_field
-from common.lib.control.controllers.kind import (
+from common.lib.control.controllers.base import (
+    ControllerBase,
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
+    ScalarParam,
+    axis_field,
     field_quantities,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint
 from common.lib.control.features import AxisText, FeatureState
 from common.lib.control.objective import Objective, TickContext
 

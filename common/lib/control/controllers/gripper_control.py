@@ -14,14 +14,14 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from common.lib.control.controllers.base import ControllerBase, ScalarParam
-from common.lib.control.controllers.kind import (
+from common.lib.control.controllers.base import (
+    ControllerBase,
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
+    ScalarParam,
     field_quantities,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint
 from common.lib.control.features import FeatureState
 from common.lib.control.objective import Objective, TickContext
 

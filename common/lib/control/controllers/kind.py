@@ -2,29 +2,23 @@
 
 * :class:`TaskController` — the run-time controller's protocol: one objective per tick;
   :class:`ReferencedController`, the start of every "control relative to reference" one;
-* :data:`FeatureShow` and :func:`relation` — for a type's line in the program listing;
-* :class:`PlanContext` and :class:`PlanHint` — what its compile-time rule reads and returns;
-* :class:`FieldQuantity` — what a placeholder in one of its numeric fields is declared as
-  (:func:`field_quantities`).
+* :class:`PlanContext` and :class:`PlanHint` — what its compile-time rule reads and returns.
 
 The type itself (schema, run-time class, listing, plan, prompt row, order) is its schema
-class (:class:`~common.lib.control.controllers.base.ControllerBase`).
+class (:class:`~common.lib.control.controllers.base.ControllerBase`, with what its
+declarations speak: ``FeatureShow``, ``relation``, ``FieldQuantity``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from common.lib.control.features import FeatureBase, FeatureState, KeypointFeature, Reference
 from common.lib.control.objective import GripperAction, Objective, TickContext
-
-if TYPE_CHECKING:
-    from common.contracts.skill import Quantity, Shape
 
 
 class TaskController(Protocol):
@@ -61,15 +55,6 @@ class ReferencedController:
         self.spec = spec
         self.label = label
         self.reference = Reference(features, spec.reference)
-
-
-FeatureShow = Callable[[FeatureBase], str]
-"""Shows a feature in the program listing, with its grounded value if it has one."""
-
-
-def relation(spec: Any, show: FeatureShow) -> str:
-    """``eef_tcp → ball_body_center @ (…)``: a controlled feature and its reference."""
-    return f"{spec.control} → {show(spec.reference)}"
 
 
 @dataclass(frozen=True)
@@ -129,22 +114,6 @@ class PlanHint:
             return self.end
         axis = self.end_along
         return current + axis * float(axis @ (self.end - current))
-
-
-@dataclass(frozen=True)
-class FieldQuantity:
-    """What a placeholder in a numeric field must be declared as.
-
-    ``quantity`` None accepts any quantity (e.g. a letter); ``shapes`` the accepted shapes.
-    """
-
-    quantity: Quantity | None
-    shapes: frozenset[Shape]
-
-
-def field_quantities(**fields: FieldQuantity) -> Mapping[str, FieldQuantity]:
-    """A controller type's ``quantities``: field name → what its placeholder is declared as."""
-    return MappingProxyType(fields)
 
 
 ControllerFactory = Callable[[Any, str, FeatureState, float], TaskController]

@@ -21,19 +21,15 @@ from pydantic import Field, model_validator
 
 from common.lib.control.controllers.base import (
     ControllerBase,
-    OffsetParam,
-    axis_field,
-    keypoint_field,
-)
-from common.lib.control.controllers.kind import (
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
-    ReferencedController,
+    OffsetParam,
+    axis_field,
     field_quantities,
+    keypoint_field,
     relation,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint, ReferencedController
 from common.lib.control.features import AxisText, FeatureState, KeypointText
 from common.lib.control.notation import triple
 from common.lib.control.objective import Objective, TickContext, saturate, tracking

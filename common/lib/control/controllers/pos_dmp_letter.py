@@ -15,12 +15,14 @@ import numpy as np
 from pydantic import Field
 
 from common.lib.control.controllers.base import (
+    FeatureShow,
+    FieldQuantity,
     LetterParam,
     ScalarParam,
     axis_field,
+    field_quantities,
     keypoint_field,
 )
-from common.lib.control.controllers.kind import FeatureShow, FieldQuantity, field_quantities
 from common.lib.control.controllers.planar_dmp import PlanarDMP, PlanarDMPController
 from common.lib.control.dmp import similarity
 from common.lib.control.features import AxisText, EefTcp, KeypointFeature, KeypointText

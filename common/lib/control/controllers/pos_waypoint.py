@@ -20,20 +20,16 @@ from pydantic import Field, model_validator
 
 from common.lib.control.controllers.base import (
     ControllerBase,
-    OffsetListParam,
-    axis_field,
-    keypoint_field,
-    require_items,
-)
-from common.lib.control.controllers.kind import (
     FeatureShow,
     FieldQuantity,
-    PlanContext,
-    PlanHint,
-    ReferencedController,
+    OffsetListParam,
+    axis_field,
     field_quantities,
+    keypoint_field,
     relation,
+    require_items,
 )
+from common.lib.control.controllers.kind import PlanContext, PlanHint, ReferencedController
 from common.lib.control.features import AxisText, FeatureState, KeypointText
 from common.lib.control.frames import task_frame
 from common.lib.control.notation import triple
