@@ -52,12 +52,12 @@ CATALOGUE: tuple[Distractor, ...] = (
         "box", ((_B, (0.05, 0.04, 0.035), (0, 0, 0)),), (0.7, 0.55, 0.35), 0.15, 0.065, 0.035
     ),
     Distractor(
-        "toy",
-        ((_S, (0.03,), (0, 0, 0)), (_S, (0.018,), (0.02, 0, 0.035))),
+        "toy",  # a block body with a ball head on top: stands, does not roll
+        ((_B, (0.03, 0.025, 0.02), (0, 0, 0)), (_S, (0.018,), (0, 0, 0.036))),
         (0.95, 0.3, 0.6),
         0.08,
         0.04,
-        0.03,
+        0.02,
     ),
     Distractor("apple", ((_S, (0.035,), (0, 0, 0)),), (0.75, 0.1, 0.12), 0.15, 0.036, 0.035),
     Distractor("lemon", ((_S, (0.03,), (0, 0, 0)),), (0.98, 0.9, 0.2), 0.1, 0.031, 0.03),
@@ -93,12 +93,16 @@ def footprints(spec: mujoco.MjSpec, scene: Scene) -> list[tuple[np.ndarray, np.n
     scene.bind(model, data)
     scene.prepare()
     mujoco.mj_forward(model, data)
-    robot = parts.body_geoms(model, ROBOT_ROOT_BODY)
-    table = parts.body_geoms(model, "table")
+    skip = parts.body_geoms(model, ROBOT_ROOT_BODY) | parts.body_geoms(model, "table")
+    return geom_boxes(model, data, [g for g in range(model.ngeom) if g not in skip])
+
+
+def geom_boxes(
+    model: mujoco.MjModel, data: mujoco.MjData, geoms: list[int]
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """World-aligned xy boxes (centre, half size; m) of ``geoms`` in their current pose."""
     boxes = []
-    for g in range(model.ngeom):
-        if g in robot or g in table:
-            continue
+    for g in geoms:
         rot = data.geom_xmat[g].reshape(3, 3)
         centre = data.geom_xpos[g] + rot @ model.geom_aabb[g, :3]
         half = np.abs(rot) @ model.geom_aabb[g, 3:]
@@ -106,7 +110,7 @@ def footprints(spec: mujoco.MjSpec, scene: Scene) -> list[tuple[np.ndarray, np.n
     return boxes
 
 
-def _clear(point: np.ndarray, radius: float, boxes) -> float:
+def clearance(point: np.ndarray, radius: float, boxes) -> float:
     """Gap (m) between a disc and the nearest box (negative: overlap)."""
     gaps = [np.linalg.norm(np.maximum(np.abs(point - c) - h, 0.0)) - radius for c, h in boxes]
     return min(gaps, default=np.inf)
@@ -116,7 +120,7 @@ def _spot(rng: np.random.Generator, item: Distractor, boxes, near: bool) -> np.n
     r = item.footprint_m
     for _ in range(400):
         point = np.array([rng.uniform(*WORKSPACE_X_M), rng.uniform(*WORKSPACE_Y_M)], dtype=float)
-        gap = _clear(point, r, boxes)
+        gap = clearance(point, r, boxes)
         if gap > CLEARANCE_M and (not near or gap < NEAR_M):
             return point
     raise RobotError(f"no free spot for a distractor {item.category!r} of radius {r} m")

@@ -11,8 +11,15 @@ from pydantic import ValidationError
 
 from common.contracts.artifact import TaskRequest
 from common.contracts.robot import ResetRequest
-from services.sim_robot.scenes import SCENES
-from services.sim_robot.scenes.clutter import CATALOGUE, FRUIT_WORDS
+from services.sim_robot.robot_model import ROBOT_ROOT_BODY
+from services.sim_robot.scenes import SCENES, parts
+from services.sim_robot.scenes.clutter import (
+    CATALOGUE,
+    FRUIT_WORDS,
+    NEAR_M,
+    clearance,
+    geom_boxes,
+)
 from services.sim_robot.sensors.detector import COLOUR_NAMES
 from services.sim_robot.sensors.rig import category_of
 from services.sim_robot.sim import SimRobot
@@ -160,3 +167,19 @@ def test_the_condition_defaults_to_ideal_on_the_wire_and_rejects_unknown_values(
     assert task.condition == "ideal"
     with pytest.raises(ValidationError, match="'ideal' or 'realistic'"):
         ResetRequest(scene="ball_basket", condition="noisy")
+
+
+def test_the_first_distractor_stands_near_a_task_object_and_clear_of_all():
+    with SimRobot() as robot:
+        for scene, seed in [("ball_basket", 1), ("pour", 2), ("microwave", 0)]:
+            robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+            model, data = robot.model, robot.data
+            first = next(o for o in robot.scene.objects if o.body.startswith("distractor_"))
+            clutter = {o.body for o in robot.scene.objects if o.body.startswith("distractor_")}
+            skip = parts.body_geoms(model, "table") | parts.body_geoms(model, ROBOT_ROOT_BODY)
+            for body in clutter:
+                skip |= parts.body_geoms(model, body)
+            boxes = geom_boxes(model, data, [g for g in range(model.ngeom) if g not in skip])
+            item = next(d for d in CATALOGUE if d.category == first.label)
+            gap = clearance(data.body(first.body).xpos[:2], item.footprint_m, boxes)
+            assert 0.02 < gap < NEAR_M + 0.005, f"{scene}/{seed}: {first.label} {gap:.3f} m away"
