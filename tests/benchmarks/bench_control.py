@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -40,12 +39,11 @@ from common.lib.control.composition import compose
 from common.lib.control.features import FeatureState
 from common.lib.control.step import StepRun
 from common.lib.geometry import arrays_to_pose
-from common.runtime.robot_client import RemoteRobot
 from common.runtime.settings import ExecutorSettings
 from services.executor.runner import ProgramRunner
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.hybrid import hybrid_program
-from tests.support.deployment import Deployment, wait_alive
+from tests.support.deployment import remote_robot
 
 SPECS = [
     ForceConstant(axis="-world_z", force=5.0),
@@ -125,21 +123,9 @@ def bench_runner() -> None:
     with SimRobot() as sim:
         state = sim.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
         _report("in process       ", ProgramRunner(sim, settings).run(program, state))
-    with tempfile.TemporaryDirectory() as tmp:
-        deployment = Deployment(data_dir=Path(tmp))
-        deployment.start("router")
-        deployment.start("store")
-        deployment.start("sim_robot", "--robot-id", "bench0")
-        try:
-            with deployment.bus("bench") as bus:
-                wait_alive(bus, "sim_robot")
-                remote = RemoteRobot(bus, "bench0", timeout_s=10.0)
-                state = remote.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
-                _report(
-                    "over Zenoh (2 processes)", ProgramRunner(remote, settings).run(program, state)
-                )
-        finally:
-            deployment.stop_all()
+    with remote_robot() as remote:
+        state = remote.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
+        _report("over Zenoh (2 processes)", ProgramRunner(remote, settings).run(program, state))
 
 
 def main() -> None:

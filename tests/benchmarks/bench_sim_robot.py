@@ -39,11 +39,10 @@ from common.contracts.robot import (  # noqa: E402
     RobotCommand,
     StepRequest,
 )
-from common.runtime.robot_client import RemoteRobot  # noqa: E402
 from services.sim_robot.robot_model import HOME_TCP_POSITION_M, HOME_TCP_ROTATION  # noqa: E402
 from services.sim_robot.scenes import SCENES  # noqa: E402
 from services.sim_robot.sim import SimRobot  # noqa: E402
-from tests.support.deployment import Deployment, wait_alive  # noqa: E402
+from tests.support.deployment import remote_robot  # noqa: E402
 
 SIM_SECONDS = 4.0
 
@@ -127,27 +126,17 @@ def bench_bus_step(scene: str = "ball_basket", rounds: int = 300) -> None:
     """Median/p99 of a 20 ms lockstep step over Zenoh vs in process."""
     command = RobotCommand(tcp_target=_pose(HOME_TCP_POSITION_M))
     request = StepRequest(command=command, duration_s=0.02)
-    with tempfile.TemporaryDirectory() as tmp:
-        deployment = Deployment(data_dir=Path(tmp))
-        deployment.start("router")
-        deployment.start("store")
-        deployment.start("sim_robot", "--robot-id", "bench0")
-        try:
-            with deployment.bus("bench") as bus, SimRobot("local") as local:
-                wait_alive(bus, "sim_robot")
-                remote = RemoteRobot(bus, "bench0", timeout_s=10)
-                timings = {}
-                for name, robot in (("zenoh", remote), ("in-process", local)):
-                    robot.reset(ResetRequest(scene=scene, seed=0))
-                    samples = []
-                    for _ in range(rounds):
-                        start = time.perf_counter()
-                        robot.step(request)
-                        samples.append(time.perf_counter() - start)
-                    samples.sort()
-                    timings[name] = (samples[len(samples) // 2], samples[int(0.99 * rounds)])
-        finally:
-            deployment.stop_all()
+    timings = {}
+    with remote_robot() as remote, SimRobot("local") as local:
+        for name, robot in (("zenoh", remote), ("in-process", local)):
+            robot.reset(ResetRequest(scene=scene, seed=0))
+            samples = []
+            for _ in range(rounds):
+                start = time.perf_counter()
+                robot.step(request)
+                samples.append(time.perf_counter() - start)
+            samples.sort()
+            timings[name] = (samples[len(samples) // 2], samples[int(0.99 * rounds)])
     (zm, zp), (lm, lp) = timings["zenoh"], timings["in-process"]
     print(
         f"\nlockstep step of 20 ms ({scene}): over Zenoh median {zm * 1e3:.2f} ms p99 "

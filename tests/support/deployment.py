@@ -12,10 +12,14 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from common.runtime.bus import Bus
+from common.runtime.robot_client import RemoteRobot
 from common.runtime.settings import REPO_ROOT, Settings, load_settings
 from common.runtime.store_client import wait_until
 
@@ -169,3 +173,20 @@ def wait_alive(bus: Bus, service: str, timeout_s: float = 30.0, count: int = 1) 
         timeout_s,
         f"{count} live instance(s) of {service}",
     )
+
+
+@contextmanager
+def remote_robot(robot_id: str = "bench0", timeout_s: float = 10.0) -> Iterator[RemoteRobot]:
+    """A router, a store and one sim_robot in a temporary data dir; yields a client of the
+    robot (for benchmarks that compare the robot over Zenoh with the robot in process)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        deployment = Deployment(data_dir=Path(tmp))
+        deployment.start("router")
+        deployment.start("store")
+        deployment.start("sim_robot", "--robot-id", robot_id)
+        try:
+            with deployment.bus("bench") as bus:
+                wait_alive(bus, "sim_robot")
+                yield RemoteRobot(bus, robot_id, timeout_s=timeout_s)
+        finally:
+            deployment.stop_all()
