@@ -159,6 +159,7 @@ def base_world_spec(
 
 
 def _add_nominal_lights_and_camera(world: mujoco.MjsBody) -> None:
+    """The ``ideal`` condition's key and fill lights and its fixed, calibrated camera."""
     world.add_light(
         name="key_light",
         pos=[0.6, -0.4, 2.0],
@@ -182,6 +183,7 @@ def _add_nominal_lights_and_camera(world: mujoco.MjsBody) -> None:
 
 
 def _add_rig_lights_and_camera(world: mujoco.MjsBody, rig: SensingRig) -> None:
+    """The ``realistic`` condition's lights and camera mount (pose, focal length) of a seed."""
     for light in rig.lights:
         world.add_light(
             name=light.name,
