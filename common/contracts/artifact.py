@@ -142,28 +142,30 @@ class Artifact(ArtifactHeader, _ContentOfItsStage):
         return f"{self.stage} v{self.version}: {self.content.summary(detail)}"
 
 
-class ArtifactCommit(_ContentOfItsStage):
+class _StageOfRun(Model):
+    """What a stage's output (or failure) was computed from: run, stage, input versions and
+    the feedback that asked for it."""
+
+    run_id: str
+    stage: Stage
+    inputs: dict[Stage, int] = Field(default_factory=dict)
+    feedback_id: str | None = None
+
+
+class ArtifactCommit(_StageOfRun, _ContentOfItsStage):
     """A request to the store to commit a new version of a stage.
 
     Committing the same (run, stage, inputs, feedback_id) twice returns the first version:
     processing is idempotent.
     """
 
-    run_id: str
-    stage: Stage
-    inputs: dict[Stage, int] = Field(default_factory=dict)
-    feedback_id: str | None = None
     provenance: Provenance
     content: StageContent
 
 
-class ErrorRecord(Model):
+class ErrorRecord(_StageOfRun):
     """A stage that could not produce its output, stored like an artifact."""
 
-    run_id: str
-    stage: Stage
-    inputs: dict[Stage, int] = Field(default_factory=dict)
-    feedback_id: str | None = None
     code: str
     reason: str
     retryable: bool = False

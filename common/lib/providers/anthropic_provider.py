@@ -20,7 +20,6 @@ from typing import Any
 
 import anthropic
 
-from common.lib.providers.answers import parse_json_text
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, Part
 from common.lib.providers.images import PNG_MEDIA_TYPE, base64_text
 from common.lib.providers.retry import (
@@ -97,26 +96,18 @@ def parse_reply(body: Any, tool: str, max_tokens: int) -> Reply:
         reply.extra["tool_use"] = use
         answer = use.get("input")
         if isinstance(answer, str):
-            answer = _parsed(reply, answer)
+            answer = reply.parse_text(answer)
         if isinstance(answer, dict):
             reply.candidate = answer
         elif reply.problem is None:
             reply.problem = f"the {tool} input is not a JSON object (got {answer!r:.80})"
     elif text:
-        reply.candidate = _parsed(reply, text)
+        reply.candidate = reply.parse_text(text)
     else:
         reply.problem = f"the answer holds no {tool} tool call and no text"
     if reply.problem and body.get("stop_reason") == "max_tokens":
         reply.problem += f" (the answer was cut off at max_tokens={max_tokens})"
     return reply
-
-
-def _parsed(reply: Reply, text: str) -> Any:
-    try:
-        return parse_json_text(text)
-    except ValueError as exc:
-        reply.problem = str(exc)
-        return None
 
 
 class AnthropicProvider(ChatProvider[AnthropicConversation]):
@@ -127,15 +118,7 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
 
     def __init__(self, role: str, config: RoleSettings, *, policy: RetryPolicy | None = None):
         super().__init__(role, config, policy)
-        self._client = anthropic.Anthropic(
-            api_key=self.api_key,
-            base_url=config.base_url,
-            timeout=config.timeout_s,
-            max_retries=0,
-        )
-
-    def close(self) -> None:
-        self._client.close()
+        self.connect(anthropic.Anthropic, config)
 
     def start(self, request: CompletionRequest[Any]) -> AnthropicConversation:
         name = tool_name(request.schema_name)

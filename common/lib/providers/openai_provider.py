@@ -18,7 +18,6 @@ from typing import Any
 
 import openai
 
-from common.lib.providers.answers import parse_json_text
 from common.lib.providers.base import CompletionRequest, ImagePart, Message
 from common.lib.providers.images import data_url
 from common.lib.providers.retry import (
@@ -81,10 +80,7 @@ def parse_reply(body: Any, max_tokens: int) -> Reply:
     elif not text.strip():
         reply.problem = "the answer is empty"
     else:
-        try:
-            reply.candidate = parse_json_text(text)
-        except ValueError as exc:
-            reply.problem = str(exc)
+        reply.candidate = reply.parse_text(text)
     if reply.problem and choice.get("finish_reason") == "length":
         reply.problem += f" (the answer was cut off at the token limit {max_tokens})"
     return reply
@@ -100,15 +96,7 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
         super().__init__(role, config, policy)
         self.temperature = config.temperature
         self.hosted = config.base_url is None
-        self._client = openai.OpenAI(
-            api_key=self.api_key,
-            base_url=config.base_url,
-            timeout=config.timeout_s,
-            max_retries=0,
-        )
-
-    def close(self) -> None:
-        self._client.close()
+        self.connect(openai.OpenAI, config)
 
     def start(self, request: CompletionRequest[Any]) -> OpenAIConversation:
         messages: list[dict[str, Any]] = []

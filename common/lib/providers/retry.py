@@ -28,7 +28,7 @@ from pydantic import BaseModel
 
 from common.contracts.artifact import ProviderCall
 from common.contracts.errors import ProviderError
-from common.lib.providers.answers import reask_text, validate_candidate
+from common.lib.providers.answers import parse_json_text, reask_text, validate_candidate
 from common.lib.providers.base import Completion, CompletionFailedError, CompletionRequest, Provider
 from common.lib.providers.config import require_api_key, require_model
 from common.lib.providers.images import image_payloads, redact_images
@@ -184,6 +184,14 @@ class Reply:
     tokens_out: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def parse_text(self, text: str) -> Any:
+        """The JSON object in ``text``, or None with :attr:`problem` saying why not."""
+        try:
+            return parse_json_text(text)
+        except ValueError as exc:
+            self.problem = str(exc)
+            return None
+
 
 class ChatProvider(Provider, Generic[C]):
     """A network provider: subclasses say how to build, send and extend a conversation.
@@ -202,6 +210,18 @@ class ChatProvider(Provider, Generic[C]):
         self.api_key = require_api_key(role, config, self.default_key_variable)
         self.max_tokens = config.max_tokens
         self.timeout_s = config.timeout_s
+        self._client: Any = None
+
+    def connect(self, sdk_client: Callable[..., Any], config: RoleSettings) -> None:
+        """Build the official SDK's client: this provider's key, base URL and timeout, and no
+        retries of the SDK's own (the loop here retries and records every attempt)."""
+        self._client = sdk_client(
+            api_key=self.api_key, base_url=config.base_url, timeout=config.timeout_s, max_retries=0
+        )
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.close()
 
     @abstractmethod
     def start(self, request: CompletionRequest[Any]) -> C:
