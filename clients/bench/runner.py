@@ -11,6 +11,7 @@ import logging
 import queue
 import threading
 from collections.abc import Callable
+from dataclasses import KW_ONLY, dataclass, field
 from datetime import datetime
 
 from clients.bench.attribution import Attribution, attribute
@@ -46,30 +47,20 @@ def _seconds(later: datetime, earlier: datetime) -> float:
     return (later - earlier).total_seconds()
 
 
+@dataclass(eq=False)
 class BenchRunner:
     """Runs trials on ``robots`` in parallel and logs each result."""
 
-    def __init__(
-        self,
-        client: Gta2Client,
-        robots: list[str],
-        results: ResultLog,
-        *,
-        bench: str,
-        refine_rounds: int = 0,
-        critic: Critic | None = None,
-        timeout_s: float = 900.0,
-        on_result: Callable[[TrialResult], None] | None = None,
-    ) -> None:
-        self.client = client
-        self.robots = robots
-        self.results = results
-        self.bench = bench
-        self.refine_rounds = refine_rounds
-        self.critic = critic
-        self.timeout_s = timeout_s
-        self.on_result = on_result
-        self._lock = threading.Lock()
+    client: Gta2Client
+    robots: list[str]
+    results: ResultLog
+    _: KW_ONLY
+    bench: str
+    refine_rounds: int = 0
+    critic: Critic | None = None
+    timeout_s: float = 900.0
+    on_result: Callable[[TrialResult], None] | None = None
+    _lock: threading.Lock = field(default_factory=threading.Lock, init=False)
 
     def run(
         self,

@@ -60,39 +60,30 @@ def _item_key(item: WorkItem) -> tuple:
     return (item.run_id, tuple(sorted(item.inputs.items())), feedback_id)
 
 
+def _one_partition(_item: WorkItem) -> str:
+    return "default"
+
+
+@dataclass(kw_only=True, eq=False)
 class StageWorker:
     """Produces ``stage`` for every pending work item, committing through ``store``."""
 
-    def __init__(
-        self,
-        *,
-        stage: Stage,
-        bus: Bus,
-        store: StoreClient,
-        process: Process,
-        producer: str,
-        robot_id: str | None = None,
-        partition: Partition | None = None,
-        on_committed: Callable[[WorkItem, CommitReply], None] | None = None,
-        attempts: int = 3,
-        retry_delay_s: float = 1.0,
-    ) -> None:
-        self.stage = stage
-        self.bus = bus
-        self.store = store
-        self.process = process
-        self.producer = producer
-        self.robot_id = robot_id
-        self.partition = partition or (lambda _item: "default")
-        self.on_committed = on_committed
-        self.attempts = attempts
-        self.retry_delay_s = retry_delay_s
-        self._triggers: queue.Queue[str | None] = queue.Queue()
-        self._partitions: dict[str, queue.Queue[WorkItem | None]] = {}
-        self._threads: list[threading.Thread] = []
-        self._in_flight: set[tuple] = set()
-        self._lock = threading.Lock()
-        self._stopped = threading.Event()
+    stage: Stage
+    bus: Bus
+    store: StoreClient
+    process: Process
+    producer: str
+    robot_id: str | None = None
+    partition: Partition = _one_partition
+    on_committed: Callable[[WorkItem, CommitReply], None] | None = None
+    attempts: int = 3
+    retry_delay_s: float = 1.0
+    _triggers: queue.Queue[str | None] = field(default_factory=queue.Queue, init=False)
+    _partitions: dict[str, queue.Queue[WorkItem | None]] = field(default_factory=dict, init=False)
+    _threads: list[threading.Thread] = field(default_factory=list, init=False)
+    _in_flight: set[tuple] = field(default_factory=set, init=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, init=False)
+    _stopped: threading.Event = field(default_factory=threading.Event, init=False)
 
     # --- lifetime -----------------------------------------------------------------------
     def start(self) -> None:

@@ -76,7 +76,12 @@ class ExecutorService(StageService):
         request = item.request
         robot = self._robot(request.robot_id)
         reset = robot.reset(
-            ResetRequest(scene=request.scene, seed=request.seed, run_id=item.run_id)
+            ResetRequest(
+                scene=request.scene,
+                seed=request.seed,
+                run_id=item.run_id,
+                condition=request.condition,
+            )
         )
         key = self.bus.keys.run_telemetry(item.run_id)
         recorder = TrajectoryRecorder(

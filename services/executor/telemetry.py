@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,27 +16,20 @@ from services.executor.runner import TelemetrySample
 log = logging.getLogger(__name__)
 
 
+@dataclass(eq=False)
 class TrajectoryRecorder:
     """Receives :class:`TelemetrySample`s; ``trajectory()`` returns them as arrays.
 
     ``publish`` (optional) receives a :class:`TelemetryBatch` every ``batch_size`` samples.
     """
 
-    def __init__(
-        self,
-        run_id: str,
-        step_names: list[str],
-        attempt: int = 1,
-        publish: Callable[[TelemetryBatch], None] | None = None,
-        batch_size: int = 10,
-    ) -> None:
-        self.run_id = run_id
-        self.step_names = step_names
-        self.attempt = attempt
-        self.publish = publish
-        self.batch_size = batch_size
-        self.samples: list[TelemetrySample] = []
-        self._published = 0
+    run_id: str
+    step_names: list[str]
+    attempt: int = 1
+    publish: Callable[[TelemetryBatch], None] | None = None
+    batch_size: int = 10
+    samples: list[TelemetrySample] = field(default_factory=list, init=False)
+    _published: int = field(default=0, init=False)
 
     def __call__(self, sample: TelemetrySample) -> None:
         self.samples.append(sample)

@@ -12,7 +12,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass, field
 
 from common.contracts.errors import Gta2Error, NotFoundError, RemoteError
 
@@ -25,30 +25,23 @@ class _Dirty:
     last: float
 
 
+@dataclass(eq=False)
 class RunWorker:
     """Calls ``rewrite(run_id)``, debounced per run, on one thread."""
 
-    def __init__(
-        self,
-        rewrite: Callable[[str], None],
-        *,
-        quiet_s: float = 0.3,
-        max_delay_s: float = 2.0,
-        retry_s: float = 2.0,
-        clock: Callable[[], float] = time.monotonic,
-    ) -> None:
-        self.rewrite = rewrite
-        self.quiet_s = quiet_s
-        self.max_delay_s = max_delay_s
-        self.retry_s = retry_s
-        self.clock = clock
-        self.rewrites = 0
-        self.failures = 0
-        self._dirty: dict[str, _Dirty] = {}
-        self._wake = threading.Condition()
-        self._stopping = False
-        self._busy = False
-        self._thread: threading.Thread | None = None
+    rewrite: Callable[[str], None]
+    _: KW_ONLY
+    quiet_s: float = 0.3
+    max_delay_s: float = 2.0
+    retry_s: float = 2.0
+    clock: Callable[[], float] = time.monotonic
+    rewrites: int = field(default=0, init=False)
+    failures: int = field(default=0, init=False)
+    _dirty: dict[str, _Dirty] = field(default_factory=dict, init=False)
+    _wake: threading.Condition = field(default_factory=threading.Condition, init=False)
+    _stopping: bool = field(default=False, init=False)
+    _busy: bool = field(default=False, init=False)
+    _thread: threading.Thread | None = field(default=None, init=False)
 
     # --- called from any thread ---------------------------------------------------------
     def mark(self, run_id: str, *, at: float | None = None) -> None:
