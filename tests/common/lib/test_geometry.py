@@ -26,12 +26,9 @@ from common.lib.geometry import (
     skew,
     wrap_angle,
 )
+from tests.support.strategies import unit_vectors
 
-unit_vectors = (
-    st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
-    .filter(lambda v: np.linalg.norm(v) > 0.1)
-    .map(lambda v: np.array(v) / np.linalg.norm(v))
-)
+unit_vector = unit_vectors()
 angles = st.floats(-math.pi + 1e-6, math.pi - 1e-6)
 
 
@@ -40,12 +37,12 @@ def test_a_zero_vector_has_no_direction():
         normalize(np.array([0.0, 1e-12, 0.0]))
 
 
-@given(unit_vectors, unit_vectors)
+@given(unit_vector, unit_vector)
 def test_skew_is_the_cross_product(a, b):
     np.testing.assert_allclose(skew(a) @ b, np.cross(a, b), atol=1e-12)
 
 
-@given(unit_vectors, angles)
+@given(unit_vector, angles)
 def test_rotation_vector_round_trip_and_angle(axis, angle):
     rotation = rotation_about(axis, angle)
     np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
@@ -59,7 +56,7 @@ def test_rotation_about_z_by_a_quarter_turn_takes_x_to_y():
     )
 
 
-@given(unit_vectors, angles, unit_vectors, angles)
+@given(unit_vector, angles, unit_vector, angles)
 def test_quaternion_product_matches_matrix_product(axis_a, angle_a, axis_b, angle_b):
     ra, rb = rotation_about(axis_a, angle_a), rotation_about(axis_b, angle_b)
     qa, qb = matrix_to_quat(ra), matrix_to_quat(rb)

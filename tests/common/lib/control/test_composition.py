@@ -15,12 +15,9 @@ from common.lib.control.composition import (
     limit_twist,
 )
 from common.lib.control.objective import Objective
+from tests.support.strategies import unit_vectors
 
-unit = (
-    st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
-    .filter(lambda v: np.linalg.norm(v) > 0.2)
-    .map(lambda v: np.array(v) / np.linalg.norm(v))
-)
+unit = unit_vectors(min_norm=0.2)
 rate = st.floats(-0.5, 0.5)
 
 
