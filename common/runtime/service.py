@@ -34,8 +34,9 @@ from common.contracts.messages import ArtifactAnnouncement, Empty, Health, RoleI
 from common.contracts.registry import MODELS
 from common.contracts.stages import Stage
 from common.runtime.bus import Bus
+from common.runtime.output import StageOutput
 from common.runtime.settings import Settings, load_settings
-from common.runtime.stage_worker import StageOutput, StageWorker
+from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 
 LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s[%(process)d]: %(message)s"

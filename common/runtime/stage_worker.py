@@ -19,36 +19,21 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 from common.contracts.artifact import (
     ArtifactCommit,
     ErrorRecord,
     Feedback,
     Provenance,
-    ProviderCall,
 )
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import ArtifactAnnouncement, ArtifactHeader, CommitReply, WorkItem
 from common.contracts.stages import STAGE_INPUTS, Stage
 from common.runtime.bus import Bus
+from common.runtime.output import StageOutput
 from common.runtime.store_client import StoreClient
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class StageOutput:
-    """What a ``process`` function returns: the content and who/what produced it."""
-
-    content: Any
-    provider: str = ""
-    model: str = ""
-    calls: list[ProviderCall] = field(default_factory=list)
-
-    def tokens(self) -> tuple[int, int]:
-        """Total (input, output) tokens over the calls."""
-        return (sum(c.tokens_in for c in self.calls), sum(c.tokens_out for c in self.calls))
 
 
 Process = Callable[[WorkItem], StageOutput]

@@ -30,9 +30,10 @@ from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
 from common.lib.providers.replay import CallSource
 from common.runtime.bus import Bus
+from common.runtime.output import StageOutput
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
-from common.runtime.stage_worker import StageOutput, StageWorker
+from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.agents.heuristic import HEURISTICS
 from services.agents.prompting import AgentInputs, build_request

@@ -14,8 +14,8 @@ from typing import Any
 from common.contracts.grounding import Grounding
 from common.contracts.messages import RoleInfo, WorkItem
 from common.contracts.skill import LiftedSkill, ParameterAssignment
+from common.runtime.output import StageOutput
 from common.runtime.service import StageService, run_service
-from common.runtime.stage_worker import StageOutput
 from services.compiler.compile import compile_program
 
 

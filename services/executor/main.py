@@ -19,9 +19,9 @@ from common.contracts.messages import CommitReply, RoleInfo, WorkItem
 from common.contracts.program import Program
 from common.contracts.robot import EvaluateRequest, ResetRequest
 from common.runtime.bus import Bus
+from common.runtime.output import StageOutput
 from common.runtime.robot_client import RemoteRobot, StreamingRobot
 from common.runtime.service import StageService, run_service
-from common.runtime.stage_worker import StageOutput
 from services.executor.runner import ProgramRunner
 from services.executor.telemetry import TrajectoryRecorder
 

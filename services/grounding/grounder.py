@@ -32,6 +32,7 @@ from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint,
 from common.contracts.observation import Observation
 from common.lib.perception.keypoint_names import KeypointName, all_words, parse_part, split_keypoint
 from common.lib.perception.pointcloud import SceneCloud, project
+from common.runtime.output import StageOutput
 from services.grounding.axes import AxisGrounder
 from services.grounding.keypoints import compute_keypoint
 from services.grounding.objects import ObjectView
@@ -102,14 +103,14 @@ class KeypointLocator(Protocol):
         ...
 
 
-@dataclass
-class GroundingResult:
-    """The grounding and what it cost (provider calls of the VLM backend)."""
+class GroundingResult(StageOutput):
+    """The grounding (``content``) and what it cost (provider calls of the VLM backend)."""
 
-    grounding: Grounding
-    provider: str = "geometric"
-    model: str = ""
-    calls: list[ProviderCall] = field(default_factory=list)
+    @property
+    def grounding(self) -> Grounding:
+        """The grounding itself."""
+        assert isinstance(self.content, Grounding)
+        return self.content
 
 
 class GeometricLocator:

@@ -23,8 +23,8 @@ from common.lib.providers.config import POINTING_ROLE
 from common.lib.providers.registry import make_provider
 from common.runtime.bus import Bus
 from common.runtime.lru import LruCache
+from common.runtime.output import StageOutput
 from common.runtime.service import StageService, run_service
-from common.runtime.stage_worker import StageOutput
 from common.runtime.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
 from services.grounding.pointing import heuristic_pointing
@@ -102,12 +102,7 @@ class GroundingService(StageService):
             item.run_id,
             result.provider,
         )
-        return StageOutput(
-            content=result.grounding,
-            provider=result.provider,
-            model=result.model,
-            calls=result.calls,
-        )
+        return result
 
 
 def main() -> int:

@@ -30,9 +30,10 @@ from common.contracts.robot import (
     StepRequest,
 )
 from common.runtime.bus import Bus
+from common.runtime.output import StageOutput
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
-from common.runtime.stage_worker import StageOutput, StageWorker
+from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.sim_robot.scenes import scene_class
 from services.sim_robot.sim import SimRobot, home_command
