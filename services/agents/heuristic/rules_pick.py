@@ -8,8 +8,11 @@ off the support and the palm above the object's top. Every rule returns
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
+from common.lib.perception.words import slug
 from services.agents.heuristic.context import is_obstacle
 from services.agents.heuristic.measure import pinch_angle
 from services.agents.heuristic.rules_contact import POUR_CLEARANCE
@@ -199,16 +202,19 @@ def _carried(facts: SceneFacts, name: str) -> tuple[str | None, str | None]:
 
 
 def place_offset(facts: SceneFacts, name: str) -> Rule:
-    """Carry height over the target; several objects into one target are spread apart."""
+    """Carry height over the target (and what was put into it before); several objects
+    into one target are spread apart (:func:`_spread`)."""
     held, control = _carried(facts, name)
     reference = facts.reference_of(name)
     target = facts.object_in(reference) if reference else None
     below = _held_below_keypoint(facts, held, control) if held else 0.05
     ref_z = facts.keypoint_z(reference) if reference else None
     target_size = facts.size(target) if target else None
-    top = target_size.top_z if target_size else (ref_z or 0.0)
+    top = _filled_top(facts, name, target) if target_size else (ref_z or 0.0)
     z = top - (ref_z if ref_z is not None else top) + below + CLEARANCE
     why = f"its bottom {CLEARANCE * 100:.0f} cm above the {target}'s top"
+    if target_size is not None and top > target_size.top_z:
+        why += " and what was put into it before"
     obstacle = next((o for o in facts.measure.labels if is_obstacle(o)), None)
     obstacle_size = facts.size(obstacle) if obstacle else None
     if obstacle_size is not None and ref_z is not None:
@@ -221,12 +227,72 @@ def place_offset(facts: SceneFacts, name: str) -> Rule:
     return _vector(z, x, y), "m", why
 
 
-def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, float]:
+def _sharing(facts: SceneFacts, name: str, target: str | None) -> list[str]:
+    """The ``place_offset`` placeholders of every object put into ``target``, in order."""
     names = facts.targets_of("place_offset").get(target or "", [name])
-    if len(names) < 2 or name not in names:
+    return names if name in names else [name]
+
+
+def _filled_top(facts: SceneFacts, name: str, target: str) -> float:
+    """The top of ``target`` (m) once the objects put into it before ``name`` stand in it:
+    the container's own top, or an earlier object standing on its floor, if taller."""
+    names = _sharing(facts, name, target)
+    box = facts.size(target)
+    assert box is not None
+    tops = [box.top_z]
+    for earlier in names[: names.index(name)]:
+        held = facts.object_in(earlier)
+        size = facts.size(held) if held else None
+        if size is not None:
+            tops.append(box.underside_z + size.top_z - size.underside_z)
+    return max(tops)
+
+
+ELONGATED = 0.6
+"""A footprint narrower than this fraction of its length is a bar (a banana, a marker)."""
+SPREAD_MARGIN_M = 0.015
+"""Objects put into one container come down at least this far apart (m)."""
+
+
+def _bar(facts: SceneFacts, names: list[str]) -> str | None:
+    """The most elongated of the objects of ``names`` (None when none is a bar)."""
+    bars = []
+    for placeholder in names:
+        held = facts.object_in(placeholder)
+        size = facts.size(held) if held else None
+        if held is not None and size is not None and size.roundness < ELONGATED:
+            bars.append((size.roundness, held))
+    return min(bars)[1] if bars else None
+
+
+def _radius(facts: SceneFacts, placeholder: str, bar: str | None) -> float:
+    """How far the object of ``placeholder`` reaches from its centre along the spread (m):
+    half the bar's width across it, half the footprint's widest width for the others
+    (they may come turned any way)."""
+    held = facts.object_in(placeholder)
+    size = facts.size(held) if held else None
+    if size is None:
+        return SPREAD_M / 2
+    return (size.width_m if held == bar else size.length_m) / 2
+
+
+def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, float]:
+    """(x, y) of ``name``'s object among those put into one target, centred on it, in a row
+    along which neighbours stand at least :data:`SPREAD_M` · 2 apart and clear of each other
+    by :data:`SPREAD_MARGIN_M`. The row runs across the most elongated of them as it is
+    carried (the pinch direction of its grasp: a parallel gripper holds a bar across it), so
+    that the others come down beside it, not on it; along world y when none is a bar."""
+    names = _sharing(facts, name, target)
+    if len(names) < 2:
         return 0.0, 0.0
-    index = names.index(name) - (len(names) - 1) / 2
-    return 0.0, index * 2 * SPREAD_M / max(len(names) - 1, 1)
+    bar = _bar(facts, names)
+    radii = [_radius(facts, n, bar) for n in names]
+    row = np.cumsum(
+        [0.0] + [max(2 * SPREAD_M, a + b + SPREAD_MARGIN_M) for a, b in itertools.pairwise(radii)]
+    )
+    distance = row[names.index(name)] - row[-1] / 2
+    yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(bar)}")[0]) if bar else np.pi / 2  # type: ignore[arg-type]
+    return distance * float(np.cos(yaw)), distance * float(np.sin(yaw))
 
 
 def release_height(facts: SceneFacts, name: str) -> Rule:

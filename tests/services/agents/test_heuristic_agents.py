@@ -127,6 +127,17 @@ def test_the_sort_plan_sends_each_object_to_its_container(scenes):
         assert move.name.endswith(f"over_{target}"), move.name
 
 
+def test_objects_sharing_a_container_come_down_beside_a_bar_not_on_it(scenes):
+    """Seed 0 puts a marker (a bar) and a rubber duck into the pink container: they come
+    down in a row across the marker as it is carried (its pinch direction), clear of it."""
+    _, _, params = run_roles(scenes["separate_objects"].instructions[0], scenes["separate_objects"])
+    values = params.values
+    row = np.subtract(values["place_offset_rubber_duck"].value, values["place_offset_marker"].value)
+    yaw = values["grasp_yaw_marker"].value
+    assert np.linalg.norm(row[:2]) >= 0.06
+    assert abs(np.cos(yaw) * row[1] - np.sin(yaw) * row[0]) < 1e-3  # along the pinch
+
+
 def test_a_wall_in_view_adds_a_lift_over_it(scenes):
     plain, _, _ = run_roles("Put the ball into the basket", scenes["ball_basket"])
     walled, _skill, params = run_roles(
