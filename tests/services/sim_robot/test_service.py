@@ -53,26 +53,36 @@ def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_
             robot.reset(ResetRequest(scene="ball_bascket"))
 
 
+def submit_ball_basket(store: StoreClient, seed: int, condition: str = "ideal") -> str:
+    """Submit ball_basket on robot simA; returns the run id."""
+    request = TaskRequest(
+        instruction="put the ball into the basket",
+        scene="ball_basket",
+        seed=seed,
+        condition=condition,
+        robot_id="simA",
+    )
+    return store.submit(request)
+
+
+def observation_of(store: StoreClient, run_id: str):
+    """The run's observation artifact, once the robot has committed it."""
+    wait_for(
+        lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts),
+        60,
+        "the observation of the run",
+    )
+    return store.read(run_id, "observation")
+
+
 def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
     deployment, robot_service
 ):
     with deployment.bus() as bus, SimRobot("local") as local:
         store = StoreClient(bus)
-        run_id = store.submit(
-            TaskRequest(
-                instruction="put the ball into the basket",
-                scene="ball_basket",
-                seed=2,
-                robot_id="simA",
-            )
-        )
+        run_id = submit_ball_basket(store, seed=2)
         other = store.submit(TaskRequest(instruction="x", scene="ball_basket", robot_id="simB"))
-        wait_for(
-            lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts),
-            60,
-            "the observation of the run",
-        )
-        observation = store.read(run_id, "observation").content
+        observation = observation_of(store, run_id).content
         local.reset(ResetRequest(scene="ball_basket", seed=2))
         expected = local.observe()
         assert np.array_equal(observation.depth_m, expected.depth_m)
@@ -107,21 +117,8 @@ def test_a_realistic_run_gets_the_realistic_observation_of_its_scene_and_seed(
 ):
     with deployment.bus() as bus, SimRobot("local") as local:
         store = StoreClient(bus)
-        run_id = store.submit(
-            TaskRequest(
-                instruction="put the ball into the basket",
-                scene="ball_basket",
-                seed=3,
-                condition="realistic",
-                robot_id="simA",
-            )
-        )
-        wait_for(
-            lambda: any(h.stage == "observation" for h in store.run(run_id).artifacts),
-            60,
-            "the observation of the run",
-        )
-        stored = store.read(run_id, "observation")
+        run_id = submit_ball_basket(store, seed=3, condition="realistic")
+        stored = observation_of(store, run_id)
         local.reset(ResetRequest(scene="ball_basket", seed=3, condition="realistic"))
         expected = local.observe()
         assert np.array_equal(stored.content.depth_m, expected.depth_m)
