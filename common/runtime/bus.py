@@ -38,6 +38,7 @@ from common.contracts.errors import (
 from common.contracts.keys import Keys
 from common.contracts.manifest import KEY_USES, KeyUse, ServiceManifest
 from common.contracts.messages import ErrorReply
+from common.runtime.lru import LruCache
 from common.runtime.settings import REPO_ROOT, BusSettings
 
 log = logging.getLogger(__name__)
@@ -122,6 +123,7 @@ class Bus:
             if manifest is not None
             else None
         )
+        self._verdicts: LruCache[tuple[KeyUse, str], bool] = LruCache(256)
         self.max_payload_bytes = settings.max_payload_bytes
         self._mode = mode
         self._listen = listen
@@ -173,12 +175,17 @@ class Bus:
     def __exit__(self, *exc_info: object) -> None:
         self.close()
 
+    def _declares(self, use: KeyUse, key: str) -> bool:
+        assert self._allowed is not None
+        expr = zenoh.KeyExpr(key)
+        return any(allowed.includes(expr) for allowed in self._allowed[use])
+
     def _check_declared(self, use: KeyUse, key: str) -> None:
         """With a manifest, a key outside what it declares for ``use`` is a ConfigError."""
         if self._allowed is None or self.manifest is None:
             return
-        expr = zenoh.KeyExpr(key)
-        if any(allowed.includes(expr) for allowed in self._allowed[use]):
+        # a lockstep loop asks for the same key every tick: remember recent verdicts
+        if self._verdicts.get_or_create((use, key), lambda: self._declares(use, key)):
             return
         declared = ", ".join(d.key for d in self.manifest.uses(use)) or "none"
         raise ConfigError(
