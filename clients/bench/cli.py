@@ -1,6 +1,7 @@
 """``gta2 bench``: the task suite through the real services, a report in the paper's layout.
 
 gta2 bench --tasks all --seeds 1000-1019 --parallel 2 --out data/bench/full
+gta2 bench --tasks all --seeds 1000-1019 --condition both   # realistic and ideal side by side
 gta2 bench --tasks ball_basket,close_drawer --seeds 1000-1001     # a smoke run
 """
 
@@ -19,7 +20,14 @@ from clients.bench.critic import rule_critic
 from clients.bench.deployment import private_deployment, role_overrides
 from clients.bench.report import write_report
 from clients.bench.runner import BenchRunner
-from clients.bench.trials import ResultLog, Trial, TrialResult, parse_seeds, plan
+from clients.bench.trials import (
+    ResultLog,
+    Trial,
+    TrialResult,
+    parse_conditions,
+    parse_seeds,
+    plan,
+)
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import SkillSave
 from common.contracts.stages import PROVIDER_ROLES
@@ -44,6 +52,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--seeds",
         default="1000-1019",
         help="seed range, e.g. 1000-1019 or 5,7,9 (tests use seeds below 100)",
+    )
+    bench.add_argument(
+        "--condition",
+        default="realistic",
+        help="simulator sensing: realistic (default), ideal, or both side by side",
     )
     bench.add_argument("--trials", type=int, default=1, help="runs per task and seed")
     bench.add_argument(
@@ -86,7 +99,8 @@ def _name(args: argparse.Namespace) -> str:
     if args.name:
         return args.name
     tasks = "all" if args.tasks == "all" else args.tasks.replace(",", "+")
-    return f"{tasks}_s{args.seeds}_t{args.trials}_r{args.refine}"
+    conditions = "+".join(parse_conditions(args.condition))
+    return f"{tasks}_{conditions}_s{args.seeds}_t{args.trials}_r{args.refine}"
 
 
 @contextlib.contextmanager
@@ -105,13 +119,15 @@ def _reuse_trials(
     """One reuse trial per task: save its first success as a skill, plan a new seed."""
     planned, seen = [], set()
     for result in results:
-        if result.kind != "task" or result.task in seen or not result.zero_shot_success:
+        first_of_its_task = (result.condition, result.task) not in seen
+        if result.kind != "task" or not first_of_its_task or not result.zero_shot_success:
             continue
-        seen.add(result.task)
-        name = f"{bench}-{result.task}"[:60].replace("+", "-")
+        seen.add((result.condition, result.task))
+        name = f"{bench}-{result.condition}-{result.task}"[:60].replace("+", "-")
         with contextlib.suppress(Gta2Error):
             client.store.save_skill(SkillSave(run_id=result.run_id, name=name, overwrite=True))
-        planned.append((Trial(result.task, result.seed + offset, 0, result.instruction), name))
+        trial = Trial(result.task, result.seed + offset, 0, result.instruction, result.condition)
+        planned.append((trial, name))
     return planned
 
 
@@ -119,10 +135,15 @@ def run(args: argparse.Namespace) -> int:
     """Entry of ``gta2 bench``."""
     tasks = select_tasks(args.tasks)
     seeds = parse_seeds(args.seeds)
+    try:
+        conditions = parse_conditions(args.condition)
+    except ValueError as exc:
+        print(f"gta2 bench: {exc}")
+        return 2
     bench = _name(args)
     out = args.out or REPO_ROOT / "data" / "bench" / bench
     results_log = ResultLog(out / "trials.jsonl")
-    trials = plan(tasks, seeds, args.trials)
+    trials = plan(tasks, seeds, args.trials, conditions)
     already = results_log.load()
     todo = [t for t in trials if f"task:{t.key}" not in already]
     print(
@@ -132,7 +153,10 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     if todo or args.reuse:
         _run_trials(args, out, bench, trials, todo=todo, results_log=results_log)
-    results = [r for r in results_log.load().values() if r.task in {t.scene for t in tasks}]
+    scenes = {t.scene for t in tasks}
+    results = [
+        r for r in results_log.load().values() if r.task in scenes and r.condition in conditions
+    ]
     report = write_report(results, out, rounds=args.refine, title=f"gta2 benchmark — {bench}")
     print(report.read_text())
     print(
@@ -158,7 +182,7 @@ def _run_trials(
 
             def progress(result: TrialResult) -> None:
                 bar.set_postfix_str(
-                    f"{result.task} seed {result.seed}: "
+                    f"{result.condition} {result.task} seed {result.seed}: "
                     f"{'ok' if result.zero_shot_success else 'FAIL'}"
                 )
                 bar.update(1)

@@ -17,45 +17,59 @@ matplotlib.use("Agg")  # files only; never a window
 import matplotlib.pyplot as plt
 
 from clients.bench.attribution import CATEGORIES
-from clients.bench.trials import TrialResult
+from clients.bench.trials import CONDITIONS, TrialResult
 from common.contracts.tasks import PAPER_AVERAGE_ONE_SUCCESS, PAPER_AVERAGE_ZERO_SHOT, TASKS
 
 
 @dataclass
 class TaskRow:
-    """Success rates (%) of one task."""
+    """Success rates (%) of one task under one sensing condition."""
 
     task: str
     trials: int
     zero_shot: float
     after_rounds: list[float]
     failures: dict[str, int]
+    condition: str = "realistic"
 
 
 def _pct(hits: int, total: int) -> float:
     return 100.0 * hits / total if total else 0.0
 
 
+def conditions_of(results: list[TrialResult]) -> list[str]:
+    """The sensing conditions present, in the report's order (realistic first)."""
+    present = {r.condition for r in results}
+    return [c for c in CONDITIONS if c in present]
+
+
 def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
-    """One row per task present, in the paper's order."""
+    """One row per (condition, task) present: conditions in the report's order, tasks in the
+    paper's."""
     rows = []
-    for scene in TASKS:
-        trials = [r for r in results if r.task == scene and r.kind == "task"]
-        if not trials:
-            continue
-        failures = Counter(r.rounds[0].failure_stage for r in trials if not r.zero_shot_success)
-        rows.append(
-            TaskRow(
-                task=scene,
-                trials=len(trials),
-                zero_shot=_pct(sum(r.zero_shot_success for r in trials), len(trials)),
-                after_rounds=[
-                    _pct(sum(r.success_within(k) for r in trials), len(trials))
-                    for k in range(1, rounds + 1)
-                ],
-                failures={str(k): v for k, v in failures.items()},
+    for condition in conditions_of(results):
+        for scene in TASKS:
+            trials = [
+                r
+                for r in results
+                if r.task == scene and r.kind == "task" and r.condition == condition
+            ]
+            if not trials:
+                continue
+            failures = Counter(r.rounds[0].failure_stage for r in trials if not r.zero_shot_success)
+            rows.append(
+                TaskRow(
+                    task=scene,
+                    trials=len(trials),
+                    zero_shot=_pct(sum(r.zero_shot_success for r in trials), len(trials)),
+                    after_rounds=[
+                        _pct(sum(r.success_within(k) for r in trials), len(trials))
+                        for k in range(1, rounds + 1)
+                    ],
+                    failures={str(k): v for k, v in failures.items()},
+                    condition=condition,
+                )
             )
-        )
     return rows
 
 
@@ -93,6 +107,66 @@ def _fmt(value: float | None, unit: str = " s") -> str:
     return "–" if value is None else f"{value:.2f}{unit}"
 
 
+def _success_table(rows: list[TaskRow], rounds: int) -> list[str]:
+    """Tasks down, conditions across (each: trials, zero-shot, after each round), then the
+    paper's figures."""
+    conditions = list(dict.fromkeys(r.condition for r in rows))
+    by_key = {(r.condition, r.task): r for r in rows}
+    tasks = [t for t in TASKS if any((c, t) in by_key for c in conditions)]
+    prefix = (lambda c: f"{c} ") if len(conditions) > 1 else (lambda c: "")
+    head = "| task"
+    for condition in conditions:
+        refine = "".join(
+            f" | {prefix(condition)}after {k} round{'s' if k > 1 else ''}"
+            for k in range(1, rounds + 1)
+        )
+        head += f" | {prefix(condition)}trials | gta2 {prefix(condition)}zero-shot{refine}"
+    lines = [
+        head + " | paper zero-shot† | paper one-success† |",
+        "|---|" + ("---:|" * (2 + rounds)) * len(conditions) + "---:|---:|",
+    ]
+    for task in tasks:
+        spec, cells = TASKS[task], ""
+        for condition in conditions:
+            row = by_key.get((condition, task))
+            if row is None:
+                cells += " | –" * (2 + rounds)
+                continue
+            refine = "".join(f" | {v:.0f}%" for v in row.after_rounds)
+            cells += f" | {row.trials} | {row.zero_shot:.0f}%{refine}"
+        lines.append(
+            f"| {spec.title}{cells} | {spec.paper_zero_shot:.0f}% | {spec.paper_one_success:.0f}% |"
+        )
+    if tasks:
+        cells = ""
+        for condition in conditions:
+            own = [r for r in rows if r.condition == condition]
+            refine = "".join(
+                f" | {statistics.mean(r.after_rounds[k] for r in own):.1f}%" for k in range(rounds)
+            )
+            average = statistics.mean(r.zero_shot for r in own)
+            cells += f" | {sum(r.trials for r in own)} | **{average:.1f}%**{refine}"
+        paper_zero = statistics.mean(TASKS[t].paper_zero_shot for t in tasks)
+        paper_one = statistics.mean(TASKS[t].paper_one_success for t in tasks)
+        lines.append(f"| **average**{cells} | {paper_zero:.1f}% | {paper_one:.1f}% |")
+    return lines
+
+
+def _attribution_table(rows: list[TaskRow]) -> list[str]:
+    lines = ["| task | " + " | ".join(CATEGORIES) + " |", "|---|" + "---:|" * len(CATEGORIES)]
+    for row in rows:
+        lines.append(
+            f"| {TASKS[row.task].title} | "
+            + " | ".join(str(row.failures.get(c, 0)) for c in CATEGORIES)
+            + " |"
+        )
+    totals: Counter[str] = Counter()
+    for row in rows:
+        totals.update(row.failures)
+    lines.append("| **total** | " + " | ".join(str(totals.get(c, 0)) for c in CATEGORIES) + " |")
+    return lines
+
+
 def markdown(
     rows: list[TaskRow],
     results: list[TrialResult],
@@ -102,57 +176,33 @@ def markdown(
     title: str,
 ) -> str:
     """The report as Markdown."""
-    refine_head = "".join(f" | after {k} round{'s' if k > 1 else ''}" for k in range(1, rounds + 1))
+    conditions = list(dict.fromkeys(r.condition for r in rows))
     lines = [
         f"# {title}",
         "",
-        f"| task | trials | gta2 zero-shot{refine_head} | paper zero-shot† | paper one-success† |",
-        "|---|---:|---:|" + "---:|" * rounds + "---:|---:|",
-    ]
-    for row in rows:
-        spec = TASKS[row.task]
-        refine = "".join(f" | {v:.0f}%" for v in row.after_rounds)
-        lines.append(
-            f"| {spec.title} | {row.trials} | {row.zero_shot:.0f}%{refine} | "
-            f"{spec.paper_zero_shot:.0f}% | {spec.paper_one_success:.0f}% |"
-        )
-    if rows:
-        average = statistics.mean(r.zero_shot for r in rows)
-        refine = "".join(
-            f" | {statistics.mean(r.after_rounds[k] for r in rows):.1f}%" for k in range(rounds)
-        )
-        paper_zero = statistics.mean(TASKS[r.task].paper_zero_shot for r in rows)
-        paper_one = statistics.mean(TASKS[r.task].paper_one_success for r in rows)
-        lines.append(
-            f"| **average** | {sum(r.trials for r in rows)} | **{average:.1f}%**"
-            f"{refine} | {paper_zero:.1f}% | {paper_one:.1f}% |"
-        )
-    lines += [
+        f"Simulator sensing: {' and '.join(conditions) or '–'} (DESIGN §8; realistic is a "
+        "noisy camera with calibration error, D435-class depth, a detector, clutter).",
+        "",
+        *_success_table(rows, rounds),
         "",
         f"† the paper's real-robot results (20 trials per task; averages over all 14 "
         f"tasks {PAPER_AVERAGE_ZERO_SHOT}% zero-shot, {PAPER_AVERAGE_ONE_SUCCESS}% "
         "one-success), shown for reference; ours are simulated.",
         "",
         "## Failure attribution (zero-shot failures)",
-        "",
-        "| task | " + " | ".join(CATEGORIES) + " |",
-        "|---|" + "---:|" * len(CATEGORIES),
     ]
-    for row in rows:
-        lines.append(
-            f"| {TASKS[row.task].title} | "
-            + " | ".join(str(row.failures.get(c, 0)) for c in CATEGORIES)
-            + " |"
-        )
-    totals = Counter()
-    for row in rows:
-        totals.update(row.failures)
-    lines.append("| **total** | " + " | ".join(str(totals.get(c, 0)) for c in CATEGORIES) + " |")
+    for condition in conditions:
+        own = [r for r in rows if r.condition == condition]
+        lines += [
+            "",
+            *([f"### {condition}", ""] if len(conditions) > 1 else []),
+            *_attribution_table(own),
+        ]
     failed = [r for r in results if r.kind == "task" and not r.zero_shot_success]
     if failed:
         lines += ["", "### Failed trials", ""]
         lines += [
-            f"- `{r.task}` seed {r.seed} (run `{r.run_id}`): "
+            f"- {r.condition} `{r.task}` seed {r.seed} (run `{r.run_id}`): "
             f"**{r.rounds[0].failure_stage}** — {r.rounds[0].failure_reason[:300]}"
             for r in failed
         ]
@@ -175,31 +225,48 @@ def markdown(
     return "\n".join(lines)
 
 
+_CONDITION_COLOURS = {"realistic": ("#2e7d32", "#81c784"), "ideal": ("#1565c0", "#90caf9")}
+
+
 def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
-    """Grouped bars per task: ours (zero-shot, and the last refinement round) beside the
-    paper's real-robot zero-shot figure."""
-    names = [TASKS[r.task].title for r in rows]
-    x = np.arange(len(rows))
-    series = [("gta2 zero-shot (sim)", [r.zero_shot for r in rows], "#2e7d32", None)]
-    if rows and rows[0].after_rounds:
+    """Grouped bars per task: ours per sensing condition (zero-shot, and the last refinement
+    round) beside the paper's real-robot zero-shot figure."""
+    tasks = list(dict.fromkeys(r.task for r in rows))
+    tasks.sort(key=list(TASKS).index)
+    names = [TASKS[t].title for t in tasks]
+    x = np.arange(len(tasks))
+    series = []
+    for condition in dict.fromkeys(r.condition for r in rows):
+        by_task = {r.task: r for r in rows if r.condition == condition}
+        zero, after = _CONDITION_COLOURS.get(condition, ("#6d4c41", "#bcaaa4"))
         series.append(
             (
-                f"gta2 after {len(rows[0].after_rounds)} feedback round(s) (sim)",
-                [r.after_rounds[-1] for r in rows],
-                "#81c784",
+                f"gta2 zero-shot, {condition} (sim)",
+                [by_task[t].zero_shot if t in by_task else 0.0 for t in tasks],
+                zero,
                 None,
             )
         )
+        rounds = next(iter(by_task.values())).after_rounds
+        if rounds:
+            series.append(
+                (
+                    f"gta2 {condition} after {len(rounds)} feedback round(s) (sim)",
+                    [by_task[t].after_rounds[-1] if t in by_task else 0.0 for t in tasks],
+                    after,
+                    None,
+                )
+            )
     series.append(
         (
             "paper zero-shot (real robot)",
-            [TASKS[r.task].paper_zero_shot for r in rows],
+            [TASKS[t].paper_zero_shot for t in tasks],
             "#9e9e9e",
             "//",
         )
     )
     width = 0.8 / len(series)
-    fig, ax = plt.subplots(figsize=(max(8, 1.0 * len(rows) + 3), 4.5))
+    fig, ax = plt.subplots(figsize=(max(8, 0.5 * len(series) * len(tasks) + 3), 4.5))
     for i, (label, values, colour, hatch) in enumerate(series):
         bars = ax.bar(
             x + (i - (len(series) - 1) / 2) * width,
@@ -224,7 +291,11 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
     ax.set_ylabel("success rate (%)")
     ax.set_title(title)
     ax.legend(
-        fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=len(series), frameon=False
+        fontsize=8,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.08),
+        ncol=min(len(series), 3),
+        frameon=False,
     )
     fig.tight_layout()
     fig.savefig(path, dpi=130)

@@ -107,6 +107,7 @@ class BenchRunner:
             instruction=trial.instruction,
             scene=trial.task,
             seed=trial.seed,
+            condition=trial.condition,
             robot_id=robot,
             skill=skill,
             tags={
@@ -114,6 +115,7 @@ class BenchRunner:
                 "task": trial.task,
                 "kind": kind,
                 "seed": str(trial.seed),
+                "condition": trial.condition,
                 "trial": str(trial.trial),
             },
         )
@@ -200,6 +202,7 @@ class BenchRunner:
             rounds=rounds,
             stage_latency_s=latency,
             kind=kind,
+            condition=trial.condition,
         )
         program, evaluation = _first(detail, "program"), _first(detail, "evaluation")
         if request is not None and program is not None:

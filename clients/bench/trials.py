@@ -10,7 +10,11 @@ import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from common.contracts.robot import SensingCondition
 from common.contracts.tasks import TaskSpec
+
+CONDITIONS: tuple[SensingCondition, ...] = ("realistic", "ideal")
+"""The simulator's sensing conditions, in the order the report shows them."""
 
 
 @dataclass(frozen=True)
@@ -21,10 +25,11 @@ class Trial:
     seed: int
     trial: int
     instruction: str
+    condition: SensingCondition = "realistic"
 
     @property
     def key(self) -> str:
-        return f"{self.task}/{self.seed}/{self.trial}"
+        return f"{self.condition}:{self.task}/{self.seed}/{self.trial}"
 
 
 @dataclass
@@ -58,10 +63,11 @@ class TrialResult:
     execution_wall_s: float = 0.0
     overhead_s: float = 0.0
     kind: str = "task"  # "task" or "reuse"
+    condition: SensingCondition = "ideal"  # logs written before conditions existed were ideal
 
     @property
     def key(self) -> str:
-        return f"{self.kind}:{self.task}/{self.seed}/{self.trial}"
+        return f"{self.kind}:{self.condition}:{self.task}/{self.seed}/{self.trial}"
 
     @property
     def zero_shot_success(self) -> bool:
@@ -81,14 +87,36 @@ class TrialResult:
         return cls(**data)
 
 
-def plan(tasks: list[TaskSpec], seeds: list[int], trials: int) -> list[Trial]:
-    """Every (task, seed, trial), task-major so that a partial run covers tasks evenly."""
+def plan(
+    tasks: list[TaskSpec],
+    seeds: list[int],
+    trials: int,
+    conditions: tuple[SensingCondition, ...] = ("realistic",),
+) -> list[Trial]:
+    """Every (condition, task, seed, trial), task-major so that a partial run covers tasks
+    evenly."""
     return [
-        Trial(t.scene, seed, k, t.instruction)
+        Trial(t.scene, seed, k, t.instruction, condition)
+        for condition in conditions
         for seed in seeds
         for k in range(trials)
         for t in tasks
     ]
+
+
+def parse_conditions(spec: str) -> tuple[SensingCondition, ...]:
+    """``"realistic"``, ``"ideal"``, ``"realistic,ideal"`` or ``"both"`` → conditions, in the
+    report's order."""
+    wanted = {part.strip() for part in spec.split(",") if part.strip()}
+    if "both" in wanted:
+        wanted = (wanted - {"both"}) | set(CONDITIONS)
+    unknown = sorted(wanted - set(CONDITIONS))
+    if unknown or not wanted:
+        raise ValueError(
+            f"unknown sensing condition {', '.join(unknown) or repr(spec)}; "
+            f"choose from {', '.join(CONDITIONS)} or both"
+        )
+    return tuple(c for c in CONDITIONS if c in wanted)
 
 
 def parse_seeds(spec: str) -> list[int]:

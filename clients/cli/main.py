@@ -1,12 +1,13 @@
 """The ``gta2`` command line (DESIGN §1).
 
 gta2 up | down | status
-gta2 submit "put the ball into the basket" --scene ball_basket --seed 3 --wait
+gta2 submit "put the ball into the basket" --scene ball_basket --seed 3 [--condition ideal] --wait
 gta2 runs | show RUN | feedback RUN --stage S "text" | edit RUN --stage S k=v
 gta2 retry RUN --stage S
 gta2 skills [save RUN NAME] | reuse SKILL --scene S --seed N
 gta2 view RUN [--web] | view --live [--web]
-gta2 bench --tasks all --seeds 1000-1019 [--parallel 2] [--refine 3] [--reuse]
+gta2 bench --tasks all --seeds 1000-1019 [--condition realistic|ideal|both] [--parallel 2]
+           [--refine 3] [--reuse]
 """
 
 from __future__ import annotations
@@ -15,11 +16,13 @@ import argparse
 import logging
 import sys
 from collections.abc import Callable
+from typing import get_args
 
 from clients import viewer
 from clients.bench import cli as bench_cli
 from clients.cli import runs, supervisor, system
 from common.contracts.errors import Gta2Error
+from common.contracts.robot import SensingCondition
 from common.contracts.stages import stage_choices
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
@@ -34,6 +37,12 @@ def _add_wait(parser: argparse.ArgumentParser) -> None:
 def _add_scene(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", required=True, help="task scene id, e.g. ball_basket")
     parser.add_argument("--seed", type=int, default=0, help="scene randomisation seed")
+    parser.add_argument(
+        "--condition",
+        choices=get_args(SensingCondition),
+        default="realistic",
+        help="simulator sensing: realistic (noisy camera, detector, clutter) or ideal",
+    )
     parser.add_argument("--robot", default=None, help="robot id (default: the first in settings)")
     parser.add_argument("--tag", action="append", help="key=value label for the run")
 

@@ -69,6 +69,7 @@ def _submit_and_follow(
         instruction=instruction,
         scene=args.scene,
         seed=args.seed,
+        condition=args.condition,
         robot_id=args.robot,
         skill=skill,
         tags=parse_pairs(args.tag or [], "tag"),

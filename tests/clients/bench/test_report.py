@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from datetime import timedelta
 
+import pytest
 from PIL import Image
 
 from clients.bench.attribution import attribute
 from clients.bench.report import write_report
-from clients.bench.trials import ResultLog, Round, TrialResult, parse_seeds
+from clients.bench.trials import ResultLog, Round, TrialResult, parse_conditions, parse_seeds, plan
 from common.contracts.artifact import ErrorRecord
 from common.contracts.messages import RunDetail, RunInfo
 from common.contracts.outcome import Evaluation, Execution, StepOutcome
+from common.contracts.tasks import TASKS
 from tests.support import samples
 
 
@@ -20,7 +22,7 @@ def test_seed_specs():
     assert parse_seeds("5, 7,9-10") == [5, 7, 9, 10]
 
 
-def result(task, seed, *outcomes, kind="task"):
+def result(task, seed, *outcomes, kind="task", condition="ideal"):
     rounds = [
         Round(
             round=i,
@@ -44,6 +46,7 @@ def result(task, seed, *outcomes, kind="task"):
         execution_wall_s=6.0,
         overhead_s=0.5,
         kind=kind,
+        condition=condition,
     )
 
 
@@ -52,9 +55,24 @@ def test_result_log_round_trips_and_resumes(tmp_path):
     log.append(result("ball_basket", 1, True))
     log.append(result("ball_basket", 2, False, True))
     loaded = log.load()
-    assert set(loaded) == {"task:ball_basket/1/0", "task:ball_basket/2/0"}
-    assert loaded["task:ball_basket/2/0"].success_within(1)
-    assert not loaded["task:ball_basket/2/0"].zero_shot_success
+    assert set(loaded) == {"task:ideal:ball_basket/1/0", "task:ideal:ball_basket/2/0"}
+    assert loaded["task:ideal:ball_basket/2/0"].success_within(1)
+    assert not loaded["task:ideal:ball_basket/2/0"].zero_shot_success
+
+
+def test_conditions_parse_in_the_reports_order_and_name_the_choices():
+    assert parse_conditions("realistic") == ("realistic",)
+    assert parse_conditions("ideal,realistic") == ("realistic", "ideal")
+    assert parse_conditions("both") == ("realistic", "ideal")
+    with pytest.raises(ValueError, match="choose from realistic, ideal or both"):
+        parse_conditions("noisy")
+
+
+def test_a_plan_covers_each_condition_and_keys_keep_them_apart():
+    tasks = [TASKS["ball_basket"], TASKS["pour"]]
+    trials = plan(tasks, [1, 2], 1, ("realistic", "ideal"))
+    assert len(trials) == 8 and len({t.key for t in trials}) == 8
+    assert {t.condition for t in trials} == {"realistic", "ideal"}
 
 
 def detail_with(errors=()):
@@ -116,3 +134,20 @@ def test_report_has_the_table_attribution_chart_and_figures(tmp_path):
     with Image.open(tmp_path / "success.png") as image:
         assert image.size[0] > 600
     assert (tmp_path / "report.json").stat().st_size > 0
+
+
+def test_report_puts_the_two_conditions_side_by_side(tmp_path):
+    results = [
+        result("ball_basket", 1, True, condition="realistic"),
+        result("ball_basket", 2, False, condition="realistic"),
+        result("ball_basket", 1, True, condition="ideal"),
+        result("ball_basket", 2, True, condition="ideal"),
+    ]
+    text = write_report(results, tmp_path, rounds=0, title="both").read_text()
+    head = next(line for line in text.splitlines() if line.startswith("| task |"))
+    assert head.index("realistic zero-shot") < head.index("ideal zero-shot")
+    assert "| Ball → basket | 2 | 50% | 2 | 100% | 85% | 90% |" in text
+    assert "### realistic" in text and "### ideal" in text
+    assert "- realistic `ball_basket` seed 2" in text
+    with Image.open(tmp_path / "success.png") as image:
+        assert image.size[0] > 600
