@@ -3,8 +3,9 @@
 Letter blocks are labelled ``letter block <X>``. The blocks standing in a row (their footprint
 centres within :data:`ROW_TOLERANCE_M` of the row's line across world y) spell a word read
 left to right as the camera sees it — along world +y; the block lying away from the row is
-the spare. The typo is the row letter whose replacement by the spare's letter gives a word
-of :mod:`common.lib.lexicon`; when several replacements give words, the more common word wins.
+the spare. The typo is the row letter whose replacement by the spare's letter gives an English
+word (:mod:`common.lib.lexicon`, a general dictionary); when several replacements give words,
+the commonest wins.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import AgentError
-from common.lib.lexicon import word_ranks
+from common.lib.lexicon import occurrences, swapped
 from services.agents.heuristic.measure import SceneMeasure
 
 ROW_TOLERANCE_M = 0.035
@@ -73,18 +74,17 @@ def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
     row.sort(key=lambda label: centres[label][1])
     spare = spares[0]
     shown = "".join(letter_of(label) for label in row)
-    ranks = word_ranks()
     candidates = []
     for i in range(len(row)):
-        word = shown[:i] + letter_of(spare) + shown[i + 1 :]
-        if word in ranks:
-            candidates.append((ranks[word], i, word))
+        word = swapped(shown, i, letter_of(spare))
+        if word != shown and occurrences(word) > 0:
+            candidates.append((-occurrences(word), i, word))
     if not candidates:
         raise AgentError(
             f"the row reads {shown!r} and the spare block is {letter_of(spare)!r}, but no "
             f"single swap gives a word I know{' for ' + repr(instruction) if instruction else ''}",
-            hint="add the intended word to common/data/words.txt, or use an "
-            "LLM provider for the Task Decomposer",
+            hint="check the letters read from the blocks, or use an LLM provider for the "
+            "Task Decomposer",
         )
     _, index, word = min(candidates)
     return Typo(row=tuple(row), wrong=row[index], spare=spare, word=word)

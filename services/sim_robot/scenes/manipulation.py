@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from common.contracts.errors import RobotError
 from common.contracts.outcome import Evaluation
-from common.lib.lexicon import fixes, is_word
+from common.lib.lexicon import common_fixes, is_word
 from services.sim_robot.robot_model import ROBOT_ROOT_BODY
 from services.sim_robot.scenes import parts
 from services.sim_robot.scenes.base import Scene
@@ -218,7 +218,7 @@ class FixTypo(Scene):
             if tries > MAX_TYPO_TRIES:
                 raise RobotError(
                     f"fix_typo seed {self.seed}: no wrong letter for {self.word!r} has one fix",
-                    hint="add words to WORDS or extend common/data/words.txt",
+                    hint="add common English words to WORDS",
                 )
             self.wrong = str(rng.choice(alphabet))
         shown = self._shown()
@@ -235,9 +235,11 @@ class FixTypo(Scene):
         return self.word[:i] + self.wrong + self.word[i + 1 :]
 
     def _one_fix(self) -> bool:
-        """The row is not a word, and putting the spare in is a word at the typo only."""
+        """The row is no English word, and putting the spare in makes a common word at the
+        typo only (general English: :mod:`common.lib.lexicon`)."""
         shown = self._shown()
-        return not is_word(shown) and fixes(shown, self.word[self.typo_index]) == [self.typo_index]
+        spare = self.word[self.typo_index]
+        return not is_word(shown) and common_fixes(shown, spare) == [self.typo_index]
 
     def _block(self, spec, letter: str, xy: list[float]) -> None:
         name = f"letter_block_{letter.lower()}"

@@ -8,6 +8,7 @@ import pytest
 
 from common.contracts.errors import NotFoundError
 from common.contracts.robot import GripperCommand, ResetRequest, StepRequest
+from common.lib.lexicon import common_fixes, is_common_word, is_word
 from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot, home_command
 
@@ -130,6 +131,18 @@ def test_fix_typo_shows_one_wrong_letter_and_unique_blocks():
         read = scene.reading()
         assert len(read) == len(scene.word)
         assert sum(a != b for a, b in zip(read, scene.word, strict=True)) == 1
+
+
+@pytest.mark.parametrize("seed", [0, 7, 11])
+def test_fix_typo_has_one_fix_in_common_english(seed):
+    """The row is no word, and the spare spells a common word at the typo only."""
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="fix_typo", seed=seed))
+        scene = robot.scene
+        shown, spare = scene.reading(), scene.word[scene.typo_index]
+        assert not is_word(shown)
+        assert common_fixes(shown, spare) == [scene.typo_index]
+        assert is_common_word(scene.word)
 
 
 def test_unknown_scene_lists_the_valid_ones():
