@@ -29,6 +29,7 @@ from common.contracts.robot import (
     RobotState,
     StepRequest,
 )
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.service import Service, run_service
@@ -145,7 +146,9 @@ class SimRobotService(Service):
                 condition=request.condition,
             )
         )
-        observation = self.scratch.observe()
+        # a real camera node hands over a short burst, filtered and tracked (perception.burst)
+        frames = 1 if request.condition == "ideal" else BURST_FRAMES
+        observation = fuse_burst([self.scratch.observe() for _ in range(frames)])
         condition = "" if request.condition == "ideal" else f"/{request.condition}"
         return StageOutput(
             content=observation,

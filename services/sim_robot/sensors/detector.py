@@ -56,10 +56,15 @@ class Candidate:
 
 @dataclass(frozen=True)
 class DetectorModel:
-    """Detector parameters; ``miss_rate`` and ``merge_rate`` are drawn per seed."""
+    """Detector parameters; ``miss_rate`` and ``merge_rate`` are drawn per seed.
 
-    min_pixels: int = 120
-    small_pixels: int = 300
+    ``min_pixels`` is an 8×8 px patch, the finest stride of a one-stage detector's feature
+    pyramid (nothing smaller gets an anchor); ``small_pixels`` (16×16 px) is where COCO's
+    "small" objects end and recall drops.
+    """
+
+    min_pixels: int = 64
+    small_pixels: int = 256
     occluded_below: float = 0.4
     miss_rate: float = 0.3
     merge_rate: float = 0.5

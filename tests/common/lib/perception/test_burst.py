@@ -1,0 +1,78 @@
+"""A burst of frames fused into one observation: depth filtered, missed detections recovered.
+Synthetic frames for the rules; the simulator's realistic sweep scene for the effect."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from services.sim_robot.sim import SimRobot
+from tests.support.samples import observation_sample
+
+
+def frame(depth: float, segments: dict[str, tuple[slice, slice]]):
+    """A 48×64 frame at uniform ``depth`` whose detections are the given boxes."""
+    base = observation_sample()
+    segmentation = np.zeros((48, 64), np.int32)  # all table
+    labels = {0: "table"}
+    for segment_id, (label, box) in enumerate(segments.items(), start=1):
+        segmentation[box] = segment_id
+        labels[segment_id] = label
+    depth_m = np.full((48, 64), depth, np.float32)
+    return base.model_copy(
+        update={"depth_m": depth_m, "segmentation": segmentation, "labels": labels}
+    )
+
+
+def test_one_frame_is_returned_unchanged():
+    only = observation_sample()
+    assert fuse_burst([only]) is only
+    with pytest.raises(ValueError, match="at least one frame"):
+        fuse_burst([])
+
+
+def test_an_object_one_frame_missed_is_listed_once():
+    cup = (slice(5, 15), slice(5, 15))
+    ball = (slice(30, 40), slice(40, 50))
+    frames = [frame(1.0, {"cup": cup}), frame(1.0, {"cup": cup, "ball": ball})]
+    frames[0].segmentation[ball] = -1  # what the detector missed is unlabelled
+    fused = fuse_burst(frames)
+    assert sorted(fused.labels.values()) == ["ball", "cup", "table"]
+    ball_id = next(i for i, label in fused.labels.items() if label == "ball")
+    assert (fused.segmentation[ball] == ball_id).all()
+
+
+def test_depth_is_the_median_of_the_returns_and_a_lone_return_is_no_surface():
+    frames = [frame(1.0, {}), frame(1.02, {}), frame(3.0, {})]
+    for f in frames[1:]:
+        f.depth_m[0, 0] = 0.0
+    fused = fuse_burst(frames)
+    assert fused.depth_m[5, 5] == pytest.approx(1.02)
+    assert fused.depth_m[0, 0] == 0.0  # returned in one frame of three
+
+
+def test_rgb_noise_falls_with_the_burst():
+    rng = np.random.default_rng(1)
+    frames = [
+        observation_sample().model_copy(
+            update={"rgb": np.clip(128 + rng.normal(0, 8, (48, 64, 3)), 0, 255).astype(np.uint8)}
+        )
+        for _ in range(BURST_FRAMES)
+    ]
+    single = float(np.std(frames[0].rgb.astype(float)))
+    assert float(np.std(fuse_burst(frames).rgb.astype(float))) < 0.75 * single
+
+
+def test_a_burst_lists_the_sweep_trash_a_single_frame_misses():
+    """Realistic sweep scenes: small trash pieces missed in single frames are found by the
+    burst (counted over a few seeds, so the test does not hang on one draw)."""
+    single_seen = fused_seen = 0
+    with SimRobot() as robot:
+        for seed in (11, 12, 13, 14):
+            robot.reset(ResetRequest(scene="sweep", seed=seed, condition="realistic"))
+            frames = [robot.observe() for _ in range(BURST_FRAMES)]
+            single_seen += sum("trash" in label for label in frames[0].labels.values())
+            fused_seen += sum("trash" in label for label in fuse_burst(frames).labels.values())
+    assert fused_seen > single_seen
