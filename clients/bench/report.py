@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 
 from clients.bench.attribution import CATEGORIES
 from clients.bench.trials import CONDITIONS, TrialResult
+from common.contracts.outcome import AXIS_ERROR_METRIC, KEYPOINT_ERROR_METRIC
 from common.contracts.tasks import PAPER_AVERAGE_ONE_SUCCESS, PAPER_AVERAGE_ZERO_SHOT, TASKS
 
 
@@ -101,6 +102,56 @@ def performance(results: list[TrialResult]) -> dict[str, float | None]:
         "bus_store_overhead_median_s": _median([r.overhead_s for r in results if r.wall_s]),
         "sim_time_median_s": _median([r.sim_time_s for r in results if r.sim_time_s]),
     }
+
+
+def grounding_error_rows(results: list[TrialResult]) -> list[dict[str, object]]:
+    """Per condition and feature type: count, median and p95 of the evaluator's grounding
+    errors over the zero-shot runs (keypoints in mm, axes in degrees); type ``all`` first."""
+    rows: list[dict[str, object]] = []
+    for condition in conditions_of(results):
+        for prefix, unit, scale in (
+            (KEYPOINT_ERROR_METRIC, "mm", 1000.0),
+            (AXIS_ERROR_METRIC, "deg", 1.0),
+        ):
+            by_type: dict[str, list[float]] = {}
+            for result in results:
+                if result.condition != condition or result.kind != "task":
+                    continue
+                for name, value in result.grounding_error.items():
+                    if name.startswith(prefix):
+                        kind = name[len(prefix) :].split("/", 1)[0]
+                        by_type.setdefault(kind, []).append(scale * value)
+            if not by_type:
+                continue
+            every = [v for values in by_type.values() for v in values]
+            for kind, values in [("all", every), *sorted(by_type.items())]:
+                rows.append(
+                    {
+                        "condition": condition,
+                        "feature": "keypoint" if prefix == KEYPOINT_ERROR_METRIC else "axis",
+                        "type": kind,
+                        "unit": unit,
+                        "n": len(values),
+                        "median": _median(values),
+                        "p95": _quantile(values, 0.95),
+                    }
+                )
+    return rows
+
+
+def _grounding_table(rows: list[dict[str, object]]) -> list[str]:
+    if not rows:
+        return ["no grounding errors were reported (the evaluator scores simulated runs only)"]
+    lines = [
+        "| condition | feature | type | n | median | p95 |",
+        "|---|---|---|---:|---:|---:|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row['condition']} | {row['feature']} | {row['type']} | {row['n']} | "
+            f"{row['median']:.1f} {row['unit']} | {row['p95']:.1f} {row['unit']} |"
+        )
+    return lines
 
 
 def _fmt(value: float | None, unit: str = " s") -> str:
@@ -206,6 +257,16 @@ def markdown(
             f"**{r.rounds[0].failure_stage}** — {r.rounds[0].failure_reason[:300]}"
             for r in failed
         ]
+    lines += [
+        "",
+        "## Grounding error (the evaluator's truth; zero-shot runs)",
+        "",
+        "Each keypoint and axis the Vision Module measured, against the simulator's truth at "
+        "run start (keypoints: distance; axes: angle as lines; "
+        "`services/sim_robot/grounding_error.py`).",
+        "",
+        *_grounding_table(grounding_error_rows(results)),
+    ]
     lines += [
         "",
         "## Performance",
@@ -314,6 +375,7 @@ def write_report(results: list[TrialResult], out: Path, *, rounds: int, title: s
                 "rounds": rounds,
                 "tasks": [asdict(r) for r in rows],
                 "performance": perf,
+                "grounding_error": grounding_error_rows(results),
                 "trials": [json.loads(r.to_json()) for r in results],
             },
             indent=2,

@@ -19,7 +19,12 @@ from clients.bench.trials import ResultLog, Round, Trial, TrialResult
 from common.contracts.artifact import ArtifactHeader, Feedback, TaskRequest
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import RunDetail
-from common.contracts.outcome import Evaluation, Execution
+from common.contracts.outcome import (
+    AXIS_ERROR_METRIC,
+    KEYPOINT_ERROR_METRIC,
+    Evaluation,
+    Execution,
+)
 from common.runtime.client import Gta2Client
 
 log = logging.getLogger(__name__)
@@ -205,6 +210,13 @@ class BenchRunner:
             condition=trial.condition,
         )
         program, evaluation = _first(detail, "program"), _first(detail, "evaluation")
+        if evaluation is not None:
+            evaluated = self.client.store.read(run_id, "evaluation", evaluation.version).content
+            result.grounding_error = {
+                name: value
+                for name, value in evaluated.metrics.items()
+                if name.startswith((KEYPOINT_ERROR_METRIC, AXIS_ERROR_METRIC))
+            }
         if request is not None and program is not None:
             result.submit_to_program_s = _seconds(program.created_at, request.created_at)
         if request is not None and evaluation is not None:

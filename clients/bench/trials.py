@@ -64,6 +64,7 @@ class TrialResult:
     overhead_s: float = 0.0
     kind: str = "task"  # "task" or "reuse"
     condition: SensingCondition = "ideal"  # logs written before conditions existed were ideal
+    grounding_error: dict[str, float] = field(default_factory=dict)  # the evaluator's metrics
 
     @property
     def key(self) -> str:

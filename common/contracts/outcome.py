@@ -74,6 +74,15 @@ class Execution(Model):
         )
 
 
+KEYPOINT_ERROR_METRIC = "keypoint_error_m/"
+"""``Evaluation.metrics`` key prefix: ``keypoint_error_m/<type>/<name>`` is a grounded
+keypoint's distance to the truth (m), measured by a simulator's evaluator."""
+
+AXIS_ERROR_METRIC = "axis_error_deg/"
+"""``Evaluation.metrics`` key prefix: ``axis_error_deg/<type>/<name>`` is a grounded axis's
+angle to the truth as lines (degrees)."""
+
+
 class Evaluation(Model):
     """The task's success predicate, measured from simulator state after an execution."""
 

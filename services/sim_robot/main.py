@@ -16,8 +16,11 @@ import argparse
 import threading
 import time
 
+import numpy as np
+
 from common.contracts.artifact import ArtifactCommit, Feedback, Provenance
-from common.contracts.errors import ConflictError, ValidationFailedError
+from common.contracts.errors import ConflictError, Gta2Error, ValidationFailedError
+from common.contracts.grounding import Grounding
 from common.contracts.messages import ArtifactAnnouncement, Empty, RoleInfo, WorkItem
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation
@@ -36,6 +39,7 @@ from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
+from services.sim_robot.grounding_error import grounding_errors
 from services.sim_robot.scenes import scene_class
 from services.sim_robot.sim import SimRobot, home_command
 
@@ -59,6 +63,7 @@ class SimRobotService(Service):
         self._command: RobotCommand | None = None
         self._realtime = settings.robot.mode == "realtime"
         self._episode: tuple[str, int, str | None] | None = None
+        self._truth: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -166,6 +171,9 @@ class SimRobotService(Service):
         with self._world:
             reply = self.robot.reset(request)
             self._episode = (request.scene, request.seed, request.run_id)
+            # the run-start truth, for the evaluator's grounding error (never the pipeline's)
+            scene = self.robot.scene
+            self._truth = (scene.ground_truth_keypoints(), scene.ground_truth_axes())
             self._command = home_command()
         return reply
 
@@ -189,6 +197,8 @@ class SimRobotService(Service):
                     retryable=False,
                 )
             evaluation = self.robot.evaluate(request)
+            truth = self._truth
+        evaluation.metrics.update(self._grounding_errors(request, truth))
         self.store.commit(
             ArtifactCommit(
                 run_id=request.run_id,
@@ -204,6 +214,22 @@ class SimRobotService(Service):
             "run %s evaluated: %s", request.run_id, "success" if evaluation.success else "failure"
         )
         return evaluation
+
+    def _grounding_errors(
+        self,
+        request: EvaluateRequest,
+        truth: tuple[dict[str, np.ndarray], dict[str, np.ndarray]],
+    ) -> dict[str, float]:
+        """Errors of the grounding the evaluated execution ran on (empty if it is gone)."""
+        try:
+            execution = self.store.read(request.run_id, "execution", request.execution_version)
+            program = self.store.read(request.run_id, "program", execution.inputs["program"])
+            grounding = self.store.read(request.run_id, "grounding", program.inputs["grounding"])
+        except (Gta2Error, KeyError) as exc:
+            self.log.warning("run %s: no grounding to score (%s)", request.run_id, exc)
+            return {}
+        assert isinstance(grounding.content, Grounding)
+        return grounding_errors(grounding.content, *truth)
 
     # --- real-time mode -----------------------------------------------------------------
     def on_command(self, command: RobotCommand, _key: str) -> None:

@@ -151,3 +151,19 @@ def test_report_puts_the_two_conditions_side_by_side(tmp_path):
     assert "- realistic `ball_basket` seed 2" in text
     with Image.open(tmp_path / "success.png") as image:
         assert image.size[0] > 600
+
+
+def test_report_gives_grounding_error_per_condition_and_type(tmp_path):
+    realistic = result("ball_basket", 1, True, condition="realistic")
+    realistic.grounding_error = {
+        "keypoint_error_m/body_center/ball_body_center": 0.004,
+        "keypoint_error_m/rim_center/basket_rim_center": 0.012,
+        "axis_error_deg/surface_normal/surface_normal(x)": 3.0,
+    }
+    ideal = result("ball_basket", 1, True, condition="ideal")
+    ideal.grounding_error = {"keypoint_error_m/body_center/ball_body_center": 0.001}
+    text = write_report([realistic, ideal], tmp_path, rounds=0, title="g").read_text()
+    assert "| realistic | keypoint | all | 2 | 8.0 mm | 12.0 mm |" in text
+    assert "| realistic | keypoint | rim_center | 1 | 12.0 mm | 12.0 mm |" in text
+    assert "| realistic | axis | surface_normal | 1 | 3.0 deg | 3.0 deg |" in text
+    assert "| ideal | keypoint | all | 1 | 1.0 mm | 1.0 mm |" in text

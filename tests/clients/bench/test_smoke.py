@@ -44,16 +44,19 @@ def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
     assert first.returncode == 0, first.stdout + first.stderr
     results = ResultLog(out / "trials.jsonl").load()
     assert sorted(results) == [
-        f"task:{t}/{s}/0" for t in ("ball_basket", "close_drawer") for s in (90, 91)
+        f"task:realistic:{t}/{s}/0" for t in ("ball_basket", "close_drawer") for s in (90, 91)
     ]
     for result in results.values():
         assert result.rounds[0].status in ("completed", "error")
         assert result.submit_to_program_s is not None and result.submit_to_program_s > 0
         assert result.rounds[0].success or result.rounds[0].failure_stage
+        if result.rounds[0].status == "completed":  # evaluated: the grounding was scored
+            assert any(k.startswith("keypoint_error_m/") for k in result.grounding_error)
     report = json.loads((out / "report.json").read_text())
     assert {row["task"] for row in report["tasks"]} == {"ball_basket", "close_drawer"}
     assert (out / "success.png").stat().st_size > 10_000
-    assert "| Ball → basket | 2 |" in (out / "report.md").read_text()
+    text = (out / "report.md").read_text()
+    assert "| Ball → basket | 2 |" in text and "| realistic | keypoint | all |" in text
 
     again = bench(out)
     assert again.returncode == 0, again.stderr
