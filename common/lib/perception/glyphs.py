@@ -36,13 +36,14 @@ TEMPLATE_PX = 96
 """Templates are rendered at this size and area-averaged down to ``GRID``."""
 
 SURE_CONFIDENCE = 0.6
-"""A read is sure only above this correlation. Correct reads of real renders score 0.75–0.95
-(ideal) and 0.6–0.9 (realistic); a blank or textureless patch scores near 0 once its
-contrast is below the noise floor, and a wrong face scores below ~0.45."""
+"""A read is sure only above this correlation. Over fix_typo seeds 0–19, correct reads scored
+0.87–0.95 (ideal) and 0.71–0.94 (realistic); masks holding two merged blocks, a blank face
+and a wrong face scored below 0.35."""
 
 SURE_MARGIN = 0.01
-"""…and only when the runner-up letter scores this much lower. Correct reads have margins of
-0.1–0.4; look-alikes under rotation (M/W, N/Z) come within a few hundredths."""
+"""…and only when the runner-up letter scores this much lower: a guard against ties. Margins
+are small by nature for O (its template correlates 0.96 with Q's); correct reads over seeds
+0–19 had margins of 0.011–0.34."""
 
 MIN_TOP_POINTS = 30
 """Fewer valid depth points on the top face than this cannot fix its rectangle."""
@@ -196,8 +197,9 @@ def block_faces(
     """The top face and the side face most toward the camera of the cube under ``mask``.
 
     The top height is the 95th percentile of the points' z, refined to the median of the band
-    below it; the rectangle's edges come from the minimum-area rectangle of the band and its
-    half size from the 3rd–97th percentiles along them (robust to noise and mask dilation).
+    below it; the rectangle's edges come from the minimum-area rectangle of the band, its
+    extent from the 2nd–98th percentiles along them, and its half size from the block's height
+    above its support (see :func:`_half_size`; eroded masks shrink the seen extent).
     The top face's ``up`` is the edge direction pointing most away from the camera (how the
     scene prints it, though the reader tries all four rotations). Raises
     :class:`GroundingError` when too few valid depth points lie on the top face.
