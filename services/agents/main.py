@@ -26,6 +26,7 @@ from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
 from common.lib.edits import apply_edit
+from common.lib.perception.instances import name_instances
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
 from common.lib.providers.replay import CallSource
@@ -68,6 +69,7 @@ class AgentRole:
             item.run_id, "observation", item.inputs["observation"]
         ).content
         assert isinstance(observation, Observation)
+        observation = name_instances(observation)
         decomposition = lifted = None
         if "decomposition" in item.inputs:
             decomposition = self._read(item, "decomposition")

@@ -18,6 +18,7 @@ from common.contracts.grounding import Grounding
 from common.contracts.messages import RoleInfo, WorkItem
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
+from common.lib.perception.instances import name_instances
 from common.lib.providers.base import Provider
 from common.lib.providers.config import POINTING_ROLE
 from common.lib.providers.registry import make_provider
@@ -44,7 +45,7 @@ class ObservationContexts:
         def build() -> GroundingContext:
             observation = self.store.read(run_id, "observation", version).content
             assert isinstance(observation, Observation)
-            return GroundingContext(observation)
+            return GroundingContext(name_instances(observation))
 
         return self._cache.get_or_create((run_id, version), build).fresh()
 

@@ -1,25 +1,29 @@
 """Reading a word of letter blocks and finding its typo, from the observation.
 
-Letter blocks are labelled ``letter block <X>``. The blocks standing in a row (their footprint
-centres within :data:`ROW_TOLERANCE_M` of the row's line across world y) spell a word read
-left to right as the camera sees it — along world +y; the block lying away from the row is
-the spare. The typo is the row letter whose replacement by the spare's letter gives an English
-word (:mod:`common.lib.lexicon`, a general dictionary); when several replacements give words,
-the commonest wins.
+Letter blocks are labelled ``… block <X>``: a detector that reads letters says ``letter block
+X``; one that says only ``block`` has its instances named by the letter the perception library
+reads from their pixels (``block X``, :mod:`common.lib.perception.instances`), or numbered
+(``block 2``) where no letter could be read with confidence — then the typo cannot be found and
+the error names those blocks. The blocks standing in a row (footprint centres off the row's
+line by less than a block's observed width) spell a word read left to right as the camera sees
+it — along world +y; the block lying away from the row is the spare. The typo is the row letter
+whose replacement by the spare's letter gives an English word (:mod:`common.lib.lexicon`, a
+general dictionary); when several replacements give words, the commonest wins.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from common.contracts.errors import AgentError
 from common.lib.lexicon import occurrences, swapped
+from common.lib.perception.words import head_noun
 from services.agents.heuristic.measure import SceneMeasure
 
-ROW_TOLERANCE_M = 0.035
-LETTER_LABEL = "letter block "
+LETTER_BLOCK = re.compile(r"(?:^|\s)block\s+([a-z])$", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -49,13 +53,24 @@ class Typo:
 
 
 def letter_of(label: str) -> str:
-    """``"letter block t"`` → ``"T"``."""
-    return label[len(LETTER_LABEL) :].strip().upper()
+    """``"letter block t"``, ``"block T"`` → ``"T"``; ``""`` for a block without a letter."""
+    found = LETTER_BLOCK.search(label.strip())
+    return found.group(1).upper() if found else ""
 
 
 def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
     """The typo of the word of letter blocks in view (see the module docstring)."""
-    blocks = [label for label in measure.labels if label.lower().startswith(LETTER_LABEL)]
+    blocks = [label for label in measure.labels if letter_of(label)]
+    unread = [
+        label for label in measure.labels if head_noun(label) == "block" and not letter_of(label)
+    ]
+    if unread:
+        raise AgentError(
+            f"the letters on {', '.join(sorted(unread))} could not be read with confidence "
+            f"(read: {', '.join(sorted(blocks)) or 'none'}); I do not guess a letter",
+            hint="give the camera a clearer view of the blocks' tops, or name the letters "
+            "with an edit of the decomposition",
+        )
     if len(blocks) < 3:
         raise AgentError(
             f"fixing a typo needs a word of letter blocks; visible letter blocks: "
@@ -64,7 +79,8 @@ def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
     centres = {label: measure.size(label).center for label in blocks}
     xs = np.array([centres[label][0] for label in blocks])
     line_x = float(np.median(xs))
-    row = [label for label in blocks if abs(centres[label][0] - line_x) <= ROW_TOLERANCE_M]
+    tolerance = float(np.median([measure.size(label).width_m for label in blocks]))
+    row = [label for label in blocks if abs(centres[label][0] - line_x) < tolerance]
     spares = [label for label in blocks if label not in row]
     if len(spares) != 1:
         raise AgentError(

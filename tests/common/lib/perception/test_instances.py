@@ -1,0 +1,49 @@
+"""Objects sharing a label get one name each: the letter printed on them, else a number."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.instances import name_instances
+from services.sim_robot.sim import SimRobot
+from tests.support.samples import observation_sample
+
+
+def test_unique_labels_are_left_alone():
+    observation = observation_sample()
+    assert name_instances(observation) is observation
+
+
+def test_unreadable_instances_are_numbered_left_to_right_in_the_image():
+    observation = observation_sample()
+    segmentation = np.zeros((48, 64), np.int32)
+    segmentation[10:20, 40:50] = 1
+    segmentation[10:20, 5:15] = 2
+    named = name_instances(
+        observation.model_copy(
+            update={"segmentation": segmentation, "labels": {0: "table", 1: "trash", 2: "trash"}}
+        )
+    )
+    assert named.labels == {0: "table", 1: "trash 2", 2: "trash 1"}
+
+
+def test_realistic_letter_blocks_are_named_by_their_letters():
+    """The realistic detector says only "block"; the names carry the letters the scene
+    printed (a block whose letter is unsure keeps a number, never a wrong letter)."""
+    read = wrong = 0
+    with SimRobot() as robot:
+        for seed in (21, 22):
+            robot.reset(ResetRequest(scene="fix_typo", seed=seed, condition="realistic"))
+            letters = set(robot.scene.letters)
+            frames = [robot.observe() for _ in range(BURST_FRAMES)]
+            names = name_instances(fuse_burst(frames)).labels.values()
+            blocks = [n for n in names if n.startswith("block ")]
+            assert len(blocks) == len(set(blocks))
+            for name in blocks:
+                token = name.split()[-1]
+                if token.isalpha():
+                    read += 1
+                    wrong += token not in letters
+    assert wrong == 0 and read >= 6
