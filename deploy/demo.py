@@ -43,7 +43,7 @@ def main() -> int:
         return 1
     try:
         started = time.monotonic()
-        print(f"submitting {INSTRUCTION!r} (scene ball_basket, seed 1)", flush=True)
+        print(f"submitting {INSTRUCTION!r} (scene ball_basket, seed 1, realistic)", flush=True)
         with subprocess.Popen(
             [
                 sys.executable,
@@ -55,6 +55,8 @@ def main() -> int:
                 "ball_basket",
                 "--seed",
                 "1",
+                "--condition",
+                "realistic",
                 "--wait",
                 "--timeout",
                 "900",
