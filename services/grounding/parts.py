@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
+from common.lib.perception.extents import object_extents
 from common.lib.perception.keypoint_names import SideWord as Side
 from common.lib.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
 from services.grounding.objects import ObjectView
@@ -146,15 +147,91 @@ def _face_offset(view: ObjectView, normal_xy: np.ndarray, fallback: float) -> tu
     return float(np.average(offsets[slab], weights=weights[slab])), int(slab.sum())
 
 
+ADJOIN_M = 0.03
+"""Footprints closer than this touch: one object is mounted on, or slides out of, the other."""
+STICKS_OUT_M = 0.03
+"""A part sticks out of the body it adjoins when its points reach this much farther."""
+REACH_PERCENTILE = 98.0
+NOT_ADJOINING = frozenset({"table", "robot"})
+
+
+def _reach(points: np.ndarray, normal: np.ndarray) -> float:
+    """How far the points reach along the horizontal ``normal`` (a robust maximum: stray
+    depth pixels lie behind an object's edges, along the camera's rays, not in front)."""
+    return float(np.percentile(points[:, :2] @ normal, REACH_PERCENTILE))
+
+
+def adjoining_front(view: ObjectView) -> np.ndarray | None:
+    """The outward normal of the object's front judged by the object it adjoins, or None
+    (base xy).
+
+    A part that sticks out of the body it belongs to (a drawer out of its cabinet; the
+    part is the lower of the two) shows its front where it sticks out; the body's front is
+    the side that part sticks out of. Only the
+    footprint sides that face the camera count (a front is seen)."""
+    rect = view.extents.footprint
+    toward = view.toward_camera_xy(np.array([*rect.center, 0.0]))
+    sides = [rect.axes[k] * sign for k in range(2) for sign in (1.0, -1.0)]
+    sides = [n for n in sides if n @ toward > 0.0]
+    best: tuple[float, np.ndarray] | None = None
+    for other in sorted(set(view.scene.labels.values()) - {view.label, *NOT_ADJOINING}):
+        try:
+            their_extents = object_extents(view.scene, other)
+            their_points = view.scene.object(other).points
+        except GroundingError:
+            continue
+        theirs = their_extents.footprint
+        corners = rect.corners()
+        outside = np.maximum(np.abs(theirs.local(corners)) - theirs.half, 0.0)
+        if (
+            float(np.linalg.norm(outside, axis=1).min()) > ADJOIN_M
+            and not (np.abs(theirs.local(rect.center[None, :])[0]) <= theirs.half).all()
+        ):
+            continue
+        smaller = view.extents.top_z < their_extents.top_z  # a part stays within its body
+        for normal in sides:
+            out = _reach(view.points, normal) - _reach(their_points, normal)
+            score = out if smaller else -out
+            if score >= STICKS_OUT_M and (best is None or score > best[0]):
+                best = (score, normal)
+    return None if best is None else best[1]
+
+
+def _face_span(view: ObjectView, normal_xy: np.ndarray) -> tuple[float, float] | None:
+    """The middle and the half width, across the face, of the points on the face plane
+    facing ``normal_xy`` (5th–95th percentile), or None when too few are seen."""
+    normals = view.cloud.normals
+    facing = np.isfinite(normals[:, 0]) & (normals[:, :2] @ normal_xy >= FACE_NORMAL_COS)
+    if facing.sum() < TOP_MIN_POINTS:
+        return None
+    plane, _ = _face_offset(view, normal_xy, 0.0)
+    on = facing & (np.abs(view.points[:, :2] @ normal_xy - plane) <= 2 * FACE_BIN_M)
+    if on.sum() < TOP_MIN_POINTS:
+        return None
+    tangent = np.array([-normal_xy[1], normal_xy[0]])
+    low, high = np.percentile(view.points[on, :2] @ tangent, [5.0, 95.0])
+    return float(0.5 * (low + high)), float(0.5 * (high - low))
+
+
 def face_center(view: ObjectView, side: Side) -> PartPoint:
     """The centre of the object's vertical face on ``side``: the footprint side facing that
-    way, moved onto the dominant visible face plane, at the object's mid-height."""
+    way, moved onto the dominant visible face plane, at the object's mid-height. The front
+    of an object that adjoins another is the side :func:`adjoining_front` gives (a camera
+    seeing two sides of a drawer cannot tell its front by which faces it more), its middle
+    the middle of the points seen on that face plane (stray depth pixels widen a footprint)."""
     rect = view.extents.footprint
     direction = side_direction(view, side, np.array([*rect.center, 0.0]))
+    adjoining = adjoining_front(view) if side == "front" else None
+    if adjoining is not None:
+        direction = adjoining
     midpoint, normal = rect.side_midpoint(direction)
     offset = float(midpoint @ normal)
     plane, n = _face_offset(view, normal, offset)
     xy = midpoint + normal * (plane - offset)
+    span = _face_span(view, normal) if adjoining is not None else None
+    if span is not None:
+        tangent = np.array([-normal[1], normal[0]])
+        xy = xy + tangent * (span[0] - float(xy @ tangent))
     note = f"{side} face of the footprint" + (
         f", on the visible face plane ({n} points)" if n else " (face not visible)"
     )

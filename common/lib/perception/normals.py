@@ -106,7 +106,9 @@ def local_normal(
         return None
     normals = point_normals(pts[near], camera)
     closeness = 1.0 / (1.0 + (distance[near] / radius_m) ** 2)
-    found = dominant_direction(normals, closeness)
+    found = _surface_through(pts[near], normals, closeness, np.asarray(at, dtype=float))
+    if found is None:
+        found = dominant_direction(normals, closeness)
     if found is None:
         return None
     direction, agreeing = found
@@ -123,6 +125,37 @@ def local_normal(
         n_agreeing=int(agreeing.sum()),
         spread_deg=float(angles.mean()) if len(angles) else 0.0,
     )
+
+
+THROUGH_M = 0.006
+"""A surface passes through the asked point when the point lies within this of its plane
+(depth noise and the keypoint's own error): the top edge of a panel near a point on the
+panel's face is another surface, however many of its normals agree."""
+MIN_THROUGH = 10
+
+
+def _surface_through(
+    points: np.ndarray, normals: np.ndarray, weights: np.ndarray, at: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`dominant_direction` of the per-point normals whose plane passes through ``at``:
+    each point votes for its normal only if ``at`` lies on the plane through it (within
+    :data:`THROUGH_M`); None when fewer than :data:`MIN_THROUGH` points do."""
+    finite = np.isfinite(normals).all(axis=1)
+    on_plane = np.zeros(len(points), dtype=bool)
+    on_plane[finite] = np.abs(np.sum((points[finite] - at) * normals[finite], axis=1)) <= THROUGH_M
+    if on_plane.sum() < MIN_THROUGH:
+        return None
+    found = dominant_direction(normals[on_plane], weights[on_plane])
+    if found is None:
+        return None
+    direction, _ = found
+    cos_limit = np.cos(np.radians(AGREEMENT_DEG))
+    agreeing = finite.copy()
+    agreeing[finite] = normals[finite] @ direction >= cos_limit
+    agreeing &= np.abs((points - at) @ direction) <= THROUGH_M
+    if agreeing.sum() < 3:
+        return None
+    return direction, agreeing
 
 
 def _plane_normal(points: np.ndarray, guess: np.ndarray) -> np.ndarray:
