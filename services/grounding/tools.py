@@ -31,14 +31,14 @@ def _held_end(view: ObjectView, part: str) -> WorkingEnd:
 
 
 def working_end_center(view: ObjectView, part: str) -> PartPoint:
-    """Centre of the working face: far end along eef z, middle of the end band in eef x, y."""
+    """Centre of the working face: far end along eef z, middle of the lower part in eef x, y."""
     end = _held_end(view, part)
     size = end.size_m * 100
     return PartPoint(
         end.center,
         int(end.band.sum()),
-        f"far end along eef z ({end.far_m * 100:.1f} cm from the TCP), middle of its "
-        f"{size[0]:.1f} × {size[1]:.1f} cm end band",
+        f"far end along eef z ({end.far_m * 100:.1f} cm from the TCP) of the points joined "
+        f"to the fingers, middle of its {size[0]:.1f} × {size[1]:.1f} cm lower part",
     )
 
 

@@ -6,6 +6,12 @@ still) and where the TCP is; the view says which segment is at the fingers — t
 most visible points within :data:`HELD_DISTANCE_M` of the TCP. A held tool hangs along the
 end-effector's approach axis (eef z), so its *working end* (sole, felt, edge, bristles) is
 the far end of its points along eef z. Base frame, metres.
+
+Only the points joined to the fingers count as the tool: a real detector's mask spills over
+the tool's outline onto the background behind it (a dilated mask) and the depth camera puts
+flying pixels between the tool's edge and what lies behind it, metres away from the TCP.
+:func:`attached` keeps the points linked to the ones at the fingers through gaps no larger
+than :data:`LINK_M` (holes in the depth bridge; points beyond a depth jump do not).
 """
 
 from __future__ import annotations
@@ -73,6 +79,41 @@ def _held_label(scene: SceneCloud) -> str | None:
     return best
 
 
+LINK_M = 0.01
+"""Voxel size of the attachment test: points in touching voxels (26-neighbours) are linked,
+so gaps below 1–2 cm (depth holes, a thin handle seen edge-on) do not split the tool."""
+
+
+def attached(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points linked to those within :data:`HELD_DISTANCE_M` of ``origin``
+    (the TCP) through voxels of :data:`LINK_M` that touch; all False when none is that close.
+    """
+    points = np.asarray(points, dtype=float)
+    keep = np.zeros(len(points), dtype=bool)
+    seeds = np.linalg.norm(points - origin, axis=1) <= HELD_DISTANCE_M
+    if not seeds.any():
+        return keep
+    cells = np.floor(points / LINK_M).astype(np.int64)
+    unique, inverse = np.unique(cells, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    index = {tuple(cell): i for i, cell in enumerate(unique.tolist())}
+    reached = np.zeros(len(unique), dtype=bool)
+    frontier = list(set(inverse[seeds].tolist()))
+    reached[frontier] = True
+    steps = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)]
+    while frontier:
+        grown = []
+        for i in frontier:
+            x, y, z = unique[i]
+            for a, b, c in steps:
+                j = index.get((x + a, y + b, z + c))
+                if j is not None and not reached[j]:
+                    reached[j] = True
+                    grown.append(j)
+        frontier = grown
+    return reached[inverse]
+
+
 END_BAND_M, END_BAND_FRACTION = 0.01, 0.25
 """The working end: the points within 1 cm of the far end along eef z, or within a quarter
 of the tool's length when that is less."""
@@ -85,28 +126,38 @@ MIN_END_POINTS = 8
 class WorkingEnd:
     """The far end of a held tool along eef z: its points and the centre of its face."""
 
-    band: np.ndarray  # (N,) bool over the tool's points: the end band
+    band: np.ndarray  # (N,) bool over the tool's points: the end band (attached points only)
     local: np.ndarray  # (N, 3) the tool's points in the eef frame
     far_m: float  # depth of the far end along eef z from the TCP
-    center: np.ndarray  # (3,) base frame: far end, middle of the band in eef x and y
-    size_m: np.ndarray  # (2,) extent of the band in eef x and y
+    center: np.ndarray  # (3,) base frame: far end, middle of the lower quarter in eef x, y
+    size_m: np.ndarray  # (2,) extent in eef x and y of the tool's lower quarter
 
 
 def working_end(cloud: ObjectCloud, frame: ToolFrame, part: str = "working end") -> WorkingEnd:
     """The working end of the tool whose visible points are ``cloud``; ``part`` names it in
     errors. The face's centre across the tool is the middle of the extent, in eef x and y, of
-    the points in the end band (the camera sees two adjacent sides of the tool, which together
-    span both directions)."""
+    the points in the lower quarter of the tool (at least the end band): the camera sees two
+    adjacent sides of the tool, which together span both directions, and a side whose lowest
+    centimetre is lost to depth holes or an eroded mask still shows above it. Only the points
+    :func:`attached` to the fingers count."""
     local = frame.local(cloud.points)
-    depth = local[:, 2]
+    tool = attached(cloud.points, frame.origin)
+    if tool.sum() < MIN_END_POINTS:
+        raise GroundingError(
+            f"the {part} of {cloud.label!r} cannot be measured: only {int(tool.sum())} of its "
+            f"{len(cloud)} visible points are at the fingers or joined to them",
+            hint="the tool in hand must be visible below the gripper",
+        )
+    depth = local[tool, 2]
     far = float(np.percentile(depth, END_PERCENTILE))
     length = far - float(np.percentile(depth, 100.0 - END_PERCENTILE))
-    band = depth >= far - min(END_BAND_M, END_BAND_FRACTION * max(length, 1e-3))
+    band = tool & (local[:, 2] >= far - min(END_BAND_M, END_BAND_FRACTION * max(length, 1e-3)))
     if band.sum() < MIN_END_POINTS:
         raise GroundingError(
             f"the {part} of {cloud.label!r} shows only {int(band.sum())} points at its far end"
         )
-    lo = np.percentile(local[band, :2], 1, axis=0)
-    hi = np.percentile(local[band, :2], 99, axis=0)
+    across = tool & (local[:, 2] >= far - max(END_BAND_M, END_BAND_FRACTION * length))
+    lo = np.percentile(local[across, :2], 1, axis=0)
+    hi = np.percentile(local[across, :2], 99, axis=0)
     center = frame.to_base(np.array([*(lo + hi) / 2.0, far]))
     return WorkingEnd(band=band, local=local, far_m=far, center=center, size_m=hi - lo)

@@ -5,9 +5,12 @@ Ground truth comes from the simulator and is read by the test only.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from common.contracts.errors import GroundingError
 from common.contracts.robot import ResetRequest
 from common.lib.perception.held import held_label, tool_frame, working_end
 from common.lib.perception.pointcloud import SceneCloud
@@ -50,3 +53,37 @@ def test_the_working_end_is_the_far_end_along_the_approach_axis(views):
         cloud, truth = views[scene]
         end = working_end(cloud.object(tool), tool_frame(cloud.observation))
         assert np.linalg.norm(end.center - truth[FACES[tool]]) < 0.015, tool
+
+
+def _with_points(cloud, extra):
+    """``cloud`` with ``extra`` base-frame points added (a mask spilling onto the background)."""
+    n = len(extra)
+    return dataclasses.replace(
+        cloud,
+        points=np.vstack([cloud.points, extra]),
+        pixels=np.vstack([cloud.pixels, np.zeros((n, 2), dtype=cloud.pixels.dtype)]),
+        normals=np.vstack([cloud.normals, np.full((n, 3), np.nan)]),
+        weights=np.concatenate([cloud.weights, np.ones(n)]),
+    )
+
+
+def test_points_not_joined_to_the_fingers_are_not_the_tool(views):
+    # a dilated mask and flying pixels put some of the tool's points on the floor behind it
+    cloud, truth = views["iron_tie"]
+    frame = tool_frame(cloud.observation)
+    rng = np.random.default_rng(0)
+    floor = np.array([-0.25, -0.27, 0.0]) + rng.normal(0.0, 0.01, (40, 3))
+    flying = frame.origin + np.array([0.0, 0.0, -0.2]) + rng.uniform(-0.1, 0.1, (20, 3))
+    spilled = _with_points(cloud.object("iron"), np.vstack([floor, flying]))
+    end = working_end(spilled, frame)
+    assert np.linalg.norm(end.center - truth["iron_sole_center"]) < 0.015
+    assert not end.band[-60:].any()
+
+
+def test_a_tool_not_at_the_fingers_cannot_be_measured(views):
+    cloud, _ = views["iron_tie"]
+    frame = tool_frame(cloud.observation)
+    iron = cloud.object("iron")
+    away = dataclasses.replace(iron, points=iron.points + np.array([0.3, 0.0, 0.0]))
+    with pytest.raises(GroundingError, match="joined to them"):
+        working_end(away, frame)
