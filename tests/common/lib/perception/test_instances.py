@@ -29,6 +29,28 @@ def test_unreadable_instances_are_numbered_left_to_right_in_the_image():
     assert named.labels == {0: "table", 1: "trash 2", 2: "trash 1"}
 
 
+def test_a_detection_holding_two_touching_objects_is_cut_in_two():
+    observation = observation_sample()
+    segmentation = np.zeros((48, 64), np.int32)
+    segmentation[10:20, 2:12] = 1
+    segmentation[10:20, 20:30] = 2
+    segmentation[30:40, 20:40] = 3  # two blocks side by side, one detection
+    named = name_instances(
+        observation.model_copy(
+            update={
+                "segmentation": segmentation,
+                "depth_m": np.full((48, 64), 0.8, np.float32),
+                "labels": {0: "table", 1: "block", 2: "block", 3: "block"},
+            }
+        )
+    )
+    blocks = {i: n for i, n in named.labels.items() if n.startswith("block")}
+    assert len(blocks) == 4 and len(set(blocks.values())) == 4
+    halves = [named.segmentation[30:40, 20:30], named.segmentation[30:40, 30:40]]
+    assert len(np.unique(halves[0])) == 1 and len(np.unique(halves[1])) == 1
+    assert halves[0][0, 0] != halves[1][0, 0]
+
+
 def test_realistic_letter_blocks_are_named_by_their_letters():
     """The realistic detector says only "block"; the names carry the letters the scene
     printed (a block whose letter is unsure keeps a number, never a wrong letter)."""
