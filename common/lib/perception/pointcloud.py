@@ -119,6 +119,97 @@ def area_weights(
     return distance**2 / np.maximum(cos, MIN_INCIDENCE_COS)
 
 
+EDGE_BAND_PX = 3
+"""A detector's mask may reach this many pixels past the object's outline (a dilated mask)."""
+PAST_WINDOW_PX = 6
+"""Pixels of the edge band are compared with the object's inner pixels this close to them."""
+SEEN_PAST_M = 0.025
+"""An edge pixel this much deeper than every inner pixel near it sees past the object."""
+
+
+def _window(image: np.ndarray, radius: int, reduce) -> np.ndarray:
+    """``reduce`` (np.minimum / np.maximum) of ``image`` over a (2r+1)² square (separable;
+    the border is padded with the image's edge values)."""
+    out = image
+    for axis in (0, 1):
+        padded = np.pad(out, [(radius, radius) if a == axis else (0, 0) for a in (0, 1)], "edge")
+        n = out.shape[axis]
+        acc = np.take(padded, range(0, n), axis=axis)
+        for k in range(1, 2 * radius + 1):
+            acc = reduce(acc, np.take(padded, range(k, k + n), axis=axis))
+        out = acc
+    return out
+
+
+def seen_past(mask: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
+    """(H, W) bool: pixels of ``mask``'s edge band that see past the object.
+
+    A detector's mask may be dilated over what lies behind the object's outline, and stereo
+    depth puts flying pixels between an edge and its background. Such a pixel lies within
+    :data:`EDGE_BAND_PX` of the mask's edge and is deeper, by more than
+    :data:`SEEN_PAST_M`, than every inner pixel (:data:`EDGE_BAND_PX` inside the edge)
+    within :data:`PAST_WINDOW_PX` — the object's own surface does not fall away that fast
+    next to its inside. Edge pixels with no inner pixel near them (a thin handle, a narrow
+    end) are compared with the deepest inner pixel of all.
+    """
+    found = np.zeros(mask.shape, dtype=bool)
+    vv, uu = np.nonzero(mask)
+    if len(vv) == 0:
+        return found
+    pad = EDGE_BAND_PX + PAST_WINDOW_PX + 1
+    v0, v1 = max(int(vv.min()) - pad, 0), min(int(vv.max()) + pad + 1, mask.shape[0])
+    u0, u1 = max(int(uu.min()) - pad, 0), min(int(uu.max()) + pad + 1, mask.shape[1])
+    window = mask[v0:v1, u0:u1]
+    depth = depth_m[v0:v1, u0:u1].astype(np.float64)
+    valid = window & (depth > 0)
+    inner = _window(window.astype(np.uint8), EDGE_BAND_PX, np.minimum).astype(bool) & valid
+    if not inner.any():
+        return found
+    inner_depth = np.where(inner, depth, -np.inf)
+    deepest_inner = _window(inner_depth, PAST_WINDOW_PX, np.maximum)
+    deepest_inner[~np.isfinite(deepest_inner)] = float(depth[inner].max())
+    band = valid & ~inner
+    found[v0:v1, u0:u1] = band & (depth > deepest_inner + SEEN_PAST_M)
+    return found
+
+
+ISOLATED_M = 0.015
+"""Pixels of one mask whose depths are this close belong to one surface patch."""
+PATCH_RADIUS_PX = 3
+MIN_PATCH_PX = 8
+"""A pixel with fewer than this many pixels of its own surface patch (itself included) on the
+mask within :data:`PATCH_RADIUS_PX` stands alone: a flying pixel between an edge and its
+background, a speck of noise, a glimpse of the table through a gap in the object."""
+
+MIN_KEPT_FRACTION = 0.6
+"""A filter that would leave less of an object's pixels than this is not applied."""
+
+
+def isolated(mask: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
+    """(H, W) bool: pixels of ``mask`` on a surface patch smaller than the object's own
+    surfaces can be (fewer than :data:`MIN_PATCH_PX` mask pixels within
+    :data:`PATCH_RADIUS_PX` whose depth lies within :data:`ISOLATED_M` of theirs)."""
+    found = np.zeros(mask.shape, dtype=bool)
+    vv, uu = np.nonzero(mask)
+    if len(vv) == 0:
+        return found
+    r = PATCH_RADIUS_PX
+    v0, v1 = max(int(vv.min()) - r, 0), min(int(vv.max()) + r + 1, mask.shape[0])
+    u0, u1 = max(int(uu.min()) - r, 0), min(int(uu.max()) + r + 1, mask.shape[1])
+    window = mask[v0:v1, u0:u1] & (depth_m[v0:v1, u0:u1] > 0)
+    depth = np.where(window, depth_m[v0:v1, u0:u1].astype(np.float64), np.nan)
+    padded = np.pad(depth, r, constant_values=np.nan)
+    h, w = depth.shape
+    near = np.zeros(depth.shape, dtype=np.int32)
+    with np.errstate(invalid="ignore"):
+        for dv in range(-r, r + 1):
+            for du in range(-r, r + 1):
+                other = padded[r + dv : r + dv + h, r + du : r + du + w]
+                near += np.abs(other - depth) <= ISOLATED_M
+    found[v0:v1, u0:u1] = window & (near < MIN_PATCH_PX)
+    return found
+
+
 @dataclass(frozen=True)
 class ObjectCloud:
     """The visible points of one object, base frame (m).
@@ -190,6 +281,7 @@ class SceneCloud:
                 + did_you_mean(label, self.labels.values())
             )
         mask = np.isin(self.observation.segmentation, ids) & np.isfinite(self.points[..., 0])
+        mask = self._on_surface(mask)
         vv, uu = np.nonzero(mask)
         if len(vv) == 0:
             raise GroundingError(f"object {label!r} has no depth returns in the view")
@@ -206,6 +298,17 @@ class SceneCloud:
         )
         self._objects[label] = cloud
         return cloud
+
+    def _on_surface(self, mask: np.ndarray) -> np.ndarray:
+        """``mask`` without the pixels that see past the object or stand alone (see
+        :func:`seen_past`, :func:`isolated`); a step that would leave less than
+        :data:`MIN_KEPT_FRACTION` of the pixels is skipped (a tiny or broken-up object)."""
+        depth = self.observation.depth_m
+        for drop in (seen_past, isolated):
+            kept = mask & ~drop(mask, depth)
+            if kept.sum() >= MIN_KEPT_FRACTION * mask.sum():
+                mask = kept
+        return mask
 
     def _normals_at(self, vv: np.ndarray, uu: np.ndarray) -> np.ndarray:
         """Pixel normals of the given pixels, computed in their bounding window only."""

@@ -12,7 +12,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
-from common.contracts.errors import AgentError
+import numpy as np
+
+from common.contracts.errors import AgentError, GroundingError
 from common.lib.perception.labels import Mention, find_mentions, naming_labels
 from common.lib.perception.words import CATEGORIES, in_category, words_of
 from services.agents.heuristic.context import is_container, is_obstacle
@@ -21,6 +23,8 @@ from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.vocabulary import COMPLEMENT_WORDS
 
 IGNORED = ("table", "robot")
+LYING_MARGIN_M = 0.02
+"""An object lies on another when its footprint centre is over the other's, to this much."""
 SUPPORT_WORDS = frozenset({"base", "stand", "holder", "cradle", "dock", "bolt", "board"})
 
 
@@ -87,7 +91,33 @@ class Binding:
         found = self._best(before)
         if found is None:
             raise self.fail("which object to move")
-        return found
+        return self._lifted_part(found, before)
+
+    def _lifted_part(self, found: str, mentions: list[Mention]) -> str:
+        """What picking ``found`` up lifts: an object lying on it that the same words name
+        too ("phone" names the detector's phone and the handset resting on it: picking the
+        phone up lifts the handset off its base), else ``found`` itself."""
+        mention = next(m for m in mentions if m.label == found)
+        phrase = " ".join(self.tokens[mention.start : mention.end])
+        named = [label for label in naming_labels(phrase, self.objects) if label != found]
+        if not named:
+            return found
+        return next((label for label in named if self._lies_on(label, found)), found)
+
+    def _lies_on(self, upper: str, lower: str) -> bool:
+        """``upper`` lies on ``lower``: its lowest visible point is above ``lower``'s
+        mid-height and its footprint centre over ``lower``'s footprint."""
+        try:
+            top, base = self.measure.size(upper), self.measure.size(lower)
+        except GroundingError:
+            return False
+        if upper in base.hidden_by:
+            return True
+        if top.bottom_z <= 0.5 * (base.support_z + base.top_z):
+            return False
+        rect = base.footprint
+        outside = np.abs(rect.local(top.footprint_center[None, :])[0]) - rect.half
+        return bool(np.all(outside <= LYING_MARGIN_M))
 
     def destination(self, moved: str | None = None) -> str:
         """Where the object goes: the first container mentioned after a destination word."""
