@@ -4,8 +4,9 @@ depth filter and a detector's tracker give it.
 Depth: per pixel, the median of the frames that returned a depth; a pixel that returned in
 fewer than :data:`MIN_RETURNS` frames stays 0 (no return), so a flicker of one frame is not a
 surface. RGB: the frames' mean (sensor noise falls by √n). Segments: the frame that listed the
-most objects, plus every detection another frame listed over pixels that frame left
-unlabelled (an object the detector missed there); labels come from the frame that saw it.
+most objects, plus every detection another frame made of an object not listed yet (one whose
+mask, with a few pixels' slack, touches no listed object of the same kind: mask edges wander
+from frame to frame); labels come from the frame that saw it.
 The camera does not move during a burst, so pixels align.
 """
 
@@ -16,6 +17,8 @@ import warnings
 import numpy as np
 
 from common.contracts.observation import Observation
+from common.lib.perception.masks import dilate
+from common.lib.perception.words import head_noun
 
 BURST_FRAMES = 3
 """Frames per burst: 0.1 s at 30 Hz; a miss of probability p survives all of them as p³."""
@@ -23,9 +26,9 @@ BURST_FRAMES = 3
 MIN_RETURNS = 2
 """Frames (of a burst of at least this many) that must return a depth for a pixel to count."""
 
-NEW_OBJECT_UNLABELLED = 0.5
-"""A later frame's detection is a new object when at least this fraction of its pixels is
-unlabelled in the fused segments so far (else it is an object already listed)."""
+MASK_SLACK_PX = 4
+"""How far a detector's mask edge of one object moves between frames (pixels): erosion or
+dilation by a few pixels, so an object's masks in two frames lie within this of each other."""
 
 
 def fuse_burst(frames: list[Observation]) -> Observation:
@@ -44,7 +47,7 @@ def fuse_burst(frames: list[Observation]) -> Observation:
         for segment_id, label in frame.labels.items():
             mask = frame.segmentation == segment_id
             free = mask & (segmentation < 0)
-            if not mask.any() or free.sum() < NEW_OBJECT_UNLABELLED * mask.sum():
+            if not free.any() or _listed(mask, head_noun(label), segmentation, labels):
                 continue
             new_id = max(labels, default=-1) + 1
             segmentation[free] = new_id
@@ -57,6 +60,14 @@ def fuse_burst(frames: list[Observation]) -> Observation:
             "labels": labels,
         }
     )
+
+
+def _listed(
+    mask: np.ndarray, noun: str | None, segmentation: np.ndarray, labels: dict[int, str]
+) -> bool:
+    """True if an object of kind ``noun`` already listed lies within the slack of ``mask``."""
+    near = np.unique(segmentation[dilate(mask, MASK_SLACK_PX)])
+    return any(i >= 0 and head_noun(labels[int(i)]) == noun for i in near)
 
 
 def _median_depth(frames: list[Observation]) -> np.ndarray:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
+from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 from common.lib.perception.shapes import OrientedRect, calipers, min_area_rect
 
@@ -141,18 +142,6 @@ def outline(cloud: ObjectCloud, xy: np.ndarray | None = None) -> dict[str, objec
     }
 
 
-def _dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
-    grown = mask.copy()
-    for _ in range(pixels):
-        step = grown.copy()
-        step[1:] |= grown[:-1]
-        step[:-1] |= grown[1:]
-        step[:, 1:] |= grown[:, :-1]
-        step[:, :-1] |= grown[:, 1:]
-        grown = step
-    return grown
-
-
 SUPPORT_BAND_PX = 6
 """Width of the ring of pixels around an object's mask where its support is looked for."""
 SUPPORT_ABOVE_BOTTOM_M = 0.01
@@ -170,7 +159,7 @@ def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
     v0, v1 = max(int(v.min()) - pad, 0), int(v.max()) + pad + 1
     u0, u1 = max(int(u.min()) - pad, 0), int(u.max()) + pad + 1
     window = mask[v0:v1, u0:u1]
-    ring = _dilate(window, SUPPORT_BAND_PX) & ~window
+    ring = dilate(window, SUPPORT_BAND_PX) & ~window
     z = scene.points[v0:v1, u0:u1, 2][ring]
     z = z[np.isfinite(z) & (z <= bottom + SUPPORT_ABOVE_BOTTOM_M)]
     return float(np.median(z)) if len(z) else bottom

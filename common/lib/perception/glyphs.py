@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from common.contracts.base import Pose
 from common.contracts.errors import GroundingError
 from common.contracts.observation import CameraIntrinsics, Observation
+from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import pixel_rays, project
 from common.lib.perception.shapes import min_area_rect
 
@@ -153,19 +154,6 @@ def templates(size: int = GRID) -> np.ndarray:
         for k in range(4):
             out[i, k] = np.rot90(small, k).ravel()
     return _normalise(out)
-
-
-def dilate(mask: np.ndarray, steps: int) -> np.ndarray:
-    """``mask`` (H, W bool) grown by ``steps`` 4-neighbour pixels."""
-    out = np.asarray(mask, dtype=bool).copy()
-    for _ in range(steps):
-        grown = out.copy()
-        grown[1:] |= out[:-1]
-        grown[:-1] |= out[1:]
-        grown[:, 1:] |= out[:, :-1]
-        grown[:, :-1] |= out[:, 1:]
-        out = grown
-    return out
 
 
 def _rays(intrinsics: CameraIntrinsics) -> np.ndarray:

@@ -44,6 +44,16 @@ def test_an_object_one_frame_missed_is_listed_once():
     assert (fused.segmentation[ball] == ball_id).all()
 
 
+def test_a_mask_grown_in_another_frame_is_the_same_object():
+    """A small object eroded in one frame and dilated in the next is listed once."""
+    eroded, dilated = (slice(12, 14), slice(12, 14)), (slice(8, 18), slice(8, 18))
+    frames = [frame(1.0, {"trash": eroded, "cup": (slice(30, 40), slice(5, 15))})]
+    frames.append(frame(1.0, {"trash": dilated}))
+    for f in frames:
+        f.segmentation[f.segmentation == 0] = -1
+    assert sorted(fuse_burst(frames).labels.values()) == ["cup", "table", "trash"]
+
+
 def test_depth_is_the_median_of_the_returns_and_a_lone_return_is_no_surface():
     frames = [frame(1.0, {}), frame(1.02, {}), frame(3.0, {})]
     for f in frames[1:]:
