@@ -251,6 +251,9 @@ def _filled_top(facts: SceneFacts, name: str, target: str) -> float:
 ELONGATED = 0.6
 """A footprint narrower than this fraction of its length is a bar (a banana, a marker)."""
 SPREAD_MARGIN_M = 0.015
+WALL_MARGIN_M = 0.02
+"""Objects put into a container come down with their centre this far plus their own half
+size in from its footprint's side (a wall's thickness and the footprint's depth noise)."""
 """Objects put into one container come down at least this far apart (m)."""
 
 
@@ -291,8 +294,23 @@ def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, fl
         [0.0] + [max(2 * SPREAD_M, a + b + SPREAD_MARGIN_M) for a, b in itertools.pairwise(radii)]
     )
     distance = row[names.index(name)] - row[-1] / 2
-    yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(bar)}")[0]) if bar else np.pi / 2  # type: ignore[arg-type]
-    return distance * float(np.cos(yaw)), distance * float(np.sin(yaw))
+    box = facts.size(target) if target else None
+    if bar:
+        yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(bar)}")[0])  # type: ignore[arg-type]
+    elif box is not None:  # along the container's longest side
+        axis = box.footprint.axes[int(np.argmax(box.footprint.half))]
+        yaw = float(np.arctan2(axis[1], axis[0]))
+    else:
+        yaw = np.pi / 2
+    direction = np.array([np.cos(yaw), np.sin(yaw)])
+    if box is not None and row[-1] > 0:
+        # The row is squeezed into the container's footprint: every object's centre stays
+        # over the inside, a wall and its own half size in from the side (a long row in a
+        # container near the table's edge would end outside it, or outside the workspace).
+        reach = float(box.footprint.half @ np.abs(box.footprint.axes @ direction))
+        room = reach - WALL_MARGIN_M - max(radii)
+        distance *= float(np.clip(room / (row[-1] / 2), 0.0, 1.0))
+    return distance * float(direction[0]), distance * float(direction[1])
 
 
 def release_height(facts: SceneFacts, name: str) -> Rule:
