@@ -82,19 +82,44 @@ def _pick_up(b: Binding, plan: Plan) -> str:
     return f"Grasp the {moved} and lift it clear of where it rests."
 
 
+GRASP_CLEARANCE_M = 0.01
+"""An object is graspable across its narrowest width when the open fingers clear it by this."""
+OPEN_FINGERS_M = 0.02
+"""Fingers further apart than this at capture are open: their distance is the widest grasp."""
+
+
+def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
+    """Why ``item`` cannot be carried into ``container`` as this view shows them, or None."""
+    size, opening = b.measure.size(item), b.measure.gripper_opening_m
+    open_at_capture = not b.measure.observation.robot_state.holding and opening > OPEN_FINGERS_M
+    if open_at_capture and size.width_m > opening - GRASP_CLEARANCE_M:
+        across, fingers = size.width_m * 100, opening * 100
+        return f"{across:.0f} cm across, wider than the open gripper ({fingers:.0f} cm)"
+    inside = b.measure.size(container)
+    if size.width_m > inside.width_m or size.length_m > inside.length_m:
+        return f"larger than the {container}'s opening"
+    return None
+
+
 def _sort(b: Binding, plan: Plan) -> str:
     category, mine, other = b.category_split()
     items = [o for o in b.objects if not is_container(o) and o != b.tool]
     if not items:
         raise b.fail("which objects to sort")
     ordered = sorted(items, key=lambda o: (not b.in_category(o, category), o))
+    left: list[str] = []
     for item in ordered:
         target = mine if b.in_category(item, category) else other
+        reason = _cannot_carry(b, item, target)
+        if reason is not None:
+            left.append(f"the {item} ({reason})")
+            continue
         plan.pick(item)
         plan.place(item, target)
+    staying = f" Left where it is: {'; '.join(left)}." if left else ""
     return (
         f"Each {category} goes into the {mine}, every other object into the {other}, "
-        "one pick-and-place at a time."
+        f"one pick-and-place at a time.{staying}"
     )
 
 

@@ -56,6 +56,11 @@ class SceneMeasure:
         """Extent of ``label``'s visible points along the direction ``yaw`` (m)."""
         return extent_along(self.points(label), yaw)
 
+    @property
+    def gripper_opening_m(self) -> float:
+        """How far apart the fingers are at capture (m): the widest grasp, when it is open."""
+        return float(self.observation.robot_state.gripper_width_m)
+
     def in_hand(self) -> str | None:
         """The label of the object held by the gripper at capture (a tool in hand), or None."""
         return held_label(self.cloud)
