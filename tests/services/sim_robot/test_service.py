@@ -11,6 +11,7 @@ from common.contracts.base import Pose
 from common.contracts.errors import RemoteError
 from common.contracts.outcome import Execution
 from common.contracts.robot import EvaluateRequest, ResetRequest, RobotCommand, StepRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.runtime.robot_client import RemoteRobot
 from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
@@ -120,7 +121,7 @@ def test_a_realistic_run_gets_the_realistic_observation_of_its_scene_and_seed(
         run_id = submit_ball_basket(store, seed=3, condition="realistic")
         stored = observation_of(store, run_id)
         local.reset(ResetRequest(scene="ball_basket", seed=3, condition="realistic"))
-        expected = local.observe()
+        expected = fuse_burst([local.observe() for _ in range(BURST_FRAMES)])  # the camera's burst
         assert np.array_equal(stored.content.depth_m, expected.depth_m)
         assert np.array_equal(stored.content.rgb, expected.rgb)
         assert stored.content.labels == expected.labels
