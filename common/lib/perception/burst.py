@@ -31,6 +31,16 @@ MASK_SLACK_PX = 4
 dilation by a few pixels, so an object's masks in two frames lie within this of each other."""
 
 
+SAME_OBJECT_OVERLAP = 0.5
+"""Two frames' masks are of one object when at least this fraction of the smaller lies in
+the larger (a neighbour's mask touches only at its edge)."""
+
+
+MAX_AREA_CHANGE = 3.0
+"""One object's masks in two frames differ in area by at most this factor (a 20 px object
+eroded by 3 px in one frame and dilated by 3 px in the next: 14² against 26² px)."""
+
+
 def fuse_burst(frames: list[Observation]) -> Observation:
     """One observation from ``frames`` of a still camera (the first frame's pose and robot
     state); a single frame is returned unchanged."""
@@ -52,14 +62,65 @@ def fuse_burst(frames: list[Observation]) -> Observation:
             new_id = max(labels, default=-1) + 1
             segmentation[free] = new_id
             labels[new_id] = label
+    depth_m = _median_depth(frames)
     return base.model_copy(
         update={
             "rgb": _mean_rgb(frames),
-            "depth_m": _median_depth(frames),
-            "segmentation": segmentation,
+            "depth_m": depth_m,
+            "segmentation": _voted(segmentation, labels, frames, depth_m),
             "labels": labels,
         }
     )
+
+
+def _voted(
+    segmentation: np.ndarray,
+    labels: dict[int, str],
+    frames: list[Observation],
+    depth_m: np.ndarray,
+) -> np.ndarray:
+    """Each listed object's mask as most of the frames that saw it draw it: a pixel stays
+    when more than half of those frames' masks of that object hold it (a mask eroded in one
+    frame and dilated in another settles on the object's outline). Objects are painted far
+    to near, so a nearer one covers a farther one where their masks meet."""
+    voted: list[tuple[float, int, np.ndarray]] = []
+    for segment_id, label in labels.items():
+        mask = segmentation == segment_id
+        if not mask.any():
+            continue
+        votes, seen = mask.astype(np.int32), 1
+        for frame in frames:
+            match = _same_object(mask, head_noun(label), frame)
+            if match is not None and not np.array_equal(match, mask):
+                votes += match
+                seen += 1
+        kept = votes * 2 > seen
+        depths = depth_m[kept & (depth_m > 0)]
+        distance = float(np.median(depths)) if depths.size else float("inf")
+        voted.append((distance, segment_id, kept))
+    out = np.full(segmentation.shape, -1, dtype=segmentation.dtype)
+    for _, segment_id, kept in sorted(voted, key=lambda v: -v[0]):
+        out[kept] = segment_id
+    return out
+
+
+def _same_object(mask: np.ndarray, noun: str | None, frame: Observation) -> np.ndarray | None:
+    """``frame``'s mask of the object under ``mask``: its detection of the same kind with the
+    largest overlap relative to the smaller of the two masks (an eroded mask lies inside a
+    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`; else None."""
+    inside = frame.segmentation[mask]
+    best, best_overlap = None, SAME_OBJECT_OVERLAP
+    for segment_id, count in zip(*np.unique(inside[inside >= 0], return_counts=True), strict=True):
+        if head_noun(frame.labels.get(int(segment_id), "")) != noun:
+            continue
+        other = frame.segmentation == segment_id
+        small, large = sorted((int(mask.sum()), int(other.sum())))
+        if large > MAX_AREA_CHANGE * small:  # a merged detection, or a sliver: not its mask
+            continue
+        overlap = count / small
+        if overlap >= best_overlap:
+            best, best_overlap = other, overlap
+    return best
 
 
 def _listed(

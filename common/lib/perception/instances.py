@@ -2,9 +2,10 @@
 the agents and the Vision Module refer to objects by label, so they must tell them apart the
 same way. Both call :func:`name_instances` on the observation they read.
 
-A detection of a repeated label covering about k times the others' median area (in square
-metres on the surface, from depth) holds k touching objects the detector merged; it is cut
-into k parts across its longest image direction before naming (:data:`MERGED_AREA_RATIO`).
+A detection of a repeated label whose footprint seen from above (from depth) is about k times
+its label's median holds k touching objects the detector merged — unless one letter reads
+surely on it; it is cut into k parts across its longest image direction before naming
+(:data:`MERGED_AREA_RATIO`).
 
 A repeated label's instances are named by what is printed on them when it can be read
 (``"block T"``: the letter of :func:`common.lib.perception.glyphs.read_glyph`, kept only
@@ -23,7 +24,8 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
-from common.lib.perception.glyphs import read_glyph
+from common.lib.perception.glyphs import GlyphRead, read_glyph
+from common.lib.perception.pointcloud import backproject
 
 log = logging.getLogger(__name__)
 
@@ -44,44 +46,109 @@ def name_instances(observation: Observation) -> Observation:
     repeated = {label: ids for label, ids in by_label.items() if len(ids) > 1}
     if not repeated:
         return observation
+    points = backproject(observation)
     segmentation = observation.segmentation.copy()
     labels = dict(observation.labels)
+    names: dict[int, str] = {}
     for label, ids in repeated.items():
-        for merged, parts in _merged(observation, ids).items():
-            pieces = _cut(segmentation == merged, parts)
+        reads = {i: _read(observation, segmentation == i, label) for i in ids}
+        for merged, parts in _merged(points, segmentation, ids, reads).items():
+            pieces = _best_cut(observation, segmentation == merged, parts, label)
+            cut_ids = [merged]
             for piece in pieces[1:]:
                 new_id = max(labels) + 1
                 segmentation[piece] = new_id
                 labels[new_id] = label
-                ids.append(new_id)
+                cut_ids.append(new_id)
+            ids.extend(cut_ids[1:])
+            for segment_id in cut_ids:
+                reads[segment_id] = _read(observation, segmentation == segment_id, label)
             log.info("%s (segment %d): %d merged objects cut apart", label, merged, parts)
-    split = observation.model_copy(update={"segmentation": segmentation, "labels": labels})
-    for label, ids in repeated.items():
-        labels.update(_instance_names(split, label, ids))
-    return split.model_copy(update={"labels": labels})
+        names.update(_names(label, ids, reads, segmentation))
+    labels.update(names)
+    return observation.model_copy(update={"segmentation": segmentation, "labels": labels})
 
 
-def _surface_area_m2(observation: Observation, mask: np.ndarray) -> float:
-    """The area the pixels of ``mask`` with a depth return cover, seen face-on (m²)."""
-    depth = observation.depth_m[mask]
-    depth = depth[depth > 0].astype(np.float64)
-    k = observation.intrinsics
-    return float(np.sum(depth**2) / (k.fx * k.fy))
+def _read(observation: Observation, mask: np.ndarray, label: str) -> GlyphRead | None:
+    """The letter on the object under ``mask``, or None where none can be read surely."""
+    try:
+        read = read_glyph(
+            observation.rgb,
+            observation.depth_m,
+            mask,
+            observation.intrinsics,
+            observation.camera_pose,
+        )
+    except GroundingError as exc:
+        log.debug("%s: no letter read: %s", label, exc)
+        return None
+    if not read.sure:
+        log.info(
+            "%s: letter unsure (%s at %.2f, lead %.3f): not guessed",
+            label,
+            read.letter,
+            read.confidence,
+            read.margin,
+        )
+        return None
+    return read
 
 
-def _merged(observation: Observation, ids: list[int]) -> dict[int, int]:
-    """Segment id → how many objects it holds, for the detections of one label that cover
-    :data:`MERGED_AREA_RATIO` times or more the median of the others."""
-    areas = {i: _surface_area_m2(observation, observation.segmentation == i) for i in ids}
+def footprint_m2(points_xy: np.ndarray) -> float:
+    """Area seen from above of an object's points (m²): its extents along its principal
+    directions, 5th to 95th percentile (a view-independent size, unlike its pixel count)."""
+    if len(points_xy) < 3:
+        return 0.0
+    centred = points_xy - points_xy.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]
+    along = centred @ axes.T
+    spans = np.percentile(along, 95, axis=0) - np.percentile(along, 5, axis=0)
+    return float(np.prod(spans))
+
+
+def _merged(
+    points: np.ndarray,
+    segmentation: np.ndarray,
+    ids: list[int],
+    reads: dict[int, GlyphRead | None],
+) -> dict[int, int]:
+    """Segment id → how many objects it holds, for the detections of one label whose
+    footprint is :data:`MERGED_AREA_RATIO` times or more the median of the others'. One
+    whose letter reads surely is one object, whatever its size."""
+    areas = {}
+    for segment_id in ids:
+        xyz = points[segmentation == segment_id]
+        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        if len(xyz):  # the upper half: lower points include the floor seen past the edges
+            low, top = np.percentile(xyz[:, 2], [2, 98])
+            xyz = xyz[xyz[:, 2] >= (low + top) / 2]
+        areas[segment_id] = footprint_m2(xyz[:, :2])
     merged = {}
     for segment_id, area in areas.items():
         others = [a for i, a in areas.items() if i != segment_id and a > 0]
-        if not others:
+        if not others or reads.get(segment_id) is not None:
             continue
         ratio = area / float(np.median(others))
         if ratio >= MERGED_AREA_RATIO:
             merged[segment_id] = min(MAX_MERGED, round(ratio))
     return merged
+
+
+def _best_cut(
+    observation: Observation, mask: np.ndarray, parts: int, label: str
+) -> list[np.ndarray]:
+    """``mask`` cut into the number of pieces, from 2 to ``parts``, whose pieces read the most
+    letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points);
+    objects without letters are cut into ``parts``."""
+    best, best_sure = _cut(mask, parts), 0
+    for count in range(2, parts + 1):
+        pieces = _cut(mask, count)
+        sure = sum(_read(observation, piece, label) is not None for piece in pieces)
+        if sure > best_sure:
+            best, best_sure = pieces, sure
+        if sure == count:
+            break
+    return best
 
 
 def _cut(mask: np.ndarray, parts: int) -> list[np.ndarray]:
@@ -101,40 +168,22 @@ def _cut(mask: np.ndarray, parts: int) -> list[np.ndarray]:
     return pieces
 
 
-def _instance_names(observation: Observation, label: str, ids: list[int]) -> dict[int, str]:
-    """Segment id → unique name for the instances ``ids`` of ``label``."""
-    masks = {i: observation.segmentation == i for i in ids}
-    columns = {i: float(np.nonzero(m)[1].mean()) if m.any() else 0.0 for i, m in masks.items()}
-    letters: dict[int, str] = {}
+def _names(
+    label: str, ids: list[int], reads: dict[int, GlyphRead | None], segmentation: np.ndarray
+) -> dict[int, str]:
+    """Segment id → unique name: ``<label> <letter>`` for a sure letter no other instance
+    reads, else ``<label> <n>`` numbered left to right in the image."""
+    columns = {}
     for segment_id in ids:
-        try:
-            read = read_glyph(
-                observation.rgb,
-                observation.depth_m,
-                masks[segment_id],
-                observation.intrinsics,
-                observation.camera_pose,
-            )
-        except GroundingError as exc:
-            log.debug("%s (segment %d): no letter read: %s", label, segment_id, exc)
-            continue
-        if read.sure:
-            letters[segment_id] = read.letter
-        else:
-            log.info(
-                "%s (segment %d): letter unsure (%s at %.2f, lead %.3f): not guessed",
-                label,
-                segment_id,
-                read.letter,
-                read.confidence,
-                read.margin,
-            )
+        cols = np.nonzero(segmentation == segment_id)[1]
+        columns[segment_id] = float(cols.mean()) if cols.size else 0.0
     counts: dict[str, int] = defaultdict(int)
-    for letter in letters.values():
-        counts[letter] += 1
+    for read in reads.values():
+        if read is not None:
+            counts[read.letter] += 1
     names: dict[int, str] = {}
     for number, segment_id in enumerate(sorted(ids, key=columns.__getitem__), start=1):
-        letter = letters.get(segment_id)
-        unique = letter is not None and counts[letter] == 1
-        names[segment_id] = f"{label} {letter}" if unique else f"{label} {number}"
+        read = reads.get(segment_id)
+        unique = read is not None and counts[read.letter] == 1
+        names[segment_id] = f"{label} {read.letter}" if unique else f"{label} {number}"
     return names

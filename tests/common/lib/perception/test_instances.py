@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from common.contracts.base import Pose
 from common.contracts.robot import ResetRequest
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.lib.perception.instances import name_instances
@@ -35,9 +36,11 @@ def test_a_detection_holding_two_touching_objects_is_cut_in_two():
     segmentation[10:20, 2:12] = 1
     segmentation[10:20, 20:30] = 2
     segmentation[30:40, 20:40] = 3  # two blocks side by side, one detection
+    looking_down = Pose(position=(0.5, 0.0, 0.8), quaternion=(0.0, 1.0, 0.0, 0.0))
     named = name_instances(
         observation.model_copy(
             update={
+                "camera_pose": looking_down,
                 "segmentation": segmentation,
                 "depth_m": np.full((48, 64), 0.8, np.float32),
                 "labels": {0: "table", 1: "block", 2: "block", 3: "block"},
