@@ -152,6 +152,10 @@ ADJOIN_M = 0.03
 STICKS_OUT_M = 0.03
 """A part sticks out of the body it adjoins when its points reach this much farther."""
 REACH_PERCENTILE = 98.0
+MOUNTED_M = 0.02
+"""A part that sticks out less than :data:`STICKS_OUT_M` (a button on a panel) is mounted
+on the body's face whose plane its middle lies within this of (the part's own depth, the
+body's mask spilling over the part, depth noise): the other sides of the body are far."""
 NOT_ADJOINING = frozenset({"table", "robot"})
 
 
@@ -167,13 +171,15 @@ def adjoining_front(view: ObjectView) -> np.ndarray | None:
 
     A part that sticks out of the body it belongs to (a drawer out of its cabinet; the
     part is the lower of the two) shows its front where it sticks out; the body's front is
-    the side that part sticks out of. Only the
+    the side that part sticks out of. A part that sticks out little (a button) faces the way
+    of the body's face it sits on. Only the
     footprint sides that face the camera count (a front is seen)."""
     rect = view.extents.footprint
     toward = view.toward_camera_xy(np.array([*rect.center, 0.0]))
     sides = [rect.axes[k] * sign for k in range(2) for sign in (1.0, -1.0)]
     sides = [n for n in sides if n @ toward > 0.0]
     best: tuple[float, np.ndarray] | None = None
+    mounted: tuple[float, np.ndarray] | None = None
     for other in sorted(set(view.scene.labels.values()) - {view.label, *NOT_ADJOINING}):
         try:
             their_extents = object_extents(view.scene, other)
@@ -189,11 +195,18 @@ def adjoining_front(view: ObjectView) -> np.ndarray | None:
         ):
             continue
         smaller = view.extents.top_z < their_extents.top_z  # a part stays within its body
+        middle = np.median(view.points[:, :2], axis=0)
         for normal in sides:
             out = _reach(view.points, normal) - _reach(their_points, normal)
             score = out if smaller else -out
             if score >= STICKS_OUT_M and (best is None or score > best[0]):
                 best = (score, normal)
+            if smaller:
+                gap = abs(float(middle @ normal) - _reach(their_points, normal))
+                if gap <= MOUNTED_M and (mounted is None or gap < mounted[0]):
+                    mounted = (gap, normal)
+    if best is None and mounted is not None:
+        return mounted[1]
     return None if best is None else best[1]
 
 
