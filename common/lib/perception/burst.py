@@ -79,10 +79,11 @@ def _voted(
     frames: list[Observation],
     depth_m: np.ndarray,
 ) -> np.ndarray:
-    """Each listed object's mask as most of the frames that saw it draw it: a pixel stays
-    when more than half of those frames' masks of that object hold it (a mask eroded in one
-    frame and dilated in another settles on the object's outline). Objects are painted far
-    to near, so a nearer one covers a farther one where their masks meet."""
+    """Each listed object's mask as most of the frames that saw it draw it: a pixel within a
+    few pixels of its listed mask stays when more than half of those frames' masks of that
+    object hold it (a mask eroded in one frame and dilated in another settles on the
+    object's outline; a detection another frame merged with a neighbour cannot swallow it).
+    Objects are painted far to near, so a nearer one covers a farther one where they meet."""
     voted: list[tuple[float, int, np.ndarray]] = []
     for segment_id, label in labels.items():
         mask = segmentation == segment_id
@@ -94,7 +95,7 @@ def _voted(
             if match is not None and not np.array_equal(match, mask):
                 votes += match
                 seen += 1
-        kept = votes * 2 > seen
+        kept = (votes * 2 > seen) & dilate(mask, MASK_SLACK_PX)  # another frame's merge
         depths = depth_m[kept & (depth_m > 0)]
         distance = float(np.median(depths)) if depths.size else float("inf")
         voted.append((distance, segment_id, kept))
