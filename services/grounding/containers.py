@@ -84,6 +84,18 @@ def _scene_height_map(view: ObjectView, label: str) -> HeightMap | None:
     return view.scene.memoised(("height_map", label, HEIGHT_CELL_M), compute)
 
 
+def _top_walls(top_z: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The high cells at or just below the highest height bin that holds a wall's worth of
+    cells (:data:`MIN_RIM_CELLS`): with no floor in sight the rim is the top of the walls,
+    and a handle's top below it (a cup's) must not outvote it."""
+    bins = np.floor(top_z / RIM_BIN_M).astype(np.int64)
+    labels, counts = np.unique(bins[high], return_counts=True)
+    full = labels[counts >= MIN_RIM_CELLS]
+    if len(full) == 0:
+        return high
+    return high & (bins >= full.max() - 1)
+
+
 def _weighted_mode(values: np.ndarray, weights: np.ndarray, bin_m: float) -> float:
     """The weighted mean of the values in the heaviest ±1 bin around the heaviest bin."""
     bins = np.floor(values / bin_m).astype(int)
@@ -125,8 +137,12 @@ class Container:
                 hint="is it a container? rim/inside/lip are parts of open containers",
             )
         low = open_cells & (hmap.top_z <= bottom + RIM_FLOOR_FRACTION * (top - bottom))
+        # Only a floor seen over a few cells bounds the opening: one or two low cells (a
+        # glimpse past contents that hide the floor, e.g. beads in a cup) may lie next to a
+        # handle rather than the walls.
         beside_floor = high & _near(hmap.cells, hmap.cells[low], FLOOR_NEIGHBOUR_CELLS)
-        walls = beside_floor if beside_floor.sum() >= MIN_RIM_CELLS else high
+        enough = low.sum() >= MIN_FLOOR_CELLS and beside_floor.sum() >= MIN_RIM_CELLS
+        walls = beside_floor if enough else _top_walls(hmap.top_z, high)
         cell_z = hmap.top_z[walls]
         rim_z = _weighted_mode(cell_z, np.ones(len(cell_z)), RIM_BIN_M)
         z = view.points[:, 2]
