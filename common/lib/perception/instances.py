@@ -52,8 +52,9 @@ def name_instances(observation: Observation) -> Observation:
     names: dict[int, str] = {}
     for label, ids in repeated.items():
         reads = {i: _read(observation, segmentation == i, label) for i in ids}
+        lettered = any(read is not None for read in reads.values())
         for merged, parts in _merged(points, segmentation, ids, reads).items():
-            pieces = _best_cut(observation, segmentation == merged, parts, label)
+            pieces = _best_cut(observation, segmentation == merged, parts, label, lettered)
             cut_ids = [merged]
             for piece in pieces[1:]:
                 new_id = max(labels) + 1
@@ -135,12 +136,14 @@ def _merged(
 
 
 def _best_cut(
-    observation: Observation, mask: np.ndarray, parts: int, label: str
+    observation: Observation, mask: np.ndarray, parts: int, label: str, lettered: bool
 ) -> list[np.ndarray]:
     """``mask`` cut into the number of pieces, from 2 to ``parts``, whose pieces read the most
-    letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points);
-    objects without letters are cut into ``parts``."""
-    best, best_sure = _cut(mask, parts), 0
+    letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points).
+    Where the label's objects carry letters (``lettered``: another instance reads one) and
+    no cut reads any, the detection stays whole; objects without letters are cut into
+    ``parts``."""
+    best, best_sure = ([mask] if lettered else _cut(mask, parts)), 0
     for count in range(2, parts + 1):
         pieces = _cut(mask, count)
         sure = sum(_read(observation, piece, label) is not None for piece in pieces)
