@@ -187,6 +187,9 @@ CONTACT_RULES: dict[str, RuleFn] = {
     "sweep_height": fixed(
         0.004, "m", "4 mm over the dustpan's floor: over its lip, under every piece's top"
     ),
+    "sweep_force": fixed(
+        1.5, "N", "light: the bristles stay on the table and ride up the ramp, pieces not crushed"
+    ),
     "sweep_end": fixed(
         0.01, "m", "the brush stops just short of the dustpan's centre, the piece beyond it"
     ),

@@ -199,24 +199,38 @@ def _sweep_height(ctx: SkillContext, inside: str) -> object:
     height = ctx.draft.param(
         "sweep_height",
         "length",
-        "brush face above the dustpan's floor while sweeping (clears its lip and ramp)",
+        "brush face above the dustpan's floor while pushing in (clears its lip and ramp)",
     )
     return align(ctx.tool_point(), inside, "world_z", height)
 
 
+def _sweep_press(ctx: SkillContext) -> object:
+    """The bristles kept on the surface by a light push down (world z out of motion control):
+    the held brush's bristle tip is measured from its segment to within a centimetre or two,
+    too coarse for a position a few millimetres over the table. Up to the dustpan's lip only:
+    pushed along the table into the ramp the bristles jam at its start, so the push in is
+    held by position over the dustpan's floor (:func:`_sweep_height`)."""
+    force = ctx.draft.param(
+        "sweep_force", "force", "light push keeping the bristles on the table while sweeping"
+    )
+    return push("-world_z", force)
+
+
 def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Brush down behind the piece to just above the table (held by position, so that it
-    glides over the dustpan's lip instead of catching on it)."""
-    piece, inside = _sweep_objects(ctx, sub)
+    """Brush down behind the piece until the bristles touch the table (a light push that
+    converges on contact)."""
+    piece, _ = _sweep_objects(ctx, sub)
     behind, square = _behind_piece(ctx, sub, piece)
     speed = ctx.slow_speed()
     ctx.draft.add(
-        sub.name, [_sweep_height(ctx, inside), *behind, point_down(), square], speed=speed
+        sub.name,
+        [push("-world_z", contact_force(ctx)), *behind, point_down(), square],
+        speed=speed,
     )
 
 
 def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Push the piece along the table toward the dustpan, the brush just above the surface:
+    """Push the piece along the table toward the dustpan, the bristles on the surface:
     up to the dustpan's lip, on its axis, when the subtask says so (the piece then enters
     straight in the next step), else straight into the dustpan."""
     piece, inside = _sweep_objects(ctx, sub)
@@ -230,6 +244,7 @@ def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
         end = d.param("lip_stop", "length", "where the brush stops before the dustpan's lip")
         goal = [align(tool, lip, out, end), align(tool, lip, across(out), 0.0)]
         square = _stroke_frame(ctx, sub, piece)[2]
+        hold = _sweep_press(ctx)  # on the table all the way: no edge before the lip
     else:
         away, sideways = _sweep_frame(piece, inside)
         end = d.param(
@@ -237,7 +252,8 @@ def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
         )
         goal = [align(tool, inside, away, end), align(tool, inside, sideways, 0.0)]
         square = _square_to_pan(ctx, sub)
-    d.add(sub.name, [_sweep_height(ctx, inside), *goal, point_down(), square], speed=speed)
+        hold = _sweep_height(ctx, inside)  # into the dustpan: over its ramp and lip
+    d.add(sub.name, [hold, *goal, point_down(), square], speed=speed)
 
 
 def sweep_push_in(ctx: SkillContext, sub: ReadSubtask) -> None:
