@@ -2,6 +2,9 @@
 frame of the ``ideal`` observation (render of RGB + depth + segments) beside the ``realistic``
 one (the same render, then the depth, RGB and detector models), split into render and sensor
 time, the median over ``--frames`` frames, both conditions measured in one run on one machine.
+Then the run-start view: ideal takes one observation; realistic a burst of
+``BURST_FRAMES`` observations fused (``perception.burst``), and the agents and the Vision
+Module name repeated labels' instances (``perception.instances``, letters read from pixels).
 
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_sensors.py [--frames 5] [scene ...]
 
@@ -22,6 +25,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from common.contracts.robot import ResetRequest  # noqa: E402
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst  # noqa: E402
+from common.lib.perception.instances import name_instances  # noqa: E402
 from services.sim_robot import sensing  # noqa: E402
 from services.sim_robot.camera import camera_pose, intrinsics_for  # noqa: E402
 from services.sim_robot.scenes import SCENES  # noqa: E402
@@ -61,6 +66,19 @@ def measure(robot: SimRobot, scene: str, condition: str, frames: int) -> tuple[f
     return statistics.median(renders), statistics.median(sensors) if sensors else 0.0
 
 
+def run_start(robot: SimRobot, scene: str, condition: str) -> tuple[float, float]:
+    """(ms for the run-start observation, ms to name its instances) of ``scene`` seed 0."""
+    robot.reset(ResetRequest(scene=scene, seed=0, condition=condition))
+    robot.observe()
+    start = time.perf_counter()
+    frames = 1 if condition == "ideal" else BURST_FRAMES
+    view = fuse_burst([robot.observe() for _ in range(frames)])
+    observed = _ms(start)
+    start = time.perf_counter()
+    name_instances(view)
+    return observed, _ms(start)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("scenes", nargs="*", default=sorted(SCENES))
@@ -78,11 +96,23 @@ def main() -> None:
                 f"{scene:22s} {ideal:11.1f}ms {render:11.1f}ms {sensor:7.1f}ms "
                 f"{render + sensor:7.1f}ms"
             )
-    med = [statistics.median(c) for c in zip(*rows, strict=True)]
-    print(
-        f"{'median':22s} {med[0]:11.1f}ms {med[1]:11.1f}ms {med[2]:7.1f}ms "
-        f"{med[1] + med[2]:7.1f}ms   ({args.frames} frames per scene, seed 0)"
-    )
+        med = [statistics.median(c) for c in zip(*rows, strict=True)]
+        print(
+            f"{'median':22s} {med[0]:11.1f}ms {med[1]:11.1f}ms {med[2]:7.1f}ms "
+            f"{med[1] + med[2]:7.1f}ms   ({args.frames} frames per scene, seed 0)"
+        )
+        print(f"\n{'run-start view':22s} {'ideal':>13s} {'realistic':>13s} {'naming':>9s}")
+        views = []
+        for scene in args.scenes:
+            ideal, _ = run_start(robot, scene, "ideal")
+            realistic, naming = run_start(robot, scene, "realistic")
+            views.append((ideal, realistic, naming))
+            print(f"{scene:22s} {ideal:11.1f}ms {realistic:11.1f}ms {naming:7.1f}ms")
+        med = [statistics.median(c) for c in zip(*views, strict=True)]
+        print(
+            f"{'median':22s} {med[0]:11.1f}ms {med[1]:11.1f}ms {med[2]:7.1f}ms   "
+            f"(realistic: a burst of {BURST_FRAMES} frames fused)"
+        )
 
 
 if __name__ == "__main__":
