@@ -2,10 +2,11 @@
 the agents and the Vision Module refer to objects by label, so they must tell them apart the
 same way. Both call :func:`name_instances` on the observation they read.
 
-A detection of a repeated label whose footprint seen from above (from depth) is about k times
-its label's median holds k touching objects the detector merged — unless one letter reads
-surely on it; it is cut into k parts across its longest image direction before naming
-(:data:`MERGED_AREA_RATIO`).
+A detection of a repeated label whose footprint seen from above (its upper half, from depth)
+is about k times its label's median holds up to k touching objects the detector merged —
+unless one letter reads surely on it. It is cut across its longest image direction into the
+number of pieces that reads the most letters; where the label's objects carry letters and no
+cut reads one, it stays whole (:data:`MERGED_AREA_RATIO`, :func:`_best_cut`).
 
 A repeated label's instances are named by what is printed on them when it can be read
 (``"block T"``: the letter of :func:`common.lib.perception.glyphs.read_glyph`, kept only
@@ -30,7 +31,7 @@ from common.lib.perception.pointcloud import backproject
 log = logging.getLogger(__name__)
 
 MERGED_AREA_RATIO = 1.6
-"""A detection this many times the median area of its label's others holds several objects:
+"""A detection this many times the median footprint of its label's others holds several objects:
 two touching ones cover about twice one's area; a single one this much larger than its
 kind's median would be a different kind of object."""
 
