@@ -6,7 +6,8 @@ fewer than :data:`MIN_RETURNS` frames stays 0 (no return), so a flicker of one f
 surface. RGB: the frames' mean (sensor noise falls by √n). Segments: the frame that listed the
 most objects, plus every detection another frame made of an object not listed yet (one whose
 mask, with a few pixels' slack, touches no listed object of the same kind: mask edges wander
-from frame to frame); labels come from the frame that saw it.
+from frame to frame); labels come from the frame that saw it; each object's mask is then the
+majority of the frames' masks of it (:func:`_voted`).
 The camera does not move during a burst, so pixels align.
 """
 
@@ -67,7 +68,7 @@ def fuse_burst(frames: list[Observation]) -> Observation:
         update={
             "rgb": _mean_rgb(frames),
             "depth_m": depth_m,
-            "segmentation": _voted(segmentation, labels, frames, depth_m),
+            "segmentation": _voted(segmentation, labels, frames, base, depth_m),
             "labels": labels,
         }
     )
@@ -77,6 +78,7 @@ def _voted(
     segmentation: np.ndarray,
     labels: dict[int, str],
     frames: list[Observation],
+    base: Observation,
     depth_m: np.ndarray,
 ) -> np.ndarray:
     """Each listed object's mask as most of the frames that saw it draw it: a pixel within a
@@ -89,9 +91,11 @@ def _voted(
         mask = segmentation == segment_id
         if not mask.any():
             continue
-        votes, seen = mask.astype(np.int32), 1
+        votes, seen, noun = mask.astype(np.int32), 1, head_noun(label)
         for frame in frames:
-            match = _same_object(mask, head_noun(label), frame)
+            if frame is base:  # its masks are the listed ones
+                continue
+            match = _same_object(mask, noun, frame)
             if match is not None and not np.array_equal(match, mask):
                 votes += match
                 seen += 1
@@ -110,12 +114,13 @@ def _same_object(mask: np.ndarray, noun: str | None, frame: Observation) -> np.n
     largest overlap relative to the smaller of the two masks (an eroded mask lies inside a
     dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`; else None."""
     inside = frame.segmentation[mask]
+    area = int(mask.sum())
     best, best_overlap = None, SAME_OBJECT_OVERLAP
     for segment_id, count in zip(*np.unique(inside[inside >= 0], return_counts=True), strict=True):
         if head_noun(frame.labels.get(int(segment_id), "")) != noun:
             continue
         other = frame.segmentation == segment_id
-        small, large = sorted((int(mask.sum()), int(other.sum())))
+        small, large = sorted((area, int(other.sum())))
         if large > MAX_AREA_CHANGE * small:  # a merged detection, or a sliver: not its mask
             continue
         overlap = count / small

@@ -56,16 +56,15 @@ def name_instances(observation: Observation) -> Observation:
         lettered = any(read is not None for read in reads.values())
         for merged, parts in _merged(points, segmentation, ids, reads).items():
             pieces = _best_cut(observation, segmentation == merged, parts, label, lettered)
-            cut_ids = [merged]
-            for piece in pieces[1:]:
+            reads[merged] = pieces[0][1]
+            for piece, read in pieces[1:]:
                 new_id = max(labels) + 1
                 segmentation[piece] = new_id
                 labels[new_id] = label
-                cut_ids.append(new_id)
-            ids.extend(cut_ids[1:])
-            for segment_id in cut_ids:
-                reads[segment_id] = _read(observation, segmentation == segment_id, label)
-            log.info("%s (segment %d): %d merged objects cut apart", label, merged, parts)
+                ids.append(new_id)
+                reads[new_id] = read
+            if len(pieces) > 1:
+                log.info("%s (segment %d): %d merged objects cut apart", label, merged, len(pieces))
         names.update(_names(label, ids, reads, segmentation))
     labels.update(names)
     return observation.model_copy(update={"segmentation": segmentation, "labels": labels})
@@ -138,21 +137,22 @@ def _merged(
 
 def _best_cut(
     observation: Observation, mask: np.ndarray, parts: int, label: str, lettered: bool
-) -> list[np.ndarray]:
+) -> list[tuple[np.ndarray, GlyphRead | None]]:
     """``mask`` cut into the number of pieces, from 2 to ``parts``, whose pieces read the most
-    letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points).
-    Where the label's objects carry letters (``lettered``: another instance reads one) and
-    no cut reads any, the detection stays whole; objects without letters are cut into
-    ``parts``."""
-    best, best_sure = ([mask] if lettered else _cut(mask, parts)), 0
+    letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points),
+    each piece with its read. Where the label's objects carry letters (``lettered``: another
+    instance reads one) and no cut reads any, the detection stays whole; objects without
+    letters are cut into ``parts``."""
+    tried: dict[int, list[tuple[np.ndarray, GlyphRead | None]]] = {}
+    best_count, best_sure = (1 if lettered else parts), 0
     for count in range(2, parts + 1):
-        pieces = _cut(mask, count)
-        sure = sum(_read(observation, piece, label) is not None for piece in pieces)
+        tried[count] = [(piece, _read(observation, piece, label)) for piece in _cut(mask, count)]
+        sure = sum(read is not None for _, read in tried[count])
         if sure > best_sure:
-            best, best_sure = pieces, sure
+            best_count, best_sure = count, sure
         if sure == count:
             break
-    return best
+    return tried.get(best_count, [(mask, None)])  # whole: _merged only takes unread ones
 
 
 def _cut(mask: np.ndarray, parts: int) -> list[np.ndarray]:
