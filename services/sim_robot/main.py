@@ -41,6 +41,7 @@ from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.sim_robot.grounding_error import grounding_errors
 from services.sim_robot.scenes import scene_class
+from services.sim_robot.scenes.clutter import distractor_centers
 from services.sim_robot.sim import SimRobot, home_command
 
 REALTIME_PERIOD_S = 0.01  # physics advanced and state published every 10 ms of wall time
@@ -173,7 +174,8 @@ class SimRobotService(Service):
             self._episode = (request.scene, request.seed, request.run_id)
             # the run-start truth, for the evaluator's grounding error (never the pipeline's)
             scene = self.robot.scene
-            self._truth = (scene.ground_truth_keypoints(), scene.ground_truth_axes())
+            keypoints = {**distractor_centers(scene), **scene.ground_truth_keypoints()}
+            self._truth = (keypoints, scene.ground_truth_axes())
             self._command = home_command()
         return reply
 

@@ -106,7 +106,11 @@ def _sort(b: Binding, plan: Plan) -> str:
     items = [o for o in b.objects if not is_container(o) and o != b.tool]
     if not items:
         raise b.fail("which objects to sort")
-    ordered = sorted(items, key=lambda o: (not b.in_category(o, category), o))
+    # Shortest first into each container: a tall object already standing there would be
+    # under the hand lowering a later, shorter one.
+    ordered = sorted(
+        items, key=lambda o: (not b.in_category(o, category), b.measure.size(o).height_m, o)
+    )
     left: list[str] = []
     for item in ordered:
         target = mine if b.in_category(item, category) else other

@@ -110,6 +110,27 @@ def geom_boxes(
     return boxes
 
 
+def distractor_centers(scene: Scene) -> dict[str, np.ndarray]:
+    """Test and evaluator only: ``<category>_body_center`` → the centre of each distractor's
+    world box (base frame, m), the point a Vision Module's body centre estimates."""
+    model, data = scene.model, scene.data
+    centers = {}
+    for obj in scene.objects:
+        if not obj.body.startswith("distractor_"):
+            continue
+        geoms = sorted(parts.body_geoms(model, obj.body))
+        lows, highs = [], []
+        for g in geoms:
+            rot = data.geom_xmat[g].reshape(3, 3)
+            centre = data.geom_xpos[g] + rot @ model.geom_aabb[g, :3]
+            half = np.abs(rot) @ model.geom_aabb[g, 3:]
+            lows.append(centre - half)
+            highs.append(centre + half)
+        if geoms:
+            centers[f"{obj.label}_body_center"] = (np.min(lows, 0) + np.max(highs, 0)) / 2
+    return centers
+
+
 def clearance(point: np.ndarray, radius: float, boxes) -> float:
     """Gap (m) between a disc and the nearest box (negative: overlap)."""
     gaps = [np.linalg.norm(np.maximum(np.abs(point - c) - h, 0.0)) - radius for c, h in boxes]

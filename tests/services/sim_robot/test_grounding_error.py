@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 
 from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint, Grounding
+from common.contracts.robot import ResetRequest
 from services.sim_robot.grounding_error import axis_type, grounding_errors, keypoint_type
+from services.sim_robot.scenes import parts
+from services.sim_robot.scenes.clutter import distractor_centers
+from services.sim_robot.sim import SimRobot
 
 GEOMETRIC = Evidence(method="geometric")
 TRUE_KEYPOINTS = {
@@ -59,3 +63,19 @@ def test_errors_by_name_by_type_and_only_for_measured_features():
 def test_a_feature_without_a_truth_of_its_type_is_not_scored():
     grounding = Grounding(keypoints={"mug_handle_center": keypoint([0.3, 0.3, 0.1])})
     assert grounding_errors(grounding, TRUE_KEYPOINTS, TRUE_AXES) == {}
+
+
+def test_distractors_have_a_true_body_center_inside_their_box():
+    """A distractor the Vision Module grounds is scored against its own centre, never against
+    a task object's that happens to share the part word."""
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="separate_objects", seed=3, condition="realistic"))
+        scene = robot.scene
+        centers = distractor_centers(scene)
+        distractors = [o for o in scene.objects if o.body.startswith("distractor_")]
+        assert distractors and set(centers) == {f"{o.label}_body_center" for o in distractors}
+        for obj in distractors:
+            center = centers[f"{obj.label}_body_center"]
+            body = parts.body_pos(scene.data, obj.body)
+            assert np.linalg.norm(center[:2] - body[:2]) < 0.08
+            assert 0.0 < center[2] < body[2] + 0.1
