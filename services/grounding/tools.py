@@ -27,7 +27,7 @@ def _held_end(view: ObjectView, part: str) -> WorkingEnd:
             hint="tool parts (sole, edge, blade, tip, bristles, felt, face) apply to a tool in "
             "hand; for other objects use top, bottom, front, …",
         )
-    return working_end(view.cloud, view.eef, part)
+    return working_end(view.cloud, view.eef, part, view.scene.observation)
 
 
 def working_end_center(view: ObjectView, part: str) -> PartPoint:

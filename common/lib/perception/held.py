@@ -22,7 +22,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
-from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
+from common.lib.perception.pointcloud import ObjectCloud, SceneCloud, project
 
 
 @dataclass(frozen=True)
@@ -133,13 +133,27 @@ class WorkingEnd:
     size_m: np.ndarray  # (2,) extent in eef x and y of the tool's lower quarter
 
 
-def working_end(cloud: ObjectCloud, frame: ToolFrame, part: str = "working end") -> WorkingEnd:
+def working_end(
+    cloud: ObjectCloud,
+    frame: ToolFrame,
+    part: str = "working end",
+    observation: Observation | None = None,
+) -> WorkingEnd:
     """The working end of the tool whose visible points are ``cloud``; ``part`` names it in
     errors. The face's centre across the tool is the middle of the extent, in eef x and y, of
     the points in the lower quarter of the tool (at least the end band): the camera sees two
     adjacent sides of the tool, which together span both directions, and a side whose lowest
     centimetre is lost to depth holes or an eroded mask still shows above it. Only the points
-    :func:`attached` to the fingers count."""
+    :func:`attached` to the fingers count.
+
+    With the ``observation`` the points came from, the view is asked where the tool really
+    ends. Along its length (eef z) the face goes on as far as the depth image still shows
+    the tool's surface past its lowest points (:func:`further_seen`). Across it, an end of
+    the seen extent that the view does not show ending while the other end is seen ending
+    (the far end of a long dark brush loses its depth returns; see :func:`hidden_ends`) is not
+    trusted: the tool hangs from the gripper's axis, so that end reaches at least as far out
+    as the mirror image of the seen end about the axis, and the face's centre across the
+    tool comes from the robot's TCP frame rather than from the part of the tool in view."""
     local = frame.local(cloud.points)
     tool = attached(cloud.points, frame.origin)
     if tool.sum() < MIN_END_POINTS:
@@ -159,5 +173,107 @@ def working_end(cloud: ObjectCloud, frame: ToolFrame, part: str = "working end")
     across = tool & (local[:, 2] >= far - max(END_BAND_M, END_BAND_FRACTION * length))
     lo = np.percentile(local[across, :2], 1, axis=0)
     hi = np.percentile(local[across, :2], 99, axis=0)
+    if observation is not None:
+        far += further_seen(observation, frame, local[band], far)
+        low_hidden, high_hidden = hidden_ends(observation, frame, local[across], (lo, hi))
+        lo, hi = (
+            np.where(low_hidden, np.minimum(lo, -hi), lo),
+            np.where(high_hidden, np.maximum(hi, -lo), hi),
+        )
     center = frame.to_base(np.array([*(lo + hi) / 2.0, far]))
     return WorkingEnd(band=band, local=local, far_m=far, center=center, size_m=hi - lo)
+
+
+PROBE_STEPS_M = (0.006, 0.012, 0.018)
+"""Where the view is asked whether the tool goes on: this far past a seen end of it."""
+PAST_MARGIN_M = 0.01
+"""A probe is seen past when the view's depth there lies this much beyond it."""
+END_EDGE_M = 0.004
+"""The points of a seen end: within this of the extent's bound across the tool."""
+
+
+def hidden_ends(
+    observation: Observation,
+    frame: ToolFrame,
+    local: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """(2,) bool each: whether the low and the high end, in eef x and y, of the tool's points
+    ``local`` (eef frame; visible extent ``bounds``) are hidden while the other end is seen.
+
+    Each end's points are moved a little further out along the axis (:data:`PROBE_STEPS_M`)
+    and projected into the view. Where the view's depth lies beyond the moved point by
+    :data:`PAST_MARGIN_M` (the table behind the tool), the tool is seen to end; where it is
+    the moved point's depth or nearer (the tool's own surface going on, its points dropped by
+    the filters: a dark face's returns are sparse and lone returns count as flying pixels; or
+    the gripper in front of it), the tool may go on. An end is hidden when most of its
+    answered probes say it may go on and the other end is seen ending (when neither end is
+    seen ending the view says nothing about either)."""
+    depth = observation.depth_m
+    height, width = depth.shape
+    world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
+    ends_seen = np.zeros((2, 2), dtype=bool)
+    goes_on = np.zeros((2, 2), dtype=bool)
+    for axis in (0, 1):
+        for side, bound in enumerate((bounds[0][axis], bounds[1][axis])):
+            sign = 1.0 if side else -1.0
+            ends = local[np.abs(local[:, axis] - bound) <= END_EDGE_M]
+            if len(ends) == 0:
+                continue
+            probes = []
+            for step in PROBE_STEPS_M:
+                moved = ends.copy()
+                moved[:, axis] = bound + sign * step
+                probes.append(moved)
+            probes = frame.origin + np.vstack(probes) @ frame.rotation.T
+            z = probes @ world_to_camera[2, :3] + world_to_camera[2, 3]
+            uv = np.rint(project(observation, probes)).astype(int)
+            inside = (
+                (z > 0)
+                & (uv[:, 0] >= 0)
+                & (uv[:, 0] < width)
+                & (uv[:, 1] >= 0)
+                & (uv[:, 1] < height)
+            )
+            seen = np.zeros(len(probes))
+            seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
+            past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
+            on = int((seen > 0).sum()) - past
+            ends_seen[side, axis] = past > on
+            goes_on[side, axis] = on > past
+    hidden = goes_on & ends_seen[::-1]
+    return hidden[0], hidden[1]
+
+
+FURTHER_STEPS_M = tuple(0.002 * k for k in range(1, 11))
+"""How far past the far end of its points the view is asked whether the tool goes on."""
+
+
+def further_seen(observation: Observation, frame: ToolFrame, end: np.ndarray, far: float) -> float:
+    """How much further along eef z than ``far`` the view still shows the tool (m, ≥ 0): the
+    points of the end band ``end`` (eef frame) are moved down to ``far`` plus each of
+    :data:`FURTHER_STEPS_M` in turn; the tool goes on while most of the moved points that
+    get a depth return see their own depth or nearer, not the background past them (the
+    lowest millimetres of a face are lost to an eroded mask and to the filters that drop the
+    lone returns of a dark face; the depth image still shows them)."""
+    world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
+    depth = observation.depth_m
+    height, width = depth.shape
+    reached = 0.0
+    for step in FURTHER_STEPS_M:
+        moved = end.copy()
+        moved[:, 2] = far + step
+        probes = frame.origin + moved @ frame.rotation.T
+        z = probes @ world_to_camera[2, :3] + world_to_camera[2, 3]
+        uv = np.rint(project(observation, probes)).astype(int)
+        inside = (
+            (z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
+        )
+        seen = np.zeros(len(probes))
+        seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
+        past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
+        on = int((seen > 0).sum()) - past
+        if on <= past:
+            break
+        reached = step
+    return reached

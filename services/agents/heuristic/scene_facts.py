@@ -153,7 +153,10 @@ class SceneFacts:
 
     def tool_face_z(self, label: str) -> float:
         """Height of the working face of the tool in hand (m)."""
-        end = working_end(self.measure.points(label), tool_frame(self.measure.observation))
+        observation = self.measure.observation
+        end = working_end(
+            self.measure.points(label), tool_frame(observation), observation=observation
+        )
         return float(end.center[2])
 
     def held_at(self, step_index: int) -> str | None:

@@ -12,6 +12,7 @@ import pytest
 
 from common.contracts.errors import GroundingError
 from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.lib.perception.held import held_label, tool_frame, working_end
 from common.lib.perception.pointcloud import SceneCloud
 from services.sim_robot.sim import SimRobot
@@ -87,3 +88,23 @@ def test_a_tool_not_at_the_fingers_cannot_be_measured(views):
     away = dataclasses.replace(iron, points=iron.points + np.array([0.3, 0.0, 0.0]))
     with pytest.raises(GroundingError, match="joined to them"):
         working_end(away, frame)
+
+
+def test_an_end_the_view_does_not_show_ending_is_not_the_middle_of_the_seen_extent():
+    # realistic sweep: the brush's far end (from the camera) loses its depth returns, so the
+    # seen bristles stop short on one side; the gripper's axis keeps the face centred
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="sweep", seed=2001, condition="realistic"))
+        observation = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
+        truth = robot.scene.ground_truth_keypoints()["brush_bristles_bottom"]
+    cloud = SceneCloud(observation)
+    frame = tool_frame(observation)
+    seen_only = working_end(cloud.object("brush"), frame)
+    end = working_end(cloud.object("brush"), frame, observation=observation)
+    assert (
+        np.linalg.norm(frame.local(seen_only.center[None])[0, :2] - frame.local(truth[None])[0, :2])
+        > 0.015
+    )
+    lateral = frame.local(end.center[None])[0, :2] - frame.local(truth[None])[0, :2]
+    assert np.linalg.norm(lateral) < 0.005
+    assert abs(frame.local(end.center[None])[0, 2] - frame.local(truth[None])[0, 2]) < 0.008
