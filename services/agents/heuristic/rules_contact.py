@@ -8,7 +8,12 @@ the objects and of the tool in hand. Values are SI, as ``(value, unit, rationale
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
+import numpy as np
+
+from common.contracts.errors import GroundingError
+from common.lib.control.frames import task_frame
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
 UNSCREW_TURNS = 2.25
@@ -59,6 +64,187 @@ def press_force(facts: SceneFacts, name: str) -> Rule:
         return 6.0, "N", "enough to push a button's spring most of its travel"
     force = 4.0 if facts.gentle else 5.0
     return force, "N", "firm enough to wipe, gentle on the board"
+
+
+BUTTON_STANDOFF_M = 0.045
+"""TCP in front of the button face before pressing: the fingertips (15 mm beyond the TCP)
+stop about 3 cm short of it."""
+BUTTON_CLEAR_M = 0.15
+"""Least distance out along the approach axis, from the standoff, where the hand turns to
+point at the button: the palm and fingers (15 cm from the flange to the fingertips) are
+clear of its face there."""
+BUTTON_PITCH_RANGE_RAD = (math.radians(40.0), math.radians(65.0))
+"""The approach axis is pitched down from the button's inward normal by 40–65°: at 40° or
+more it is well off the horizontal across the arm's plane, where it would lie along the
+first wrist joint's axis (a singular wrist); beyond 65° the palm's upper edge (3 cm from
+the axis, 3.5 cm behind the TCP) would reach the face above a pushed-in button."""
+HAND_CLEARANCE_M = 0.05
+"""Least distance from the TCP's line in to the button to anything standing in front of it:
+the palm reaches 3 cm off that line and the wrist 4 cm, plus a margin for depth noise."""
+HAND_HALF_WIDTH_M = 0.1
+"""Half width of the band in front of the button the hand and wrist pass through (the palm
+is 11 cm wide along the pinch, the wrist links beside it)."""
+TURN_CLEARANCE_M = 0.08
+"""The TCP turns this high above anything standing in front of the button."""
+ARM_SPAN_M = 0.45
+"""How far behind the TCP, along its line, the hand, wrist and forearm count as in the way."""
+
+
+@dataclass(frozen=True)
+class _ButtonView:
+    """What the camera shows in front of a button: its face point (x, y, z), the outward
+    horizontal normal of the face it sits on, and the other objects' points in the button's
+    frame (out along the normal, along the face, up; m)."""
+
+    front: np.ndarray
+    normal: np.ndarray
+    obstacles: np.ndarray
+
+
+def _housing_normal(facts: SceneFacts, button: str, centre: np.ndarray) -> tuple[str, np.ndarray]:
+    """The object the button sits on (its footprint nearest the button) and the outward
+    normal of the footprint side the button is on."""
+    best = None
+    for label in facts.measure.labels:
+        if label in (button, "table", "robot"):
+            continue
+        size = facts.size(label)
+        if size is None:
+            continue
+        rect = size.footprint
+        local = rect.local(centre[None, :])[0]
+        outside = float(np.linalg.norm(np.maximum(np.abs(local) - rect.half, 0.0)))
+        if best is None or outside < best[0]:
+            best = (outside, label, rect, local)
+    if best is None:
+        raise GroundingError(f"nothing seen that the {button} sits on")
+    _, label, rect, local = best
+    sides = [
+        (abs(sign * local[k] - rect.half[k]), sign * rect.axes[k])
+        for k in range(2)
+        for sign in (1.0, -1.0)
+    ]
+    return label, min(sides, key=lambda side: side[0])[1]
+
+
+def _button_view(facts: SceneFacts) -> _ButtonView | None:
+    reference = facts.reference_of("button_way_in") or facts.reference_of("button_way_out")
+    button = facts.object_in(reference) if reference else None
+    size = facts.size(button) if button else None
+    z = facts.keypoint_z(reference) if reference else None
+    if button is None or size is None or z is None:
+        return None
+    centre = np.asarray(size.footprint_center, dtype=float)
+    try:
+        housing, normal = _housing_normal(facts, button, centre)
+    except GroundingError:
+        return None
+    along = np.array([-normal[1], normal[0]])
+    others = []
+    for label in facts.measure.labels:
+        if label in (button, housing, "table", "robot"):
+            continue
+        try:
+            points = facts.measure.points(label).points
+        except GroundingError:
+            continue
+        relative = points - np.array([*centre, z])
+        others.append(
+            np.column_stack([relative[:, :2] @ normal, relative[:, :2] @ along, relative[:, 2]])
+        )
+    obstacles = np.concatenate(others) if others else np.zeros((0, 3))
+    return _ButtonView(np.array([*centre, z]), normal, obstacles)
+
+
+def _in_the_way(view: _ButtonView, pitch: float) -> tuple[float, np.ndarray]:
+    """The least distance of the obstacles in the hand's band from the TCP's pitched line
+    in to the standoff (inf when none), and those obstacles."""
+    out, side = view.obstacles[:, 0], view.obstacles[:, 1]
+    band = view.obstacles[(np.abs(side) <= HAND_HALF_WIDTH_M) & (out > BUTTON_STANDOFF_M)]
+    if len(band) == 0:
+        return math.inf, band
+    a, h = band[:, 0] - BUTTON_STANDOFF_M, band[:, 2]
+    behind = a * math.cos(pitch) + h * math.sin(pitch)
+    below = a * math.sin(pitch) - h * math.cos(pitch)
+    near = behind <= ARM_SPAN_M
+    return (float(below[near].min()) if near.any() else math.inf), band
+
+
+def _pitch(facts: SceneFacts) -> tuple[float, str]:
+    low, high = BUTTON_PITCH_RANGE_RAD
+    view = _button_view(facts)
+    if view is None:
+        return low, "button or what it sits on not measured"
+    best = None
+    for degrees in range(round(math.degrees(low)), round(math.degrees(high)) + 1):
+        pitch = math.radians(degrees)
+        clearance, _ = _in_the_way(view, pitch)
+        if clearance >= HAND_CLEARANCE_M:
+            return pitch, (
+                "the lowest pitch keeping the hand and wrist "
+                f"{min(clearance, 1.0) * 100:.0f} cm over what stands in front of the button"
+            )
+        if best is None or clearance > best[0]:
+            best = (clearance, pitch)
+    return best[1], f"the most clearance over what stands in front ({best[0] * 100:.0f} cm)"
+
+
+def button_pitch(facts: SceneFacts, name: str) -> Rule:
+    """Approach axis pitched down from the button's inward normal (see
+    :data:`BUTTON_PITCH_RANGE_RAD`): the least pitch that keeps the TCP's line in to the button
+    :data:`HAND_CLEARANCE_M` over the points of other objects in front of it."""
+    del name
+    pitch, why = _pitch(facts)
+    return round(pitch, 4), "rad", why
+
+
+def _clear_distance(facts: SceneFacts) -> tuple[float, float]:
+    """(pitch, distance out along the pitched line from the standoff) where the hand turns:
+    at least :data:`BUTTON_CLEAR_M`, and high enough that the TCP is
+    :data:`TURN_CLEARANCE_M` over everything standing in front of the button."""
+    pitch, _ = _pitch(facts)
+    view = _button_view(facts)
+    distance = BUTTON_CLEAR_M
+    if view is not None:
+        _, band = _in_the_way(view, pitch)
+        band = band[band[:, 0] <= BUTTON_STANDOFF_M + ARM_SPAN_M]
+        if len(band):
+            top = float(np.percentile(band[:, 2], 99))
+            distance = max(distance, (top + TURN_CLEARANCE_M) / math.sin(pitch))
+    return pitch, min(distance, 0.3)
+
+
+def _clear_point(facts: SceneFacts) -> list[float]:
+    """Where the hand turns, in the task frame of the button's normal (z out along it, y
+    vertical: up or down as the frame's x, world x made perpendicular to the normal, falls):
+    the clear distance up the pitched approach axis from the standoff."""
+    pitch, distance = _clear_distance(facts)
+    view = _button_view(facts)
+    normal = np.array([0.0, 1.0, 0.0]) if view is None else np.array([*view.normal, 0.0])
+    up = float(task_frame(normal)[:, 1] @ np.array([0.0, 0.0, 1.0]))
+    out = BUTTON_STANDOFF_M + distance * math.cos(pitch)
+    rise = distance * math.sin(pitch)
+    return [0.0, round(rise * up, 4), round(out, 4)]
+
+
+def button_way_in(facts: SceneFacts, name: str) -> Rule:
+    """In to the button: to where the hand turns, then straight in to the standoff."""
+    del name
+    return (
+        [_clear_point(facts), [0.0, 0.0, BUTTON_STANDOFF_M]],
+        "m",
+        "turn up the pitched approach axis, over what stands in front, then in to the standoff",
+    )
+
+
+def button_way_out(facts: SceneFacts, name: str) -> Rule:
+    """Back out: to the standoff, then up the pitched approach axis, clear of the face."""
+    del name
+    return (
+        [[0.0, 0.0, BUTTON_STANDOFF_M], _clear_point(facts)],
+        "m",
+        "out along the normal, then up the approach axis, clear of the button",
+    )
 
 
 def spiral_radius(facts: SceneFacts, name: str) -> Rule:
@@ -169,7 +355,10 @@ CONTACT_RULES: dict[str, RuleFn] = {
         6.0, "N", "beats the slide's friction gently; converges when the drawer is shut"
     ),
     "back_off": fixed(0.08, "m", "8 cm back from the face"),
-    "button_standoff": fixed(0.045, "m", "fingertips 3 cm in front of the button"),
+    "button_standoff": fixed(BUTTON_STANDOFF_M, "m", "fingertips 3 cm in front of the button"),
+    "button_pitch": button_pitch,
+    "button_way_in": button_way_in,
+    "button_way_out": button_way_out,
     "press_force": press_force,
     "hover_height": fixed(0.05, "m", "tool face 5 cm off the surface before contact"),
     "contact_force": fixed(

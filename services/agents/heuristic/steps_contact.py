@@ -7,6 +7,7 @@ the measured push reaches the commanded force, so no surface height has to be kn
 
 from __future__ import annotations
 
+from common.contracts import controllers as ctl
 from common.lib.perception.labels import mentioned_labels
 from common.lib.perception.words import words_of
 from services.agents.heuristic.context import SkillContext
@@ -127,21 +128,53 @@ def _button_rows(front: str) -> list:
     return [align("eef_tcp", front, across(normal), 0.0), align("eef_tcp", front, "world_z", 0.0)]
 
 
-def _in_front_of_button(ctx: SkillContext, sub: ReadSubtask) -> list:
-    """The TCP on the button's normal, the standoff in front of it, pointing at it."""
-    front = _button(ctx, sub)
+def _pointing_at_button(ctx: SkillContext, front: str) -> list:
+    """The gripper pointing at the button face, pitched down by ``$button_pitch`` from its
+    normal, the pinch horizontal along the face.
+
+    Pitched down, the wrist and forearm lie above the line in front of the button (over
+    what stands there) and the approach axis stays off the horizontal across the arm's
+    plane, where it would be parallel to the first wrist joint (a singular wrist); the
+    horizontal pinch keeps the palm's wide side parallel to the face. Three rows: the
+    pitch (about the horizontal line along the face), the heading (about world z) and the
+    roll (about the approach axis).
+    """
     normal = _normal(front)
-    standoff = ctx.draft.param("button_standoff", "length", "TCP in front of the button face")
+    pitch = ctx.draft.param(
+        "button_pitch", "angle", "approach axis pitched down from the button's inward normal"
+    )
     return [
-        align("eef_tcp", front, normal, standoff),
-        *_button_rows(front),
-        point_along(f"-{normal}"),
+        ctl.AxisAlign(
+            control="eef_z",
+            reference=f"-{normal}",
+            about=f"crossprod({normal},world_z)",
+            angle=pitch,
+        ),
+        ctl.AxisAlign(control="eef_z", reference=f"-{normal}", about="world_z", angle=0.0),
+        ctl.AxisAlign(control="eef_y", reference=across(normal), about="eef_z", angle=0.0),
+    ]
+
+
+def _button_way(ctx: SkillContext, sub: ReadSubtask, name: str, text: str) -> list:
+    """The TCP along the waypoints ``$<name>`` relative to the button's face, in the task
+    frame of its normal (z out along the normal, y vertical), pointing at the button."""
+    front = _button(ctx, sub)
+    way = ctx.draft.param(name, "length", text, "vector3_list")
+    return [
+        ctl.PosWaypoint(control="eef_tcp", reference=front, axis=_normal(front), offsets=way),
+        *_pointing_at_button(ctx, front),
     ]
 
 
 def button_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Closed gripper pointing at the button from in front of it."""
-    ctx.draft.add(sub.name, [*_in_front_of_button(ctx, sub), gripper("close")])
+    """Closed gripper pointing at the button: first out along the pitched approach axis,
+    high over whatever stands in front of the button (the hand turns there), then straight
+    in to the standoff in front of the face."""
+    text = (
+        "TCP waypoints from the button face, task frame of its normal: where the hand turns, "
+        "clear of what stands in front, then the standoff"
+    )
+    ctx.draft.add(sub.name, [*_button_way(ctx, sub, "button_way_in", text), gripper("close")])
 
 
 def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
@@ -152,14 +185,15 @@ def button_press(ctx: SkillContext, sub: ReadSubtask) -> None:
     speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
-        [push(f"-{normal}", force), *_button_rows(front), point_along(f"-{normal}")],
+        [push(f"-{normal}", force), *_button_rows(front), *_pointing_at_button(ctx, front)],
         speed=speed,
     )
 
 
 def button_back_off(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Back out along the button's normal."""
-    ctx.draft.add(sub.name, _in_front_of_button(ctx, sub))
+    """Back out along the button's normal to the standoff, then up the approach axis."""
+    text = "TCP waypoints from the button face backing off: the standoff, then clear of it"
+    ctx.draft.add(sub.name, _button_way(ctx, sub, "button_way_out", text))
 
 
 # --- erase a scribble -------------------------------------------------------------------------
