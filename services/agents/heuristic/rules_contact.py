@@ -14,6 +14,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.control.frames import task_frame
+from common.lib.perception.held import tool_frame, working_end
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
 UNSCREW_TURNS = 2.25
@@ -303,11 +304,31 @@ def behind_distance(facts: SceneFacts, name: str) -> Rule:
     return round(distance, 4), "m", "brush just behind the piece, not on it"
 
 
+LIP_CLEAR_M = 0.02
+"""The brush's ends pass this far outside the dustpan's lip at the end of a slanting stroke."""
+
+
 def lip_stop(facts: SceneFacts, name: str) -> Rule:
-    """The brush stops this far before the lip: the piece in front of it reaches the lip."""
+    """The brush stops this far before the lip, on the dustpan's axis: half the brush's
+    length plus :data:`LIP_CLEAR_M`, so that a stroke coming in at a slant (the brush across
+    it) does not catch a corner of the dustpan's walls with an end of the brush; the push
+    straight in brings the piece the rest of the way. The length is the working face's
+    across the tool (:func:`common.lib.perception.held.working_end`, whose ends the gripper's
+    axis completes where the view loses one), at least its half width plus 3 cm."""
     tool_size = facts.size(facts.tool) if facts.tool else None
     half_brush = tool_size.width_m / 2 if tool_size else 0.02
-    return round(half_brush + 0.03, 4), "m", "the piece just in front of the lip"
+    stop = half_brush + 0.03
+    if facts.tool:
+        observation = facts.measure.observation
+        try:
+            end = working_end(
+                facts.measure.points(facts.tool), tool_frame(observation), observation=observation
+            )
+        except GroundingError:
+            end = None
+        if end is not None:
+            stop = max(stop, float(end.size_m.max()) / 2 + LIP_CLEAR_M)
+    return round(stop, 4), "m", "the brush's ends clear of the dustpan's walls, on its axis"
 
 
 # --- turning and pouring ----------------------------------------------------------------------
