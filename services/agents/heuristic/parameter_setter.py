@@ -23,9 +23,10 @@ from services.agents.heuristic.feedback import refine_parameters
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.rules_contact import CONTACT_RULES
 from services.agents.heuristic.rules_pick import PICK_RULES
+from services.agents.heuristic.rules_pour import POUR_RULES
 from services.agents.heuristic.scene_facts import Rule, SceneFacts
 
-RULES = {**PICK_RULES, **CONTACT_RULES}
+RULES = {**PICK_RULES, **CONTACT_RULES, **POUR_RULES}
 """Every placeholder stem the setter knows → its rule."""
 
 GENTLE_WORDS = frozenset({"gently", "gentle", "carefully", "careful", "slowly", "slow", "softly"})

@@ -39,7 +39,12 @@ FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
         "pick_up": dict(PICK_STEPS),
         "sort": dict(PICK_STEPS),
         "fix_typo": dict(PICK_STEPS),
-        "pour": {**PICK_STEPS, "pour": turning.pour_tilt, "upright": turning.pour_upright},
+        "pour": {
+            **PICK_STEPS,
+            "carry": turning.pour_carry,
+            "pour": turning.pour_tilt,
+            "upright": turning.pour_upright,
+        },
         "unscrew": {**PICK_STEPS, "turn": turning.unscrew_turn, "regrip": turning.unscrew_regrip},
         "close_drawer": {
             "approach": contact.drawer_approach,

@@ -8,9 +8,11 @@ from above, which unscrews a right-hand thread.
 
 from __future__ import annotations
 
-from common.contracts.controllers import AxisWaypoint
+from common.contracts.controllers import AxisAlign, AxisWaypoint
+from common.lib.perception.words import slug
 from services.agents.heuristic.context import SkillContext
 from services.agents.heuristic.draft import align, gripper, keypoint, point_down, turn
+from services.agents.heuristic.steps_pick import carry
 from services.agents.heuristic.subtasks import ReadSubtask
 
 
@@ -33,6 +35,25 @@ def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
     ctx.held = None
     text = "turn back between strokes (clockwise: negative)"
     _turn_step(ctx, sub, "turn_back_angles", text, first=(gripper("open"),))
+
+
+def pour_carry(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Carry the cup over the target (as :func:`steps_pick.carry`), turning it about world z
+    on the way so that the tilt axis (eef x, the handle–axis line) ends up where the
+    ``pour_yaw_<target>`` placeholder says: the tilt then swings the gripper's approach axis
+    in a well-conditioned plane of the arm (see :mod:`.rules_pour`)."""
+    carry(ctx, sub)
+    if ctx.held is None or sub.mentions("aside"):
+        return
+    target = ctx.target_of(sub)
+    yaw = ctx.draft.param(
+        f"pour_yaw_{slug(target)}",
+        "angle",
+        f"direction of the tilt axis (eef x, about world z from world x) over the {target}",
+    )
+    step = ctx.draft.steps[-1]
+    turn_axis = AxisAlign(control="eef_x", reference="world_x", about="world_z", angle=yaw)
+    ctx.draft.steps[-1] = step.model_copy(update={"controllers": [*step.controllers, turn_axis]})
 
 
 def _over_target(ctx: SkillContext, sub: ReadSubtask):
