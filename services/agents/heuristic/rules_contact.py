@@ -87,6 +87,11 @@ HAND_HALF_WIDTH_M = 0.1
 is 11 cm wide along the pinch, the wrist links beside it)."""
 TURN_CLEARANCE_M = 0.08
 """The TCP turns this high above anything standing in front of the button."""
+TURN_REACH_M = 0.1
+"""Where the hand turns, the palm and wrist reach this far beyond the TCP (out along the
+normal)."""
+BUTTON_CLEAR_MAX_M = 0.3
+"""The farthest out along the approach axis the hand turns (the arm's reach)."""
 ARM_SPAN_M = 0.45
 """How far behind the TCP, along its line, the hand, wrist and forearm count as in the way."""
 
@@ -201,18 +206,24 @@ def button_pitch(facts: SceneFacts, name: str) -> Rule:
 
 def _clear_distance(facts: SceneFacts) -> tuple[float, float]:
     """(pitch, distance out along the pitched line from the standoff) where the hand turns:
-    at least :data:`BUTTON_CLEAR_M`, and high enough that the TCP is
-    :data:`TURN_CLEARANCE_M` over everything standing in front of the button."""
+    the least from :data:`BUTTON_CLEAR_M` to :data:`BUTTON_CLEAR_MAX_M` (1 cm steps) with the
+    TCP :data:`TURN_CLEARANCE_M` over everything standing in the band up to
+    :data:`TURN_REACH_M` beyond it (nearer the button, the pitch keeps the line clear)."""
     pitch, _ = _pitch(facts)
     view = _button_view(facts)
-    distance = BUTTON_CLEAR_M
-    if view is not None:
-        _, band = _in_the_way(view, pitch)
-        band = band[band[:, 0] <= BUTTON_STANDOFF_M + ARM_SPAN_M]
-        if len(band):
-            top = float(np.percentile(band[:, 2], 99))
-            distance = max(distance, (top + TURN_CLEARANCE_M) / math.sin(pitch))
-    return pitch, min(distance, 0.3)
+    if view is None:
+        return pitch, BUTTON_CLEAR_M
+    _, band = _in_the_way(view, pitch)
+    steps = round((BUTTON_CLEAR_MAX_M - BUTTON_CLEAR_M) / 0.01)
+    for k in range(steps + 1):
+        distance = BUTTON_CLEAR_M + 0.01 * k
+        out = BUTTON_STANDOFF_M + distance * math.cos(pitch)
+        near = band[band[:, 0] <= out + TURN_REACH_M]
+        if not len(near) or float(np.percentile(near[:, 2], 99)) + TURN_CLEARANCE_M <= (
+            distance * math.sin(pitch)
+        ):
+            return pitch, distance
+    return pitch, BUTTON_CLEAR_MAX_M
 
 
 def _clear_point(facts: SceneFacts) -> list[float]:
