@@ -16,17 +16,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
-from common.lib.perception.extents import object_extents
+from common.lib.perception.extents import depth_noise_m, object_extents
 from common.lib.perception.keypoint_names import SideWord as Side
-from common.lib.perception.shapes import fit_sphere, fit_upright_ellipsoid, min_area_rect
+from common.lib.perception.shapes import (
+    fit_resting_sphere,
+    fit_sphere,
+    fit_upright_ellipsoid,
+    min_area_rect,
+)
 from services.grounding.objects import ObjectView
 
 SPHERE_TOLERANCE_M = 0.002
+SPHERE_NOISE_TOLERANCE = 3.0
 SPHERE_MIN_INLIERS = 0.5
-SPHERE_MAX_RMS_M = 0.0007
-"""A body is taken for a sphere when ≥ half its visible points lie within 2 mm of one *and*
-those points scatter less than 0.7 mm RMS about it: points of a box or an ellipsoid that the
-tolerance lets in spread evenly over it (RMS ≈ 1.15 mm)."""
+SPHERE_MAX_RMS_FRACTION = 0.35
+"""A body is taken for a sphere when ≥ half its visible points lie within a tolerance of one
+*and* those points scatter less than 0.35 of it RMS about it: points of a box or an ellipsoid
+that the tolerance lets in spread evenly over the band (RMS ≈ 0.58 of it), a sphere's only by
+the depth noise. The tolerance is 2 mm, or 3σ of the depth noise measured around the object
+(:func:`~common.lib.perception.extents.depth_noise_m`) where that is larger."""
+SUPPORT_SLACK_M = 0.003
+"""How far below the surface an object stands on a fitted sphere's bottom may reach (m)."""
 TOP_SEARCH_RADII_M = (0.01, 0.02, 0.04, 0.08)
 """Radii around the footprint centre searched, in order, for the object's top surface."""
 TOP_MIN_POINTS = 8
@@ -65,32 +75,38 @@ def side_direction(view: ObjectView, side: Side, at: np.ndarray) -> np.ndarray:
 
 def body_center(view: ObjectView) -> PartPoint:
     """The centre of the object's bulk: a sphere's centre when the visible points are
-    mostly one sphere; an ellipsoid's when they all lie on one upright ellipsoid; else the
+    mostly one sphere (refitted touching the surface below when it rests on it); an
+    ellipsoid's when they all lie on one upright ellipsoid; else the
     centre of its top region seen from above (a single view shows the whole top of a box, a
     can or a lying fruit, but not its far side), at the extents' mid height (halfway between
     its underside and its top)."""
     extents = view.extents
     largest = float(2.0 * extents.footprint.half.max())
-    sphere = fit_sphere(
-        view.points, tolerance_m=SPHERE_TOLERANCE_M, max_radius_m=0.75 * largest + 1e-3
+    tolerance = max(
+        SPHERE_TOLERANCE_M, SPHERE_NOISE_TOLERANCE * depth_noise_m(view.scene, view.label)
     )
+    max_rms = SPHERE_MAX_RMS_FRACTION * tolerance
+    sphere = fit_sphere(view.points, tolerance_m=tolerance, max_radius_m=0.75 * largest + 1e-3)
     if (
         sphere is not None
         and sphere.inlier_fraction >= SPHERE_MIN_INLIERS
-        and sphere.rms <= SPHERE_MAX_RMS_M
+        and sphere.rms <= max_rms
+        # a solid sphere does not reach through what it stands on (a flat patch fits a
+        # large sphere whose bottom lies under the table)
+        and sphere.center[2] - sphere.radius >= extents.support_z - tolerance - SUPPORT_SLACK_M
     ):
+        resting = sphere.center[2] - sphere.radius <= extents.support_z + tolerance
+        if resting:
+            sphere = fit_resting_sphere(view.points, sphere, extents.support_z)
         return PartPoint(
             sphere.center,
             int(sphere.inliers.sum()),
-            f"sphere fit: r = {sphere.radius * 100:.1f} cm, "
-            f"{sphere.inlier_fraction:.0%} of points within 2 mm (RMS {sphere.rms * 1e3:.2f} mm)",
+            f"sphere fit{' resting on the surface below' if resting else ''}: "
+            f"r = {sphere.radius * 100:.1f} cm, {sphere.inlier_fraction:.0%} of "
+            f"points within {tolerance * 1e3:.1f} mm (RMS {sphere.rms * 1e3:.2f} mm)",
         )
     ellipsoid = fit_upright_ellipsoid(view.points)
-    if (
-        ellipsoid is not None
-        and ellipsoid.rms <= SPHERE_MAX_RMS_M
-        and ellipsoid.semi_axes.max() <= largest
-    ):
+    if ellipsoid is not None and ellipsoid.rms <= max_rms and ellipsoid.semi_axes.max() <= largest:
         a, b, c = ellipsoid.semi_axes * 100
         return PartPoint(
             ellipsoid.center,

@@ -148,21 +148,54 @@ SUPPORT_ABOVE_BOTTOM_M = 0.01
 """Ring points more than this above the object's lowest point are neighbours, not support."""
 
 
-def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
-    """Height (m) of the surface the object stands on: the median height of the pixels in a
-    ring around its mask that are not above its lowest visible point; the lowest visible point
-    itself when the ring shows nothing below it."""
+def _support_ring(scene: SceneCloud, cloud: ObjectCloud) -> tuple[np.ndarray, tuple[slice, slice]]:
+    """The ring around the object's mask whose pixels are not above its lowest visible point
+    (the surface it stands on): the (h, w) ring mask and the image window it lies in."""
     bottom = float(np.percentile(cloud.points[:, 2], BOTTOM_PERCENTILE))
     mask = scene.observation.segmentation == cloud.segment_id
     u, v = cloud.pixels[:, 0], cloud.pixels[:, 1]
     pad = SUPPORT_BAND_PX + 1
-    v0, v1 = max(int(v.min()) - pad, 0), int(v.max()) + pad + 1
-    u0, u1 = max(int(u.min()) - pad, 0), int(u.max()) + pad + 1
-    window = mask[v0:v1, u0:u1]
-    ring = dilate(window, SUPPORT_BAND_PX) & ~window
-    z = scene.points[v0:v1, u0:u1, 2][ring]
-    z = z[np.isfinite(z) & (z <= bottom + SUPPORT_ABOVE_BOTTOM_M)]
-    return float(np.median(z)) if len(z) else bottom
+    window = (
+        slice(max(int(v.min()) - pad, 0), int(v.max()) + pad + 1),
+        slice(max(int(u.min()) - pad, 0), int(u.max()) + pad + 1),
+    )
+    inside = mask[window]
+    z = scene.points[window][..., 2]
+    ring = dilate(inside, SUPPORT_BAND_PX) & ~inside
+    return ring & np.isfinite(z) & (z <= bottom + SUPPORT_ABOVE_BOTTOM_M), window
+
+
+def support_height(scene: SceneCloud, cloud: ObjectCloud) -> float:
+    """Height (m) of the surface the object stands on: the median height of the pixels in a
+    ring around its mask that are not above its lowest visible point; the lowest visible point
+    itself when the ring shows nothing below it."""
+    ring, window = _support_ring(scene, cloud)
+    if not ring.any():
+        return float(np.percentile(cloud.points[:, 2], BOTTOM_PERCENTILE))
+    return float(np.median(scene.points[window][..., 2][ring]))
+
+
+def depth_noise_m(scene: SceneCloud, label: str) -> float:
+    """The depth noise (m, 1σ) near the object labelled ``label``, measured on the surface
+    around it: the robust spread (1.4826 · MAD / √2) of the depth differences between
+    horizontally adjacent ring pixels. A smooth surface, tilted or curved, differs little from
+    pixel to pixel, so what remains is the sensor's noise; 0 for a noiseless depth image or
+    where the ring is too small to tell."""
+
+    def measure() -> float:
+        ring, window = _support_ring(scene, scene.object(label))
+        depth = scene.observation.depth_m[window].astype(float)
+        pairs = ring[:, 1:] & ring[:, :-1] & (depth[:, 1:] > 0) & (depth[:, :-1] > 0)
+        if pairs.sum() < NOISE_MIN_POINTS:
+            return 0.0
+        steps = (depth[:, 1:] - depth[:, :-1])[pairs]
+        return 1.4826 * float(np.median(np.abs(steps - np.median(steps)))) / np.sqrt(2.0)
+
+    return scene.memoised(("depth_noise_m", label), measure)
+
+
+NOISE_MIN_POINTS = 30
+"""Fewer adjacent ring pixel pairs than this give no noise estimate."""
 
 
 def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:

@@ -248,6 +248,38 @@ def fit_sphere(
     return SphereFit(center=best[0], radius=best[1], inliers=inliers, rms=rms)
 
 
+def fit_resting_sphere(
+    points: np.ndarray, fit: SphereFit, support_z: float, iterations: int = 10
+) -> SphereFit:
+    """Refit ``fit`` as a sphere resting on the horizontal surface at ``support_z`` (m):
+    centre height = ``support_z`` + radius, so only the centre's xy and the radius are free.
+
+    A single view sees one cap of a sphere, along which centre and radius trade off against
+    each other under depth noise; the contact with the surface fixes that. Gauss–Newton on
+    the geometric residuals of ``fit``'s inliers, started from ``fit``; ``fit`` is returned
+    unchanged when the refit does not converge to a positive radius.
+    """
+    pts = np.asarray(points, dtype=float)[fit.inliers]
+    x = np.array([fit.center[0], fit.center[1], max(fit.center[2] - support_z, 1e-3)])
+    for _ in range(iterations):
+        offset = pts - np.array([x[0], x[1], support_z + x[2]])
+        distance = np.linalg.norm(offset, axis=1)
+        if np.any(distance <= 0):
+            return fit
+        unit = offset / distance[:, None]
+        jacobian = np.column_stack([-unit[:, 0], -unit[:, 1], -unit[:, 2] - 1.0])
+        step, *_ = np.linalg.lstsq(jacobian, x[2] - distance, rcond=None)
+        x = x + step
+        if np.linalg.norm(step) < 1e-7:
+            break
+    if not np.isfinite(x).all() or x[2] <= 0:
+        return fit
+    center = np.array([x[0], x[1], support_z + x[2]])
+    residual = np.linalg.norm(np.asarray(points, dtype=float) - center, axis=1) - x[2]
+    rms = float(np.sqrt(np.mean(residual[fit.inliers] ** 2)))
+    return SphereFit(center=center, radius=float(x[2]), inliers=fit.inliers, rms=rms)
+
+
 def principal_direction(points: np.ndarray) -> tuple[np.ndarray, float] | None:
     """The unit direction of largest spread of (N, 3) points and how dominant it is.
 

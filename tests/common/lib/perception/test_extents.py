@@ -89,3 +89,25 @@ def test_pixel_normals_and_projection_round_trip(views):
     pixels = project(cloud.observation, board.points[:50])
     np.testing.assert_allclose(pixels, board.pixels[:50], atol=1e-6)
     assert np.all(board.weights > 0)
+
+
+def test_the_depth_noise_around_an_object_is_measured_from_the_image():
+    """Noiseless depth reads as (almost) no noise, a D435-class frame as millimetres that grow
+    with range; the ball's body centre, a sphere fitted within that noise, stays close."""
+    from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+    from common.lib.perception.extents import depth_noise_m
+    from services.grounding.objects import ObjectView
+    from services.grounding.parts import body_center
+
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="ball_basket", seed=5, condition="ideal"))
+        assert depth_noise_m(SceneCloud(robot.observe()), "ball") < 2e-4
+        robot.reset(ResetRequest(scene="ball_basket", seed=5, condition="realistic"))
+        # the run-start view the pipeline grounds on: the camera's fused burst
+        cloud = SceneCloud(fuse_burst([robot.observe() for _ in range(BURST_FRAMES)]))
+        noise = depth_noise_m(cloud, "ball")
+        assert 0.001 < noise < 0.008
+        centre = body_center(ObjectView(cloud, "ball"))
+        truth = robot.scene.ground_truth_keypoints()["ball_body_center"]
+        assert "sphere fit" in centre.note
+        assert np.linalg.norm(centre.position - truth) < 0.008

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from common.lib.perception.shapes import (
+    fit_resting_sphere,
     angle_between,
     calipers,
     fit_circle,
@@ -81,6 +82,22 @@ def test_fit_sphere_ignores_a_second_smaller_sphere():
     assert abs(fit.radius - 0.03) < 1e-4
     assert 0.7 < fit.inlier_fraction < 0.8
     assert fit.rms < 2e-4
+
+
+def test_a_resting_sphere_refit_recovers_a_noisy_cap_seen_from_one_side():
+    """A cap seen by a camera above one side, depth noise along the rays: the free fit trades
+    radius against centre; touching the table at z = 0 pins them."""
+    center, radius = np.array([0.5, 0.1, 0.03]), 0.03
+    cap = sphere_cap(center, radius, n=800, seed=5, max_polar=1.2)
+    camera = np.array([0.0, 0.1, 0.9])
+    rays = (cap - camera) / np.linalg.norm(cap - camera, axis=1, keepdims=True)
+    noisy = cap + rays * np.random.default_rng(6).normal(0.0, 0.002, (len(cap), 1))
+    free = fit_sphere(noisy, tolerance_m=0.006, max_radius_m=0.1)
+    assert free is not None
+    resting = fit_resting_sphere(noisy, free, support_z=0.0)
+    assert resting.center[2] == pytest.approx(resting.radius)
+    assert np.linalg.norm(resting.center - center) < 0.002
+    assert np.linalg.norm(resting.center - center) < np.linalg.norm(free.center - center)
 
 
 def test_fit_sphere_on_a_box_has_a_large_rms():
