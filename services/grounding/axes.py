@@ -35,7 +35,13 @@ from common.contracts.features import (
 )
 from common.contracts.grounding import Evidence, GroundedAxis, GroundedKeypoint
 from common.lib.perception.held import tool_frame
-from common.lib.perception.normals import local_normal
+from common.lib.perception.normals import (
+    FLAT_MIN_POINTS,
+    NormalEstimate,
+    flat_normal,
+    flat_patch,
+    local_normal,
+)
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.shapes import principal_direction
 from services.grounding.objects import ObjectView
@@ -147,11 +153,22 @@ class AxisGrounder:
         source = view.label
         if near.sum() < MIN_NORMAL_POINTS:
             points, source = self._surfaces_around(view, at), "the surfaces around it"
-        estimate = local_normal(points, at, view.camera, radius_m=NORMAL_RADIUS_M)
-        if estimate is None or estimate.n_agreeing < 3:
-            raise GroundingError(
-                f"{feature} is degenerate: no surface points within "
-                f"{4 * NORMAL_RADIUS_M * 100:.0f} cm of {feature.at}"
+        estimate = self._surface_under_mark(view, at)
+        if estimate is not None:
+            note = (
+                f"plane of the surfaces around {view.label} it lies on: {estimate.n_agreeing} of "
+                f"{estimate.n_points} points within 2.5 noise deviations, facing the camera"
+            )
+        else:
+            estimate = local_normal(points, at, view.camera, radius_m=NORMAL_RADIUS_M)
+            if estimate is None or estimate.n_agreeing < 3:
+                raise GroundingError(
+                    f"{feature} is degenerate: no surface points within "
+                    f"{4 * NORMAL_RADIUS_M * 100:.0f} cm of {feature.at}"
+                )
+            note = (
+                f"open3d normals of {source}: {estimate.n_agreeing} agree within 20° "
+                f"(mean spread {estimate.spread_deg:.1f}°), facing the camera"
             )
         return GroundedAxis(
             vector=_unit(estimate.normal),
@@ -161,10 +178,20 @@ class AxisGrounder:
                 segment_id=view.cloud.segment_id,
                 segment_label=view.label,
                 n_points=estimate.n_points,
-                note=f"open3d normals of {source}: {estimate.n_agreeing} agree within 20° "
-                f"(mean spread {estimate.spread_deg:.1f}°), facing the camera",
+                note=note,
             ),
         )
+
+    def _surface_under_mark(self, view: ObjectView, at: np.ndarray) -> NormalEstimate | None:
+        """The plane through ``at`` that the surrounding surfaces hold, for an object that is
+        a flat mark on them (a scribble on a board): its own points near ``at`` are too few
+        to hold a plane or lie on one. Its points are thin strokes, a mask eroded by a pixel
+        or two leaves few of them and their per-point normals are noise; the board around it
+        shows hundreds. None for anything else or where no one plane holds the surroundings."""
+        own = view.points[np.linalg.norm(view.points - at, axis=1) <= 4 * NORMAL_RADIUS_M]
+        if len(own) >= FLAT_MIN_POINTS and flat_patch(own, view.camera) is None:
+            return None
+        return flat_normal(self._surfaces_around(view, at), at, view.camera)
 
     def _surfaces_around(self, view: ObjectView, at: np.ndarray) -> np.ndarray:
         """Every visible point but the robot's within 8 cm of ``at`` (for a keypoint that

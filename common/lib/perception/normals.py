@@ -127,6 +127,83 @@ def local_normal(
     )
 
 
+FLAT_SHARE = 0.85
+"""A neighbourhood is one flat patch when this share of its points lie on one plane within
+the depth noise measured around it (a mark on a board, the middle of a panel)."""
+FLAT_CUT = 2.5
+"""Inliers lie within this many robust standard deviations (1.4826 · MAD) of the plane."""
+FLAT_SPAN = 4.0
+"""The patch must extend this many noise deviations across its narrower direction, or the
+plane could turn about the patch's long axis (a thin stroke seen alone)."""
+FLAT_MIN_POINTS = 30
+SEED_TOLERANCE_M = 0.004
+"""The RANSAC plane that seeds the re-weighting counts points within this of it (about the
+depth noise at a metre); the re-weighting then measures the noise itself."""
+
+
+def flat_normal(points: np.ndarray, at: np.ndarray, camera: np.ndarray) -> NormalEstimate | None:
+    """The normal of the one plane that nearly all ``points`` lie on and that passes through
+    ``at`` (within :data:`THROUGH_M`), or None (see :func:`flat_patch`)."""
+    plane = flat_patch(points, camera)
+    if plane is None or abs(plane.normal @ np.asarray(at, dtype=float) - plane.offset) > THROUGH_M:
+        return None
+    return NormalEstimate(
+        normal=plane.normal,
+        n_points=len(points),
+        n_agreeing=len(plane.inliers),
+        spread_deg=0.0,
+    )
+
+
+def flat_patch(points: np.ndarray, camera: np.ndarray) -> Plane | None:
+    """The plane of ``points`` when nearly all of them lie on it, else None.
+
+    Iteratively re-weighted least squares: a total-least-squares plane through the current
+    inliers, the noise scale from the median absolute residual, the inliers re-selected
+    within :data:`FLAT_CUT` scales (flying pixels and other surfaces drop out). Per-point
+    normals over 1 cm are blurred by depth noise of a few millimetres at a metre, and a
+    surface seen at a grazing angle is sampled unevenly; the plane through all its points
+    is not. None when fewer than :data:`FLAT_SHARE` of the points are inliers (two surfaces
+    meet here) or the inliers do not span a plane.
+    """
+    pts = np.asarray(points, dtype=float)
+    finite = np.isfinite(pts).all(axis=1)
+    pts = pts[finite]
+    if len(pts) < FLAT_MIN_POINTS:
+        return None
+    seed = fit_plane(pts, pts.mean(axis=0) + 1.0, tolerance_m=SEED_TOLERANCE_M)
+    if seed is None:
+        return None
+    inliers = np.zeros(len(pts), dtype=bool)
+    inliers[seed.inliers] = True
+    normal = seed.normal
+    centre = pts.mean(axis=0)
+    scale = 0.0
+    for _ in range(8):
+        centre = pts[inliers].mean(axis=0)
+        centred = pts[inliers] - centre
+        values, vectors = np.linalg.eigh(centred.T @ centred)
+        normal = vectors[:, 0]
+        residual = np.abs((pts - centre) @ normal)
+        scale = max(1.4826 * float(np.median(residual[inliers])), 1e-4)
+        updated = residual <= FLAT_CUT * scale
+        if updated.sum() < 3:
+            return None
+        if np.array_equal(updated, inliers):
+            break
+        inliers = updated
+    if inliers.sum() < FLAT_SHARE * len(pts):
+        return None
+    centred = pts[inliers] - centre
+    values = np.linalg.eigvalsh(centred.T @ centred / len(centred))
+    if np.sqrt(max(values[1], 0.0)) < FLAT_SPAN * scale:
+        return None
+    if normal @ (np.asarray(camera, dtype=float) - centre) < 0:
+        normal = -normal
+    kept = np.flatnonzero(finite)[inliers]
+    return Plane(normal=normal, offset=float(normal @ centre), inliers=kept)
+
+
 THROUGH_M = 0.006
 """A surface passes through the asked point when the point lies within this of its plane
 (depth noise and the keypoint's own error): the top edge of a panel near a point on the

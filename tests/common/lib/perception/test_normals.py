@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.lib.perception.normals import dominant_direction, fit_plane, local_normal
+from common.lib.perception.normals import (
+    dominant_direction,
+    fit_plane,
+    flat_normal,
+    local_normal,
+)
 from common.lib.perception.shapes import angle_between
 
 CAMERA = np.array([1.25, 0.45, 0.85])
@@ -60,3 +65,24 @@ def test_fit_plane_finds_the_table_under_clutter():
     assert np.degrees(angle_between(plane.normal, [0, 0, 1])) < 0.5
     assert abs(plane.offset) < 1e-3
     assert len(plane.inliers) >= 2000
+
+
+def test_flat_normal_of_a_noisy_tilted_board_with_flying_pixels():
+    tilt = np.radians(13.0)
+    normal = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])
+    u, v = np.array([np.cos(tilt), 0.0, np.sin(tilt)]), np.array([0.0, 1.0, 0.0])
+    rng = np.random.default_rng(0)
+    board = grid(np.array([0.45, -0.08, 0.04]), u, v, 40, 40, step=0.004)
+    board = board + rng.normal(0.0, 0.003, (len(board), 1)) * normal  # depth noise of 3 mm
+    flying = board[:100] + rng.uniform(0.01, 0.05, (100, 1)) * (CAMERA - board[:100])
+    at = board.mean(axis=0)
+    estimate = flat_normal(np.vstack([board, flying]), at, CAMERA)
+    assert estimate is not None
+    assert angle_between(estimate.normal, normal) < np.radians(1.0)
+
+
+def test_flat_normal_refuses_two_surfaces_and_a_plane_missing_the_point():
+    floor = grid(np.array([0.4, -0.05, 0.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), 30, 30)
+    wall = grid(np.array([0.4, -0.05, 0.0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0]), 30, 30)
+    assert flat_normal(np.vstack([floor, wall]), floor.mean(axis=0), CAMERA) is None
+    assert flat_normal(floor, floor.mean(axis=0) + np.array([0, 0, 0.02]), CAMERA) is None
