@@ -31,12 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from services.agents.heuristic.rules_pick import FINGER_BELOW_TCP, HOVER, MARGIN, PALM_ABOVE_TCP
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed
 
-POUR_TILT_RAD = -2.09
-"""The tilt about eef x (the handle–axis line): 120°, the cup's axis 30° below horizontal,
-so the contents roll out; negative swings the approach axis away from the base once the
-tilt axis is turned by :func:`pour_yaw`."""
+POUR_TILTS_RAD = (-2.09, -2.36)
+"""The tilt about eef x (the handle–axis line): through 120° to 135°, the cup's axis 45° below
+horizontal at the end, so that the last of the contents rolls out too; negative swings the
+approach axis away from the base once the tilt axis is turned by :func:`pour_yaw`."""
+POUR_TILT_RAD = POUR_TILTS_RAD[-1]
 WRIST_CHAIN_M = 0.135 + 0.0996
 """TCP to the second wrist joint along the approach axis (gripper + UR5e d6, m)."""
 WRIST_OFFSET_M = 0.0997
@@ -51,6 +53,10 @@ far behind the TCP (along the approach axis' horizontal part, reversed) and this
 side (the first wrist link reaches 12 cm along its axis), m."""
 CONTENTS_RADIUS_M = 0.06
 """Points within this of the held cup's centre leave with it (its contents, m)."""
+LEAD_M = 0.03
+"""The rim centre is held this far past the target's middle, away from the base (m): the
+contents slide out of the mouth along the cup's axis, which points back toward the robot, and
+land a few centimetres short of where the rim is."""
 MIN_CLEARANCE_M = 0.2
 MAX_CLEARANCE_M = 0.3
 """The cup's rim centre over the target's rim (m): contents dropped from 30 cm still land in
@@ -120,7 +126,8 @@ def plan_pour(facts: SceneFacts, target: str | None, held: str | None) -> PourPl
         ahead = np.array([math.cos(yaw), math.sin(yaw)])
         side = np.array([-ahead[1], ahead[0]])
         # TCP over the target: the rim is beside the handle (eef x = side) and below it
-        tcp = centre - 0.058 * side + rise * math.cos(elevation) * ahead
+        tcp = centre + LEAD_M * ahead - 0.058 * side
+        tcp = tcp + rise * math.cos(elevation) * ahead
         rel = points[:, :2] - tcp
         back, across = -(rel @ ahead), rel @ side
         near, far, half = CORRIDOR_M
@@ -158,14 +165,86 @@ def pour_offset(facts: SceneFacts, name: str) -> Rule:
     if plan is None:
         why = "mouth over the middle, the cup clear of the walls"
         return [0.0, 0.0, MIN_CLEARANCE_M], "m", why
-    return [0.0, 0.0, plan.clearance], "m", f"mouth over the middle; {plan.why}"
+    lead = [LEAD_M * math.cos(plan.approach_yaw), LEAD_M * math.sin(plan.approach_yaw)]
+    return (
+        [round(lead[0], 4), round(lead[1], 4), plan.clearance],
+        "m",
+        f"the rim {LEAD_M * 100:.0f} cm past the middle, away from the base (the contents run "
+        f"out toward the robot); {plan.why}",
+    )
+
+
+RIM_PALM_MARGIN_M = 0.008
+"""The palm passes this far over the cup's rim when closing on its handle (m): the height is
+measured from the rim itself (a few millimetres off at most), so little margin is needed and
+the pads close on as much of the handle as the palm allows."""
+
+
+def _cup(facts: SceneFacts, name: str):
+    label = facts.object_in(name)
+    return label, (facts.size(label) if label else None)
+
+
+def handle_hover_height(facts: SceneFacts, name: str) -> Rule:
+    """TCP over the rim centre before descending: fingertips :data:`HOVER` over the rim."""
+    label = facts.object_in(name)
+    z = FINGER_BELOW_TCP + HOVER
+    return round(z, 4), "m", f"fingertips {HOVER * 100:.0f} cm above the {label or 'cup'}'s rim"
+
+
+def handle_grasp_height(facts: SceneFacts, name: str) -> Rule:
+    """TCP over the rim centre when closing on the handle: the palm just over the rim, the
+    fingertips off the table, never above the handle's mid height."""
+    label, size = _cup(facts, name)
+    palm = -PALM_ABOVE_TCP + RIM_PALM_MARGIN_M
+    if size is None:
+        return round(palm, 4), "m", "the palm just over the rim"
+    tcp_z = max(size.mid_z, size.support_z + FINGER_BELOW_TCP + MARGIN, size.top_z + palm)
+    return (
+        round(tcp_z - size.top_z, 4),
+        "m",
+        f"palm {RIM_PALM_MARGIN_M * 1000:.0f} mm over the {label}'s rim, the pads deep on the "
+        "handle",
+    )
+
+
+PAD_HALF_WIDTH_M = 0.011
+"""Half the finger pads' width across the pinch (22 mm pads, m)."""
+WALL_GAP_M = 0.003
+"""The pads' inner edges stay this far outside the cup's wall (m)."""
+FACE_INSET_M = 0.005
+"""The pads centre this far inside the handle's outer face, on its bar (m)."""
+
+
+def handle_reach(facts: SceneFacts, name: str) -> Rule:
+    """How far from the cup's axis the pads close on the handle: midway between just clear of
+    the wall (the cup's radius, half its footprint's width, plus half a pad) and on the bar at
+    the handle's far end (the footprint's length less the radius). Each alone errs with an
+    eroded or dilated mask by the mask's error; their mean cancels it, as the two move
+    oppositely."""
+    label, size = _cup(facts, name)
+    if size is None:
+        return 0.055, "m", "5.5 cm from the cup's axis (the cup is not measured)"
+    radius = size.width_m / 2
+    inner = radius + PAD_HALF_WIDTH_M + WALL_GAP_M
+    outer = size.length_m - radius - FACE_INSET_M
+    reach = max(inner, (inner + outer) / 2)
+    return (
+        round(reach, 4),
+        "m",
+        f"the pads on the handle between the {label}'s wall ({inner * 100:.1f} cm) and its far "
+        f"end ({outer * 100:.1f} cm)",
+    )
 
 
 POUR_RULES: dict[str, RuleFn] = {
+    "handle_reach": handle_reach,
+    "handle_hover_height": handle_hover_height,
+    "handle_grasp_height": handle_grasp_height,
     "pour_yaw": pour_yaw,
     "pour_offset": pour_offset,
     "pour_angles": fixed(
-        [POUR_TILT_RAD], "rad", "tipped 30° past horizontal: the contents run out"
+        list(POUR_TILTS_RAD), "rad", "tipped 45° past horizontal: everything runs out"
     ),
 }
 """Placeholder stem → rule (they replace the contact rules' pour defaults)."""

@@ -41,6 +41,8 @@ FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
         "fix_typo": dict(PICK_STEPS),
         "pour": {
             **PICK_STEPS,
+            "approach": turning.pour_approach,
+            "descend": turning.pour_descend,
             "carry": turning.pour_carry,
             "pour": turning.pour_tilt,
             "upright": turning.pour_upright,

@@ -11,8 +11,15 @@ from __future__ import annotations
 from common.contracts.controllers import AxisAlign, AxisWaypoint
 from common.lib.perception.words import slug
 from services.agents.heuristic.context import SkillContext
-from services.agents.heuristic.draft import align, gripper, keypoint, point_down, turn
-from services.agents.heuristic.steps_pick import carry
+from services.agents.heuristic.draft import (
+    align,
+    gripper,
+    keypoint,
+    pinch_along,
+    point_down,
+    turn,
+)
+from services.agents.heuristic.steps_pick import approach, carry, descend
 from services.agents.heuristic.subtasks import ReadSubtask
 
 
@@ -35,6 +42,59 @@ def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
     ctx.held = None
     text = "turn back between strokes (clockwise: negative)"
     _turn_step(ctx, sub, "turn_back_angles", text, first=(gripper("open"),))
+
+
+def _at_handle(ctx: SkillContext, sub: ReadSubtask, stem: str, text: str) -> list:
+    """The TCP over the cup's handle (x, y) at the ``<stem>_<cup>`` height over its rim centre,
+    pointing down, the pinch across the handle. The rim is the cup's best-measured height (a
+    whole ring of points); a handle's measured height errs with what is seen of it, and a few
+    millimetres decide whether the palm clears the rim and the pads hold the handle deep. For
+    the same reason the TCP's distance from the cup's axis (``handle_reach_<cup>``) is set from
+    the cup's measured size, only its direction (and the pinch) from the handle's keypoint:
+    pads centred on a keypoint drawn in toward the body close on the cup's wall."""
+    label = ctx.object_of(sub)
+    if not (ctx.handle_grasp and ctx.grasp_point(label).endswith("handle_center")):
+        return []
+    handle, rim = keypoint(label, "handle_center"), keypoint(label, "rim_center")
+    height = ctx.draft.param(f"{stem}_{slug(label)}", "length", text.format(label=label))
+    reach = ctx.draft.param(
+        f"handle_reach_{slug(label)}",
+        "length",
+        f"horizontal distance of the TCP from the {label}'s axis (its rim centre) toward the "
+        "handle when grasping it",
+    )
+    across = f"crossprod(world_z,along({rim},{handle}))"
+    return [
+        align("eef_tcp", rim, f"crossprod({across},world_z)", reach),
+        align("eef_tcp", handle, across, 0.0),
+        align("eef_tcp", rim, "world_z", height),
+        point_down(),
+        pinch_along(across),
+    ]
+
+
+def pour_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Open gripper above the cup's handle (see :func:`_at_handle`); without a handle, as
+    :func:`steps_pick.approach`."""
+    if ctx.held is not None:
+        approach(ctx, sub)
+        return
+    text = "TCP height over the {label}'s rim centre above its handle, before descending"
+    rows = _at_handle(ctx, sub, "handle_hover_height", text)
+    if not rows:
+        approach(ctx, sub)
+        return
+    ctx.draft.add(sub.name, [*rows, gripper("open")])
+
+
+def pour_descend(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Down around the cup's handle to the closing height, slowly (see :func:`_at_handle`)."""
+    text = "TCP height over the {label}'s rim centre when closing on its handle"
+    rows = _at_handle(ctx, sub, "handle_grasp_height", text) if ctx.held is None else []
+    if not rows:
+        descend(ctx, sub)
+        return
+    ctx.draft.add(sub.name, rows, speed=ctx.slow_speed())
 
 
 def pour_carry(ctx: SkillContext, sub: ReadSubtask) -> None:
