@@ -43,6 +43,16 @@ OPEN_SIDE_COVERAGE = 0.5
 HANDLE_CLEARANCE_M = 0.004
 MIN_HANDLE_POINTS = 10
 ROUND_RMS_FRACTION = 0.1
+WALL_FIT_STEP_DEG = 1.0
+WALL_FIT_GAIN = 2.0
+"""A rectangle whose sides the rim's points lie this many times closer to than to the
+minimum-area rectangle's replaces it (:func:`_wall_rect`)."""
+WALL_FIT_MIN_M = 0.006
+"""Rim points this close (mean, m) to the minimum-area rectangle's sides lie along them."""
+STRAY_LABELS = frozenset({"table"})
+"""Points of no object or of the table at a container's rim height, next to its rim, are
+its wall's: the detector's mask, eroded by a pixel or two, leaves out a wall that the camera
+sees one or two pixels wide."""
 
 
 def _codes(cells: np.ndarray) -> np.ndarray:
@@ -152,7 +162,7 @@ class Container:
         rect = min_area_rect(view.points[rim, :2])
         if rect is None:
             raise GroundingError(f"{view.label!r}: the rim points span no area")
-        return Opening(rim_z=rim_z, rim=rim, rect=rect)
+        return Opening(rim_z=rim_z, rim=rim, rect=_wall_rect(view.points[rim, :2], rect))
 
     def _covered(self, cells: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Which (cell, height) pairs lie under another object (a cabinet's top over its
@@ -196,9 +206,25 @@ class Container:
         note = "opening centre on the inside floor" if n else "opening centre at support height"
         return PartPoint(np.array([c[0], c[1], floor]), n, note)
 
+    @cached_property
+    def stray_rim(self) -> np.ndarray:
+        """(N, 2) xy of the points of no object (or of the table) at rim height within
+        :data:`LIP_BAND_M` outside the opening: a wall the detector's mask left out."""
+        scene, opening = self.view.scene, self.opening
+        segmentation = scene.observation.segmentation
+        ids = [sid for sid, name in scene.labels.items() if name in STRAY_LABELS]
+        stray = (segmentation < 0) | np.isin(segmentation, ids)
+        points = scene.points[stray & np.isfinite(scene.points[..., 0])]
+        z = points[:, 2]
+        points = points[(z >= opening.rim_z - RIM_BELOW_M) & (z <= opening.rim_z + RIM_BELOW_M)]
+        local = np.abs(opening.rect.local(points[:, :2]))
+        near = np.all(local <= opening.rect.half + LIP_BAND_M, axis=1)
+        return points[near, :2]
+
     def _side_coverage(self, k: int, sign: float) -> float:
         rect = self.opening.rect
-        local = rect.local(self.view.points[self.opening.rim, :2])
+        rim_xy = np.vstack([self.view.points[self.opening.rim, :2], self.stray_rim])
+        local = rect.local(rim_xy)
         along = local[:, 1 - k]
         near = np.abs(local[:, k] - sign * rect.half[k]) <= LIP_BAND_M
         span = rect.half[1 - k] - LIP_BAND_M
@@ -259,6 +285,36 @@ class Container:
             int(handle.sum()),
             f"area-weighted centre of the points outside the {body}, below the rim",
         )
+
+
+def _side_distance(xy: np.ndarray, rect: OrientedRect) -> float:
+    """Mean distance of points inside ``rect`` to its nearest side (m)."""
+    local = np.abs(rect.local(xy))
+    return float(np.mean(np.min(np.maximum(rect.half - local, 0.0), axis=1)))
+
+
+def _wall_rect(xy: np.ndarray, rect: OrientedRect) -> OrientedRect:
+    """The rectangle whose sides the rim's points ``xy`` lie along. With three or four walls
+    seen that is the minimum-area rectangle ``rect``; with two neighbouring walls only (an L:
+    the detector's mask eroded off a wall the camera sees one or two pixels wide) the
+    minimum-area rectangle lies along the L's diagonal, the walls running through its inside,
+    and the rectangle turned along the walls (the best of whole-degree turns, by
+    :func:`_side_distance`) replaces it when the points lie :data:`WALL_FIT_GAIN` times
+    closer to its sides."""
+    base = _side_distance(xy, rect)
+    if base <= WALL_FIT_MIN_M:
+        return rect
+    best, best_rect = base, rect
+    for angle in np.radians(np.arange(0.0, 90.0, WALL_FIT_STEP_DEG)):
+        e = np.array([np.cos(angle), np.sin(angle)])
+        axes = np.array([e, [-e[1], e[0]]])
+        local = xy @ axes.T
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        candidate = OrientedRect(center=((lo + hi) / 2.0) @ axes, axes=axes, half=(hi - lo) / 2.0)
+        distance = _side_distance(xy, candidate)
+        if distance < best:
+            best, best_rect = distance, candidate
+    return best_rect if best * WALL_FIT_GAIN <= base else rect
 
 
 def _round(xy: np.ndarray, centre: np.ndarray, radius: float) -> bool:

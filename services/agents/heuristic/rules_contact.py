@@ -304,14 +304,71 @@ def cut_depth(facts: SceneFacts, name: str) -> Rule:
     return round(depth, 4), "m", f"through its {size.height_m * 100:.1f} cm onto the board"
 
 
+BEHIND_STEP_M = 0.005
+BEHIND_MARGIN_M = 0.005
+"""The brush's footprint, checked for what stands under it, is this much larger all round."""
+LOW_FRACTION = 0.4
+"""Points under the brush's footprint lower than this fraction of the piece's height over
+the table are the table (depth noise); higher ones something the brush would land on."""
+
+
+def _brush_half_length(facts: SceneFacts) -> float | None:
+    """Half the held brush's working face across the tool (m), None when not measured."""
+    observation = facts.measure.observation
+    try:
+        end = working_end(
+            facts.measure.points(facts.tool), tool_frame(observation), observation=observation
+        )
+    except GroundingError:
+        return None
+    return None if end is None else float(end.size_m.max()) / 2
+
+
+def _clear_behind(facts: SceneFacts, piece: str, base: float, half_brush: float) -> float | None:
+    """The least distance from ``base`` on (5 mm steps, up to the brush's half length more)
+    at which the brush comes down behind ``piece`` onto bare table: its footprint (the
+    working face's length across the stroke, its width along it) over no observed point of
+    anything but the piece and the brush higher than :data:`LOW_FRACTION` of the piece's
+    height. Something low there (a piece the detector merged or missed, seen in the depth)
+    is then swept along in front of the brush; something taller than the piece, or nothing
+    clear in reach, gives None. The stroke runs from the dustpan's centre out through the
+    piece (the lip is not measured here; it lies on the dustpan's side toward the pieces)."""
+    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    piece_size = facts.size(piece)
+    pan_size = facts.size(pans[0]) if pans else None
+    half_length = _brush_half_length(facts) if facts.tool else None
+    if piece_size is None or pan_size is None or half_length is None:
+        return None
+    centre = np.asarray(piece_size.footprint_center, dtype=float)
+    away = centre - np.asarray(pan_size.footprint_center, dtype=float)
+    if np.linalg.norm(away) < 1e-6:
+        return None
+    yaw = math.atan2(away[1], away[0])
+    low = piece_size.support_z + LOW_FRACTION * piece_size.height_m
+    pad = (half_brush + BEHIND_MARGIN_M, half_length + BEHIND_MARGIN_M)
+    ignore = (facts.tool,) if facts.tool else ()
+    for k in range(round(half_length / BEHIND_STEP_M) + 1):
+        distance = base + k * BEHIND_STEP_M
+        top = facts.measure.obstacle_height(piece, centre, yaw, (distance,), ignore, half_m=pad)
+        if top <= low:
+            return distance
+        if top > piece_size.top_z + 0.01:
+            return None
+    return None
+
+
 def behind_distance(facts: SceneFacts, name: str) -> Rule:
-    """Brush behind the piece: the piece's half size plus the brush's half width plus 1.5 cm."""
+    """Brush behind the piece: the piece's half size plus the brush's half width plus 1.5 cm,
+    or further out where the brush would come down on something low (:func:`_clear_behind`)."""
     piece = _object(facts, name)
     piece_size = facts.size(piece) if piece else None
     tool_size = facts.size(facts.tool) if facts.tool else None
     half_piece = piece_size.length_m / 2 if piece_size else 0.015
     half_brush = tool_size.width_m / 2 if tool_size else 0.02
     distance = half_piece + half_brush + 0.015
+    clear = _clear_behind(facts, piece, distance, half_brush) if piece else None
+    if clear is not None and clear > distance:
+        return round(clear, 4), "m", "brush behind the piece and behind what lies low behind it"
     return round(distance, 4), "m", "brush just behind the piece, not on it"
 
 
