@@ -259,10 +259,107 @@ def button_way_out(facts: SceneFacts, name: str) -> Rule:
     )
 
 
+MARK_GROW_PX = 60
+"""A mark's detected mask grows over at most this many pixels of its own colour: a 1–3 px
+erosion of a stroke a few pixels wide leaves only its thickest parts in the mask (ten
+pixels of a 13 cm scribble seen a metre away, at a grazing angle)."""
+MARK_COLOUR_SHARE = 0.5
+"""A pixel is the mark's colour when it is nearer the mask's median colour than this share
+of the way to the colour of the surface around the mask."""
+WIPE_MARGIN_M = 0.015
+"""Beyond the mark's observed extent: the keypoint's error and the felt's tracking."""
+
+
+def _grown_mark(facts: SceneFacts, label: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The points of the mark ``label`` (its mask grown over neighbouring pixels of its own
+    colour) and the mean of the mask's own points, or None when it is not visible."""
+    observation = facts.measure.observation
+    ids = [i for i, name in observation.labels.items() if name == label]
+    seg = observation.segmentation
+    mask = np.isin(seg, ids)
+    if mask.sum() < 3:
+        return None
+    rgb = observation.rgb.astype(float)
+    colour = np.median(rgb[mask], axis=0)
+    ring = _dilate(mask, 8) & ~_dilate(mask, 2)  # mostly the surface around a thin mark
+    if ring.sum() < 3:
+        return None
+    around = np.median(rgb[ring], axis=0)
+    limit = MARK_COLOUR_SHARE * float(np.linalg.norm(colour - around))
+    same = np.linalg.norm(rgb - colour, axis=-1) <= limit
+    robots = [i for i, name in observation.labels.items() if name == "robot"]
+    same &= ~np.isin(seg, robots)
+    grown = mask.copy()
+    for _ in range(MARK_GROW_PX):
+        step = _dilate(grown, 1) & same & ~grown
+        if not step.any():
+            break
+        grown |= step
+    points = facts.measure.cloud.points
+    finite = np.isfinite(points[..., 0])
+    own = points[mask & finite]
+    if len(own) < 3:
+        return None
+    return points[grown & finite], own.mean(axis=0)
+
+
+def _dilate(mask: np.ndarray, steps: int) -> np.ndarray:
+    out = mask.copy()
+    for _ in range(steps):
+        grown = out.copy()
+        grown[1:] |= out[:-1]
+        grown[:-1] |= out[1:]
+        grown[:, 1:] |= out[:, :-1]
+        grown[:, :-1] |= out[:, 1:]
+        out = grown
+    return out
+
+
 def spiral_radius(facts: SceneFacts, name: str) -> Rule:
-    """Large enough that the tool's face, spiralling, covers the whole mark."""
+    """Large enough that the tool's face, spiralling, covers the whole mark: the mark's
+    extent (its points grown over its own colour) from its centre along the face's two
+    axes (eef x and y, which the wipe keeps), less the face's half sizes, plus a margin."""
     reference = facts.reference_of(name)
     mark = facts.object_in(reference) if reference else None
+    found = _grown_mark(facts, mark) if mark else None
+    face = _face_size(facts)
+    if found is None or face is None:
+        return _spiral_from_sizes(facts, mark)
+    points, centre = found
+    rotation = tool_frame(facts.measure.observation).rotation
+    offsets = (points - centre) @ rotation[:, :2]
+    low, high = np.percentile(offsets, [2, 98], axis=0)
+    half = np.maximum(np.abs(low), np.abs(high))
+    need = float(np.max(half + WIPE_MARGIN_M - face / 2))
+    radius = min(max(need, 0.03), 0.07)
+    return (
+        round(radius, 4),
+        "m",
+        (
+            f"the mark reaches {half[0] * 100:.0f}×{half[1] * 100:.0f} cm from its centre along "
+            f"the {face[0] * 100:.0f}×{face[1] * 100:.0f} cm face; the spiral plus the face "
+            "covers it"
+        ),
+    )
+
+
+def _face_size(facts: SceneFacts) -> np.ndarray | None:
+    """Extent (m) of the held tool's working face along eef x and y, or None."""
+    if not facts.tool:
+        return None
+    try:
+        observation = facts.measure.observation
+        end = working_end(
+            facts.measure.points(facts.tool), tool_frame(observation), observation=observation
+        )
+    except GroundingError:
+        return None
+    return np.asarray(end.size_m, dtype=float)
+
+
+def _spiral_from_sizes(facts: SceneFacts, mark: str | None) -> Rule:
+    """The spiral from the mark's and the tool's footprints (when the mark's pixels or the
+    tool's face cannot be read)."""
     mark_size = facts.size(mark) if mark else None
     tool_size = facts.size(facts.tool) if facts.tool else None
     if mark_size is None:
