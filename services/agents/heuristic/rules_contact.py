@@ -266,7 +266,7 @@ pixels of a 13 cm scribble seen a metre away, at a grazing angle)."""
 MARK_COLOUR_SHARE = 0.5
 """A pixel is the mark's colour when it is nearer the mask's median colour than this share
 of the way to the colour of the surface around the mask."""
-WIPE_MARGIN_M = 0.015
+WIPE_MARGIN_M = 0.02
 """Beyond the mark's observed extent: the keypoint's error and the felt's tracking."""
 
 
