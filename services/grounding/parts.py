@@ -16,27 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.contracts.errors import GroundingError
-from common.lib.perception.extents import depth_noise_m, object_extents
+from common.lib.perception.bulk import fitted_bulk
+from common.lib.perception.extents import object_extents
 from common.lib.perception.keypoint_names import SideWord as Side
-from common.lib.perception.shapes import (
-    fit_resting_sphere,
-    fit_sphere,
-    fit_upright_ellipsoid,
-    min_area_rect,
-)
+from common.lib.perception.shapes import min_area_rect
 from services.grounding.objects import ObjectView
 
-SPHERE_TOLERANCE_M = 0.002
-SPHERE_NOISE_TOLERANCE = 3.0
-SPHERE_MIN_INLIERS = 0.5
-SPHERE_MAX_RMS_FRACTION = 0.35
-"""A body is taken for a sphere when ≥ half its visible points lie within a tolerance of one
-*and* those points scatter less than 0.35 of it RMS about it: points of a box or an ellipsoid
-that the tolerance lets in spread evenly over the band (RMS ≈ 0.58 of it), a sphere's only by
-the depth noise. The tolerance is 2 mm, or 3σ of the depth noise measured around the object
-(:func:`~common.lib.perception.extents.depth_noise_m`) where that is larger."""
-SUPPORT_SLACK_M = 0.003
-"""How far below the surface an object stands on a fitted sphere's bottom may reach (m)."""
 TOP_SEARCH_RADII_M = (0.01, 0.02, 0.04, 0.08)
 """Radii around the footprint centre searched, in order, for the object's top surface."""
 TOP_MIN_POINTS = 8
@@ -80,39 +65,10 @@ def body_center(view: ObjectView) -> PartPoint:
     centre of its top region seen from above (a single view shows the whole top of a box, a
     can or a lying fruit, but not its far side), at the extents' mid height (halfway between
     its underside and its top)."""
+    bulk = fitted_bulk(view.scene, view.label)
+    if bulk is not None:
+        return PartPoint(bulk.center, bulk.n_points, bulk.note)
     extents = view.extents
-    largest = float(2.0 * extents.footprint.half.max())
-    tolerance = max(
-        SPHERE_TOLERANCE_M, SPHERE_NOISE_TOLERANCE * depth_noise_m(view.scene, view.label)
-    )
-    max_rms = SPHERE_MAX_RMS_FRACTION * tolerance
-    sphere = fit_sphere(view.points, tolerance_m=tolerance, max_radius_m=0.75 * largest + 1e-3)
-    if (
-        sphere is not None
-        and sphere.inlier_fraction >= SPHERE_MIN_INLIERS
-        and sphere.rms <= max_rms
-        # a solid sphere does not reach through what it stands on (a flat patch fits a
-        # large sphere whose bottom lies under the table)
-        and sphere.center[2] - sphere.radius >= extents.support_z - tolerance - SUPPORT_SLACK_M
-    ):
-        resting = sphere.center[2] - sphere.radius <= extents.support_z + tolerance
-        if resting:
-            sphere = fit_resting_sphere(view.points, sphere, extents.support_z)
-        return PartPoint(
-            sphere.center,
-            int(sphere.inliers.sum()),
-            f"sphere fit{' resting on the surface below' if resting else ''}: "
-            f"r = {sphere.radius * 100:.1f} cm, {sphere.inlier_fraction:.0%} of "
-            f"points within {tolerance * 1e3:.1f} mm (RMS {sphere.rms * 1e3:.2f} mm)",
-        )
-    ellipsoid = fit_upright_ellipsoid(view.points)
-    if ellipsoid is not None and ellipsoid.rms <= max_rms and ellipsoid.semi_axes.max() <= largest:
-        a, b, c = ellipsoid.semi_axes * 100
-        return PartPoint(
-            ellipsoid.center,
-            len(view.cloud),
-            f"ellipsoid fit: {a:.1f} × {b:.1f} × {c:.1f} cm, RMS {ellipsoid.rms * 1e3:.2f} mm",
-        )
     top_band = min(TOP_BAND_M, TOP_BAND_FRACTION * max(extents.height_m, 1e-3))
     top = view.points[:, 2] >= extents.top_z - top_band
     rect = min_area_rect(view.points[top, :2]) if top.sum() >= TOP_MIN_POINTS else None

@@ -20,6 +20,7 @@ from common.contracts.controllers import ControllerBase, GripperControl, is_plac
 from common.contracts.errors import GroundingError
 from common.contracts.features import ObjectKeypoint
 from common.contracts.skill import LiftedSkill, LiftedStep
+from common.lib.perception.bulk import fitted_bulk
 from common.lib.perception.extents import ObjectExtents
 from common.lib.perception.held import tool_frame, working_end
 from common.lib.perception.keypoint_names import all_words, parse_part, split_keypoint
@@ -149,6 +150,10 @@ class SceneFacts:
             return None
         if name.label == self.tool or part == "tool":
             return self.tool_face_z(name.label)
+        if part == "body":  # where the Vision Module will put it: a fitted bulk's centre
+            bulk = fitted_bulk(self.measure.cloud, name.label)
+            if bulk is not None:
+                return float(bulk.center[2])
         return float(getattr(size, PART_HEIGHTS.get(part, "mid_z")))
 
     def tool_face_z(self, label: str) -> float:

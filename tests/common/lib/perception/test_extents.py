@@ -9,9 +9,17 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
-from common.lib.perception.extents import object_extents, resting_on, visible_extents
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.extents import (
+    depth_noise_m,
+    object_extents,
+    resting_on,
+    visible_extents,
+)
 from common.lib.perception.heightmap import height_map
 from common.lib.perception.pointcloud import SceneCloud, project
+from services.grounding.objects import ObjectView
+from services.grounding.parts import body_center
 from services.sim_robot.sim import SimRobot
 
 SCENES = [("ball_basket", 0), ("ball_basket", 2), ("cut", 0), ("phone_call", 4)]
@@ -94,11 +102,6 @@ def test_pixel_normals_and_projection_round_trip(views):
 def test_the_depth_noise_around_an_object_is_measured_from_the_image():
     """Noiseless depth reads as (almost) no noise, a D435-class frame as millimetres that grow
     with range; the ball's body centre, a sphere fitted within that noise, stays close."""
-    from common.lib.perception.burst import BURST_FRAMES, fuse_burst
-    from common.lib.perception.extents import depth_noise_m
-    from services.grounding.objects import ObjectView
-    from services.grounding.parts import body_center
-
     with SimRobot() as robot:
         robot.reset(ResetRequest(scene="ball_basket", seed=5, condition="ideal"))
         assert depth_noise_m(SceneCloud(robot.observe()), "ball") < 2e-4

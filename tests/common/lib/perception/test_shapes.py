@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from common.lib.perception.shapes import (
-    fit_resting_sphere,
     angle_between,
     calipers,
     fit_circle,
+    fit_resting_sphere,
     fit_sphere,
     fit_upright_ellipsoid,
     min_area_rect,
