@@ -13,9 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, Subtask
+from common.lib.perception.bulk import fitted_bulk
 from common.lib.perception.words import slug, words_of
 from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.binding import Binding
@@ -23,6 +26,7 @@ from services.agents.heuristic.context import is_container
 from services.agents.heuristic.families import recognise
 from services.agents.heuristic.feedback import refine_decomposition
 from services.agents.heuristic.measure import SceneMeasure
+from services.agents.heuristic.reach import reachable_from_above
 from services.agents.heuristic.typo import find_typo, letter_of
 
 UNSCREW_STROKES = 5
@@ -86,18 +90,26 @@ GRASP_CLEARANCE_M = 0.01
 """An object is graspable across its narrowest width when the open fingers clear it by this."""
 OPEN_FINGERS_M = 0.02
 """Fingers further apart than this at capture are open: their distance is the widest grasp."""
+APPROACH_ABOVE_TOP_M = 0.075
+"""The TCP waits about this far above an object's top before coming down on it (m)."""
 
 
 def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
     """Why ``item`` cannot be carried into ``container`` as this view shows them, or None."""
     size, opening = b.measure.size(item), b.measure.gripper_opening_m
+    bulk = fitted_bulk(b.measure.cloud, item)
+    width = bulk.width_m if bulk is not None else size.width_m
     open_at_capture = not b.measure.observation.robot_state.holding and opening > OPEN_FINGERS_M
-    if open_at_capture and size.width_m > opening - GRASP_CLEARANCE_M:
-        across, fingers = size.width_m * 100, opening * 100
+    if open_at_capture and width > opening - GRASP_CLEARANCE_M:
+        across, fingers = width * 100, opening * 100
         return f"{across:.0f} cm across, wider than the open gripper ({fingers:.0f} cm)"
     inside = b.measure.size(container)
     if size.width_m > inside.width_m or size.length_m > inside.length_m:
         return f"larger than the {container}'s opening"
+    hover = np.array([*size.footprint_center, size.top_z + APPROACH_ABOVE_TOP_M])
+    if not reachable_from_above(hover):
+        distance = float(np.hypot(*size.footprint_center))
+        return f"{distance:.2f} m from the robot's base, beyond the arm's reach from above"
     return None
 
 
