@@ -18,8 +18,10 @@ from functools import cached_property
 import numpy as np
 
 from common.contracts.observation import Observation
+from common.lib.perception.burst import MASK_SLACK_PX
 from common.lib.perception.extents import ObjectExtents, extent_along, object_extents
 from common.lib.perception.held import held_label, tool_frame
+from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
 PAD_HALF_M = (0.012, 0.016)
@@ -66,14 +68,30 @@ class SceneMeasure:
         return held_label(self.cloud)
 
     @cached_property
-    def _surfaces(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every valid point not on the robot (N×3, m) and its segment id (N,)."""
-        points = self.cloud.points
-        mask = np.isfinite(points[..., 2])
+    def _valid(self) -> np.ndarray:
+        """(H, W) pixels with a point that is not on the robot."""
+        valid = np.isfinite(self.cloud.points[..., 2])
         robot_ids = self.cloud.segment_ids("robot")
         if robot_ids:
-            mask &= ~np.isin(self.observation.segmentation, robot_ids)
-        return points[mask], self.observation.segmentation[mask]
+            valid &= ~np.isin(self.observation.segmentation, robot_ids)
+        return valid
+
+    @cached_property
+    def _surfaces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every valid point not on the robot (N×3, m) and its segment id (N,)."""
+        return self.cloud.points[self._valid], self.observation.segmentation[self._valid]
+
+    def _rim(self, label: str) -> np.ndarray:
+        """(N,) over :attr:`_surfaces`: the unlabelled pixels just outside ``label``'s mask,
+        the object's own surface that an eroded detector mask left out."""
+
+        def compute() -> np.ndarray:
+            segmentation = self.observation.segmentation
+            mask = np.isin(segmentation, self.cloud.segment_ids(label))
+            unlabelled = ~np.isin(segmentation, list(self.observation.labels))
+            return (dilate(mask, MASK_SLACK_PX) & unlabelled)[self._valid]
+
+        return self.cloud.memoised(("unlabelled_rim", label), compute)
 
     def obstacle_height(
         self,
@@ -82,17 +100,20 @@ class SceneMeasure:
         direction_yaw: float,
         offsets_m: tuple[float, ...],
         ignore: tuple[str, ...] = (),
+        *,
+        half_m: tuple[float, float] = PAD_HALF_M,
     ) -> float:
         """Highest point of anything but ``label``, ``ignore``, table and robot under finger
         pads (m).
 
-        The pads are :data:`PAD_HALF_M` rectangles centred ``offsets_m`` from ``centre_xy``
-        along the direction ``direction_yaw`` (rad about world z); 0 when nothing is there.
+        The pads are ``half_m`` rectangles (along, across; default :data:`PAD_HALF_M`)
+        centred ``offsets_m`` from ``centre_xy`` along the direction ``direction_yaw`` (rad
+        about world z); 0 when nothing is there.
         """
         points, segments = self._surfaces
         names = (label, *ignore, "table")
         ids = [sid for name in names for sid in self.cloud.segment_ids(name)]
-        others = points[~np.isin(segments, ids)]
+        others = points[~np.isin(segments, ids) & ~self._rim(label)]
         if len(others) == 0:
             return 0.0
         along = np.array([np.cos(direction_yaw), np.sin(direction_yaw)])
@@ -101,7 +122,7 @@ class SceneMeasure:
         a, c = relative @ along, relative @ across
         highest = 0.0
         for offset in offsets_m:
-            under = (np.abs(a - offset) <= PAD_HALF_M[0]) & (np.abs(c) <= PAD_HALF_M[1])
+            under = (np.abs(a - offset) <= half_m[0]) & (np.abs(c) <= half_m[1])
             if under.any():
                 highest = max(highest, float(others[under, 2].max()))
         return highest

@@ -12,6 +12,7 @@ import itertools
 
 import numpy as np
 
+from common.lib.perception.extents import ObjectExtents
 from common.lib.perception.words import slug
 from services.agents.heuristic.context import is_obstacle
 from services.agents.heuristic.measure import pinch_angle
@@ -73,7 +74,58 @@ def approach_offset(facts: SceneFacts, name: str) -> Rule:
     if size is None or kp_z is None:
         return _vector(0.12), "m", f"the {label} is hard to measure: hover 12 cm above it"
     z = size.top_z + FINGER_BELOW_TCP + HOVER - kp_z
-    return _vector(z), "m", f"fingertips {HOVER * 100:.0f} cm above the {label}'s top"
+    shift, why = grasp_shift(facts, label, "handle" in (reference or ""))
+    return _vector(z, *shift), "m", f"fingertips {HOVER * 100:.0f} cm above the {label}'s top{why}"
+
+
+PALM_HALF_M = (0.059, 0.034)
+"""Half size of the palm seen from above (along, across the pinch; m), with margin."""
+SHIFT_STEP_M = 0.005
+PAD_END_MARGIN_M = 0.02
+"""A shifted grasp keeps the pads' centres this far inside the object's end (m): the pad's half
+width and a margin."""
+
+
+def _palm_overlap(facts: SceneFacts, label: str, xy: np.ndarray, yaw: float, tcp_z: float) -> float:
+    """How far anything else under the palm rises above the palm's bottom when the TCP
+    closes at ``xy``, ``tcp_z`` with the pinch along ``yaw`` (m; ≤ 0: clear)."""
+    top = facts.measure.obstacle_height(label, xy, yaw, (0.0,), half_m=PALM_HALF_M)
+    return top - (tcp_z + PALM_ABOVE_TCP) if top > 0 else -1.0
+
+
+def grasp_shift(facts: SceneFacts, label: str, handle: bool = False) -> tuple[np.ndarray, str]:
+    """Where along an elongated object to close (xy offset from its grasp point, m; and
+    why): its middle, unless the palm or the open fingers coming down there would meet
+    something standing beside it — then the nearest point along its length, pads still on
+    it, where both are clear."""
+    zero = np.zeros(2)
+    size, tcp_z = facts.size(label), grasp_tcp_z(facts, label, handle)
+    if size is None or tcp_z is None or size.length_m <= 0:
+        return zero, ""
+    yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(label)}")[0])
+    centre = size.center[:2]
+    offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
+
+    def clear(xy: np.ndarray) -> bool:
+        fingers = facts.measure.obstacle_height(label, xy, yaw, offsets)
+        return (
+            fingers <= tcp_z - FINGER_BELOW_TCP and _palm_overlap(facts, label, xy, yaw, tcp_z) <= 0
+        )
+
+    if clear(centre):
+        return zero, ""
+    along = np.array([-np.sin(yaw), np.cos(yaw)])  # across the pinch: the object's length
+    reach = size.length_m / 2 - PAD_END_MARGIN_M
+    steps = int(reach // SHIFT_STEP_M)
+    for k in range(1, steps + 1):
+        for sign in (1.0, -1.0):
+            shift = sign * k * SHIFT_STEP_M * along
+            if clear(centre + shift):
+                return (
+                    shift,
+                    f"; {k * SHIFT_STEP_M * 100:.1f} cm along it, clear of what stands beside it",
+                )
+    return zero, ""
 
 
 def grasp_offset(facts: SceneFacts, name: str) -> Rule:
@@ -86,11 +138,12 @@ def grasp_offset(facts: SceneFacts, name: str) -> Rule:
     tcp_z, kp_z = grasp_tcp_z(facts, label, handle), facts.keypoint_z(reference)
     if tcp_z is None or kp_z is None:
         return _vector(0.0), "m", f"the {label} is hard to measure: close at its keypoint"
+    shift, why = grasp_shift(facts, label, handle)
     return (
-        _vector(tcp_z - kp_z),
+        _vector(tcp_z - kp_z, *shift),
         "m",
         f"TCP {tcp_z * 100:.1f} cm high: fingertips clear of what the {label} stands on, "
-        "palm above its top",
+        f"palm above its top{why}",
     )
 
 
@@ -309,8 +362,31 @@ def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, fl
         # container near the table's edge would end outside it, or outside the workspace).
         reach = float(box.footprint.half @ np.abs(box.footprint.axes @ direction))
         room = reach - WALL_MARGIN_M - max(radii)
-        distance *= float(np.clip(room / (row[-1] / 2), 0.0, 1.0))
+        squeeze = room / (row[-1] / 2)
+        if squeeze < 1.0 and len(names) > 2:
+            return _grid_slot(box, radii, names.index(name))
+        distance *= float(np.clip(squeeze, 0.0, 1.0))
     return distance * float(direction[0]), distance * float(direction[1])
+
+
+def _grid_slot(box: ObjectExtents, radii: list[float], index: int) -> tuple[float, float]:
+    """(x, y) offset from the container's centre of the ``index``-th of objects of half
+    sizes ``radii`` that do not fit in one row: the cells of the grid over its inside (a wall
+    in from each side) whose smallest cell leaves the most room around the largest object,
+    filled row by row."""
+    inside = np.maximum(box.footprint.half - WALL_MARGIN_M, 0.0)
+    count, largest = len(radii), max(radii)
+
+    def room(shape: tuple[int, int]) -> float:
+        return float(min(2 * inside[0] / shape[0], 2 * inside[1] / shape[1])) - 2 * largest
+
+    shapes = [(a, -(-count // a)) for a in range(1, count + 1)]
+    cells = max(shapes, key=room)
+    cell = 2 * inside / np.array(cells, dtype=float)
+    position = np.array([index % cells[0], index // cells[0]], dtype=float)
+    local = -inside + (position + 0.5) * cell
+    offset = local @ box.footprint.axes  # from the footprint's centre, as the row's
+    return float(offset[0]), float(offset[1])
 
 
 def release_height(facts: SceneFacts, name: str) -> Rule:
