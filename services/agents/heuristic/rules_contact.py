@@ -523,10 +523,6 @@ def turn_duration(facts: SceneFacts, name: str) -> Rule:
     return round(max(2.0, PEAK_TO_MEAN * angle / peak), 1), "s", "peak turning rate 1.2 rad/s"
 
 
-POUR_TILTS_RAD = (-2.09, -2.36)
-"""Tilts of a cup held by its handle, about the handle–axis line (eef x): 120° then 135°,
-well past horizontal so that the contents run out (this sign turns the wrist away from the
-forearm)."""
 POUR_CLEARANCE = 0.2
 """The cup's rim centre is held this high over the target's rim while it tilts (m): the cup
 and the gripper swing well clear of the target's walls."""
@@ -573,12 +569,6 @@ CONTACT_RULES: dict[str, RuleFn] = {
     "turn_angles": turn_angles,
     "turn_back_angles": turn_back_angles,
     "turn_duration": turn_duration,
-    "pour_angles": fixed(
-        list(POUR_TILTS_RAD), "rad", "tipped well past horizontal so everything pours out"
-    ),
-    "pour_offset": fixed(
-        [0.0, 0.0, POUR_CLEARANCE], "m", "mouth over the middle, the cup clear of the walls"
-    ),
     "upright_angles": fixed([0.0], "rad", "back to pointing straight down: the cup upright again"),
     "pour_duration": fixed(4.0, "s", "a slow, smooth tilt"),
 }

@@ -247,4 +247,4 @@ POUR_RULES: dict[str, RuleFn] = {
         list(POUR_TILTS_RAD), "rad", "tipped 45° past horizontal: everything runs out"
     ),
 }
-"""Placeholder stem → rule (they replace the contact rules' pour defaults)."""
+"""Placeholder stem → rule."""
