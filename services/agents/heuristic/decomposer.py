@@ -27,6 +27,7 @@ from services.agents.heuristic.families import recognise
 from services.agents.heuristic.feedback import refine_decomposition
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.reach import reachable_from_above
+from services.agents.heuristic.rules_pick import ELONGATED
 from services.agents.heuristic.typo import find_typo, letter_of
 
 UNSCREW_STROKES = 5
@@ -98,7 +99,9 @@ def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
     """Why ``item`` cannot be carried into ``container`` as this view shows them, or None."""
     size, opening = b.measure.size(item), b.measure.gripper_opening_m
     bulk = fitted_bulk(b.measure.cloud, item)
-    width = bulk.width_m if bulk is not None else size.width_m
+    # the narrower of the fitted bulk's width (it sees the far side) and the visible one (a
+    # loose fit can swell): a dilated mask widens the one, a wrong shape model the other
+    width = min(bulk.width_m, size.width_m) if bulk is not None else size.width_m
     open_at_capture = not b.measure.observation.robot_state.holding and opening > OPEN_FINGERS_M
     if open_at_capture and width > opening - GRASP_CLEARANCE_M:
         across, fingers = width * 100, opening * 100
@@ -113,16 +116,21 @@ def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
     return None
 
 
+def _place_order(b: Binding, item: str) -> tuple[bool, float, str]:
+    """When ``item`` goes into its container, among the others: bars last (lying, a bar
+    covers much of the floor, and what comes down later would land on it), the rest
+    shortest first (a tall object already standing there would be under the hand lowering
+    a later, shorter one)."""
+    size = b.measure.size(item)
+    return size.roundness < ELONGATED, size.height_m, item
+
+
 def _sort(b: Binding, plan: Plan) -> str:
     category, mine, other = b.category_split()
     items = [o for o in b.objects if not is_container(o) and o != b.tool]
     if not items:
         raise b.fail("which objects to sort")
-    # Shortest first into each container: a tall object already standing there would be
-    # under the hand lowering a later, shorter one.
-    ordered = sorted(
-        items, key=lambda o: (not b.in_category(o, category), b.measure.size(o).height_m, o)
-    )
+    ordered = sorted(items, key=lambda o: (not b.in_category(o, category), *_place_order(b, o)))
     left: list[str] = []
     for item in ordered:
         target = mine if b.in_category(item, category) else other
