@@ -23,7 +23,11 @@ open3d loads only where normals are used):
     ``bottom_z``, ``support_z`` (the surface it stands on), ``underside_z``, ``mid_z``,
     ``height_m``, ``footprint`` (minimum-area rectangle seen from above, completed under
     objects lying on it), ``width_m``/``width_yaw``/``length_m``/``roundness``, ``center``;
-    ``visible_extents`` (no completion), ``extent_along``, ``resting_on``.
+    ``visible_extents`` (no completion), ``extent_along``, ``resting_on``;
+    ``depth_noise_m`` (the sensor's noise measured on the surface around an object).
+``bulk``
+    ``fitted_bulk(scene, label) -> BulkFit | None``: the sphere (resting on its support) or
+    upright ellipsoid the points form — the body centre both grounder and agents use.
 ``heightmap``
     ``height_map(points) -> HeightMap``: the highest point per square cell seen from above.
 ``held``
@@ -33,8 +37,8 @@ open3d loads only where normals are used):
     ``find_amount`` (numbers with units of :mod:`common.contracts.units`), ``find_adjustment``.
 ``shapes``
     ``min_area_rect -> OrientedRect``, ``calipers``, ``fit_circle``, ``fit_sphere``,
-    ``fit_upright_ellipsoid``, ``principal_direction``, ``angle_between``.
+    ``fit_resting_sphere``, ``fit_upright_ellipsoid``, ``principal_direction``, ``angle_between``.
 ``normals`` (open3d)
     ``local_normal(points, at, camera)``, ``point_normals``, ``dominant_direction``,
-    ``fit_plane``.
+    ``fit_plane``, ``flat_patch``/``flat_normal`` (one plane through every point of a patch).
 """
