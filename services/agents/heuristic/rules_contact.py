@@ -15,6 +15,7 @@ import numpy as np
 from common.contracts.errors import GroundingError
 from common.lib.control.frames import task_frame
 from common.lib.perception.held import tool_frame, working_end
+from common.lib.perception.masks import dilate
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
 UNSCREW_TURNS = 2.25
@@ -281,7 +282,7 @@ def _grown_mark(facts: SceneFacts, label: str) -> tuple[np.ndarray, np.ndarray] 
         return None
     rgb = observation.rgb.astype(float)
     colour = np.median(rgb[mask], axis=0)
-    ring = _dilate(mask, 8) & ~_dilate(mask, 2)  # mostly the surface around a thin mark
+    ring = dilate(mask, 8) & ~dilate(mask, 2)  # mostly the surface around a thin mark
     if ring.sum() < 3:
         return None
     around = np.median(rgb[ring], axis=0)
@@ -291,7 +292,7 @@ def _grown_mark(facts: SceneFacts, label: str) -> tuple[np.ndarray, np.ndarray] 
     same &= ~np.isin(seg, robots)
     grown = mask.copy()
     for _ in range(MARK_GROW_PX):
-        step = _dilate(grown, 1) & same & ~grown
+        step = dilate(grown, 1) & same & ~grown
         if not step.any():
             break
         grown |= step
@@ -301,18 +302,6 @@ def _grown_mark(facts: SceneFacts, label: str) -> tuple[np.ndarray, np.ndarray] 
     if len(own) < 3:
         return None
     return points[grown & finite], own.mean(axis=0)
-
-
-def _dilate(mask: np.ndarray, steps: int) -> np.ndarray:
-    out = mask.copy()
-    for _ in range(steps):
-        grown = out.copy()
-        grown[1:] |= out[:-1]
-        grown[:-1] |= out[1:]
-        grown[:, 1:] |= out[:, :-1]
-        grown[:, :-1] |= out[:, 1:]
-        out = grown
-    return out
 
 
 def spiral_radius(facts: SceneFacts, name: str) -> Rule:

@@ -103,11 +103,18 @@ def geom_boxes(
     """World-aligned xy boxes (centre, half size; m) of ``geoms`` in their current pose."""
     boxes = []
     for g in geoms:
-        rot = data.geom_xmat[g].reshape(3, 3)
-        centre = data.geom_xpos[g] + rot @ model.geom_aabb[g, :3]
-        half = np.abs(rot) @ model.geom_aabb[g, 3:]
+        centre, half = _world_box(model, data, g)
         boxes.append((centre[:2], half[:2]))
     return boxes
+
+
+def _world_box(
+    model: mujoco.MjModel, data: mujoco.MjData, geom: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """World-aligned 3D box (centre, half size; m) of ``geom`` in its current pose."""
+    rot = data.geom_xmat[geom].reshape(3, 3)
+    centre = data.geom_xpos[geom] + rot @ model.geom_aabb[geom, :3]
+    return centre, np.abs(rot) @ model.geom_aabb[geom, 3:]
 
 
 def distractor_centers(scene: Scene) -> dict[str, np.ndarray]:
@@ -121,9 +128,7 @@ def distractor_centers(scene: Scene) -> dict[str, np.ndarray]:
         geoms = sorted(parts.body_geoms(model, obj.body))
         lows, highs = [], []
         for g in geoms:
-            rot = data.geom_xmat[g].reshape(3, 3)
-            centre = data.geom_xpos[g] + rot @ model.geom_aabb[g, :3]
-            half = np.abs(rot) @ model.geom_aabb[g, 3:]
+            centre, half = _world_box(model, data, g)
             lows.append(centre - half)
             highs.append(centre + half)
         if geoms:
