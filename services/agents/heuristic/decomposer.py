@@ -27,7 +27,7 @@ from services.agents.heuristic.families import recognise
 from services.agents.heuristic.feedback import refine_decomposition
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.reach import reachable_from_above
-from services.agents.heuristic.rules_pick import ELONGATED
+from services.agents.heuristic.rules_pick import ELONGATED, PALM_ABOVE_TCP
 from services.agents.heuristic.typo import find_typo, letter_of
 
 UNSCREW_STROKES = 5
@@ -116,13 +116,22 @@ def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
     return None
 
 
-def _place_order(b: Binding, item: str) -> tuple[bool, float, str]:
-    """When ``item`` goes into its container, among the others: bars last (lying, a bar
-    covers much of the floor, and what comes down later would land on it), the rest
-    shortest first (a tall object already standing there would be under the hand lowering
-    a later, shorter one)."""
+def _place_order(b: Binding, item: str, target: str) -> tuple[bool, bool, float, str]:
+    """When ``item`` goes into ``target``, among the others: an object that will stand
+    higher above the rim than the hand lowering a later one passes over it goes last (a
+    bottle standing in a box meets the palm coming down beside it), bars after the rest
+    (lying, a bar covers much of the floor, and what comes down later would land on it), the
+    rest shortest first (a tall object already standing there would be under the hand
+    lowering a later, shorter one)."""
     size = b.measure.size(item)
-    return size.roundness < ELONGATED, size.height_m, item
+    container = b.measure.size(target)
+    towering = size.height_m > container.height_m + PALM_ABOVE_TCP + TOWER_MARGIN_M
+    return towering, size.roundness < ELONGATED, size.height_m, item
+
+
+TOWER_MARGIN_M = 0.01
+"""An object standing in a container is in the way of the palm when its top rises this much
+more than the palm's height above the TCP over the rim (m)."""
 
 
 def _sort(b: Binding, plan: Plan) -> str:
@@ -130,7 +139,12 @@ def _sort(b: Binding, plan: Plan) -> str:
     items = [o for o in b.objects if not is_container(o) and o != b.tool]
     if not items:
         raise b.fail("which objects to sort")
-    ordered = sorted(items, key=lambda o: (not b.in_category(o, category), *_place_order(b, o)))
+
+    def order(item: str) -> tuple:
+        target = mine if b.in_category(item, category) else other
+        return (not b.in_category(item, category), *_place_order(b, item, target))
+
+    ordered = sorted(items, key=order)
     left: list[str] = []
     for item in ordered:
         target = mine if b.in_category(item, category) else other

@@ -9,6 +9,7 @@ off the support and the palm above the object's top. Every rule returns
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from common.lib.perception.extents import ObjectExtents
 from common.lib.perception.words import slug
 from services.agents.heuristic.context import is_obstacle
 from services.agents.heuristic.measure import pinch_angle
+from services.agents.heuristic.packing import Item, centre_row, strip_layout
 from services.agents.heuristic.rules_contact import POUR_CLEARANCE
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 from services.agents.heuristic.typo import find_typo
@@ -333,20 +335,45 @@ def _radius(facts: SceneFacts, placeholder: str, bar: str | None) -> float:
 
 
 def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, float]:
-    """(x, y) of ``name``'s object among those put into one target, centred on it, in a row
-    along which neighbours stand at least :data:`SPREAD_M` · 2 apart and clear of each other
-    by :data:`SPREAD_MARGIN_M`. The row runs across the most elongated of them as it is
-    carried (the pinch direction of its grasp: a parallel gripper holds a bar across it), so
-    that the others come down beside it, not on it; along world y when none is a bar."""
+    """(x, y) offset from the target's keypoint of ``name``'s object (:func:`_layout`)."""
+    offset, _ = _layout(facts, name, target)
+    return offset
+
+
+def _item(facts: SceneFacts, placeholder: str) -> Item:
+    held = facts.object_in(placeholder)
+    size = facts.size(held) if held else None
+    if size is None:
+        return Item(SPREAD_M / 2, SPREAD_M / 2, bar=False)
+    return Item(size.width_m / 2, size.length_m / 2, bar=size.roundness < ELONGATED)
+
+
+def _layout(
+    facts: SceneFacts, name: str, target: str | None
+) -> tuple[tuple[float, float], float | None]:
+    """Where ``name``'s object comes down among those put into one target — its (x, y)
+    offset from the target's keypoint — and the pinch yaw (rad) it must be turned to there
+    (None: as it was grasped).
+
+    A row centred on the target, along which neighbours stand at least :data:`SPREAD_M` · 2
+    apart and clear of each other by :data:`SPREAD_MARGIN_M`. The row runs across the most
+    elongated of them as it is carried (the pinch direction of its grasp: a parallel gripper
+    holds a bar across it), so that the others come down beside it, not on it; along the
+    container's longest side when none is a bar. In a round container the row slides to
+    where the worst placed of them has the most room (:func:`packing.centre_row`). When more
+    than two do not fit one row in a box, bars are turned to lie along its long side in
+    strips beside columns of the others (:func:`packing.strip_layout`), or else spread over a
+    grid (:func:`_grid_slot`)."""
     names = _sharing(facts, name, target)
     if len(names) < 2:
-        return 0.0, 0.0
+        return (0.0, 0.0), None
+    index = names.index(name)
     bar = _bar(facts, names)
     radii = [_radius(facts, n, bar) for n in names]
     row = np.cumsum(
         [0.0] + [max(2 * SPREAD_M, a + b + SPREAD_MARGIN_M) for a, b in itertools.pairwise(radii)]
     )
-    distance = row[names.index(name)] - row[-1] / 2
+    positions = row - row[-1] / 2
     box = facts.size(target) if target else None
     if bar:
         yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(bar)}")[0])  # type: ignore[arg-type]
@@ -364,9 +391,69 @@ def _spread(facts: SceneFacts, name: str, target: str | None) -> tuple[float, fl
         room = reach - WALL_MARGIN_M - max(radii)
         squeeze = room / (row[-1] / 2)
         if squeeze < 1.0 and len(names) > 2:
-            return _grid_slot(box, radii, names.index(name))
-        distance *= float(np.clip(squeeze, 0.0, 1.0))
-    return distance * float(direction[0]), distance * float(direction[1])
+            return _packed(facts, names, box, radii, index)
+        positions = positions * float(np.clip(squeeze, 0.0, 1.0))
+        if box.roundness > ROUND_CONTAINER:
+            # other bars than the row's may come down turned any way: compact, at full length
+            items = [
+                _item(facts, n)
+                if facts.object_in(n) == bar
+                else replace(_item(facts, n), bar=False)
+                for n in names
+            ]
+            inside = float(box.footprint.half.min()) - STRIP_WALL_M
+            positions = positions + centre_row(positions, items, inside)
+    distance = float(positions[index])
+    return (distance * float(direction[0]), distance * float(direction[1])), None
+
+
+ROUND_CONTAINER = 0.85
+"""A container whose footprint's narrow/wide ratio exceeds this is round (a bowl measured from
+noisy depth reads about 0.9; a square box 0.71)."""
+STRIP_WALL_M = 0.01
+"""Objects laid out in strips or slid in a round container keep this far in from the
+footprint's side (m): a wall's thickness and a little depth noise."""
+STRIP_GAP_M = 0.008
+"""Strips in a container stand at least this far apart (m)."""
+
+
+def _packed(
+    facts: SceneFacts, names: list[str], box: ObjectExtents, radii: list[float], index: int
+) -> tuple[tuple[float, float], float | None]:
+    """Strips when they fit (bars turned along the long side), else the grid."""
+    items = [_item(facts, n) for n in names]
+    inside = np.maximum(box.footprint.half - STRIP_WALL_M, 0.0)
+    centres = strip_layout(inside, items, STRIP_GAP_M)
+    if centres is None:
+        return _grid_slot(box, radii, index), None
+    offset = centres[index] @ box.footprint.axes
+    yaw = None
+    if items[index].bar:
+        across = box.footprint.axes[1 - int(np.argmax(box.footprint.half))]
+        held = facts.object_in(names[index])
+        grasp = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0])  # type: ignore[arg-type]
+        yaw = pinch_angle(float(np.arctan2(across[1], across[0])), grasp)
+    return (float(offset[0]), float(offset[1])), yaw
+
+
+def place_yaw(facts: SceneFacts, name: str) -> Rule:
+    """The pinch's direction over the target: as grasped, or a bar turned to lie along a
+    box's long side when the objects put into it are laid out in strips (:func:`_layout`)."""
+    held = facts.object_in(name)
+    grasp = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0]) if held else None  # type: ignore[arg-type]
+    if grasp is not None and facts.usages(f"slot_offset_{slug(held)}"):
+        across = _row_normal(facts)
+        yaw = pinch_angle(float(np.arctan2(across[1], across[0])), grasp)
+        return round(yaw, 4), "rad", "pinch across the row: the fingers face no neighbour"
+    offset_name = f"place_offset_{slug(held)}" if held else ""
+    reference = facts.reference_of(offset_name) if held else None
+    target = facts.object_in(reference) if reference else None
+    _, yaw = _layout(facts, offset_name, target) if target else ((0.0, 0.0), None)
+    if yaw is not None:
+        return round(yaw, 4), "rad", f"turned so the {held} lies along the {target}'s long side"
+    if grasp is None:
+        return round(facts.measure.pinch_yaw, 4), "rad", "keep the pinch as it is"
+    return round(grasp, 4), "rad", "keep the pinch as it was grasped"
 
 
 def _grid_slot(box: ObjectExtents, radii: list[float], index: int) -> tuple[float, float]:
@@ -424,16 +511,69 @@ def _row_offset(facts: SceneFacts, name: str, extra_x: float) -> Rule:
     return _vector(z, float(dx) + extra_x, float(dy)), "m", "over the wrong block's place"
 
 
+def _row_normal(facts: SceneFacts) -> np.ndarray:
+    """Unit horizontal direction across the typo's row of blocks (the principal direction
+    of their centres, turned 90°)."""
+    typo = find_typo(facts.measure)
+    centres = np.array([facts.measure.size(label).center[:2] for label in typo.row])
+    _, _, vt = np.linalg.svd(centres - centres.mean(axis=0))
+    along = vt[0]
+    return np.array([-along[1], along[0]])
+
+
 def slot_offset(facts: SceneFacts, name: str) -> Rule:
     """Over the place the wrong letter block leaves in the row (measured from its neighbour)."""
     value, unit, _ = _row_offset(facts, name, 0.0)
     return value, unit, "over the place the wrong block leaves in the row"
 
 
+ASIDE_DISTANCE_M = (0.10, 0.13, 0.16, 0.19, 0.22)
+"""How far from its place in the row a block is set aside (m), nearest first."""
+ASIDE_TURNS_DEG = (0, 20, -20, 40, -40, 60, -60)
+"""Directions tried for setting a block aside, turned from toward the robot (−x), in order;
+never along the row, where it would read as a letter of the word."""
+ASIDE_FINGER_ROOM_M = (0.03, 0.01)
+"""The open fingers reach this far beyond the block's footprint as they let it go (m; along
+the pinch, across it)."""
+ASIDE_LOW_M = 0.01
+"""Observed points this little above the table (depth noise, a sheet of paper) do not count."""
+
+
+def _aside_spot(facts: SceneFacts, block: str, slot: np.ndarray) -> tuple[np.ndarray, str]:
+    """Where (world x, y) ``block`` is set down out of the row: the first spot, nearest first
+    and toward the robot first, where no observed point of anything else stands higher than
+    :data:`ASIDE_LOW_M` over the block's footprint grown by the open fingers (the pinch
+    keeps the grasp's direction while carried). A real table has a mug or a sponge just where
+    a fixed offset would put it."""
+    size = facts.size(block)
+    if size is None:
+        return slot + np.array([-ASIDE_DISTANCE_M[0], 0.0]), "10 cm toward the robot"
+    yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(block)}")[0])  # type: ignore[arg-type]
+    half = (
+        size.length_m / 2 + ASIDE_FINGER_ROOM_M[0],
+        size.length_m / 2 + ASIDE_FINGER_ROOM_M[1],
+    )
+    low = size.support_z + ASIDE_LOW_M
+    for distance in ASIDE_DISTANCE_M:
+        for turn in ASIDE_TURNS_DEG:
+            heading = np.pi + np.radians(turn)
+            spot = slot + distance * np.array([np.cos(heading), np.sin(heading)])
+            top = facts.measure.obstacle_height(block, spot, yaw, (0.0,), half_m=half)
+            if top <= low:
+                where = "toward the robot" if turn == 0 else f"{turn:+d}° from toward the robot"
+                return spot, f"{distance * 100:.0f} cm {where}, on bare table"
+    return slot + np.array([-ASIDE_DISTANCE_M[0], 0.0]), "10 cm toward the robot (no bare spot)"
+
+
 def aside_offset(facts: SceneFacts, name: str) -> Rule:
-    """Out of the row toward the robot, 10 cm from the slot it came from."""
-    value, unit, _ = _row_offset(facts, name, -0.10)
-    return value, unit, "10 cm toward the robot from its place in the row"
+    """Out of the row onto bare table near the slot it came from (:func:`_aside_spot`)."""
+    value, unit, _ = _row_offset(facts, name, 0.0)
+    typo = find_typo(facts.measure)
+    slot = np.asarray(facts.measure.size(typo.wrong).center[:2], dtype=float)
+    spot, why = _aside_spot(facts, typo.wrong, slot)
+    shift = spot - slot
+    value = _vector(value[2], value[0] + float(shift[0]), value[1] + float(shift[1]))
+    return value, unit, f"set aside {why} from its place in the row"
 
 
 def carry_speed(facts: SceneFacts, name: str) -> Rule:
@@ -450,6 +590,7 @@ PICK_RULES: dict[str, RuleFn] = {
     "approach_offset": approach_offset,
     "grasp_offset": grasp_offset,
     "grasp_yaw": grasp_yaw,
+    "place_yaw": place_yaw,
     "lift_height": lift_height,
     "pickup_height": fixed(0.2, "m", "20 cm: well clear of where it rested"),
     "wall_clearance": wall_clearance,

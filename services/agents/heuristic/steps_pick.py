@@ -9,7 +9,7 @@ Parameter Setter knows the stems (see the package README).
 from __future__ import annotations
 
 from common.lib.perception.words import slug
-from services.agents.heuristic.context import SkillContext
+from services.agents.heuristic.context import SkillContext, is_container
 from services.agents.heuristic.draft import (
     align,
     gripper,
@@ -128,11 +128,21 @@ def carry(ctx: SkillContext, sub: ReadSubtask) -> None:
         if ctx.obstacle is not None:
             text += f" (high enough to clear the {ctx.obstacle})"
     offset = ctx.draft.param(name, "length", text, "vector3")
-    ctx.draft.add(
-        sub.name,
-        [align(ctx.held_point(), ctx.place_point(target), offset=offset), point_down()],
-        speed=_carry_speed(ctx),
+    controllers = [align(ctx.held_point(), ctx.place_point(target), offset=offset), point_down()]
+    into = name.startswith("slot_offset") or (
+        name.startswith("place_offset") and is_container(target)
     )
+    if into and f"grasp_yaw_{held}" in ctx.draft.parameters:
+        # several objects into one container may need one turned to fit beside the others;
+        # into a row, the fingers must come down on the sides that face no neighbour (a
+        # grasp by a handle keeps the pinch its handle sets)
+        yaw = ctx.draft.param(
+            f"place_yaw_{held}",
+            "angle",
+            f"direction of the pinch (about world z from world x) over the {target}",
+        )
+        controllers.append(pinch_yaw(yaw))
+    ctx.draft.add(sub.name, controllers, speed=_carry_speed(ctx))
 
 
 def lower(ctx: SkillContext, sub: ReadSubtask) -> None:
