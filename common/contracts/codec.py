@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from common.contracts.base import Model
-from common.contracts.errors import PayloadTooLargeError, SchemaError
+from common.contracts.errors import PayloadTooLargeError, SchemaError, UnexpectedSchemaError
 from common.contracts.registry import model_named, schema_of
 
 MIME = "application/msgpack"
@@ -111,7 +111,7 @@ def decode(
         allowed = expected if isinstance(expected, tuple) else (expected,)
         if model not in allowed:
             wanted = ", ".join(m.__name__ for m in allowed)
-            raise SchemaError(f"expected a {wanted} payload, got {name}")
+            raise UnexpectedSchemaError(f"expected a {wanted} payload, got {name}")
     try:
         return model.model_validate(unpack(payload))  # type: ignore[return-value]
     except ValidationError as exc:

@@ -48,6 +48,11 @@ class SchemaError(Gta2Error):
     code = "schema"
 
 
+class UnexpectedSchemaError(SchemaError):
+    """A valid payload of a known schema other than the one the receiver expects (a
+    wildcard subscription also matches keys that carry other messages)."""
+
+
 class PayloadTooLargeError(SchemaError):
     """A payload is above the configured ``bus.max_payload_bytes``."""
 

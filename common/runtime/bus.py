@@ -34,6 +34,7 @@ from common.contracts.errors import (
     PeerUnavailableError,
     RemoteError,
     SchemaError,
+    UnexpectedSchemaError,
 )
 from common.contracts.keys import Keys
 from common.contracts.manifest import KEY_USES, KeyUse, ServiceManifest
@@ -234,6 +235,10 @@ class Bus:
                     expected,
                     self.max_payload_bytes,
                 )
+            except UnexpectedSchemaError as exc:
+                # another message on a key the wildcard also matches (telemetry under run/*/*)
+                log.debug("ignored sample on %s: %s", key_text, exc)
+                return
             except SchemaError as exc:
                 log.warning("dropped sample on %s: %s", key_text, exc)
                 return
