@@ -65,8 +65,8 @@ def private_deployment(
 ) -> Iterator[Settings]:
     """Start every service for a benchmark; yields its settings; stops everything after."""
     settings = deployment_settings(data_dir, robots, overrides)
-    supervisor.start(settings)
     try:
+        supervisor.start(settings)
         with Bus(settings.bus, name="bench-start") as bus:
             system.wait_all_alive(settings, bus, timeout_s)
         yield settings

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
 from collections.abc import Callable
 from typing import get_args
@@ -159,9 +160,16 @@ def _bench(_settings: Settings, args: argparse.Namespace) -> int:
 SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view, "bench": _bench}
 
 
+def _terminated(_signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gta2`` console script."""
     args = build_parser().parse_args(argv)
+    # SIGTERM (a supervisor, `kill`, a CI timeout) unwinds like Ctrl-C, so that what the
+    # command started — a bench's private deployment — is stopped, not orphaned
+    signal.signal(signal.SIGTERM, _terminated)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",

@@ -4,12 +4,15 @@ deployment over Zenoh, then a resumed re-run that skips every finished trial."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 
 import pytest
 
 from clients.bench.trials import ResultLog
+from tests.support.deployment import wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -62,3 +65,46 @@ def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
     assert again.returncode == 0, again.stderr
     assert "4 trials (4 already done)" in again.stdout
     assert len((out / "trials.jsonl").read_text().splitlines()) == 4
+
+
+def test_a_terminated_bench_stops_its_private_deployment(tmp_path):
+    out = tmp_path / "bench"
+    pid_file = out / "deployment" / "supervisord.pid"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "clients.cli.main",
+            "bench",
+            "--tasks",
+            "ball_basket",
+            "--seeds",
+            "90-99",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        # the deployment is up once the progress bar shows (tqdm's \r ends a line here)
+        assert process.stdout is not None
+        for line in process.stdout:
+            if "0/10 [" in line:
+                break
+        supervisord = int(pid_file.read_text())
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=120) == 130
+    finally:
+        process.kill()
+    assert not pid_file.exists()
+    wait_for(lambda: not _alive(supervisord), 30, "supervisord to exit")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
