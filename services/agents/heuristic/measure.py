@@ -27,6 +27,8 @@ from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 PAD_HALF_M = (0.012, 0.016)
 """Half size of the area a finger pad sweeps when it comes down (along, across the pinch; m),
 a little larger than the pad itself."""
+PALM_HALF_M = (0.059, 0.034)
+"""Half size of the palm seen from above (along, across the pinch; m), with margin."""
 
 
 class SceneMeasure:

@@ -16,6 +16,8 @@ from common.contracts.errors import GroundingError
 from common.lib.control.frames import task_frame
 from common.lib.perception.held import tool_frame, working_end
 from common.lib.perception.masks import dilate
+from services.agents.heuristic.measure import PALM_HALF_M
+from services.agents.heuristic.reach import reachable_from_above
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
 UNSCREW_TURNS = 2.25
@@ -46,6 +48,59 @@ def above_drawer(facts: SceneFacts, name: str) -> Rule:
     if kp_z is None or top is None:
         return 0.12, "m", "12 cm above the drawer front"
     return round(top + 0.05 - kp_z, 4), "m", "fingertips above the cabinet top on the way in"
+
+
+STANDOFF_M = 0.06
+"""The TCP waits this far in front of a drawer's face before pushing (m)."""
+BESIDE_OPTIONS_M = (0.08, -0.08, 0.10, -0.10)
+"""Sideways offsets along a drawer's face tried for the hand, in order (m): 8 cm clears a
+handle up to 14 cm long; either side of it, a little further if need be."""
+BESIDE_LOW_M = 0.01
+"""What stands lower than this above the table in front of the face does not count (m)."""
+BACK_OFF_M = 0.08
+"""Once the drawer is shut the TCP backs this far away from its face (m)."""
+PUSH_PALM_ABOVE_TOP_M = 0.0
+"""Height of the TCP over the drawer's top while it pushes, for the reach check (m)."""
+
+
+def _front_normal(facts: SceneFacts, drawer: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(midpoint of the drawer's front side, its outward normal), base xy: of the
+    footprint's sides, the one facing the camera most (a front is seen)."""
+    size = facts.size(drawer)
+    if size is None:
+        return None
+    toward = facts.measure.cloud.camera[:2] - size.footprint.center
+    return size.footprint.side_midpoint(toward)
+
+
+def beside_handle(facts: SceneFacts, name: str) -> Rule:
+    """Sideways along the drawer's face from its centre (the first of
+    :data:`BESIDE_OPTIONS_M`) where the palm, held in front of the face, comes down over
+    no observed point of anything but the drawer and its cabinet higher than
+    :data:`BESIDE_LOW_M` (a bottle standing in front of the cabinet), and the arm reaches
+    it and the point it backs off to."""
+    reference = facts.reference_of(name)
+    drawer = facts.object_in(reference) if reference else None
+    front = _front_normal(facts, drawer) if drawer else None
+    size = facts.size(drawer) if drawer else None
+    default = BESIDE_OPTIONS_M[0], "m", "8 cm to the side: clear of a handle up to 14 cm long"
+    if front is None or size is None:
+        return default
+    middle, normal = front
+    tangent = np.array([-normal[1], normal[0]])  # crossprod(world_z, normal)
+    yaw = math.atan2(normal[1], normal[0])  # the pinch runs along the normal
+    cabinets = tuple(label for label in facts.measure.labels if "cabinet" in label)
+    hand_z = size.top_z + PUSH_PALM_ABOVE_TOP_M
+    for beside in BESIDE_OPTIONS_M:
+        xy = middle + STANDOFF_M * normal + beside * tangent
+        backed_off = middle + BACK_OFF_M * normal + beside * tangent
+        reachable = all(reachable_from_above(np.array([*p, hand_z])) for p in (xy, backed_off))
+        top = facts.measure.obstacle_height(drawer, xy, yaw, (0.0,), cabinets, half_m=PALM_HALF_M)
+        if reachable and top <= size.support_z + BESIDE_LOW_M:
+            if beside == BESIDE_OPTIONS_M[0]:
+                return default
+            return beside, "m", f"{beside * 100:+.0f} cm along the face: the other side is taken"
+    return default
 
 
 def push_height(facts: SceneFacts, name: str) -> Rule:
@@ -518,14 +573,14 @@ and the gripper swing well clear of the target's walls."""
 
 
 CONTACT_RULES: dict[str, RuleFn] = {
-    "standoff": fixed(0.06, "m", "6 cm in front of the face: the fingers stay clear until pushing"),
-    "beside_handle": fixed(0.08, "m", "8 cm to the side: clear of a handle up to 14 cm long"),
+    "standoff": fixed(STANDOFF_M, "m", "6 cm in front of the face: fingers clear until pushing"),
+    "beside_handle": beside_handle,
     "above_drawer": above_drawer,
     "push_height": push_height,
     "push_force": fixed(
         6.0, "N", "beats the slide's friction gently; converges when the drawer is shut"
     ),
-    "back_off": fixed(0.08, "m", "8 cm back from the face"),
+    "back_off": fixed(BACK_OFF_M, "m", "8 cm back from the face"),
     "button_standoff": fixed(BUTTON_STANDOFF_M, "m", "fingertips 3 cm in front of the button"),
     "button_pitch": button_pitch,
     "button_way_in": button_way_in,

@@ -16,7 +16,7 @@ import numpy as np
 from common.lib.perception.extents import ObjectExtents
 from common.lib.perception.words import slug
 from services.agents.heuristic.context import is_obstacle
-from services.agents.heuristic.measure import pinch_angle
+from services.agents.heuristic.measure import PALM_HALF_M, pinch_angle
 from services.agents.heuristic.packing import Item, centre_row, strip_layout
 from services.agents.heuristic.rules_contact import POUR_CLEARANCE
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
@@ -80,8 +80,6 @@ def approach_offset(facts: SceneFacts, name: str) -> Rule:
     return _vector(z, *shift), "m", f"fingertips {HOVER * 100:.0f} cm above the {label}'s top{why}"
 
 
-PALM_HALF_M = (0.059, 0.034)
-"""Half size of the palm seen from above (along, across the pinch; m), with margin."""
 SHIFT_STEP_M = 0.005
 PAD_END_MARGIN_M = 0.02
 """A shifted grasp keeps the pads' centres this far inside the object's end (m): the pad's half
