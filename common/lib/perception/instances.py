@@ -13,6 +13,9 @@ A repeated label's instances are named by what is printed on them when it can be
 when the read is sure and no other instance reads the same), else numbered left to right
 in the image (``"block 2"``). Labels that occur once are kept as they are, so a scene whose
 detector already names every object (the ideal condition) is unchanged.
+
+First, a small part the detector missed on a listed object's face (a button on a panel) is
+listed (:func:`common.lib.perception.mounted.find_missed_parts`).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import numpy as np
 from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
 from common.lib.perception.glyphs import GlyphRead, read_glyph
+from common.lib.perception.mounted import find_missed_parts
 from common.lib.perception.pointcloud import backproject
 
 log = logging.getLogger(__name__)
@@ -41,6 +45,7 @@ MAX_MERGED = 4
 
 def name_instances(observation: Observation) -> Observation:
     """``observation`` with every label unique (see the module docstring)."""
+    observation = find_missed_parts(observation)
     by_label: dict[str, list[int]] = defaultdict(list)
     for segment_id, label in observation.labels.items():
         by_label[label].append(segment_id)
