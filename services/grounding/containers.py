@@ -28,6 +28,8 @@ RIM_SEARCH_FRACTION = 0.4
 RIM_BELOW_M = 0.005
 """Upward points down to this far below the rim height still belong to the rim."""
 MIN_RIM_CELLS = 6
+MIN_OPENING_M = 0.03
+"""A rim whose rectangle is narrower than this is one wall, not an opening (m)."""
 MIN_FLOOR_CELLS = 4
 HEIGHT_CELL_M = 0.005
 FLOOR_NEIGHBOUR_CELLS = 2
@@ -158,10 +160,19 @@ class Container:
         z = view.points[:, 2]
         keys = np.floor(view.points[:, :2] / HEIGHT_CELL_M).astype(np.int64)
         rim = (hmap.point_top() >= rim_z - RIM_BELOW_M) & (z >= rim_z - RIM_BELOW_M)
+        high_point = hmap.point_top() >= bottom + RIM_SEARCH_FRACTION * (top - bottom)
         rim &= ~self._covered(keys, z)
         rect = min_area_rect(view.points[rim, :2])
         if rect is None:
             raise GroundingError(f"{view.label!r}: the rim points span no area")
+        if 2 * float(rect.half.min()) < MIN_OPENING_M:
+            # One wall taller than the others (a drawer's front panel, the rest of its walls
+            # under the cabinet or too thin to see) is no opening: the opening is what of
+            # the container's upper part is in the open — walls and the floor between.
+            upper = high_point & ~self._covered(keys, z)
+            wide = min_area_rect(view.points[upper, :2])
+            if wide is not None and 2 * float(wide.half.min()) >= MIN_OPENING_M:
+                return Opening(rim_z=rim_z, rim=rim, rect=wide)
         return Opening(rim_z=rim_z, rim=rim, rect=_wall_rect(view.points[rim, :2], rect))
 
     def _covered(self, cells: np.ndarray, z: np.ndarray) -> np.ndarray:
