@@ -139,7 +139,7 @@ class GeometricLocator:
                 segment_id=view.cloud.segment_id,
                 segment_label=split.label,
                 n_points=point.n_points,
-                note=point.note,
+                note=point.note + (f"; {view.cloud.ranged}" if view.cloud.ranged else ""),
             ),
         )
 

@@ -20,6 +20,7 @@ from common.lib.perception.bulk import fitted_bulk
 from common.lib.perception.extents import object_extents
 from common.lib.perception.keypoint_names import SideWord as Side
 from common.lib.perception.shapes import min_area_rect
+from common.lib.perception.words import words_of
 from services.grounding.objects import ObjectView
 
 TOP_SEARCH_RADII_M = (0.01, 0.02, 0.04, 0.08)
@@ -81,10 +82,80 @@ def body_center(view: ObjectView) -> PartPoint:
     )
 
 
+POST_ABOVE_M = 0.01
+"""A post through a nut rises at least this far above the nut's top."""
+POST_CAP_M = 0.006
+"""The top cap of a post: its points within this of its highest point."""
+POST_MIN_POINTS = 30
+POST_AGREE_M = 0.01
+"""The post's footprint centre counts with its cap's centre when the two are this close."""
+
+
+@dataclass(frozen=True)
+class PostAxis:
+    """The axis of the post a nut is threaded on: its (x, y) and how it was found."""
+
+    xy: np.ndarray
+    how: str
+
+
+def post_axis(view: ObjectView) -> PostAxis | None:
+    """The axis of the post (a bolt) a nut is threaded on, or None when no such post is
+    seen.
+
+    A camera sees only the near side of a nut, so the centre of its visible points lies a
+    good part of its radius toward the camera (and a nut with no depth of its own is placed
+    on its front, :meth:`~common.lib.perception.pointcloud.SceneCloud.ranged_object`). Its
+    axis is its bolt's: the segment (another detection, one per segment: two bolts share
+    a label) whose footprint holds the nut's centre and whose points rise at least
+    :data:`POST_ABOVE_M` over the nut's top. The axis is the centre of the post's top cap
+    (its points within :data:`POST_CAP_M` of its top, seen from above: a whole disc), averaged
+    with the centre of the bolt's footprint (its base plate) where the two agree within
+    :data:`POST_AGREE_M` (a footprint stretched by a neighbour's pixels does not)."""
+    if "nut" not in words_of(view.label):
+        return None
+    scene = view.scene
+    centre = view.extents.footprint.center
+    nut_top = view.extents.top_z
+    segmentation = scene.observation.segmentation
+    best: tuple[float, PostAxis] | None = None
+    for sid, name in scene.labels.items():
+        if name in (view.label, "table", "robot") or "nut" in words_of(name):
+            continue
+        mask = (segmentation == sid) & np.isfinite(scene.points[..., 0])
+        if mask.sum() < POST_MIN_POINTS:
+            continue
+        points = scene.points[mask]
+        rect = min_area_rect(points[:, :2])
+        if rect is None or (np.abs(rect.local(centre[None, :])[0]) > rect.half + ADJOIN_M).any():
+            continue
+        top = float(np.percentile(points[:, 2], 99.5))
+        if top < nut_top + POST_ABOVE_M:
+            continue
+        cap = points[points[:, 2] >= top - POST_CAP_M, :2].mean(axis=0)
+        axis, how = cap, f"the {name}'s top cap"
+        if np.linalg.norm(rect.center - cap) <= POST_AGREE_M:
+            axis, how = 0.5 * (cap + rect.center), f"the {name}'s top cap and footprint"
+        distance = float(np.linalg.norm(axis - centre))
+        if best is None or distance < best[0]:
+            best = (distance, PostAxis(axis, how))
+    return None if best is None else best[1]
+
+
 def top_center(view: ObjectView) -> PartPoint:
     """The top surface above the footprint centre: the highest points near the vertical
-    through the centre (the search widens when something lies on the object there)."""
+    through the centre (the search widens when something lies on the object there). A nut
+    threaded on a post is centred on the post's axis (:func:`post_axis`)."""
     centre = view.extents.footprint.center
+    post = post_axis(view)
+    if post is not None:
+        # the height stays the one the nut's extents give (what the skill's parameters
+        # measured the grasp from): only where the nut is across is corrected
+        return PartPoint(
+            np.array([post.xy[0], post.xy[1], view.extents.top_z]),
+            len(view.cloud),
+            f"on the axis of {post.how}, at the top of its points",
+        )
     distance = np.linalg.norm(view.points[:, :2] - centre, axis=1)
     for radius in TOP_SEARCH_RADII_M:
         near = distance <= radius

@@ -33,6 +33,7 @@ from common.contracts.errors import GroundingError
 from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 from common.lib.perception.shapes import OrientedRect, calipers, min_area_rect
+from common.lib.perception.words import words_of
 
 TOP_PERCENTILE, BOTTOM_PERCENTILE = 99.5, 0.5
 """The top and the bottom of an object: these percentiles of its visible points' heights."""
@@ -198,6 +199,43 @@ NOISE_MIN_POINTS = 30
 """Fewer adjacent ring pixel pairs than this give no noise estimate."""
 
 
+POST_NEAR_M = 0.05
+"""A nut's post (its bolt) is a segment with points this close to the nut, horizontally."""
+POST_BASE_PERCENTILE = 90.0
+
+
+def _post_base(scene: SceneCloud, cloud: ObjectCloud) -> float:
+    """For a nut, the top of its bolt's base below it (the 90th percentile of the heights of
+    the bolt's points within :data:`POST_NEAR_M` of the nut, below the nut's lowest visible
+    point); +inf for anything else or when no such points are seen.
+
+    A detector's nut mask may be a sliver of the nut (eroded, partly missed, no depth on a
+    black nut): the ring around it, where :func:`support_height` looks, is then the nut's own
+    unlisted pixels and the post, well above what the nut rests on. The bolt's base plate
+    (or the bolt's own lower part) is seen around the nut and measured on its own points.
+    The bolt is the segment, not the nut's nor the table's or the robot's, whose points rise
+    above the nut's top near it."""
+    if "nut" not in words_of(cloud.label):
+        return float("inf")
+    centre = np.median(cloud.points, axis=0)
+    bottom = float(np.percentile(cloud.points[:, 2], BOTTOM_PERCENTILE))
+    top = float(np.percentile(cloud.points[:, 2], TOP_PERCENTILE))
+    found = float("inf")
+    for sid, name in scene.labels.items():
+        if sid == cloud.segment_id or name in ("table", "robot") or "nut" in words_of(name):
+            continue
+        mask = scene.observation.segmentation == sid
+        points = scene.points[mask]
+        points = points[np.isfinite(points[:, 0])]
+        near = points[np.linalg.norm(points[:, :2] - centre[:2], axis=1) <= POST_NEAR_M]
+        if len(near) < NOISE_MIN_POINTS or float(near[:, 2].max()) <= top:
+            continue
+        below = near[near[:, 2] < bottom, 2]
+        if len(below) >= NOISE_MIN_POINTS:
+            found = min(found, float(np.percentile(below, POST_BASE_PERCENTILE)))
+    return found
+
+
 def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     """The extents of exactly what is visible of the object labelled ``label``."""
     return scene.memoised(("visible_extents", label), lambda: _visible_extents(scene, label))
@@ -210,7 +248,7 @@ def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
         label=label,
         top_z=float(np.percentile(z, TOP_PERCENTILE)),
         bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
-        support_z=support_height(scene, cloud),
+        support_z=min(support_height(scene, cloud), _post_base(scene, cloud)),
         n_points=len(cloud),
         **outline(cloud),  # type: ignore[arg-type]
     )

@@ -21,6 +21,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError, did_you_mean
 from common.contracts.observation import Observation
+from common.lib.perception.masks import dilate
 
 T = TypeVar("T")
 
@@ -184,6 +185,17 @@ background, a speck of noise, a glimpse of the table through a gap in the object
 MIN_KEPT_FRACTION = 0.6
 """A filter that would leave less of an object's pixels than this is not applied."""
 
+MIN_DEPTH_RETURNS = 8
+"""An object with fewer depth returns than this, on less than half its mask, is placed by
+the depth around it (:meth:`SceneCloud.ranged_object`; so is one with none): a few stray
+returns on a dark object are as likely flying pixels as its surface. A small object whose
+every pixel returned keeps its own points."""
+RANGE_RING_PX = 4
+"""Width of the ring around a depth-less object's mask whose depths range it."""
+RANGE_NEAR_PERCENTILE = 25.0
+"""The range of a depth-less object: this percentile of the ring's depths (its near side:
+what the object stands on in front of it, not the background it hides)."""
+
 
 def isolated(mask: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
     """(H, W) bool: pixels of ``mask`` on a surface patch smaller than the object's own
@@ -225,6 +237,9 @@ class ObjectCloud:
     normals: np.ndarray  # (N, 3)
     weights: np.ndarray  # (N,)
     camera: np.ndarray  # (3,)
+    ranged: str = ""
+    """Empty when the points are the object's own depth returns; else how they were placed
+    (see :meth:`SceneCloud.ranged_object`), with the range's uncertainty."""
 
     @property
     def minimum(self) -> np.ndarray:
@@ -280,11 +295,13 @@ class SceneCloud:
                 f"no object labelled {label!r} is visible"
                 + did_you_mean(label, self.labels.values())
             )
-        mask = np.isin(self.observation.segmentation, ids) & np.isfinite(self.points[..., 0])
-        mask = self._on_surface(mask)
+        full = np.isin(self.observation.segmentation, ids)
+        mask = self._on_surface(full & np.isfinite(self.points[..., 0]))
         vv, uu = np.nonzero(mask)
-        if len(vv) == 0:
-            raise GroundingError(f"object {label!r} has no depth returns in the view")
+        if len(vv) == 0 or (len(vv) < MIN_DEPTH_RETURNS and len(vv) < 0.5 * full.sum()):
+            cloud = self.ranged_object(label, ids)
+            self._objects[label] = cloud
+            return cloud
         points = self.points[vv, uu]
         normals = self._normals_at(vv, uu)
         cloud = ObjectCloud(
@@ -298,6 +315,59 @@ class SceneCloud:
         )
         self._objects[label] = cloud
         return cloud
+
+    def ranged_object(self, label: str, ids: list[int]) -> ObjectCloud:
+        """The object's mask placed at the range of what lies around it, for an object with
+        fewer than :data:`MIN_DEPTH_RETURNS` depth returns of its own.
+
+        Stereo depth returns nothing on dark or shiny surfaces (a black nut), yet the
+        detector's mask still says where the object is: each of its pixels lies on a ray
+        from the camera. The object touches or stands among the surfaces just around its
+        mask (what it sits on, the post through it) and hides what lies behind it, so its
+        range is the near side of the depths in a ring :data:`RANGE_RING_PX` wide around
+        the mask: their :data:`RANGE_NEAR_PERCENTILE`-th percentile (the object's own few
+        returns count with them). Every mask pixel gets that depth (a patch facing the
+        camera, no normals). The uncertainty stated in :attr:`ObjectCloud.ranged` is the
+        spread of those depths about the range (the larger of its gaps to their 10th
+        percentile and to their median): about the object's own depth, a few centimetres
+        where it stands in front of a far background.
+
+        Raises :class:`GroundingError` when the mask is empty or the ring has fewer than
+        :data:`MIN_DEPTH_RETURNS` returns (nothing around the object to range it by)."""
+        segmentation = self.observation.segmentation
+        depth = self.observation.depth_m.astype(np.float64)
+        mask = np.isin(segmentation, ids)
+        if not mask.any():
+            raise GroundingError(f"object {label!r} has no pixels in the view")
+        ring = dilate(mask, RANGE_RING_PX) & ~mask & (depth > 0)
+        ring &= ~np.isin(segmentation, self.segment_ids("robot"))
+        near = np.concatenate([depth[ring], depth[mask & (depth > 0)]])
+        if len(near) < MIN_DEPTH_RETURNS:
+            raise GroundingError(
+                f"object {label!r} has no depth returns in the view, and too few around its "
+                f"mask ({len(near)}) to range it by what it stands among"
+            )
+        z = float(np.percentile(near, RANGE_NEAR_PERCENTILE))
+        spread = z - float(np.percentile(near, 10.0))
+        spread = max(spread, float(np.percentile(near, 50.0)) - z)
+        vv, uu = np.nonzero(mask)
+        camera_points = pixel_rays(self.observation)[vv, uu] * z
+        transform = self.observation.camera_pose.matrix()
+        points = camera_points @ transform[:3, :3].T + transform[:3, 3]
+        normals = np.full(points.shape, np.nan)
+        return ObjectCloud(
+            label=label,
+            segment_id=ids[0],
+            points=points,
+            pixels=np.column_stack([uu, vv]),
+            normals=normals,
+            weights=area_weights(points, normals, self.camera),
+            camera=self.camera,
+            ranged=(
+                f"no depth on its mask ({int(mask.sum())} px): placed at the near side of the "
+                f"depth around it, {z:.3f} m ± {spread * 1000:.0f} mm along the view"
+            ),
+        )
 
     def _on_surface(self, mask: np.ndarray) -> np.ndarray:
         """``mask`` without the pixels that see past the object or stand alone (see

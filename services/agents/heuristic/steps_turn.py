@@ -38,10 +38,13 @@ def unscrew_turn(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 
 def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Let go and turn back (clockwise) to grasp again for the next stroke."""
+    """Let go, then turn back (clockwise) to grasp again for the next stroke: two steps, so
+    that the fingers are open and off the nut's flats before the wrist turns (fingers still
+    closing on it while turning would drag the nut back, or press on it and the bolt)."""
     ctx.held = None
+    ctx.draft.add(sub.name, [gripper("open")])
     text = "turn back between strokes (clockwise: negative)"
-    _turn_step(ctx, sub, "turn_back_angles", text, first=(gripper("open"),))
+    _turn_step(ctx, sub, "turn_back_angles", text)
 
 
 def _at_handle(ctx: SkillContext, sub: ReadSubtask, stem: str, text: str) -> list:
