@@ -500,8 +500,20 @@ def _clear_behind(facts: SceneFacts, piece: str, base: float, half_brush: float)
 
 def behind_distance(facts: SceneFacts, name: str) -> Rule:
     """Brush behind the piece: the piece's half size plus the brush's half width plus 1.5 cm,
-    or further out where the brush would come down on something low (:func:`_clear_behind`)."""
+    or further out where the brush would come down on something low (:func:`_clear_behind`);
+    along the line from the lip, of a spot turned around the piece where the skill turns its
+    strokes (``stroke_aside_<piece>``, :func:`_stroke`)."""
     piece = _object(facts, name)
+    distance, why = _behind_default(facts, piece)
+    if piece and facts.usages("stroke_aside_" + name.removeprefix("behind_")):
+        stroke = _stroke(facts, piece)
+        if stroke.aside != 0.0:
+            return stroke.along, "m", stroke.why
+    return round(distance, 4), "m", why
+
+
+def _behind_default(facts: SceneFacts, piece: str | None) -> tuple[float, str]:
+    """The brush's distance behind ``piece`` on the line from the lip, and why."""
     piece_size = facts.size(piece) if piece else None
     tool_size = facts.size(facts.tool) if facts.tool else None
     half_piece = piece_size.length_m / 2 if piece_size else 0.015
@@ -509,8 +521,246 @@ def behind_distance(facts: SceneFacts, name: str) -> Rule:
     distance = half_piece + half_brush + 0.015
     clear = _clear_behind(facts, piece, distance, half_brush) if piece else None
     if clear is not None and clear > distance:
-        return round(clear, 4), "m", "brush behind the piece and behind what lies low behind it"
-    return round(distance, 4), "m", "brush just behind the piece, not on it"
+        return clear, "brush behind the piece and behind what lies low behind it"
+    return distance, "brush just behind the piece, not on it"
+
+
+STROKE_TURNS_DEG = (15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90)
+"""Where the brush cannot come down behind a piece on the straight line from the dustpan's
+lip (something tall stands there), the brush comes down this far around the piece instead
+(degrees about it, nearest first); the stroke still ends on the dustpan's axis."""
+FACE_MARGIN_M = 0.02
+"""A slanting stroke keeps the piece this far inside the ends of the brush's face."""
+TALL_ABOVE_M = 0.01
+"""Something whose points stand this much over a piece's top is too tall to push along."""
+HAND_MARGIN_M = 0.03
+"""Something tall counts as in the way this far out from the brush's face along the stroke:
+the hand holding the brush (its palm 11 cm wide along the pinch, which lies along the
+stroke) reaches past the bristles there."""
+TALL_MIN_POINTS = 5
+"""Fewer points than this over a piece's top are depth noise (flying pixels), not an object."""
+
+
+WALL_FRACTION = 0.5
+"""The dustpan's points higher than this fraction of its height are its walls."""
+
+
+@dataclass(frozen=True)
+class _Stroke:
+    """Where the brush comes down behind a piece, in the frame of the stroke's default line
+    (along: from the dustpan's lip out through the piece; aside: across it, world z × along),
+    and the brush's turn about world z from that line (rad)."""
+
+    along: float
+    aside: float
+    turn: float
+    why: str
+
+
+def _lip_estimate(facts: SceneFacts, pan: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lip point, outward unit axis) of the dustpan, horizontal, from its footprint: the
+    open side is the footprint side the pieces to sweep lie beyond (the placeholders
+    ``behind_<piece>`` name them); its middle is the lip."""
+    size = facts.size(pan)
+    if size is None:
+        return None
+    rect = size.footprint
+    try:
+        points = facts.measure.points(pan).points
+    except GroundingError:
+        points = np.zeros((0, 3))
+    walls = points[points[:, 2] > size.support_z + WALL_FRACTION * size.height_m, :2]
+    centre = np.asarray(rect.center, dtype=float)
+    pieces = [
+        facts.object_in(p.name) for p in facts.skill.parameters if p.name.startswith("behind_")
+    ]
+    sizes = [facts.size(p) for p in pieces if p]
+    spots = [np.asarray(s.footprint_center, dtype=float) - centre for s in sizes if s]
+    if not spots:
+        return None
+    mean = np.mean([v / max(float(np.linalg.norm(v)), 1e-6) for v in spots], axis=0)
+    best = max(
+        ((k, sign) for k in range(2) for sign in (1.0, -1.0)),
+        key=lambda ks: ks[1] * float(np.asarray(rect.axes[ks[0]]) @ mean),
+    )
+    out = best[1] * np.asarray(rect.axes[best[0]], dtype=float)
+    reach = float(rect.half[best[0]])
+    if len(walls) >= 10:  # the walls end at the lip; the ramp in front of it lies low
+        reach = min(reach, float(np.percentile((walls - centre) @ out, 99)))
+    return centre + reach * out, out
+
+
+def _held_ceiling(facts: SceneFacts) -> float:
+    """Points higher than this are the tool in hand, the hand or the arm (m): the held tool's
+    face 2 cm down, where it hangs in the view the skill starts from."""
+    return facts.tool_face_z(facts.tool) - 0.02 if facts.tool else math.inf
+
+
+def _tall_in_way(
+    facts: SceneFacts, piece: str, centre: np.ndarray, yaw: float, offsets, *, pad, limit: float
+) -> bool:
+    """Whether anything but the piece, the tool and the dustpan stands higher than ``limit``
+    under the brush's footprint ``pad`` at ``offsets`` along ``yaw`` from ``centre``."""
+    measure = facts.measure
+    pans = tuple(label for label in measure.labels if "dustpan" in label.split())
+    names = tuple(x for x in (piece, facts.tool, *pans, "table") if x)
+    points, segments = measure._surfaces
+    ids = [sid for name in names for sid in measure.cloud.segment_ids(name)]
+    z = points[:, 2]
+    ceiling = _held_ceiling(facts)
+    high = points[~np.isin(segments, ids) & ~measure._rim(piece) & (z > limit) & (z < ceiling)]
+    if len(high) < TALL_MIN_POINTS:
+        return False
+    along = np.array([math.cos(yaw), math.sin(yaw)])
+    relative = high[:, :2] - centre
+    a, c = relative @ along, relative @ np.array([-along[1], along[0]])
+    offsets = np.asarray(offsets, dtype=float)
+    lo, hi = (offsets.min(), offsets.max()) if len(offsets) else (0.0, 0.0)
+    under = (a >= lo - pad[0]) & (a <= hi + pad[0]) & (np.abs(c) <= pad[1])
+    return int(under.sum()) >= TALL_MIN_POINTS
+
+
+def _stroke(facts: SceneFacts, piece: str) -> _Stroke:
+    """The brush behind ``piece`` on the line from the dustpan's lip (the default), or, where
+    something taller than the piece stands where the brush comes down or along its way to
+    the lip, turned around the piece by the least of :data:`STROKE_TURNS_DEG` whose spot and
+    straight way to the stop before the lip are clear and whose face keeps the piece
+    :data:`FACE_MARGIN_M` inside its ends."""
+    distance = round(_behind_default(facts, piece)[0], 4)
+    default = _Stroke(distance, 0.0, 0.0, "brush behind the piece on the line from the lip")
+    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    piece_size = facts.size(piece)
+    tool_size = facts.size(facts.tool) if facts.tool else None
+    half_length = _brush_half_length(facts) if facts.tool else None
+    lip = _lip_estimate(facts, pans[0]) if pans else None
+    if piece_size is None or half_length is None or lip is None:
+        return default
+    lip_xy, out = lip
+    centre = np.asarray(piece_size.footprint_center, dtype=float)
+    away = centre - lip_xy
+    if np.linalg.norm(away) < 1e-6:
+        return default
+    away /= np.linalg.norm(away)
+    aside = np.array([-away[1], away[0]])
+    stop = lip_xy + out * float(lip_stop(facts, "lip_stop")[0])
+    half_brush = tool_size.width_m / 2 if tool_size else 0.02
+    pad = (half_brush + HAND_MARGIN_M, half_length + BEHIND_MARGIN_M)
+    limit = piece_size.top_z + TALL_ABOVE_M
+
+    def blocked(spot: np.ndarray) -> tuple[bool, float]:
+        back = spot - stop
+        length = float(np.linalg.norm(back))
+        yaw = math.atan2(back[1], back[0])
+        path = np.arange(0.0, max(length - half_brush, 0.0), BEHIND_STEP_M)
+        return _tall_in_way(facts, piece, spot, yaw, -path, pad=pad, limit=limit), yaw
+
+    if not blocked(centre + distance * away)[0]:
+        return default
+    for degrees in STROKE_TURNS_DEG:
+        turn = math.radians(degrees)
+        direction = math.cos(turn) * away + math.sin(turn) * aside
+        spot = centre + distance * direction
+        hit, yaw = blocked(spot)
+        line = stop - spot
+        line /= max(float(np.linalg.norm(line)), 1e-6)
+        off = abs(float(line[0] * (centre - spot)[1] - line[1] * (centre - spot)[0]))
+        ahead = float(line @ (centre - spot))
+        if hit or off > half_length - FACE_MARGIN_M or ahead < half_brush:
+            continue
+        brush_turn = math.atan2(
+            math.sin(yaw - math.atan2(away[1], away[0])),
+            math.cos(yaw - math.atan2(away[1], away[0])),
+        )
+        return _Stroke(
+            round(distance * math.cos(turn), 4),
+            round(distance * math.sin(turn), 4),
+            round(brush_turn, 4),
+            f"something tall stands behind the piece: the brush comes down {degrees}° around "
+            "it and strokes straight to the dustpan's axis",
+        )
+    return _Stroke(
+        distance, 0.0, 0.0, "nothing clearer around the piece than the line from the lip"
+    )
+
+
+def stroke_aside(facts: SceneFacts, name: str) -> Rule:
+    """Brush behind the piece, across the line from the lip (:func:`_stroke`)."""
+    piece = _object(facts, name)
+    stroke = _stroke(facts, piece) if piece else None
+    if stroke is None:
+        return 0.0, "m", "on the line from the lip"
+    return stroke.aside, "m", stroke.why
+
+
+def stroke_turn(facts: SceneFacts, name: str) -> Rule:
+    """The brush's turn from square to the line from the lip (:func:`_stroke`): square to
+    its own straight way to the dustpan's axis."""
+    piece = _object(facts, name)
+    stroke = _stroke(facts, piece) if piece else None
+    if stroke is None:
+        return 0.0, "rad", "square to the line from the lip"
+    return stroke.turn, "rad", stroke.why
+
+
+SWEEP_HOVER_M = 0.05
+"""The brush's face arrives this high over a piece when nothing tall is on its way there."""
+HOVER_CLEAR_M = 0.04
+"""Over anything tall on its way, the brush's face passes this much higher."""
+CORRIDOR_MARGIN_M = 0.04
+"""Something counts as on the brush's way when it is this much nearer than half the brush's
+length to the straight line the brush travels (the hand and wrist beside it)."""
+
+
+def sweep_hover(facts: SceneFacts, name: str) -> Rule:
+    """The brush's face over the piece when it arrives behind it: :data:`SWEEP_HOVER_M`, or
+    higher where something tall (over the piece's top) stands near the straight way there
+    (from the tool where the skill's first approach starts, else from over the dustpan,
+    where each stroke ends): :data:`HOVER_CLEAR_M` over the tallest of those."""
+    piece = _object(facts, name)
+    size = facts.size(piece) if piece else None
+    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    pan = facts.size(pans[0]) if pans else None
+    half_length = _brush_half_length(facts) if facts.tool else None
+    if size is None or pan is None or half_length is None:
+        return SWEEP_HOVER_M, "m", "5 cm over the piece"
+    own = facts.usages(name)
+    first = min(
+        (
+            u.step_index
+            for p in facts.skill.parameters
+            if p.name.startswith("sweep_hover_")
+            for u in facts.usages(p.name)
+        ),
+        default=None,
+    )
+    tool = facts.size(facts.tool) if facts.tool else None
+    ceiling = _held_ceiling(facts)
+    if own and own[0].step_index == first and tool is not None:
+        start = np.asarray(tool.footprint_center, dtype=float)
+    else:
+        start = np.asarray(pan.footprint_center, dtype=float)
+    end = np.asarray(size.footprint_center, dtype=float)
+    piece_z = facts.keypoint_z(facts.reference_of(name) or "") or size.mid_z
+    measure = facts.measure
+    names = tuple(x for x in (piece, facts.tool, *pans, "table") if x)
+    points, segments = measure._surfaces
+    ids = [sid for label in names for sid in measure.cloud.segment_ids(label)]
+    z = points[:, 2]
+    high = points[~np.isin(segments, ids) & (z > size.top_z + TALL_ABOVE_M) & (z < ceiling)]
+    way = end - start
+    length = float(np.linalg.norm(way))
+    if len(high) < TALL_MIN_POINTS or length < 1e-6:
+        return SWEEP_HOVER_M, "m", "5 cm over the piece: nothing tall on the way"
+    unit = way / length
+    relative = high[:, :2] - start
+    t = np.clip(relative @ unit, 0.0, length)
+    off = np.linalg.norm(relative - t[:, None] * unit, axis=1)
+    near = high[off <= half_length + CORRIDOR_MARGIN_M]
+    if len(near) < TALL_MIN_POINTS:
+        return SWEEP_HOVER_M, "m", "5 cm over the piece: nothing tall on the way"
+    top = float(np.sort(near[:, 2])[-TALL_MIN_POINTS])
+    hover = max(SWEEP_HOVER_M, top + HOVER_CLEAR_M - piece_z)
+    return round(hover, 4), "m", f"over something {top * 100:.0f} cm tall on the way"
 
 
 LIP_CLEAR_M = 0.02
@@ -599,6 +849,9 @@ CONTACT_RULES: dict[str, RuleFn] = {
     "cut_depth": cut_depth,
     "cut_speed": fixed(0.04, "m/s", "a slow, even cut"),
     "behind": behind_distance,
+    "stroke_aside": stroke_aside,
+    "stroke_turn": stroke_turn,
+    "sweep_hover": sweep_hover,
     "sweep_height": fixed(
         0.004, "m", "4 mm over the dustpan's floor: over its lip, under every piece's top"
     ),

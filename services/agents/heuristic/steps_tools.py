@@ -171,16 +171,34 @@ def _square_to_pan(ctx: SkillContext, sub: ReadSubtask) -> object:
     return pinch_along(f"along({keypoint(pan, 'inside_center')},{keypoint(pan, 'lip_center')})")
 
 
+def _stroke_square(ctx: SkillContext, sub: ReadSubtask, piece: str) -> object:
+    """The brush square to its stroke: the pinch along the line from the lip through the
+    piece, turned about world z by ``stroke_turn_<piece>`` (0 unless the brush comes down
+    around the piece, off that line: then square to its own straight way to the lip)."""
+    away = _stroke_frame(ctx, sub, piece)[0]
+    turn = ctx.draft.param(
+        f"stroke_turn_{slug(piece.removesuffix('_body_center'))}",
+        "angle",
+        "the brush's turn about world z from square to the line from the lip through the piece",
+    )
+    return AxisAlign(control="eef_y", reference=away, about="world_z", angle=turn)
+
+
 def _behind_piece(ctx: SkillContext, sub: ReadSubtask, piece: str) -> tuple[list, object]:
     """The brush behind the piece on the line of its stroke, and square to that stroke."""
-    away, sideways, square = _stroke_frame(ctx, sub, piece)
+    away, sideways, _ = _stroke_frame(ctx, sub, piece)
     tool = ctx.tool_point()
+    name = slug(piece.removesuffix("_body_center"))
     behind = ctx.draft.param(
-        f"behind_{slug(piece.removesuffix('_body_center'))}",
-        "length",
-        "brush behind the piece, on the far side from the dustpan",
+        f"behind_{name}", "length", "brush behind the piece, on the far side from the dustpan"
     )
-    return [align(tool, piece, away, behind), align(tool, piece, sideways, 0.0)], square
+    aside = ctx.draft.param(
+        f"stroke_aside_{name}",
+        "length",
+        "brush beside the line from the lip through the piece (0: on it)",
+    )
+    square = _stroke_square(ctx, sub, piece)
+    return [align(tool, piece, away, behind), align(tool, piece, sideways, aside)], square
 
 
 def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
@@ -188,7 +206,11 @@ def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
     piece, _ = _sweep_objects(ctx, sub)
     behind, square = _behind_piece(ctx, sub, piece)
     tool, d = ctx.tool_point(), ctx.draft
-    hover = d.param("hover_height", "length", "tool face above the surface before contact")
+    hover = d.param(
+        f"sweep_hover_{slug(piece.removesuffix('_body_center'))}",
+        "length",
+        "brush face above the piece on arrival: over anything tall on the way there",
+    )
     d.add(
         sub.name,
         [*behind, align(tool, piece, "world_z", hover), point_down(), square],
@@ -243,7 +265,7 @@ def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
         out = f"along({keypoint(pan, 'inside_center')},{lip})"
         end = d.param("lip_stop", "length", "where the brush stops before the dustpan's lip")
         goal = [align(tool, lip, out, end), align(tool, lip, across(out), 0.0)]
-        square = _stroke_frame(ctx, sub, piece)[2]
+        square = _stroke_square(ctx, sub, piece)
         hold = _sweep_press(ctx)  # on the table all the way: no edge before the lip
     else:
         away, sideways = _sweep_frame(piece, inside)
