@@ -130,11 +130,15 @@ BUTTON_CLEAR_M = 0.15
 """Least distance out along the approach axis, from the standoff, where the hand turns to
 point at the button: the palm and fingers (15 cm from the flange to the fingertips) are
 clear of its face there."""
-BUTTON_PITCH_RANGE_RAD = (math.radians(40.0), math.radians(65.0))
-"""The approach axis is pitched down from the button's inward normal by 40–65°: at 40° or
+BUTTON_PITCH_RANGE_RAD = (math.radians(40.0), math.radians(55.0))
+"""The approach axis is pitched down from the button's inward normal by 40–55°: at 40° or
 more it is well off the horizontal across the arm's plane, where it would lie along the
-first wrist joint's axis (a singular wrist); beyond 65° the palm's upper edge (3 cm from
-the axis, 3.5 cm behind the TCP) would reach the face above a pushed-in button."""
+first wrist joint's axis (a singular wrist). Pitched by p, the palm's upper edge (3 cm from
+the axis, 3.5 cm behind the TCP, 5 cm behind the fingertips) lies 0.05 cos p − 0.03 sin p
+in front of the fingertips, toward the face above the button: 4 mm at 55°, so it stays off
+the face with the button pushed in flush and the measured normal off by 4° (the realistic
+grounding's p95; each degree moves the edge 1 mm); at 64° the palm struck the housing of a
+pushed-in button (31 N)."""
 HAND_CLEARANCE_M = 0.05
 """Least distance from the TCP's line in to the button to anything standing in front of it:
 the palm reaches 3 cm off that line and the wrist 4 cm, plus a margin for depth noise."""
@@ -282,16 +286,30 @@ def _clear_distance(facts: SceneFacts) -> tuple[float, float]:
     return pitch, BUTTON_CLEAR_MAX_M
 
 
+STEEP_LEG_RAD = math.radians(20.0)
+"""Where no pitch keeps the TCP's line :data:`HAND_CLEARANCE_M` over what stands in front,
+the TCP comes in from the turn this much steeper than the hand points (as high, nearer the
+face): the palm's lower edge (3 cm below the axis, 3.5 cm behind the TCP) then passes down
+over what stands in front instead of sweeping along the line toward it (a can 11 cm out
+and 4 cm above the button was struck, 39 N)."""
+STEEP_LEG_MAX_RAD = math.radians(80.0)
+"""The steepest leg in: short of straight down, which would put the turn over the button."""
+
+
 def _clear_point(facts: SceneFacts) -> list[float]:
     """Where the hand turns, in the task frame of the button's normal (z out along it, y
     vertical: up or down as the frame's x, world x made perpendicular to the normal, falls):
-    the clear distance up the pitched approach axis from the standoff."""
+    the clear distance up the pitched approach axis from the standoff (as high but on a
+    :data:`STEEP_LEG_RAD` steeper line where the pitched one is not clear)."""
     pitch, distance = _clear_distance(facts)
     view = _button_view(facts)
     normal = np.array([0.0, 1.0, 0.0]) if view is None else np.array([*view.normal, 0.0])
     up = float(task_frame(normal)[:, 1] @ np.array([0.0, 0.0, 1.0]))
     out = BUTTON_STANDOFF_M + distance * math.cos(pitch)
     rise = distance * math.sin(pitch)
+    if view is not None and _in_the_way(view, pitch)[0] < HAND_CLEARANCE_M:
+        steep = min(pitch + STEEP_LEG_RAD, STEEP_LEG_MAX_RAD)
+        out = BUTTON_STANDOFF_M + rise / math.tan(steep)
     return [0.0, round(rise * up, 4), round(out, 4)]
 
 
