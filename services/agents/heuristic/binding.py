@@ -25,6 +25,9 @@ from services.agents.heuristic.vocabulary import COMPLEMENT_WORDS
 IGNORED = ("table", "robot")
 LYING_MARGIN_M = 0.02
 """An object lies on another when its footprint centre is over the other's, to this much."""
+LYING_PERCENTILE = 10.0
+"""An object lies on another when this percentile of its points' heights is above the
+other's mid-height."""
 SUPPORT_WORDS = frozenset({"base", "stand", "holder", "cradle", "dock", "bolt", "board"})
 
 
@@ -113,7 +116,10 @@ class Binding:
             return False
         if upper in base.hidden_by:
             return True
-        if top.bottom_z <= 0.5 * (base.support_z + base.top_z):
+        # a low percentile, not the extents' 0.5th: a detector's mask grown by a pixel or two
+        # spills onto the table around the object, and those few points would set its bottom
+        lowest = float(np.percentile(self.measure.points(upper).points[:, 2], LYING_PERCENTILE))
+        if lowest <= 0.5 * (base.support_z + base.top_z):
             return False
         rect = base.footprint
         outside = np.abs(rect.local(top.footprint_center[None, :])[0]) - rect.half
