@@ -293,10 +293,11 @@ def _unscrew(b: Binding, plan: Plan) -> str:
         plan.add(f"grasp_{s}_{stroke}", f"Close the gripper on the {nut}.")
         plan.add(f"turn_{s}_{stroke}", f"Turn the {nut} counter-clockwise, seen from above.")
         if stroke < UNSCREW_STROKES:
-            plan.add(
-                f"release_and_turn_back_{stroke}",
-                f"Let go of the {nut} and turn the open gripper back clockwise.",
-            )
+            # two subtasks: the fingers are open and off the nut's flats before the wrist
+            # turns (still closing on it while turning, they drag the nut back or press it
+            # against the bolt)
+            plan.add(f"release_{s}_{stroke}", f"Open the gripper to let go of the {nut}.")
+            plan.add(f"turn_back_{stroke}", "Turn the open gripper back clockwise.")
     plan.add(f"release_{s}", f"Open the gripper to let go of the {nut}.")
     plan.add("retreat", f"Move the gripper straight up, away from the {nut}.")
     return f"Unscrew the {nut} in {UNSCREW_STROKES} counter-clockwise strokes, regrasping between."

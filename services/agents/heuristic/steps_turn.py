@@ -38,13 +38,12 @@ def unscrew_turn(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 
 def unscrew_regrip(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Let go, then turn back (clockwise) to grasp again for the next stroke: two steps, so
-    that the fingers are open and off the nut's flats before the wrist turns (fingers still
-    closing on it while turning would drag the nut back, or press on it and the bolt)."""
+    """Turn back (clockwise) to grasp again for the next stroke; a subtask that also lets
+    go ("release and turn back") opens the gripper as it starts turning."""
+    first = (gripper("open"),) if ctx.held is not None else ()
     ctx.held = None
-    ctx.draft.add(sub.name, [gripper("open")])
     text = "turn back between strokes (clockwise: negative)"
-    _turn_step(ctx, sub, "turn_back_angles", text)
+    _turn_step(ctx, sub, "turn_back_angles", text, first=first)
 
 
 def _at_handle(ctx: SkillContext, sub: ReadSubtask, stem: str, text: str) -> list:
