@@ -435,8 +435,9 @@ def _packed(
 
 
 def place_yaw(facts: SceneFacts, name: str) -> Rule:
-    """The pinch's direction over the target: as grasped, or a bar turned to lie along a
-    box's long side when the objects put into it are laid out in strips (:func:`_layout`)."""
+    """The pinch's direction over the target: across the typo's row for a block put into it
+    (the fingers then face no neighbour), a bar turned to lie along a box's long side when
+    the objects put into it are laid out in strips (:func:`_layout`), else as grasped."""
     held = facts.object_in(name)
     grasp = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0]) if held else None  # type: ignore[arg-type]
     if grasp is not None and facts.usages(f"slot_offset_{slug(held)}"):
