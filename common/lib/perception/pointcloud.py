@@ -44,11 +44,15 @@ def pixel_rays(observation: Observation) -> np.ndarray:
 def backproject(observation: Observation) -> np.ndarray:
     """(H, W, 3) base-frame points of every pixel; NaN where there is no depth return."""
     depth = observation.depth_m.astype(np.float64)
-    camera_points = pixel_rays(observation) * depth[..., None]
-    transform = observation.camera_pose.matrix()
-    points = camera_points @ transform[:3, :3].T + transform[:3, 3]
+    points = to_base(observation, pixel_rays(observation) * depth[..., None])
     points[depth <= 0] = np.nan
     return points
+
+
+def to_base(observation: Observation, camera_points: np.ndarray) -> np.ndarray:
+    """Camera-frame points (..., 3) in the base frame, by the observation's camera pose."""
+    transform = observation.camera_pose.matrix()
+    return camera_points @ transform[:3, :3].T + transform[:3, 3]
 
 
 def project(observation: Observation, points_base: np.ndarray) -> np.ndarray:
@@ -302,9 +306,30 @@ class SceneCloud:
             cloud = self.ranged_object(label, ids)
             self._objects[label] = cloud
             return cloud
-        points = self.points[vv, uu]
-        normals = self._normals_at(vv, uu)
-        cloud = ObjectCloud(
+        cloud = self._cloud(
+            label,
+            ids,
+            rows_cols=(vv, uu),
+            points=self.points[vv, uu],
+            normals=self._normals_at(vv, uu),
+        )
+        self._objects[label] = cloud
+        return cloud
+
+    def _cloud(
+        self,
+        label: str,
+        ids: list[int],
+        *,
+        rows_cols: tuple[np.ndarray, np.ndarray],
+        points: np.ndarray,
+        normals: np.ndarray,
+        ranged: str = "",
+    ) -> ObjectCloud:
+        """The :class:`ObjectCloud` of ``label`` from its pixels (image rows, columns) and
+        their points and normals."""
+        vv, uu = rows_cols
+        return ObjectCloud(
             label=label,
             segment_id=ids[0],
             points=points,
@@ -312,9 +337,8 @@ class SceneCloud:
             normals=normals,
             weights=area_weights(points, normals, self.camera),
             camera=self.camera,
+            ranged=ranged,
         )
-        self._objects[label] = cloud
-        return cloud
 
     def ranged_object(self, label: str, ids: list[int]) -> ObjectCloud:
         """The object's mask placed at the range of what lies around it, for an object with
@@ -351,18 +375,13 @@ class SceneCloud:
         spread = z - float(np.percentile(near, 10.0))
         spread = max(spread, float(np.percentile(near, 50.0)) - z)
         vv, uu = np.nonzero(mask)
-        camera_points = pixel_rays(self.observation)[vv, uu] * z
-        transform = self.observation.camera_pose.matrix()
-        points = camera_points @ transform[:3, :3].T + transform[:3, 3]
-        normals = np.full(points.shape, np.nan)
-        return ObjectCloud(
-            label=label,
-            segment_id=ids[0],
+        points = to_base(self.observation, pixel_rays(self.observation)[vv, uu] * z)
+        return self._cloud(
+            label,
+            ids,
+            rows_cols=(vv, uu),
             points=points,
-            pixels=np.column_stack([uu, vv]),
-            normals=normals,
-            weights=area_weights(points, normals, self.camera),
-            camera=self.camera,
+            normals=np.full(points.shape, np.nan),
             ranged=(
                 f"no depth on its mask ({int(mask.sum())} px): placed at the near side of the "
                 f"depth around it, {z:.3f} m ± {spread * 1000:.0f} mm along the view"
