@@ -439,19 +439,19 @@ def place_yaw(facts: SceneFacts, name: str) -> Rule:
     (the fingers then face no neighbour), a bar turned to lie along a box's long side when
     the objects put into it are laid out in strips (:func:`_layout`), else as grasped."""
     held = facts.object_in(name)
-    grasp = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0]) if held else None  # type: ignore[arg-type]
-    if grasp is not None and facts.usages(f"slot_offset_{slug(held)}"):
+    if held is None:
+        return round(facts.measure.pinch_yaw, 4), "rad", "keep the pinch as it is"
+    grasp = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0])  # type: ignore[arg-type]
+    if facts.usages(f"slot_offset_{slug(held)}"):
         across = _row_normal(facts)
         yaw = pinch_angle(float(np.arctan2(across[1], across[0])), grasp)
         return round(yaw, 4), "rad", "pinch across the row: the fingers face no neighbour"
-    offset_name = f"place_offset_{slug(held)}" if held else ""
-    reference = facts.reference_of(offset_name) if held else None
+    offset_name = f"place_offset_{slug(held)}"
+    reference = facts.reference_of(offset_name)
     target = facts.object_in(reference) if reference else None
-    _, yaw = _layout(facts, offset_name, target) if target else ((0.0, 0.0), None)
+    yaw = _layout(facts, offset_name, target)[1] if target else None
     if yaw is not None:
         return round(yaw, 4), "rad", f"turned so the {held} lies along the {target}'s long side"
-    if grasp is None:
-        return round(facts.measure.pinch_yaw, 4), "rad", "keep the pinch as it is"
     return round(grasp, 4), "rad", "keep the pinch as it was grasped"
 
 
@@ -544,9 +544,10 @@ def _aside_spot(facts: SceneFacts, block: str, slot: np.ndarray) -> tuple[np.nda
     :data:`ASIDE_LOW_M` over the block's footprint grown by the open fingers (the pinch
     keeps the grasp's direction while carried). A real table has a mug or a sponge just where
     a fixed offset would put it."""
+    toward_robot = slot + np.array([-ASIDE_DISTANCE_M[0], 0.0])
     size = facts.size(block)
     if size is None:
-        return slot + np.array([-ASIDE_DISTANCE_M[0], 0.0]), "10 cm toward the robot"
+        return toward_robot, "10 cm toward the robot"
     yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(block)}")[0])  # type: ignore[arg-type]
     half = (
         size.length_m / 2 + ASIDE_FINGER_ROOM_M[0],
@@ -561,7 +562,7 @@ def _aside_spot(facts: SceneFacts, block: str, slot: np.ndarray) -> tuple[np.nda
             if top <= low:
                 where = "toward the robot" if turn == 0 else f"{turn:+d}° from toward the robot"
                 return spot, f"{distance * 100:.0f} cm {where}, on bare table"
-    return slot + np.array([-ASIDE_DISTANCE_M[0], 0.0]), "10 cm toward the robot (no bare spot)"
+    return toward_robot, "10 cm toward the robot (no bare spot)"
 
 
 def aside_offset(facts: SceneFacts, name: str) -> Rule:
