@@ -18,6 +18,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.heightmap import HeightMap, height_map
+from common.lib.perception.pointcloud import ObjectCloud
 from common.lib.perception.shapes import OrientedRect, fit_circle, min_area_rect
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
@@ -34,6 +35,10 @@ MIN_FLOOR_CELLS = 4
 HEIGHT_CELL_M = 0.005
 FLOOR_NEIGHBOUR_CELLS = 2
 """Wall cells within this many cells of a visible floor cell bound the opening."""
+ENCLOSED_DIRECTIONS = 8
+"""A low cell is floor when walls (or what covers the container) stand in this many of the
+eight compass directions from it (all of them), within the object's size: the table seen
+beside a cup's handle, or the bottom of the handle, is low too, but open to one side."""
 COVER_ABOVE_M = 0.01
 NEVER_COVER = frozenset({"robot", "table"})
 """The arm hovering over a container does not cover its rim."""
@@ -44,6 +49,13 @@ LIP_BIN_M = 0.01
 OPEN_SIDE_COVERAGE = 0.5
 HANDLE_CLEARANCE_M = 0.004
 MIN_HANDLE_POINTS = 10
+HANDLE_PROTRUSION_M = 0.01
+"""A round body's handle sticks out of it by more than this (m): room for a finger between
+handle and body; the body's own wall, a few millimetres outside its rim's circle, does not."""
+HANDLE_SECTOR_RAD = np.radians(60.0)
+"""A round body's handle is the heaviest sector this wide (about the body's axis) of what
+sticks out of it: a mug's handle spans 20–40°, and the body's own silhouette, cut from its
+mask and lying just outside the rim's circle in the depth noise, spreads over half a turn."""
 ROUND_RMS_FRACTION = 0.1
 WALL_FIT_STEP_DEG = 1.0
 WALL_FIT_GAIN = 2.0
@@ -51,6 +63,15 @@ WALL_FIT_GAIN = 2.0
 minimum-area rectangle's replaces it (:func:`_wall_rect`)."""
 WALL_FIT_MIN_M = 0.006
 """Rim points this close (mean, m) to the minimum-area rectangle's sides lie along them."""
+STRAY_REACH_M = 0.05
+"""Unlabelled points this close to a container's rim rectangle (m) may be its own: a mug's
+handle sticks out of its body by up to 5 cm."""
+STRAY_ABOVE_SUPPORT_M = 0.012
+"""Unlabelled points lower than this over the container's support (m) are the table: three
+sigma of a D435-class camera's depth noise at 1.2 m."""
+STRAY_WINDOW_PX = 60
+"""Unlabelled pixels are looked for this far around the container's mask (px): 5 cm at 0.45 m
+from a 515 px focal length."""
 STRAY_LABELS = frozenset({"table"})
 """Points of no object or of the table at a container's rim height, next to its rim, are
 its wall's: the detector's mask, eroded by a pixel or two, leaves out a wall that the camera
@@ -82,6 +103,25 @@ def _near(cells: np.ndarray, targets: np.ndarray, reach: int) -> np.ndarray:
         for dy in range(-reach, reach + 1):
             near |= np.isin(_codes(cells + np.array([dx, dy])), target_codes)
     return near
+
+
+def _enclosed(
+    cells: np.ndarray, candidates: np.ndarray, walls: np.ndarray, reach: int
+) -> np.ndarray:
+    """Mask of the ``candidates`` cells with a ``walls`` cell in at least
+    :data:`ENCLOSED_DIRECTIONS` of the eight compass directions within ``reach`` cells."""
+    wall_codes = _codes(cells[walls])
+    start = cells[candidates]
+    hits = np.zeros(len(start), dtype=int)
+    for direction in ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)):
+        step = np.array(direction)
+        hit = np.zeros(len(start), dtype=bool)
+        for k in range(1, reach + 1):
+            hit |= np.isin(_codes(start + k * step), wall_codes)
+        hits += hit
+    enclosed = np.zeros(len(cells), dtype=bool)
+    enclosed[np.nonzero(candidates)[0][hits >= ENCLOSED_DIRECTIONS]] = True
+    return enclosed
 
 
 def _scene_height_map(view: ObjectView, label: str) -> HeightMap | None:
@@ -149,6 +189,8 @@ class Container:
                 hint="is it a container? rim/inside/lip are parts of open containers",
             )
         low = open_cells & (hmap.top_z <= bottom + RIM_FLOOR_FRACTION * (top - bottom))
+        reach = int(np.ceil(view.extents.length_m / HEIGHT_CELL_M))
+        low = _enclosed(hmap.cells, low, high | ~open_cells, reach)
         # Only a floor seen over a few cells bounds the opening: one or two low cells (a
         # glimpse past contents that hide the floor, e.g. beads in a cup) may lie next to a
         # handle rather than the walls.
@@ -218,16 +260,43 @@ class Container:
         return PartPoint(np.array([c[0], c[1], floor]), n, note)
 
     @cached_property
-    def stray_rim(self) -> np.ndarray:
-        """(N, 2) xy of the points of no object (or of the table) at rim height within
-        :data:`LIP_BAND_M` outside the opening: a wall the detector's mask left out."""
-        scene, opening = self.view.scene, self.opening
+    def stray(self) -> ObjectCloud | None:
+        """The points of no object (or of the table) within :data:`STRAY_REACH_M` of the rim's
+        rectangle, higher than :data:`STRAY_ABOVE_SUPPORT_M` over the container's support and
+        no higher than its rim: parts the detector's mask left out (a mask eroded by a pixel
+        or two loses a wall the camera sees one or two pixels wide, or a thin handle)."""
+        view, opening = self.view, self.opening
+        scene = view.scene
         segmentation = scene.observation.segmentation
         ids = [sid for sid, name in scene.labels.items() if name in STRAY_LABELS]
-        stray = (segmentation < 0) | np.isin(segmentation, ids)
-        points = scene.points[stray & np.isfinite(scene.points[..., 0])]
-        z = points[:, 2]
-        points = points[(z >= opening.rim_z - RIM_BELOW_M) & (z <= opening.rim_z + RIM_BELOW_M)]
+        window = np.zeros(segmentation.shape, dtype=bool)
+        (u0, v0), (u1, v1) = view.cloud.pixels.min(axis=0), view.cloud.pixels.max(axis=0)
+        window[
+            max(v0 - STRAY_WINDOW_PX, 0) : v1 + STRAY_WINDOW_PX + 1,
+            max(u0 - STRAY_WINDOW_PX, 0) : u1 + STRAY_WINDOW_PX + 1,
+        ] = True
+        cloud = scene.region(
+            f"{view.label} (unlabelled)", window & ((segmentation < 0) | np.isin(segmentation, ids))
+        )
+        if cloud is None:
+            return None
+        z = cloud.points[:, 2]
+        local = np.abs(opening.rect.local(cloud.points[:, :2]))
+        keep = (
+            np.all(local <= opening.rect.half + STRAY_REACH_M, axis=1)
+            & (z > view.extents.support_z + STRAY_ABOVE_SUPPORT_M)
+            & (z <= opening.rim_z + RIM_BELOW_M)
+        )
+        return cloud.subset(keep)
+
+    @cached_property
+    def stray_rim(self) -> np.ndarray:
+        """(N, 2) xy of the :attr:`stray` points at rim height within :data:`LIP_BAND_M`
+        outside the opening: a wall the detector's mask left out."""
+        stray, opening = self.stray, self.opening
+        if stray is None:
+            return np.zeros((0, 2))
+        points = stray.points[stray.points[:, 2] >= opening.rim_z - RIM_BELOW_M]
         local = np.abs(opening.rect.local(points[:, :2]))
         near = np.all(local <= opening.rect.half + LIP_BAND_M, axis=1)
         return points[near, :2]
@@ -269,33 +338,63 @@ class Container:
     def handle_center(self) -> PartPoint:
         """The centre of what sticks out of the body below the rim: a cup's handle, a
         drawer's. The body is the rim's circle when the rim is round (RMS off the circle
-        under 10% of its radius), else the rim's rectangle."""
+        under 10% of its radius), else the rim's rectangle. The :attr:`stray` points count
+        too: an eroded mask loses a thin handle first."""
         view, opening = self.view, self.opening
+        points, weights = view.points, view.cloud.weights
+        if self.stray is not None:
+            points = np.vstack([points, self.stray.points])
+            weights = np.concatenate([weights, self.stray.weights])
         rim_xy = view.points[opening.rim, :2]
         circle = fit_circle(rim_xy)
-        below = view.points[:, 2] < opening.rim_z - RIM_BELOW_M
+        keys = np.floor(points[:, :2] / HEIGHT_CELL_M).astype(np.int64)
+        candidates = (points[:, 2] < opening.rim_z - RIM_BELOW_M) & ~self._covered(
+            keys, points[:, 2]
+        )
         if circle is not None and _round(rim_xy, *circle):
             centre, radius = circle
-            radial = np.linalg.norm(view.points[:, :2] - centre, axis=1)
-            outside = radial > radius + HANDLE_CLEARANCE_M
+            offset = points[:, :2] - centre
+            protrusion = np.linalg.norm(offset, axis=1) - radius
+            handle = candidates & (protrusion > HANDLE_CLEARANCE_M)
+            handle &= _heaviest_sector(np.arctan2(offset[:, 1], offset[:, 0]), weights, handle)
+            reaching = int((handle & (protrusion > HANDLE_PROTRUSION_M)).sum())
             body = f"round body r = {radius * 100:.1f} cm"
+            detail = f", {reaching} of them by more than {HANDLE_PROTRUSION_M * 100:.0f} cm"
         else:
-            local = np.abs(opening.rect.local(view.points[:, :2]))
-            outside = np.any(local > opening.rect.half + HANDLE_CLEARANCE_M, axis=1)
-            body = "the rim's rectangle"
-        keys = np.floor(view.points[:, :2] / HEIGHT_CELL_M).astype(np.int64)
-        handle = outside & below & ~self._covered(keys, view.points[:, 2])
-        if handle.sum() < MIN_HANDLE_POINTS:
+            local = np.abs(opening.rect.local(points[:, :2]))
+            handle = candidates & np.any(local > opening.rect.half + HANDLE_CLEARANCE_M, axis=1)
+            reaching = int(handle.sum())
+            body, detail = "the rim's rectangle", ""
+        if handle.sum() < MIN_HANDLE_POINTS or reaching < MIN_HANDLE_POINTS:
             raise GroundingError(
                 f"no handle visible on {view.label!r}: {int(handle.sum())} points below its "
-                f"rim stick out of its body ({body})"
+                f"rim stick out of its body ({body}){detail}"
             )
-        point = np.average(view.points[handle], axis=0, weights=view.cloud.weights[handle])
+        unlabelled = int(handle[len(view.points) :].sum())
+        point = np.average(points[handle], axis=0, weights=weights[handle])
         return PartPoint(
             point,
             int(handle.sum()),
-            f"area-weighted centre of the points outside the {body}, below the rim",
+            f"area-weighted centre of the points outside the {body}, below the rim"
+            + (f" ({unlabelled} of them outside the detector's mask)" if unlabelled else ""),
         )
+
+
+def _heaviest_sector(angles: np.ndarray, weights: np.ndarray, among: np.ndarray) -> np.ndarray:
+    """Mask of the ``among`` points in the :data:`HANDLE_SECTOR_RAD` window of ``angles``
+    (rad) that holds the most weight."""
+    index = np.nonzero(among)[0]
+    if len(index) == 0:
+        return among
+    order = index[np.argsort(angles[index])]
+    a = np.concatenate([angles[order], angles[order] + 2 * np.pi])
+    w = np.concatenate([weights[order], weights[order]])
+    total = np.concatenate([[0.0], np.cumsum(w)])
+    end = np.searchsorted(a, a[: len(order)] + HANDLE_SECTOR_RAD, side="right")
+    start = int(np.argmax(total[end] - total[: len(order)]))
+    picked = np.zeros(len(angles), dtype=bool)
+    picked[np.concatenate([order, order])[start : end[start]]] = True
+    return picked
 
 
 def _side_distance(xy: np.ndarray, rect: OrientedRect) -> float:

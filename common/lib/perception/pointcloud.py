@@ -14,7 +14,7 @@ features come from open3d on the local neighbourhood (:mod:`common.lib.perceptio
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeVar
 
 import numpy as np
@@ -245,6 +245,16 @@ class ObjectCloud:
     """Empty when the points are the object's own depth returns; else how they were placed
     (see :meth:`SceneCloud.ranged_object`), with the range's uncertainty."""
 
+    def subset(self, keep: np.ndarray) -> ObjectCloud:
+        """The cloud of the points where the (N,) mask ``keep`` is true."""
+        return replace(
+            self,
+            points=self.points[keep],
+            pixels=self.pixels[keep],
+            normals=self.normals[keep],
+            weights=self.weights[keep],
+        )
+
     @property
     def minimum(self) -> np.ndarray:
         return self.points.min(axis=0)
@@ -386,6 +396,18 @@ class SceneCloud:
                 f"no depth on its mask ({int(mask.sum())} px): placed at the near side of the "
                 f"depth around it, {z:.3f} m ± {spread * 1000:.0f} mm along the view"
             ),
+        )
+
+    def region(self, label: str, mask: np.ndarray) -> ObjectCloud | None:
+        """The points of the pixels of ``mask`` that have depth, as one cloud called
+        ``label`` (segment id −1: pixels no detector mask claimed, say); None when none of
+        them has depth."""
+        vv, uu = np.nonzero(mask & np.isfinite(self.points[..., 0]))
+        if len(vv) == 0:
+            return None
+        points = self.points[vv, uu]
+        return self._cloud(
+            label, [-1], rows_cols=(vv, uu), points=points, normals=self._normals_at(vv, uu)
         )
 
     def _on_surface(self, mask: np.ndarray) -> np.ndarray:
