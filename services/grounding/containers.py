@@ -18,7 +18,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.heightmap import HeightMap, height_map
-from common.lib.perception.pointcloud import ObjectCloud
+from common.lib.perception.pointcloud import ABOVE_SUPPORT_NOISE_M, ObjectCloud
 from common.lib.perception.shapes import OrientedRect, fit_circle, min_area_rect
 from services.grounding.objects import ObjectView
 from services.grounding.parts import PartPoint
@@ -66,16 +66,9 @@ WALL_FIT_MIN_M = 0.006
 STRAY_REACH_M = 0.05
 """Unlabelled points this close to a container's rim rectangle (m) may be its own: a mug's
 handle sticks out of its body by up to 5 cm."""
-STRAY_ABOVE_SUPPORT_M = 0.012
-"""Unlabelled points lower than this over the container's support (m) are the table: three
-sigma of a D435-class camera's depth noise at 1.2 m."""
 STRAY_WINDOW_PX = 60
-"""Unlabelled pixels are looked for this far around the container's mask (px): 5 cm at 0.45 m
+"""Unclaimed pixels are looked for this far around the container's mask (px): 5 cm at 0.45 m
 from a 515 px focal length."""
-STRAY_LABELS = frozenset({"table"})
-"""Points of no object or of the table at a container's rim height, next to its rim, are
-its wall's: the detector's mask, eroded by a pixel or two, leaves out a wall that the camera
-sees one or two pixels wide."""
 
 
 def _codes(cells: np.ndarray) -> np.ndarray:
@@ -261,30 +254,20 @@ class Container:
 
     @cached_property
     def stray(self) -> ObjectCloud | None:
-        """The points of no object (or of the table) within :data:`STRAY_REACH_M` of the rim's
-        rectangle, higher than :data:`STRAY_ABOVE_SUPPORT_M` over the container's support and
-        no higher than its rim: parts the detector's mask left out (a mask eroded by a pixel
-        or two loses a wall the camera sees one or two pixels wide, or a thin handle)."""
+        """The points no detected object claims (:meth:`SceneCloud.unclaimed_near`) within
+        :data:`STRAY_REACH_M` of the rim's rectangle, higher than
+        :data:`ABOVE_SUPPORT_NOISE_M` over the container's support and no higher than its
+        rim: parts the detector's mask left out (a mask eroded by a pixel or two loses a wall
+        the camera sees one or two pixels wide, or a thin handle)."""
         view, opening = self.view, self.opening
-        scene = view.scene
-        segmentation = scene.observation.segmentation
-        ids = [sid for sid, name in scene.labels.items() if name in STRAY_LABELS]
-        window = np.zeros(segmentation.shape, dtype=bool)
-        (u0, v0), (u1, v1) = view.cloud.pixels.min(axis=0), view.cloud.pixels.max(axis=0)
-        window[
-            max(v0 - STRAY_WINDOW_PX, 0) : v1 + STRAY_WINDOW_PX + 1,
-            max(u0 - STRAY_WINDOW_PX, 0) : u1 + STRAY_WINDOW_PX + 1,
-        ] = True
-        cloud = scene.region(
-            f"{view.label} (unlabelled)", window & ((segmentation < 0) | np.isin(segmentation, ids))
-        )
+        cloud = view.scene.unclaimed_near(view.label, STRAY_WINDOW_PX)
         if cloud is None:
             return None
         z = cloud.points[:, 2]
         local = np.abs(opening.rect.local(cloud.points[:, :2]))
         keep = (
             np.all(local <= opening.rect.half + STRAY_REACH_M, axis=1)
-            & (z > view.extents.support_z + STRAY_ABOVE_SUPPORT_M)
+            & (z > view.extents.support_z + ABOVE_SUPPORT_NOISE_M)
             & (z <= opening.rim_z + RIM_BELOW_M)
         )
         return cloud.subset(keep)

@@ -124,6 +124,12 @@ def area_weights(
     return distance**2 / np.maximum(cos, MIN_INCIDENCE_COS)
 
 
+UNCLAIMED_LABELS = frozenset({"table"})
+"""Pixels of these detections are no object's in particular: the table's mask, dilated by a
+pixel or two, takes the edge of what stands on it."""
+ABOVE_SUPPORT_NOISE_M = 0.012
+"""Points this little above the surface an object stands on may be that surface (m): three
+sigma of a D435-class camera's depth noise at 1.2 m."""
 EDGE_BAND_PX = 3
 """A detector's mask may reach this many pixels past the object's outline (a dilated mask)."""
 PAST_WINDOW_PX = 6
@@ -408,6 +414,29 @@ class SceneCloud:
         points = self.points[vv, uu]
         return self._cloud(
             label, [-1], rows_cols=(vv, uu), points=points, normals=self._normals_at(vv, uu)
+        )
+
+    def unclaimed_mask(self, label: str, margin_px: int) -> np.ndarray:
+        """(H, W) the pixels within ``margin_px`` (4-neighbour steps) of the mask of ``label``
+        that no detected object claims: unlabelled ones and those of
+        :data:`UNCLAIMED_LABELS` (a detector's mask eroded by a pixel or two leaves an
+        object's edge, or a thin part of it, to them)."""
+
+        def compute() -> np.ndarray:
+            segmentation = self.observation.segmentation
+            claimed_by_none = [sid for sid, name in self.labels.items() if name in UNCLAIMED_LABELS]
+            unclaimed = (segmentation < 0) | np.isin(segmentation, claimed_by_none)
+            return dilate(self.mask(label), margin_px) & unclaimed
+
+        return self.memoised(("unclaimed_mask", label, margin_px), compute)
+
+    def unclaimed_near(self, label: str, margin_px: int) -> ObjectCloud | None:
+        """The points of :meth:`unclaimed_mask` (None when none of them has depth)."""
+        return self.memoised(
+            ("unclaimed_near", label, margin_px),
+            lambda: self.region(
+                f"{label} (unclaimed around it)", self.unclaimed_mask(label, margin_px)
+            ),
         )
 
     def _on_surface(self, mask: np.ndarray) -> np.ndarray:

@@ -21,7 +21,6 @@ from common.contracts.observation import Observation
 from common.lib.perception.burst import MASK_SLACK_PX
 from common.lib.perception.extents import ObjectExtents, extent_along, object_extents
 from common.lib.perception.held import held_label, tool_frame
-from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
 PAD_HALF_M = (0.012, 0.016)
@@ -84,16 +83,9 @@ class SceneMeasure:
         return self.cloud.points[self._valid], self.observation.segmentation[self._valid]
 
     def _rim(self, label: str) -> np.ndarray:
-        """(N,) over :attr:`_surfaces`: the unlabelled pixels just outside ``label``'s mask,
+        """(N,) over :attr:`_surfaces`: the unclaimed pixels just outside ``label``'s mask,
         the object's own surface that an eroded detector mask left out."""
-
-        def compute() -> np.ndarray:
-            segmentation = self.observation.segmentation
-            mask = np.isin(segmentation, self.cloud.segment_ids(label))
-            unlabelled = ~np.isin(segmentation, list(self.observation.labels))
-            return (dilate(mask, MASK_SLACK_PX) & unlabelled)[self._valid]
-
-        return self.cloud.memoised(("unlabelled_rim", label), compute)
+        return self.cloud.unclaimed_mask(label, MASK_SLACK_PX)[self._valid]
 
     def obstacle_height(
         self,
