@@ -44,10 +44,17 @@ def working_end_center(view: ObjectView, part: str) -> PartPoint:
 
 def working_edge_direction(view: ObjectView, part: str, near: np.ndarray, radius_m: float):
     """Principal direction of the working end's points within ``radius_m`` of ``near``,
-    signed along +eef x (the tool's own frame) and its linearity (0–1)."""
+    signed along +eef x (the tool's own frame) and its linearity (0–1).
+
+    The tool hangs from the fingers along eef z and its working edge runs across that axis,
+    so the points are flattened onto the plane across eef z first: the depth noise along an
+    oblique view, which the few end points of a thin blade do not average out, would tip the
+    edge out of that plane."""
     points = view.points[_held_end(view, part).band]
     close = np.linalg.norm(points - near, axis=1) <= radius_m
-    found = principal_direction(points[close]) if close.sum() >= MIN_END_POINTS else None
+    hanging = view.eef.rotation[:, 2]
+    flat = points[close] - np.outer(points[close] @ hanging, hanging)
+    found = principal_direction(flat) if close.sum() >= MIN_END_POINTS else None
     if found is None:
         raise GroundingError(
             f"the {part} of {view.label!r} has no edge near the keypoint: "

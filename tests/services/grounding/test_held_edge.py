@@ -1,0 +1,32 @@
+"""A held tool's working edge runs across the axis the tool hangs along (eef z): depth noise
+along an oblique view does not tip it out of that plane (realistic cut seed 10003 tipped a
+thin blade's edge 19° before).
+
+The simulator's ground truth is read here, for the tests only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.held import tool_frame
+from common.runtime.settings import GroundingSettings
+from services.grounding.vision import VisionModule
+from tests.services.grounding.helpers import skill_for
+
+EDGE = "edge_tangent(knife_edge_center)"
+
+
+def test_a_blades_edge_lies_across_the_axis_it_hangs_along(renders):
+    robot = renders.robot
+    robot.reset(ResetRequest(scene="cut", seed=10003, condition="realistic"))
+    observation = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
+    truth = next(v for k, v in robot.scene.ground_truth_axes().items() if "edge_tangent" in k)
+    grounded = VisionModule(GroundingSettings()).ground(skill_for([EDGE]), observation)
+    edge = np.asarray(grounded.grounding.axes[EDGE].vector)
+    hanging = tool_frame(observation).rotation[:, 2]
+    assert abs(edge @ hanging) < 1e-6
+    angle = np.degrees(np.arccos(np.clip(edge @ truth / np.linalg.norm(truth), -1.0, 1.0)))
+    assert angle < 5.0
