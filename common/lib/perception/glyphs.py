@@ -52,6 +52,10 @@ MIN_TOP_POINTS = 30
 TOP_BAND_M = 0.006
 """Points within this of the top height belong to the top face (depth noise ≈ 3 mm at 1 m)."""
 
+COMPACT_SPREAD = 2.0
+"""A square's points lie within 1.77 times their median distance from its centre (its corners
+at √2 half sizes, the median at 0.8): twice the median keeps the whole face."""
+
 RING_PX = (4, 8)
 """The surface under a block is read in this ring of pixels around its mask (masks may be
 dilated by up to 3 px, so the ring starts outside the block)."""
@@ -201,7 +205,7 @@ def block_faces(
         )
     top_z = float(np.percentile(points[:, 2], 95))
     top_z = float(np.median(points[points[:, 2] > top_z - TOP_BAND_M, 2]))
-    top = points[np.abs(points[:, 2] - top_z) < TOP_BAND_M]
+    top = _compact(points[np.abs(points[:, 2] - top_z) < TOP_BAND_M])
     rect = min_area_rect(top[:, :2]) if len(top) >= MIN_TOP_POINTS else None
     if rect is None:
         raise GroundingError(
@@ -232,6 +236,16 @@ def block_faces(
     side_centre = np.array([*(centre_xy + front * half), top_z - half])
     side_face = Face(side_centre, np.cross(z_axis, normal), z_axis, half)
     return top_face, side_face
+
+
+def _compact(points: np.ndarray) -> np.ndarray:
+    """The top-face points within :data:`COMPACT_SPREAD` times their median horizontal
+    distance from their median: a mask dilated over a neighbouring block takes a sliver of
+    its top, at the same height, that would turn and shift the face's rectangle."""
+    if len(points) == 0:
+        return points
+    distance = np.linalg.norm(points[:, :2] - np.median(points[:, :2], axis=0), axis=1)
+    return points[distance <= COMPACT_SPREAD * np.median(distance)]
 
 
 def _half_size(
@@ -333,16 +347,21 @@ def sample_face(
     return sample_points(rgb, depth_m, intrinsics, camera_pose, points).reshape(GRID, GRID)
 
 
-def _face_scores(samples: np.ndarray) -> np.ndarray:
-    """(26,) best correlation per letter over samples (S, GRID²) and the 4 rotations.
+def _face_scores(samples: np.ndarray) -> np.ndarray | None:
+    """(26,) best correlation per letter over samples (S, GRID²) and the 4 rotations; None
+    when the face is not seen (every row has more than a third of its samples missing:
+    hidden behind something, or off the image).
 
     Missing samples take the row's mean (they add nothing to the correlation); rows with
     more than a third missing or without contrast score 0.
     """
     missing = np.isnan(samples)
+    seen = missing.mean(axis=1) < 1 / 3
+    if not seen.any():
+        return None
     means = np.nanmean(np.where(missing.all(axis=1, keepdims=True), 0.0, samples), axis=1)
     filled = np.where(missing, means[:, None], samples)
-    usable = (missing.mean(axis=1) < 1 / 3) & (filled.std(axis=1) > MIN_CONTRAST)
+    usable = seen & (filled.std(axis=1) > MIN_CONTRAST)
     normalised = _normalise(filled) * usable[:, None]
     scores = np.einsum("lrp,sp->lrs", templates()[:, list(ROTATIONS)], normalised)
     return scores.reshape(len(LETTERS), -1).max(axis=1)
@@ -358,7 +377,9 @@ def read_glyph(
     """The letter on the cube under ``mask`` (H, W bool) in the view ``rgb`` (H, W, 3 uint8)
     / ``depth_m`` (H, W m along the optical axis, 0 = no return), with ``camera_pose`` the
     camera in the base frame (OpenCV optical). Reads the top face and the side face toward
-    the camera (both carry the letter) and averages their per-letter scores.
+    the camera (both carry the letter) and averages their per-letter scores over the faces
+    that are seen (a face hidden behind another object is evidence of nothing; a blank
+    one scores 0).
 
     Raises :class:`GroundingError` when too few valid depth points rectify the top face.
     """
@@ -374,7 +395,15 @@ def read_glyph(
             ]
         )
         samples = sample_points(rgb, depth_m, intrinsics, camera_pose, points)
-        per_face.append(_face_scores(samples.reshape(-1, GRID * GRID)))
+        scored = _face_scores(samples.reshape(-1, GRID * GRID))
+        if scored is not None:
+            per_face.append(scored)
+    if not per_face:
+        raise GroundingError(
+            "letter block: neither its top nor its front face is seen (both hidden or off "
+            "the image)",
+            hint="move what stands in front of the block, or the camera",
+        )
     scores = np.mean(per_face, axis=0)
     order = np.argsort(scores)[::-1]
     best, second = float(scores[order[0]]), float(scores[order[1]])

@@ -9,6 +9,7 @@ import pytest
 
 from common.contracts.errors import GroundingError
 from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.lib.perception.glyphs import LETTERS, read_glyph, render_glyph, templates
 from common.lib.perception.pointcloud import project
 from services.sim_robot.scenes import parts
@@ -54,6 +55,21 @@ def test_every_block_letter_is_read_surely(robot: SimRobot, condition: str):
             assert (glyph.letter, glyph.sure) == (letter, True), f"{condition} {seed}: {glyph}"
             read += 1
     assert read >= 3 * len(SEEDS)
+
+
+@pytest.mark.parametrize(
+    ("seed", "letter", "why"),
+    [
+        (13000, "E", "its front face is hidden behind a can standing in front of it"),
+        (13001, "E", "its mask, dilated over the next block, takes a sliver of that top"),
+    ],
+)
+def test_a_block_is_read_from_what_of_it_is_seen(robot: SimRobot, seed, letter, why):
+    robot.reset(ResetRequest(scene="fix_typo", seed=seed, condition="realistic"))
+    obs = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
+    mask = _block_masks(robot, obs)[letter]
+    glyph = read_glyph(obs.rgb, obs.depth_m, mask, obs.intrinsics, obs.camera_pose)
+    assert (glyph.letter, glyph.sure) == (letter, True), f"{why}: {glyph}"
 
 
 def test_too_few_valid_depth_pixels_raise_a_grounding_error(robot: SimRobot):
