@@ -28,7 +28,7 @@ from services.agents.heuristic.feedback import refine_decomposition
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.reach import reachable_from_above
 from services.agents.heuristic.rules_pick import ELONGATED, PALM_ABOVE_TCP
-from services.agents.heuristic.typo import find_typo, letter_of
+from services.agents.heuristic.typo import find_typo
 
 UNSCREW_STROKES = 5
 """Strokes (grasp, turn, let go and turn back) the unscrewing plan uses."""
@@ -339,10 +339,8 @@ def _fix_typo(b: Binding, plan: Plan) -> str:
     plan.add(f"lower_{slug(spare)}", f"Lower {spare} onto the table beside {neighbour}.")
     plan.add(f"release_{slug(spare)}", f"Open the gripper to let go of {spare}.")
     plan.add(f"retreat_from_{slug(spare)}", "Move the gripper straight up.")
-    shown = "".join(letter_of(label) for label in typo.row)
     return (
-        f"The row reads {shown}; replacing {letter_of(wrong)} with the spare "
-        f"{letter_of(spare)} spells {typo.word}."
+        f"The row reads {typo.shown}; replacing {wrong} with the spare {spare} spells {typo.word}."
     )
 
 

@@ -13,6 +13,7 @@ general dictionary); when several replacements give words, the commonest wins.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from common.contracts.errors import AgentError
 from common.lib.lexicon import occurrences, swapped
+from common.lib.perception.glyphs import LETTERS
 from common.lib.perception.words import head_noun
 from services.agents.heuristic.measure import SceneMeasure
 
@@ -28,12 +30,15 @@ LETTER_BLOCK = re.compile(r"(?:^|\s)block\s+([a-z])$", re.IGNORECASE)
 
 @dataclass(frozen=True)
 class Typo:
-    """The row's labels in reading order, the wrong block, the spare and the word meant."""
+    """The row's labels in reading order, the wrong block, the spare, the word meant and the
+    row as read."""
 
     row: tuple[str, ...]
     wrong: str
     spare: str
     word: str
+    shown: str
+    """The row's letters as read, ``?`` for a block whose letter could not be read."""
 
     @property
     def index(self) -> int:
@@ -58,19 +63,20 @@ def letter_of(label: str) -> str:
     return found.group(1).upper() if found else ""
 
 
+MAX_UNREAD = 2
+"""Blocks whose letter could not be read that the typo may still be found around: the
+letters they could carry are tried (26 each)."""
+
+
 def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
-    """The typo of the word of letter blocks in view (see the module docstring)."""
-    blocks = [label for label in measure.labels if letter_of(label)]
-    unread = [
-        label for label in measure.labels if head_noun(label) == "block" and not letter_of(label)
-    ]
-    if unread:
-        raise AgentError(
-            f"the letters on {', '.join(sorted(unread))} could not be read with confidence "
-            f"(read: {', '.join(sorted(blocks)) or 'none'}); I do not guess a letter",
-            hint="give the camera a clearer view of the blocks' tops, or name the letters "
-            "with an edit of the decomposition",
-        )
+    """The typo of the word of letter blocks in view (see the module docstring).
+
+    A block whose letter could not be read is no guess: every letter it could carry is tried,
+    and the typo is found only when all the readings that make a misspelled row (no word as
+    it stands) and a fix agree on which block to swap for the spare."""
+    blocks = [label for label in measure.labels if head_noun(label) == "block" or letter_of(label)]
+    unread = [label for label in blocks if not letter_of(label)]
+    read = sorted(label for label in blocks if letter_of(label))
     if len(blocks) < 3:
         raise AgentError(
             f"fixing a typo needs a word of letter blocks; visible letter blocks: "
@@ -89,18 +95,45 @@ def find_typo(measure: SceneMeasure, instruction: str = "") -> Typo:
         )
     row.sort(key=lambda label: centres[label][1])
     spare = spares[0]
-    shown = "".join(letter_of(label) for label in row)
-    candidates = []
-    for i in range(len(row)):
-        word = swapped(shown, i, letter_of(spare))
-        if word != shown and occurrences(word) > 0:
-            candidates.append((-occurrences(word), i, word))
-    if not candidates:
+    unsure = AgentError(
+        f"the letters on {', '.join(sorted(unread))} could not be read with confidence "
+        f"(read: {', '.join(read) or 'none'}), and the letters read do not tell the typo "
+        "whatever they are; I do not guess a letter",
+        hint="give the camera a clearer view of the blocks' tops, or name the letters "
+        "with an edit of the decomposition",
+    )
+    if len(unread) > MAX_UNREAD:
+        raise unsure
+    fixes: dict[int, list[tuple[int, str]]] = {}
+    for letters in itertools.product(LETTERS, repeat=len(unread)):
+        reading = dict(zip(unread, letters, strict=True))
+        shown = "".join(letter_of(label) or reading[label] for label in row)
+        if unread and occurrences(shown) > 0:
+            continue  # this reading would leave no typo in the row
+        fix = _commonest_fix(shown, letter_of(spare) or reading[spare])
+        if fix is not None:
+            fixes.setdefault(fix[1], []).append((fix[0], fix[2]))
+    if len(fixes) > 1 or (unread and not fixes):
+        raise unsure
+    if not fixes:
+        shown = "".join(letter_of(label) for label in row)
         raise AgentError(
             f"the row reads {shown!r} and the spare block is {letter_of(spare)!r}, but no "
             f"single swap gives a word I know{' for ' + repr(instruction) if instruction else ''}",
             hint="check the letters read from the blocks, or use an LLM provider for the "
             "Task Decomposer",
         )
-    _, index, word = min(candidates)
-    return Typo(row=tuple(row), wrong=row[index], spare=spare, word=word)
+    ((index, words),) = fixes.items()
+    shown = "".join(letter_of(label) or "?" for label in row)
+    return Typo(row=tuple(row), wrong=row[index], spare=spare, word=min(words)[1], shown=shown)
+
+
+def _commonest_fix(shown: str, letter: str) -> tuple[int, int, str] | None:
+    """(−occurrences, index, word) of the commonest word that putting ``letter`` at one
+    position of ``shown`` makes, or None."""
+    candidates = []
+    for i in range(len(shown)):
+        word = swapped(shown, i, letter)
+        if word != shown and occurrences(word) > 0:
+            candidates.append((-occurrences(word), i, word))
+    return min(candidates) if candidates else None
