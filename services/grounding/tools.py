@@ -50,7 +50,8 @@ def working_edge_direction(view: ObjectView, part: str, near: np.ndarray, radius
     so the points are flattened onto the plane across eef z first: the depth noise along an
     oblique view, which the few end points of a thin blade do not average out, would tip the
     edge out of that plane."""
-    points = view.points[_held_end(view, part).band]
+    end = _held_end(view, part)
+    points = np.vstack([view.points[end.band], end.ranged])
     close = np.linalg.norm(points - near, axis=1) <= radius_m
     hanging = view.eef.rotation[:, 2]
     flat = points[close] - np.outer(points[close] @ hanging, hanging)

@@ -22,7 +22,15 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
-from common.lib.perception.pointcloud import ObjectCloud, SceneCloud, project
+from common.lib.perception.masks import dilate
+from common.lib.perception.pointcloud import (
+    EDGE_BAND_PX,
+    ObjectCloud,
+    SceneCloud,
+    pixel_rays,
+    project,
+    to_base,
+)
 
 
 @dataclass(frozen=True)
@@ -131,6 +139,7 @@ class WorkingEnd:
     far_m: float  # depth of the far end along eef z from the TCP
     center: np.ndarray  # (3,) base frame: far end, middle of the lower quarter in eef x, y
     size_m: np.ndarray  # (2,) extent in eef x and y of the tool's lower quarter
+    ranged: np.ndarray  # (M, 3) base frame: a flat tool's end pixels without depth, on its plane
 
 
 def working_end(
@@ -153,7 +162,9 @@ def working_end(
     (the far end of a long dark brush loses its depth returns; see :func:`hidden_ends`) is not
     trusted: the tool hangs from the gripper's axis, so that end reaches at least as far out
     as the mirror image of the seen end about the axis, and the face's centre across the
-    tool comes from the robot's TCP frame rather than from the part of the tool in view."""
+    tool comes from the robot's TCP frame rather than from the part of the tool in view. A
+    flat tool (a blade, :data:`FLAT_TOOL_M`) whose mask returns no depth over much of it is
+    measured with those pixels placed on the plane it is pinched in (:func:`on_pinch_plane`)."""
     local = frame.local(cloud.points)
     tool = attached(cloud.points, frame.origin)
     if tool.sum() < MIN_END_POINTS:
@@ -173,15 +184,69 @@ def working_end(
     across = tool & (local[:, 2] >= far - max(END_BAND_M, END_BAND_FRACTION * length))
     lo = np.percentile(local[across, :2], 1, axis=0)
     hi = np.percentile(local[across, :2], 99, axis=0)
+    plane = np.zeros((0, 3))
     if observation is not None:
-        far += further_seen(observation, frame, local[band], far)
-        low_hidden, high_hidden = hidden_ends(observation, frame, local[across], (lo, hi))
+        # the tool's mask without depth returns, less the EDGE_BAND_PX a mask may reach past
+        # the tool: where the detector sees the tool and the depth does not answer
+        ids = [sid for sid, name in observation.labels.items() if name == cloud.label]
+        inner = ~dilate(~np.isin(observation.segmentation, ids), EDGE_BAND_PX)
+        inner &= observation.depth_m <= 0
+        far += further_seen(observation, frame, local[band], far, inner)
+        # a flat tool's, on the plane it is pinched in
+        flat = hi[1] - lo[1] <= FLAT_TOOL_M
+        plane = on_pinch_plane(observation, frame, inner) if flat else np.zeros((0, 3))
+        if len(plane) >= MIN_END_POINTS:
+            far = max(far, float(np.percentile(plane[:, 2], END_PERCENTILE)))
+            lower = plane[plane[:, 2] >= far - max(END_BAND_M, END_BAND_FRACTION * length)]
+            if len(lower) >= MIN_END_POINTS:
+                lo[0] = min(lo[0], float(np.percentile(lower[:, 0], 1)))
+                hi[0] = max(hi[0], float(np.percentile(lower[:, 0], 99)))
+        low_hidden, high_hidden = hidden_ends(observation, frame, local[across], (lo, hi), inner)
         lo, hi = (
             np.where(low_hidden, np.minimum(lo, -hi), lo),
             np.where(high_hidden, np.maximum(hi, -lo), hi),
         )
     center = frame.to_base(np.array([*(lo + hi) / 2.0, far]))
-    return WorkingEnd(band=band, local=local, far_m=far, center=center, size_m=hi - lo)
+    ranged = plane[plane[:, 2] >= far - min(END_BAND_M, END_BAND_FRACTION * max(length, 1e-3))]
+    return WorkingEnd(
+        band=band,
+        local=local,
+        far_m=far,
+        center=center,
+        size_m=hi - lo,
+        ranged=frame.origin + ranged @ frame.rotation.T,
+    )
+
+
+FLAT_TOOL_M = 0.025
+"""A tool whose lower part spans less than this across the pinch (eef y, m) is flat: a blade,
+lying in the plane across the pinch axis (the depth noise of an oblique view makes a 2 mm
+blade's few points span up to 2 cm; a brush or an eraser block is 3 cm thick or more)."""
+PLANE_REACH_M = 0.25
+"""Pixels on the pinch plane farther than this from the TCP are not the tool's (m)."""
+
+
+def on_pinch_plane(observation: Observation, frame: ToolFrame, pixels: np.ndarray) -> np.ndarray:
+    """(N, 3) eef-frame points where the rays of ``pixels`` (H, W bool) meet the plane across
+    the pinch axis (eef y) through the TCP, within :data:`PLANE_REACH_M` of the TCP and below
+    it along eef z: a flat tool held between the fingers (a blade, :data:`FLAT_TOOL_M`) lies
+    in that plane, so the pixels of its mask that return no depth (a thin, shiny blade seen
+    edge-on) are placed there."""
+    vv, uu = np.nonzero(pixels)
+    if len(vv) == 0:
+        return np.zeros((0, 3))
+    rays = to_base(observation, pixel_rays(observation)[vv, uu]) - np.asarray(
+        observation.camera_pose.position, dtype=float
+    )
+    camera = np.asarray(observation.camera_pose.position, dtype=float)
+    normal = frame.rotation[:, 1]
+    facing = rays @ normal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((frame.origin - camera) @ normal) / facing
+    ok = np.isfinite(t) & (t > 0) & (np.abs(facing) > 1e-6 * np.linalg.norm(rays, axis=1))
+    local = frame.local(camera + t[ok, None] * rays[ok])
+    near = (np.linalg.norm(local, axis=1) <= PLANE_REACH_M) & (local[:, 2] > 0)
+    return local[near]
 
 
 PROBE_STEPS_M = (0.006, 0.012, 0.018)
@@ -197,6 +262,7 @@ def hidden_ends(
     frame: ToolFrame,
     local: np.ndarray,
     bounds: tuple[np.ndarray, np.ndarray],
+    mask: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(2,) bool each: whether the low and the high end, in eef x and y, of the tool's points
     ``local`` (eef frame; visible extent ``bounds``) are hidden while the other end is seen.
@@ -208,7 +274,8 @@ def hidden_ends(
     the filters: a dark face's returns are sparse and lone returns count as flying pixels; or
     the gripper in front of it), the tool may go on. An end is hidden when most of its
     answered probes say it may go on and the other end is seen ending (when neither end is
-    seen ending the view says nothing about either)."""
+    seen ending the view says nothing about either). As in :func:`further_seen`, a probe on a
+    pixel of the tool's ``mask`` without a depth return says the tool may go on."""
     depth = observation.depth_m
     height, width = depth.shape
     world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
@@ -239,23 +306,33 @@ def hidden_ends(
             seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
             past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
             on = int((seen > 0).sum()) - past
+            if mask is not None:
+                on += int((inside & (seen == 0) & _on_mask(mask, uv)).sum())
             ends_seen[side, axis] = past > on
             goes_on[side, axis] = on > past
     hidden = goes_on & ends_seen[::-1]
     return hidden[0], hidden[1]
 
 
-FURTHER_STEPS_M = tuple(0.002 * k for k in range(1, 11))
+FURTHER_STEPS_M = tuple(0.002 * k for k in range(1, 31))
 """How far past the far end of its points the view is asked whether the tool goes on."""
 
 
-def further_seen(observation: Observation, frame: ToolFrame, end: np.ndarray, far: float) -> float:
+def further_seen(
+    observation: Observation,
+    frame: ToolFrame,
+    end: np.ndarray,
+    far: float,
+    mask: np.ndarray | None = None,
+) -> float:
     """How much further along eef z than ``far`` the view still shows the tool (m, ≥ 0): the
     points of the end band ``end`` (eef frame) are moved down to ``far`` plus each of
     :data:`FURTHER_STEPS_M` in turn; the tool goes on while most of the moved points that
     get a depth return see their own depth or nearer, not the background past them (the
     lowest millimetres of a face are lost to an eroded mask and to the filters that drop the
-    lone returns of a dark face; the depth image still shows them)."""
+    lone returns of a dark face; the depth image still shows them). A moved point on a pixel
+    of ``mask`` (H, W: the tool's, without a depth return) counts for the tool too: the
+    detector sees it there, where a thin or shiny blade returns no depth at all."""
     world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
     depth = observation.depth_m
     height, width = depth.shape
@@ -273,7 +350,18 @@ def further_seen(observation: Observation, frame: ToolFrame, end: np.ndarray, fa
         seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
         past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
         on = int((seen > 0).sum()) - past
+        if mask is not None:
+            on += int((inside & (seen == 0) & _on_mask(mask, uv)).sum())
         if on <= past:
             break
         reached = step
     return reached
+
+
+def _on_mask(mask: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(N,) whether the pixels ``uv`` (N, 2; off-image ones False) lie on ``mask``."""
+    height, width = mask.shape
+    inside = (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
+    on = np.zeros(len(uv), dtype=bool)
+    on[inside] = mask[uv[inside, 1], uv[inside, 0]]
+    return on

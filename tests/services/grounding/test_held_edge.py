@@ -1,6 +1,8 @@
 """A held tool's working edge runs across the axis the tool hangs along (eef z): depth noise
 along an oblique view does not tip it out of that plane (realistic cut seed 10003 tipped a
-thin blade's edge 19° before).
+thin blade's edge 19° before); and a blade whose mask returns little depth is measured on the
+plane it is pinched in (realistic seed 13004 saw 4 cm of a 14 cm blade, its edge centre
+6.7 cm off).
 
 The simulator's ground truth is read here, for the tests only.
 """
@@ -30,3 +32,19 @@ def test_a_blades_edge_lies_across_the_axis_it_hangs_along(renders):
     assert abs(edge @ hanging) < 1e-6
     angle = np.degrees(np.arccos(np.clip(edge @ truth / np.linalg.norm(truth), -1.0, 1.0)))
     assert angle < 5.0
+
+
+def test_a_blade_without_depth_is_measured_on_the_plane_it_is_pinched_in(renders):
+    robot = renders.robot
+    robot.reset(ResetRequest(scene="cut", seed=13004, condition="realistic"))
+    observation = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
+    truth = robot.scene.ground_truth_keypoints()["knife_edge_center"]
+    blade = observation.segmentation == next(
+        sid for sid, name in observation.labels.items() if name == "knife"
+    )
+    assert (observation.depth_m[blade] <= 0).mean() > 0.5  # most of the blade returns no depth
+    grounded = VisionModule(GroundingSettings()).ground(
+        skill_for(["knife_edge_center", EDGE]), observation
+    )
+    edge_center = np.asarray(grounded.grounding.keypoints["knife_edge_center"].position)
+    assert np.linalg.norm(edge_center - truth) < 0.012
