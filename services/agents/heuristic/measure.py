@@ -21,11 +21,13 @@ from common.contracts.observation import Observation
 from common.lib.perception.burst import MASK_SLACK_PX
 from common.lib.perception.extents import ObjectExtents, extent_along, object_extents
 from common.lib.perception.held import held_label, tool_frame
-from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
+from common.lib.perception.pointcloud import ABOVE_SUPPORT_NOISE_M, ObjectCloud, SceneCloud
 
 PAD_HALF_M = (0.012, 0.016)
 """Half size of the area a finger pad sweeps when it comes down (along, across the pinch; m),
 a little larger than the pad itself."""
+MIN_ABOVE_POINTS = 20
+"""Fewer points than this above the support: a flat object, measured from all its points."""
 PALM_HALF_M = (0.059, 0.034)
 """Half size of the palm seen from above (along, across the pinch; m), with margin."""
 
@@ -56,8 +58,15 @@ class SceneMeasure:
         return object_extents(self.cloud, label)
 
     def width_along(self, label: str, yaw: float) -> float:
-        """Extent of ``label``'s visible points along the direction ``yaw`` (m)."""
-        return extent_along(self.points(label), yaw)
+        """Extent of ``label``'s visible points along the direction ``yaw`` (m) — of those
+        above the surface it stands on (:data:`ABOVE_SUPPORT_NOISE_M`) when there are any:
+        the fingers close above it, and a detector's mask spilt onto it takes table points
+        that are not the object's."""
+        cloud = self.points(label)
+        above = cloud.points[:, 2] > self.size(label).support_z + ABOVE_SUPPORT_NOISE_M
+        if above.sum() >= MIN_ABOVE_POINTS:
+            cloud = cloud.subset(above)
+        return extent_along(cloud, yaw)
 
     @property
     def gripper_opening_m(self) -> float:

@@ -151,6 +151,9 @@ OPEN_PAD_OFFSET_M = 0.0475
 """Open fingers: each pad's centre lies this far from the TCP along the pinch (m)."""
 MAX_PINCH_WIDTH_M = 0.07
 """Widest footprint the open gripper closes on with room to spare (m)."""
+SIDE_TURNS_RAD = tuple(np.radians(d) for d in (-30.0, -15.0, 15.0, 30.0))
+"""Pinches turned off an object's sides tried when the pads would come down on something
+beside it (a neighbouring block in a row): the pads close on two edges and turn it square."""
 
 
 def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
@@ -169,6 +172,15 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
         across = facts.measure.width_along(label, base + np.pi / 2)
         if across <= MAX_PINCH_WIDTH_M:
             options.append(base + np.pi / 2)
+    sides = list(options)
+    if not round_footprint:
+        # turned off the sides, the pads close on two edges and square the object up
+        options += [
+            yaw + turn
+            for yaw in sides
+            for turn in SIDE_TURNS_RAD
+            if facts.measure.width_along(label, yaw + turn) <= MAX_PINCH_WIDTH_M
+        ]
     centre = size.center[:2]
     offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
     places = [(centre, ()), *_known_placement(facts, label)]
@@ -183,7 +195,10 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
     def turn(yaw: float) -> float:
         return abs(pinch_angle(yaw, current) - current)
 
-    best = min(options, key=lambda yaw: (round(blocked(yaw), 2), turn(yaw)))
+    def off_side(yaw: float) -> float:
+        return min(abs(pinch_angle(yaw, side) - side) for side in sides)
+
+    best = min(options, key=lambda yaw: (round(blocked(yaw), 2), off_side(yaw), turn(yaw)))
     angle = pinch_angle(best, current)
     why = (
         "round: keep the pinch"
