@@ -43,8 +43,9 @@ def working_end_center(view: ObjectView, part: str) -> PartPoint:
 
 
 def working_edge_direction(view: ObjectView, part: str, near: np.ndarray, radius_m: float):
-    """Principal direction of the working end's points within ``radius_m`` of ``near``,
-    signed along +eef x (the tool's own frame) and its linearity (0–1).
+    """Principal direction of the working end's points within ``radius_m`` of ``near`` (of
+    all of them when too few are that close), signed along +eef x (the tool's own frame) and
+    its linearity (0–1).
 
     The tool hangs from the fingers along eef z and its working edge runs across that axis,
     so the points are flattened onto the plane across eef z first: the depth noise along an
@@ -53,13 +54,18 @@ def working_edge_direction(view: ObjectView, part: str, near: np.ndarray, radius
     end = _held_end(view, part)
     points = np.vstack([view.points[end.band], end.ranged])
     close = np.linalg.norm(points - near, axis=1) <= radius_m
+    if close.sum() < MIN_END_POINTS:
+        # the keypoint lies where the view returned little of the edge (a blade's middle
+        # placed from its seen ends): the whole end band gives the edge's direction
+        close = np.ones(len(points), dtype=bool)
     hanging = view.eef.rotation[:, 2]
     flat = points[close] - np.outer(points[close] @ hanging, hanging)
     found = principal_direction(flat) if close.sum() >= MIN_END_POINTS else None
     if found is None:
         raise GroundingError(
             f"the {part} of {view.label!r} has no edge near the keypoint: "
-            f"{int(close.sum())} end points within {radius_m * 100:.0f} cm"
+            f"{int(close.sum())} end points within {radius_m * 100:.0f} cm or in the end band "
+            f"(need {MIN_END_POINTS})"
         )
     direction, linearity = found
     if direction @ view.eef.rotation[:, 0] < 0:

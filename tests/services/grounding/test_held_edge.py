@@ -48,3 +48,16 @@ def test_a_blade_without_depth_is_measured_on_the_plane_it_is_pinched_in(renders
     )
     edge_center = np.asarray(grounded.grounding.keypoints["knife_edge_center"].position)
     assert np.linalg.norm(edge_center - truth) < 0.012
+
+
+def test_an_edge_is_found_when_its_centre_lies_where_the_blade_returned_no_depth(renders):
+    # realistic seed 14005: the blade's middle, placed from its seen ends, has 7 of the end
+    # band's points within 4 cm; the whole band gives the edge's direction
+    robot = renders.robot
+    robot.reset(ResetRequest(scene="cut", seed=14005, condition="realistic"))
+    observation = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
+    truth = next(v for k, v in robot.scene.ground_truth_axes().items() if "edge_tangent" in k)
+    grounded = VisionModule(GroundingSettings()).ground(skill_for([EDGE]), observation)
+    edge = np.asarray(grounded.grounding.axes[EDGE].vector)
+    angle = np.degrees(np.arccos(np.clip(edge @ truth / np.linalg.norm(truth), -1.0, 1.0)))
+    assert angle < 5.0
