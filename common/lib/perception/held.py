@@ -235,10 +235,8 @@ def on_pinch_plane(observation: Observation, frame: ToolFrame, pixels: np.ndarra
     vv, uu = np.nonzero(pixels)
     if len(vv) == 0:
         return np.zeros((0, 3))
-    rays = to_base(observation, pixel_rays(observation)[vv, uu]) - np.asarray(
-        observation.camera_pose.position, dtype=float
-    )
     camera = np.asarray(observation.camera_pose.position, dtype=float)
+    rays = to_base(observation, pixel_rays(observation)[vv, uu]) - camera
     normal = frame.rotation[:, 1]
     facing = rays @ normal
     with np.errstate(divide="ignore", invalid="ignore"):
