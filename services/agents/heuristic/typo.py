@@ -3,7 +3,8 @@
 Letter blocks are labelled ``… block <X>``: a detector that reads letters says ``letter block
 X``; one that says only ``block`` has its instances named by the letter the perception library
 reads from their pixels (``block X``, :mod:`common.lib.perception.instances`), or numbered
-(``block 2``) where no letter could be read with confidence — then the typo cannot be found and
+(``block 2``) where no letter could be read with confidence — then the typo is found only if
+every letter such a block could carry leads to the same swap (:func:`find_typo`), and otherwise
 the error names those blocks. The blocks standing in a row (footprint centres off the row's
 line by less than a block's observed width) spell a word read left to right as the camera sees
 it — along world +y; the block lying away from the row is the spare. The typo is the row letter
