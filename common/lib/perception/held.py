@@ -274,9 +274,6 @@ def hidden_ends(
     answered probes say it may go on and the other end is seen ending (when neither end is
     seen ending the view says nothing about either). As in :func:`further_seen`, a probe on a
     pixel of the tool's ``mask`` without a depth return says the tool may go on."""
-    depth = observation.depth_m
-    height, width = depth.shape
-    world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
     ends_seen = np.zeros((2, 2), dtype=bool)
     goes_on = np.zeros((2, 2), dtype=bool)
     for axis in (0, 1):
@@ -290,22 +287,7 @@ def hidden_ends(
                 moved = ends.copy()
                 moved[:, axis] = bound + sign * step
                 probes.append(moved)
-            probes = frame.origin + np.vstack(probes) @ frame.rotation.T
-            z = probes @ world_to_camera[2, :3] + world_to_camera[2, 3]
-            uv = np.rint(project(observation, probes)).astype(int)
-            inside = (
-                (z > 0)
-                & (uv[:, 0] >= 0)
-                & (uv[:, 0] < width)
-                & (uv[:, 1] >= 0)
-                & (uv[:, 1] < height)
-            )
-            seen = np.zeros(len(probes))
-            seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
-            past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
-            on = int((seen > 0).sum()) - past
-            if mask is not None:
-                on += int((inside & (seen == 0) & _on_mask(mask, uv)).sum())
+            on, past = _probe_votes(observation, frame, np.vstack(probes), mask)
             ends_seen[side, axis] = past > on
             goes_on[side, axis] = on > past
     hidden = goes_on & ends_seen[::-1]
@@ -331,35 +313,36 @@ def further_seen(
     lone returns of a dark face; the depth image still shows them). A moved point on a pixel
     of ``mask`` (H, W: the tool's, without a depth return) counts for the tool too: the
     detector sees it there, where a thin or shiny blade returns no depth at all."""
-    world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
-    depth = observation.depth_m
-    height, width = depth.shape
     reached = 0.0
     for step in FURTHER_STEPS_M:
         moved = end.copy()
         moved[:, 2] = far + step
-        probes = frame.origin + moved @ frame.rotation.T
-        z = probes @ world_to_camera[2, :3] + world_to_camera[2, 3]
-        uv = np.rint(project(observation, probes)).astype(int)
-        inside = (
-            (z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
-        )
-        seen = np.zeros(len(probes))
-        seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
-        past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
-        on = int((seen > 0).sum()) - past
-        if mask is not None:
-            on += int((inside & (seen == 0) & _on_mask(mask, uv)).sum())
+        on, past = _probe_votes(observation, frame, moved, mask)
         if on <= past:
             break
         reached = step
     return reached
 
 
-def _on_mask(mask: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """(N,) whether the pixels ``uv`` (N, 2; off-image ones False) lie on ``mask``."""
-    height, width = mask.shape
-    inside = (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
-    on = np.zeros(len(uv), dtype=bool)
-    on[inside] = mask[uv[inside, 1], uv[inside, 0]]
-    return on
+def _probe_votes(
+    observation: Observation, frame: ToolFrame, local: np.ndarray, mask: np.ndarray | None
+) -> tuple[int, int]:
+    """How many of the probe points ``local`` (eef frame) the view shows on the tool and how
+    many it sees past (its depth there :data:`PAST_MARGIN_M` beyond the probe: the
+    background). A probe on a pixel of ``mask`` (H, W: the tool's, without a depth return)
+    counts as on the tool."""
+    depth = observation.depth_m
+    height, width = depth.shape
+    world_to_camera = np.linalg.inv(observation.camera_pose.matrix())
+    probes = frame.origin + local @ frame.rotation.T
+    z = probes @ world_to_camera[2, :3] + world_to_camera[2, 3]
+    uv = np.rint(project(observation, probes)).astype(int)
+    inside = (z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
+    seen = np.zeros(len(probes))
+    seen[inside] = depth[uv[inside, 1], uv[inside, 0]]
+    past = int(((seen > 0) & (seen > z + PAST_MARGIN_M)).sum())
+    on = int((seen > 0).sum()) - past
+    if mask is not None:
+        blank = inside & (seen == 0)
+        on += int(mask[uv[blank, 1], uv[blank, 0]].sum())
+    return on, past
