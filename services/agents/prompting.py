@@ -34,7 +34,6 @@ from common.contracts.units import UNIT_FACTORS
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
-from common.lib.providers.images import observation_png
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
 
 _MARKER = re.compile(r"^<!--\s*([a-z_]+)\s*-->\s*$", re.MULTILINE)
@@ -225,7 +224,6 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
     missing = [name for name in _SECTIONS if name not in sections]
     if missing:
         raise ConfigError(f"prompt file {spec.prompt_file} lacks section(s) {', '.join(missing)}")
-    png = observation_png(inputs.observation)
     width, height = inputs.observation.rgb.shape[1], inputs.observation.rgb.shape[0]
     labels = scene_labels(inputs.observation)
     slots = {
@@ -257,7 +255,9 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
     return CompletionRequest(
         role=spec.name,
         system=system,
-        messages=(Message("user", (TextPart(before), ImagePart(png), TextPart(after))),),
+        messages=(
+            Message("user", (TextPart(before), ImagePart(inputs.observation.rgb), TextPart(after))),
+        ),
         schema=spec.schema,
         context=context,
     )

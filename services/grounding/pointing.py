@@ -34,7 +34,6 @@ from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
 from common.contracts.observation import Observation
 from common.lib.perception.pointcloud import lift_pixel
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, Provider, TextPart
-from common.lib.providers.images import encode_png
 from services.grounding.grounder import GeometricLocator, GroundingContext, Located
 from services.grounding.marks import draw_marks
 
@@ -143,7 +142,7 @@ class PointingLocator:
             "user",
             (
                 TextPart(f"The image is {width}×{height} pixels."),
-                ImagePart(encode_png(image)),
+                ImagePart(image),
                 TextPart(_describe(names, labels, marks)),
             ),
         )

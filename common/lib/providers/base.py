@@ -16,15 +16,17 @@ from __future__ import annotations
 import logging
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import TracebackType
 from typing import Any, Generic, Literal, TypeVar
 
+import numpy as np
 from pydantic import BaseModel
 
 from common.contracts.artifact import Provenance, ProviderCall
 from common.contracts.errors import ProviderError
 from common.contracts.messages import RoleInfo
-from common.lib.providers.images import png_size, sha256_hex
+from common.lib.providers.images import check_png_image, encode_png, png_size, sha256_hex
 
 log = logging.getLogger(__name__)
 
@@ -38,14 +40,29 @@ class TextPart:
     text: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ImagePart:
-    """A PNG image in a message (say what it shows in the text around it)."""
+    """An image in a message (say what it shows in the text around it).
 
-    png: bytes
+    Made from PNG bytes, or from an 8-bit camera image (``uint8`` (H, W) or (H, W, 3), row 0
+    at the top) that is PNG-encoded on first use of :attr:`png`: a provider that sends no
+    images (the heuristic) never pays for the encoding (≈ 120 ms for 640×480).
+    """
+
+    source: bytes | np.ndarray
 
     def __post_init__(self) -> None:
-        png_size(self.png)  # rejects anything that is not a PNG, naming what it got
+        if isinstance(self.source, np.ndarray):
+            check_png_image(self.source)
+        else:
+            png_size(self.source)  # rejects anything that is not a PNG, naming what it got
+
+    @cached_property
+    def png(self) -> bytes:
+        """The PNG bytes (encoded now if the part was made from pixels)."""
+        if isinstance(self.source, np.ndarray):
+            return encode_png(self.source)
+        return self.source
 
     @property
     def sha256(self) -> str:
@@ -55,7 +72,9 @@ class ImagePart:
     @property
     def size(self) -> tuple[int, int]:
         """(width, height) in pixels."""
-        return png_size(self.png)
+        if isinstance(self.source, np.ndarray):
+            return int(self.source.shape[1]), int(self.source.shape[0])
+        return png_size(self.source)
 
 
 Part = TextPart | ImagePart

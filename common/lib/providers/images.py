@@ -31,21 +31,29 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
 
 
+def check_png_image(image: np.ndarray) -> np.ndarray:
+    """``image`` as an array if PNG can encode it (uint8, (H, W), (H, W, 3) or (H, W, 4));
+    a SchemaError naming the dtype or shape otherwise."""
+    array = np.asarray(image)
+    if array.dtype != np.uint8:
+        raise SchemaError(f"PNG encoding needs a uint8 image, got {array.dtype.name}")
+    channels = 1 if array.ndim == 2 else (array.shape[2] if array.ndim == 3 else 0)
+    if channels not in _COLOR_TYPE or 0 in array.shape[:2]:
+        raise SchemaError(
+            f"PNG encoding needs shape (H, W), (H, W, 3) or (H, W, 4), got {np.shape(image)}"
+        )
+    return array
+
+
 def encode_png(image: np.ndarray, *, level: int = 6) -> bytes:
     """Encode an 8-bit image as PNG.
 
     ``image`` is uint8 of shape (H, W) (grey), (H, W, 3) (RGB) or (H, W, 4) (RGBA), row 0 at
     the top (the camera convention of :class:`~common.contracts.observation.Observation`).
     """
-    array = np.asarray(image)
-    if array.dtype != np.uint8:
-        raise SchemaError(f"PNG encoding needs a uint8 image, got {array.dtype.name}")
+    array = check_png_image(image)
     if array.ndim == 2:
         array = array[:, :, None]
-    if array.ndim != 3 or array.shape[2] not in _COLOR_TYPE or 0 in array.shape[:2]:
-        raise SchemaError(
-            f"PNG encoding needs shape (H, W), (H, W, 3) or (H, W, 4), got {np.shape(image)}"
-        )
     height, width, channels = array.shape
     rows = np.ascontiguousarray(array).reshape(height, width * channels)
     # "Up" filter: each byte minus the byte above it, modulo 256 (uint8 wraps).

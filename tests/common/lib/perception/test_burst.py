@@ -3,6 +3,8 @@ Synthetic frames for the rules; the simulator's realistic sweep scene for the ef
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -61,6 +63,24 @@ def test_depth_is_the_median_of_the_returns_and_a_lone_return_is_no_surface():
     fused = fuse_burst(frames)
     assert fused.depth_m[5, 5] == pytest.approx(1.02)
     assert fused.depth_m[0, 0] == 0.0  # returned in one frame of three
+
+
+@pytest.mark.parametrize("count", [2, 3, 4, 5])
+def test_fused_depth_is_numpys_median_of_the_returns(count):
+    """Odd and even numbers of returns per pixel (two middle values averaged), misses left
+    out: the values np.nanmedian gives."""
+    rng = np.random.default_rng(count)
+    frames = [frame(1.0, {}) for _ in range(count)]
+    for f in frames:
+        f.depth_m[:] = np.where(rng.random(f.depth_m.shape) < 0.3, 0.0, rng.uniform(0.4, 2.0))
+    stack = np.stack([f.depth_m for f in frames]).astype(np.float64)
+    with warnings.catch_warnings():  # pixels that no frame returned: all-NaN slices
+        warnings.simplefilter("ignore", RuntimeWarning)
+        expected = np.nanmedian(np.where(stack > 0, stack, np.nan), axis=0)
+    enough = (stack > 0).sum(axis=0) >= 2
+    fused = fuse_burst(frames).depth_m
+    assert np.array_equal(fused[enough], expected[enough].astype(np.float32))
+    assert (fused[~enough] == 0).all()
 
 
 def test_rgb_noise_falls_with_the_burst():
