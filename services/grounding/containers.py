@@ -75,6 +75,27 @@ def _codes(cells: np.ndarray) -> np.ndarray:
     return cells[:, 0] * 1_000_003 + cells[:, 1]
 
 
+class _Occupied:
+    """Which integer cells (N, 2) are in a set: a dense boolean grid over their bounding box,
+    so a lookup is one indexing instead of a hash per cell."""
+
+    def __init__(self, cells: np.ndarray) -> None:
+        self.empty = len(cells) == 0
+        self.low = cells.min(axis=0) if not self.empty else np.zeros(2, dtype=np.int64)
+        shape = cells.max(axis=0) - self.low + 1 if not self.empty else np.ones(2, dtype=np.int64)
+        self.grid = np.zeros(tuple(shape), dtype=bool)
+        if not self.empty:
+            self.grid[tuple((cells - self.low).T)] = True
+
+    def contains(self, cells: np.ndarray) -> np.ndarray:
+        """(N,) True where a cell of ``cells`` is in the set."""
+        at = cells - self.low
+        inside = np.all((at >= 0) & (at < self.grid.shape), axis=1)
+        found = np.zeros(len(cells), dtype=bool)
+        found[inside] = self.grid[tuple(at[inside].T)]
+        return found
+
+
 def _lookup(hmap: HeightMap, cells: np.ndarray) -> np.ndarray:
     """The height map's top height at each of ``cells`` (−inf where it has none)."""
     codes = _codes(hmap.cells)
@@ -88,13 +109,13 @@ def _lookup(hmap: HeightMap, cells: np.ndarray) -> np.ndarray:
 
 def _near(cells: np.ndarray, targets: np.ndarray, reach: int) -> np.ndarray:
     """Mask of ``cells`` with one of ``targets`` within ``reach`` cells (either axis)."""
-    if len(targets) == 0:
-        return np.zeros(len(cells), dtype=bool)
-    target_codes = _codes(targets)
+    occupied = _Occupied(targets)
     near = np.zeros(len(cells), dtype=bool)
+    if occupied.empty:
+        return near
     for dx in range(-reach, reach + 1):
         for dy in range(-reach, reach + 1):
-            near |= np.isin(_codes(cells + np.array([dx, dy])), target_codes)
+            near |= occupied.contains(cells + np.array([dx, dy]))
     return near
 
 
@@ -103,14 +124,14 @@ def _enclosed(
 ) -> np.ndarray:
     """Mask of the ``candidates`` cells with a ``walls`` cell in at least
     :data:`ENCLOSED_DIRECTIONS` of the eight compass directions within ``reach`` cells."""
-    wall_codes = _codes(cells[walls])
+    occupied = _Occupied(cells[walls])
     start = cells[candidates]
     hits = np.zeros(len(start), dtype=int)
     for direction in ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)):
         step = np.array(direction)
         hit = np.zeros(len(start), dtype=bool)
         for k in range(1, reach + 1):
-            hit |= np.isin(_codes(start + k * step), wall_codes)
+            hit |= occupied.contains(start + k * step)
         hits += hit
     enclosed = np.zeros(len(cells), dtype=bool)
     enclosed[np.nonzero(candidates)[0][hits >= ENCLOSED_DIRECTIONS]] = True
