@@ -80,6 +80,9 @@ class AgentsSettings(BaseModel):
     task_decomposer: RoleSettings = RoleSettings()
     skill_generator: RoleSettings = RoleSettings()
     parameter_setter: RoleSettings = RoleSettings()
+    cache_observations: int = Field(
+        default=8, ge=1, description="observations (per run and version) kept in memory"
+    )
 
 
 class GroundingSettings(BaseModel):

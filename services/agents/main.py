@@ -11,7 +11,8 @@ work item:
 * ``edit`` feedback → :func:`common.lib.edits.apply_edit` patches the latest output; no
   provider call.
 
-Observations are cached per (run, version). Keys: ``manifest.toml`` beside this module.
+Observations are read once per (run, version) and shared by the roles
+(:class:`~common.runtime.scene_views.SceneViews`). Keys: ``manifest.toml`` beside this module.
 """
 
 from __future__ import annotations
@@ -23,15 +24,14 @@ from common.contracts.artifact import Feedback
 from common.contracts.base import Model
 from common.contracts.errors import ConfigError, did_you_mean
 from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
-from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
 from common.lib.edits import apply_edit
-from common.lib.perception.instances import name_instances
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
 from common.lib.providers.replay import CallSource
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
+from common.runtime.scene_views import SceneViews
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
@@ -65,11 +65,7 @@ class AgentRole:
         return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
 
     def _inputs(self, item: WorkItem) -> AgentInputs:
-        observation = self.service.store.read(
-            item.run_id, "observation", item.inputs["observation"]
-        ).content
-        assert isinstance(observation, Observation)
-        observation = name_instances(observation)
+        view = self.service.views.get(item.run_id, item.inputs["observation"])
         decomposition = lifted = None
         if "decomposition" in item.inputs:
             decomposition = self._read(item, "decomposition")
@@ -77,10 +73,11 @@ class AgentRole:
             lifted = self._read(item, "lifted_skill")
         return AgentInputs(
             instruction=item.request.instruction,
-            observation=observation,
+            observation=view.observation,
             decomposition=decomposition,  # type: ignore[arg-type]
             lifted_skill=lifted,  # type: ignore[arg-type]
             safety=self.service.settings.safety,
+            scene=view.cloud,
         )
 
     def process(self, item: WorkItem) -> StageOutput:
@@ -153,6 +150,7 @@ class AgentsService(Service):
 
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
+        self.views = SceneViews(self.store, self.settings.agents.cache_observations)
         self.build_providers(calls=self.store)
         for role in self.role_names:
             spec = ROLES[role]

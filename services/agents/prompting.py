@@ -33,6 +33,7 @@ from common.contracts.skill import Decomposition, LiftedSkill
 from common.contracts.units import UNIT_FACTORS
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
+from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
 
@@ -49,6 +50,8 @@ class AgentInputs:
     ``previous`` is the role's earlier output and ``feedback`` the user's text about it
     (refinement: give both). The Skill Generator needs ``decomposition``, the Parameter
     Setter ``lifted_skill``; ``safety`` is the envelope the Parameter Setter must respect.
+    ``scene`` is the observation's back-projection when the caller keeps one (the heuristic
+    roles measure from it; it reaches no prompt).
     """
 
     instruction: str
@@ -58,6 +61,7 @@ class AgentInputs:
     previous: Model | None = None
     feedback: str | None = None
     safety: SafetyEnvelope = field(default_factory=SafetyEnvelope)
+    scene: SceneCloud | None = None
 
 
 def read_sections(path: Path) -> dict[str, str]:
@@ -251,6 +255,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "lifted_skill": inputs.lifted_skill,
         "previous": inputs.previous,
         "feedback": inputs.feedback,
+        "scene": inputs.scene,
     }
     return CompletionRequest(
         role=spec.name,

@@ -42,12 +42,18 @@ class GroundingContext:
     """One observation, its cloud, and the object views shared by all features.
 
     ``overrides`` maps a keypoint name to the label it must be grounded on (set by feedback
-    such as "use the other nut").
+    such as "use the other nut"); ``scene`` is the observation's cloud when the caller has it.
     """
 
-    def __init__(self, observation: Observation, overrides: dict[str, str] | None = None):
+    def __init__(
+        self,
+        observation: Observation,
+        overrides: dict[str, str] | None = None,
+        *,
+        scene: SceneCloud | None = None,
+    ):
         self.observation = observation
-        self.scene = SceneCloud(observation)
+        self.scene = scene if scene is not None else SceneCloud(observation)
         self.overrides = dict(overrides or {})
         self._views: dict[str, ObjectView] = {}
 

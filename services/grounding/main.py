@@ -15,16 +15,15 @@ from __future__ import annotations
 
 from common.contracts.errors import NotFoundError
 from common.contracts.grounding import Grounding
-from common.contracts.messages import RoleInfo, WorkItem
-from common.contracts.observation import Observation
+from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
 from common.contracts.skill import LiftedSkill
-from common.lib.perception.instances import name_instances
 from common.lib.providers.base import Provider
 from common.lib.providers.config import POINTING_ROLE
 from common.lib.providers.registry import make_provider
 from common.runtime.bus import Bus
 from common.runtime.lru import LruCache
 from common.runtime.output import StageOutput
+from common.runtime.scene_views import SceneViews
 from common.runtime.service import StageService, run_service
 from common.runtime.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
@@ -33,19 +32,19 @@ from services.grounding.vision import VisionModule
 
 
 class ObservationContexts:
-    """Grounding contexts (observation + its point cloud), by (run id, observation version)."""
+    """Grounding contexts (observation + its point cloud), by (run id, observation version);
+    the view of an observation is built when it is announced, while the agents still work."""
 
     def __init__(self, store: StoreClient, size: int) -> None:
-        self.store = store
+        self.views = SceneViews(store, size)
         self._cache: LruCache[tuple[str, int], GroundingContext] = LruCache(size)
 
     def context(self, run_id: str, version: int) -> GroundingContext:
         """A fresh context (no feedback overrides) sharing the cached cloud."""
 
         def build() -> GroundingContext:
-            observation = self.store.read(run_id, "observation", version).content
-            assert isinstance(observation, Observation)
-            return GroundingContext(name_instances(observation))
+            view = self.views.get(run_id, version)
+            return GroundingContext(view.observation, scene=view.cloud)
 
         return self._cache.get_or_create((run_id, version), build).fresh()
 
@@ -85,6 +84,14 @@ class GroundingService(StageService):
         except NotFoundError:
             return None
         return content if isinstance(content, Grounding) else None
+
+    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
+        """As every stage service; a new observation's view is built now, so grounding
+        starts from it when the lifted skill arrives."""
+        header = announcement.header
+        if header.stage == "observation":
+            self.cache.views.prefetch(header.run_id, header.version)
+        super().on_announcement(announcement, key)
 
     def process(self, item: WorkItem) -> StageOutput:
         """Ground one work item (with its feedback, if any)."""

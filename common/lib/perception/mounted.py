@@ -78,13 +78,18 @@ def _flood(seed: np.ndarray, free: np.ndarray, limit: int) -> np.ndarray | None:
 def _enclosed_blobs(host: np.ndarray, unlabelled: np.ndarray) -> list[np.ndarray]:
     """The blobs of unlabelled pixels ``host`` encloses (full-image masks): 4-connected
     non-host pixels, at most :data:`ENCLOSED_MAX_PX` across, with host pixels all around."""
-    seen = {}
+    rows, cols = np.flatnonzero(host.any(axis=1)), np.flatnonzero(host.any(axis=0))
+    if len(rows) == 0:
+        return []
+    # an enclosed pixel has host pixels on all four sides: it lies in the host's bounding box
+    box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    inside = host[box]
+    boxed = unlabelled[box] & ~inside
     for axis in (0, 1):
-        seen[axis, 0] = np.maximum.accumulate(host, axis=axis)
-        seen[axis, 1] = np.flip(np.maximum.accumulate(np.flip(host, axis), axis=axis), axis)
-    candidates = unlabelled & ~host
-    for side in seen.values():
-        candidates &= side
+        boxed &= np.maximum.accumulate(inside, axis=axis)
+        boxed &= np.flip(np.maximum.accumulate(np.flip(inside, axis), axis=axis), axis)
+    candidates = np.zeros_like(host)
+    candidates[box] = boxed
     height, width = host.shape
     reach = ENCLOSED_MAX_PX + 2
     blobs = []

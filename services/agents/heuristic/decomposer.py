@@ -19,6 +19,7 @@ from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, Subtask
 from common.lib.perception.bulk import fitted_bulk
+from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.words import slug, words_of
 from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.binding import Binding
@@ -361,9 +362,12 @@ PLANS: dict[str, Callable[[Binding, Plan], str]] = {
 """Task family → its plan (returns the decomposition's rationale)."""
 
 
-def decompose(instruction: str, observation: Observation) -> Decomposition:
-    """The subtasks of ``instruction`` in the scene of ``observation``."""
-    measure = SceneMeasure(observation)
+def decompose(
+    instruction: str, observation: Observation, cloud: SceneCloud | None = None
+) -> Decomposition:
+    """The subtasks of ``instruction`` in the scene of ``observation`` (``cloud``: its
+    back-projection, when the caller has it)."""
+    measure = SceneMeasure(observation, cloud)
     recognised = recognise(instruction, measure.labels, role="task_decomposer")
     binding = Binding(instruction, recognised.tokens, measure)
     plan = Plan()
@@ -380,4 +384,4 @@ def task_decomposer(request: CompletionRequest[Any]) -> Decomposition:
     previous, feedback = context.get("previous"), context.get("feedback")
     if previous is not None and feedback:
         return refine_decomposition(previous, feedback, context["observation"])
-    return decompose(context["instruction"], context["observation"])
+    return decompose(context["instruction"], context["observation"], context.get("scene"))

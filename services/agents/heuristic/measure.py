@@ -33,11 +33,15 @@ PALM_HALF_M = (0.059, 0.034)
 
 
 class SceneMeasure:
-    """Measurements of one observation, computed lazily and kept for its lifetime."""
+    """Measurements of one observation, computed lazily and kept for its lifetime.
 
-    def __init__(self, observation: Observation) -> None:
+    ``cloud`` is the observation's back-projection when the caller has it already (the
+    agents service shares one per observation among its roles; its memo keeps what they
+    derive from it)."""
+
+    def __init__(self, observation: Observation, cloud: SceneCloud | None = None) -> None:
         self.observation = observation
-        self.cloud = SceneCloud(observation)
+        self.cloud = cloud if cloud is not None else SceneCloud(observation)
 
     @cached_property
     def labels(self) -> tuple[str, ...]:
@@ -96,6 +100,18 @@ class SceneMeasure:
         the object's own surface that an eroded detector mask left out."""
         return self.cloud.unclaimed_mask(label, MASK_SLACK_PX)[self._valid]
 
+    def _others(self, label: str, ignore: tuple[str, ...]) -> np.ndarray:
+        """The surface points (N×3, m) of anything but ``label`` (and its rim), ``ignore``,
+        table and robot; kept per (label, ignore): a grasp tries many pads over the same."""
+
+        def compute() -> np.ndarray:
+            points, segments = self._surfaces
+            names = (label, *ignore, "table")
+            ids = [sid for name in names for sid in self.cloud.segment_ids(name)]
+            return points[~np.isin(segments, ids) & ~self._rim(label)]
+
+        return self.cloud.memoised(("obstacle_points", label, tuple(ignore)), compute)
+
     def obstacle_height(
         self,
         label: str,
@@ -113,10 +129,7 @@ class SceneMeasure:
         centred ``offsets_m`` from ``centre_xy`` along the direction ``direction_yaw`` (rad
         about world z); 0 when nothing is there.
         """
-        points, segments = self._surfaces
-        names = (label, *ignore, "table")
-        ids = [sid for name in names for sid in self.cloud.segment_ids(name)]
-        others = points[~np.isin(segments, ids) & ~self._rim(label)]
+        others = self._others(label, ignore)
         if len(others) == 0:
             return 0.0
         along = np.array([np.cos(direction_yaw), np.sin(direction_yaw)])

@@ -17,6 +17,7 @@ from common.contracts.errors import AgentError
 from common.contracts.features import ObjectKeypoint
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill, ParameterAssignment, ParameterSpec, ParameterValue
+from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic.families import LLM_HINT, recognise
 from services.agents.heuristic.feedback import refine_parameters
@@ -83,9 +84,15 @@ def _require_visible_objects(facts: SceneFacts) -> None:
         )
 
 
-def assign(instruction: str, observation: Observation, skill: LiftedSkill) -> ParameterAssignment:
-    """Values for every placeholder of ``skill`` in the scene of ``observation``."""
-    measure = SceneMeasure(observation)
+def assign(
+    instruction: str,
+    observation: Observation,
+    skill: LiftedSkill,
+    cloud: SceneCloud | None = None,
+) -> ParameterAssignment:
+    """Values for every placeholder of ``skill`` in the scene of ``observation`` (``cloud``:
+    its back-projection, when the caller has it)."""
+    measure = SceneMeasure(observation, cloud)
     recognised = recognise(instruction, measure.labels, role="parameter_setter")
     facts = SceneFacts(
         measure=measure,
@@ -130,4 +137,4 @@ def parameter_setter(request: CompletionRequest[Any]) -> ParameterAssignment:
     if previous is not None and feedback:
         labels = sorted(set(context["observation"].labels.values()))
         return refine_parameters(previous, feedback, skill, labels)
-    return assign(context["instruction"], context["observation"], skill)
+    return assign(context["instruction"], context["observation"], skill, context.get("scene"))

@@ -18,6 +18,7 @@ from typing import Any
 from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, LiftedSkill
+from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest
 from services.agents.heuristic import steps_contact as contact
 from services.agents.heuristic import steps_tools as tools
@@ -102,9 +103,13 @@ FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
 
 
 def generate(
-    instruction: str, observation: Observation, decomposition: Decomposition
+    instruction: str,
+    observation: Observation,
+    decomposition: Decomposition,
+    cloud: SceneCloud | None = None,
 ) -> LiftedSkill:
-    """The lifted skill for ``decomposition`` (see the module docstring)."""
+    """The lifted skill for ``decomposition`` (see the module docstring; ``cloud``: the
+    observation's back-projection, when the caller has it)."""
     labels = tuple(sorted(set(observation.labels.values())))
     recognised = recognise(instruction, labels, role="skill_generator")
     family = recognised.family.name
@@ -112,7 +117,7 @@ def generate(
         family=family,
         labels=labels,
         instruction=recognised.tokens,
-        tool=SceneMeasure(observation).in_hand(),
+        tool=SceneMeasure(observation, cloud).in_hand(),
         handle_grasp=family == "pour" or "handle" in recognised.tokens,
     )
     templates = FAMILY_STEPS[family]
@@ -140,4 +145,6 @@ def skill_generator(request: CompletionRequest[Any]) -> LiftedSkill:
     decomposition = context.get("decomposition")
     if decomposition is None:
         raise AgentError("the Skill Generator needs the decomposition; none was given")
-    return generate(context["instruction"], context["observation"], decomposition)
+    return generate(
+        context["instruction"], context["observation"], decomposition, context.get("scene")
+    )

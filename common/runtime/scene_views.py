@@ -1,0 +1,84 @@
+"""Stored observations as the agents and the Vision Module read them, built once per process.
+
+A :class:`SceneView` is an observation read from the store with its repeated labels' instances
+named (:func:`~common.lib.perception.instances.name_instances`) and its depth back-projected
+(:class:`~common.lib.perception.pointcloud.SceneCloud`, whose memo keeps what is derived from
+it). :class:`SceneViews` keeps the recent ones by (run id, observation version) — a committed
+version never changes — so the roles of one process share one view, and a service can
+:meth:`~SceneViews.prefetch` a view when the observation is announced, while the stages before
+its own still run.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+from common.contracts.errors import Gta2Error
+from common.contracts.observation import Observation
+from common.lib.perception.instances import name_instances
+from common.lib.perception.pointcloud import SceneCloud
+from common.runtime.lru import LruCache
+from common.runtime.store_client import StoreClient
+
+log = logging.getLogger(__name__)
+V = TypeVar("V")
+
+
+class Once(Generic[V]):
+    """``build()`` run by the first caller of :meth:`value`; later callers wait for it and
+    share the result. A failed build is not kept: the next caller tries again."""
+
+    def __init__(self, build: Callable[[], V]) -> None:
+        self._build = build
+        self._lock = threading.Lock()
+        self._built = False
+        self._value: V | None = None
+
+    def value(self) -> V:
+        with self._lock:
+            if not self._built:
+                self._value = self._build()
+                self._built = True
+            return self._value  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class SceneView:
+    """One observation with its instances named, and its cloud (base frame, m)."""
+
+    observation: Observation
+    cloud: SceneCloud
+
+
+class SceneViews:
+    """Recent scene views by (run id, observation version), shared by a process's stages."""
+
+    def __init__(self, store: StoreClient, size: int) -> None:
+        self.store = store
+        self._views: LruCache[tuple[str, int], Once[SceneView]] = LruCache(size)
+
+    def get(self, run_id: str, version: int) -> SceneView:
+        """The view of one stored observation version (read and built on first use)."""
+
+        def build() -> SceneView:
+            observation = self.store.read(run_id, "observation", version).content
+            assert isinstance(observation, Observation)
+            named = name_instances(observation)
+            return SceneView(named, SceneCloud(named))
+
+        return self._views.get_or_create((run_id, version), lambda: Once(build)).value()
+
+    def prefetch(self, run_id: str, version: int) -> None:
+        """Build the view on a background thread (a failure is logged; :meth:`get` retries)."""
+
+        def build() -> None:
+            try:
+                self.get(run_id, version)
+            except Gta2Error as exc:
+                log.info("prefetching observation v%d of %s failed: %s", version, run_id, exc)
+
+        threading.Thread(target=build, name=f"prefetch:{run_id}", daemon=True).start()
