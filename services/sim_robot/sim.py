@@ -105,6 +105,9 @@ class SimRobot:
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self._sensor: sensing.RealisticSensor | None = None
+        self._episodes = 0
+        self._rendered: tuple[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] | None
+        self._rendered = None
 
     # --- context management -----------------------------------------------------------
     def __enter__(self) -> SimRobot:
@@ -151,6 +154,7 @@ class SimRobot:
         self._settle(scene)
         data.time = 0.0
         self._tick = 0  # monitors run on multiples of monitor_every steps of episode time
+        self._episodes += 1
         scene.start_episode()
         self._violations = []
         log.info(
@@ -175,12 +179,13 @@ class SimRobot:
         if self._camera is None:
             self._camera = Camera(model, CAMERA_NAME, self.width, self.height)
         camera_id = self._camera.camera_id
-        rendered = self._camera.render(data, self._geom_segment)
+        rendered = self._render()
         intrinsics = intrinsics_for(model, camera_id, self.width, self.height)
         pose = camera_pose(data, camera_id)
         labels = dict(self._labels)
-        rgb, depth, segmentation = rendered
-        if self._sensor is not None:
+        if self._sensor is None:
+            rgb, depth, segmentation = (array.copy() for array in rendered)
+        else:
             rgb, depth, segmentation, labels, pose = self._sensor.observe(
                 model,
                 data,
@@ -201,6 +206,19 @@ class SimRobot:
             robot_state=self.state(),
             camera_name=CAMERA_NAME,
         )
+
+    def _render(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The renderer's RGB, depth and segments of the world as it is now: rendered again
+        only after the world moved (a burst of a still world renders once; each frame's
+        sensor noise is drawn on it)."""
+        assert self._camera is not None and self.data is not None
+        now = (self._episodes, self._tick)
+        if self._rendered is None or self._rendered[0] != now:
+            arrays = self._camera.render(self.data, self._geom_segment)
+            for array in arrays:
+                array.flags.writeable = False  # shared by the frames: nobody may edit them
+            self._rendered = (now, arrays)
+        return self._rendered[1]
 
     def step(self, request: StepRequest) -> RobotState:
         """Apply ``request.command`` for ``request.duration_s`` of simulated time."""
