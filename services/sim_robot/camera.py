@@ -45,29 +45,146 @@ def camera_pose(data: mujoco.MjData, camera_id: int) -> Pose:
     return Pose.from_matrix(matrix)
 
 
-class Camera:
-    """Renders one fixed camera of a compiled model; close it (or use ``with``) when done."""
+class Offscreen:
+    """An offscreen GL context (``MUJOCO_GL``) with MuJoCo's render context for one model at
+    a time; close it (or use ``with``) when done.
 
-    def __init__(self, model: mujoco.MjModel, camera_name: str, width: int, height: int):
-        self.model = model
-        self.camera_id = model.camera(camera_name).id
+    The GL context lives as long as this object: a fresh one costs ~100 ms with its first
+    frames on a software rasteriser (~300 ms for a process's first), while :meth:`load` of the
+    next model's render context costs ~12 ms. Use it from one thread at a time (the context is
+    made current on the calling thread for every render).
+    """
+
+    def __init__(self, width: int, height: int, max_geom: int = 10000) -> None:
         self.width, self.height = width, height
-        self._renderer = mujoco.Renderer(model, height=height, width=width)
-        self._option = mujoco.MjvOption()
-        self._option.sitegroup[:] = 0
-        self._option.geomgroup[:] = 0
-        for group in VISIBLE_GEOM_GROUPS:
-            self._option.geomgroup[group] = 1
+        self.max_geom = max_geom
+        self._gl = mujoco.GLContext(width, height)
+        self._gl.make_current()
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._context: mujoco.MjrContext | None = None
+        self._scene: mujoco.MjvScene | None = None
+        self.model: mujoco.MjModel | None = None
 
-    def __enter__(self) -> Camera:
+    def __enter__(self) -> Offscreen:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def load(self, model: mujoco.MjModel) -> None:
+        """Render ``model`` from now on (its meshes and textures uploaded; the last freed)."""
+        buffer = model.vis.global_
+        if self.width > buffer.offwidth or self.height > buffer.offheight:
+            raise ValueError(
+                f"{self.width}×{self.height} exceeds the model's offscreen buffer "
+                f"{buffer.offwidth}×{buffer.offheight}; raise <visual><global offwidth/offheight>"
+            )
+        self._gl.make_current()
+        self._free_context()
+        self._scene = mujoco.MjvScene(model=model, maxgeom=self.max_geom)
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
+        self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self.model = model
+
+    def render(
+        self, data: mujoco.MjData, camera_id: int, option: mujoco.MjvOption
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """RGB uint8 (H, W, 3), depth float32 (H, W, metres along the optical axis) and the
+        (object id, object type) int32 (H, W, 2) of each pixel (−1 for background), row 0 at
+        the top: two passes, the colour one and a segment pass whose depth buffer is read too
+        (MuJoCo's renderer reads depth from a segment pass: more exact far away)."""
+        if self._context is None or self._scene is None or self.model is None:
+            raise RuntimeError("load a model before rendering")
+        self._gl.make_current()
+        camera = mujoco.MjvCamera()
+        camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        camera.fixedcamid = camera_id
+        scene, context = self._scene, self._context
+        mujoco.mjv_updateScene(
+            self.model, data, option, None, camera, mujoco.mjtCatBit.mjCAT_ALL.value, scene
+        )
+        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        mujoco.mjr_render(self._rect, scene, context)
+        mujoco.mjr_readPixels(rgb, None, self._rect, context)
+        flags = scene.flags.copy()
+        try:
+            scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+            scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+            ids = np.empty((self.height, self.width, 3), dtype=np.uint8)
+            depth = np.empty((self.height, self.width), dtype=np.float32)
+            mujoco.mjr_render(self._rect, scene, context)
+            mujoco.mjr_readPixels(ids, depth, self._rect, context)
+        finally:
+            np.copyto(scene.flags, flags)
+        return (
+            np.flipud(rgb).copy(),
+            np.flipud(self._metric_depth(depth)).copy(),
+            np.flipud(self._objects(ids)).copy(),
+        )
+
+    def _metric_depth(self, buffer: np.ndarray) -> np.ndarray:
+        # The depth buffer in reversed-Z (MuJoCo's mjDEPTH_ZEROFAR) → metres along the axis,
+        # in the float32/float64 steps of MuJoCo's own Renderer, so the values match it bit
+        # for bit.
+        assert self.model is not None
+        extent = self.model.stat.extent
+        zfar = np.float32(self.model.vis.map.zfar * extent)
+        znear = np.float32(self.model.vis.map.znear * extent)
+        c_coef = -(zfar + znear) / (zfar - znear)
+        d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
+        c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)
+        d_coef = np.float32(-0.5) * d_coef
+        return (d_coef / (buffer.astype(np.float64) + c_coef)).astype(np.float32)
+
+    def _objects(self, ids: np.ndarray) -> np.ndarray:
+        # The segment pass colours each pixel with its scene geom's segid + 1 (0: nothing).
+        assert self._scene is not None
+        segment = (
+            ids[..., 0].astype(np.uint32)
+            + ids[..., 1].astype(np.uint32) * (1 << 8)
+            + ids[..., 2].astype(np.uint32) * (1 << 16)
+        )
+        scene = self._scene
+        lookup = np.full((scene.ngeom + 1, 2), -1, dtype=np.int32)
+        visible = [g for g in scene.geoms[: scene.ngeom] if g.segid != -1]
+        if visible:
+            at = np.array([g.segid + 1 for g in visible], np.int32)
+            lookup[at, 0] = [g.objid for g in visible]
+            lookup[at, 1] = [g.objtype for g in visible]
+        return lookup[segment]
+
+    def _free_context(self) -> None:
+        if self._context is not None:
+            self._context.free()
+            self._context = None
+
     def close(self) -> None:
-        """Free the GL context."""
-        self._renderer.close()
+        """Free the render context and the GL context."""
+        if self._gl is None:
+            return
+        self._gl.make_current()
+        self._free_context()
+        self._gl.free()
+        self._gl = None
+
+
+class Camera:
+    """One fixed camera of a compiled model, rendered by an :class:`Offscreen` that has
+    loaded that model."""
+
+    def __init__(self, offscreen: Offscreen, model: mujoco.MjModel, camera_name: str):
+        if offscreen.model is not model:
+            offscreen.load(model)
+        self.offscreen = offscreen
+        self.model = model
+        self.camera_id = model.camera(camera_name).id
+        self.width, self.height = offscreen.width, offscreen.height
+        self._option = mujoco.MjvOption()
+        self._option.sitegroup[:] = 0
+        self._option.geomgroup[:] = 0
+        for group in VISIBLE_GEOM_GROUPS:
+            self._option.geomgroup[group] = 1
 
     def render(
         self, data: mujoco.MjData, geom_segment: np.ndarray
@@ -76,20 +193,10 @@ class Camera:
 
         ``geom_segment`` maps geom id → segment id (−1 for unlabelled geoms).
         """
-        r = self._renderer
-        r.update_scene(data, self.camera_id, self._option)
-        rgb = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(data, self.camera_id, self._option)
-        depth = r.render().astype(np.float32)
-        r.disable_depth_rendering()
+        rgb, depth, objects = self.offscreen.render(data, self.camera_id, self._option)
         zfar = self.model.vis.map.zfar * self.model.stat.extent
         depth[depth >= NO_RETURN_FRACTION * zfar] = 0.0
-        r.enable_segmentation_rendering()
-        r.update_scene(data, self.camera_id, self._option)
-        raw = r.render()
-        r.disable_segmentation_rendering()
-        ids, types = raw[..., 0], raw[..., 1]
+        ids, types = objects[..., 0], objects[..., 1]
         is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         segmentation = np.full(ids.shape, -1, dtype=np.int32)
         segmentation[is_geom] = geom_segment[ids[is_geom]]

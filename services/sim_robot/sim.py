@@ -35,7 +35,7 @@ from common.contracts.robot import (
     StepRequest,
 )
 from services.sim_robot import sensing
-from services.sim_robot.camera import Camera, camera_pose, intrinsics_for
+from services.sim_robot.camera import Camera, Offscreen, camera_pose, intrinsics_for
 from services.sim_robot.controller import CartesianController, ControlReport, ControlTarget
 from services.sim_robot.envelope import SetpointFilter, command_target
 from services.sim_robot.robot_model import (
@@ -101,6 +101,7 @@ class SimRobot:
         self.width, self.height = width, height
         self.q_home = RobotModel().home_configuration()
         self._scene: Scene | None = None
+        self._offscreen: Offscreen | None = None  # one GL context for the robot's lifetime
         self._camera: Camera | None = None
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -118,9 +119,10 @@ class SimRobot:
 
     def close(self) -> None:
         """Release the renderer."""
-        if self._camera is not None:
-            self._camera.close()
-            self._camera = None
+        self._camera = None
+        if self._offscreen is not None:
+            self._offscreen.close()
+            self._offscreen = None
 
     @property
     def scene(self) -> Scene:
@@ -144,7 +146,7 @@ class SimRobot:
         if scene.noslip_iterations is not None:
             model.opt.noslip_iterations = scene.noslip_iterations
         data = mujoco.MjData(model)
-        self.close()
+        self._camera = None  # the next observation loads the new model into the renderer
         self.model, self.data, self._scene = model, data, scene
         self._sensor = sensing.RealisticSensor(rig) if rig is not None else None
         self._bind_robot(scene)
@@ -177,7 +179,9 @@ class SimRobot:
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)
         if self._camera is None:
-            self._camera = Camera(model, CAMERA_NAME, self.width, self.height)
+            if self._offscreen is None:
+                self._offscreen = Offscreen(self.width, self.height)
+            self._camera = Camera(self._offscreen, model, CAMERA_NAME)
         camera_id = self._camera.camera_id
         rendered = self._render()
         intrinsics = intrinsics_for(model, camera_id, self.width, self.height)

@@ -67,9 +67,10 @@ def measure(robot: SimRobot, scene: str, condition: str, frames: int) -> tuple[f
 
 
 def run_start(robot: SimRobot, scene: str, condition: str) -> tuple[float, float]:
-    """(ms for the run-start observation, ms to name its instances) of ``scene`` seed 0."""
+    """(ms for the run-start observation, ms to name its instances) of ``scene`` seed 0: from
+    the reset, as the simulator takes it (the scene loaded into the renderer, rendered once,
+    the burst's sensor frames drawn on that render)."""
     robot.reset(ResetRequest(scene=scene, seed=0, condition=condition))
-    robot.observe()
     start = time.perf_counter()
     frames = 1 if condition == "ideal" else BURST_FRAMES
     view = fuse_burst([robot.observe() for _ in range(frames)])
