@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from clients.bench.critic import rule_critic
 from clients.bench.deployment import private_deployment, role_overrides
-from clients.bench.report import write_report
+from clients.bench.report import Throughput, write_report
 from clients.bench.runner import BenchRunner
 from clients.bench.trials import (
     ResultLog,
@@ -151,13 +151,26 @@ def run(args: argparse.Namespace) -> int:
         f"{args.parallel} robot(s), output {out}"
     )
     started = time.monotonic()
+    before = len(results_log.load())
     if todo or args.reuse:
         _run_trials(args, out, bench, trials, todo=todo, results_log=results_log)
+    finished = len(results_log.load()) - before
+    throughput = (
+        Throughput(trials=finished, wall_s=time.monotonic() - started, robots=args.parallel)
+        if finished
+        else None
+    )
     scenes = {t.scene for t in tasks}
     results = [
         r for r in results_log.load().values() if r.task in scenes and r.condition in conditions
     ]
-    report = write_report(results, out, rounds=args.refine, title=f"gta2 benchmark — {bench}")
+    report = write_report(
+        results,
+        out,
+        rounds=args.refine,
+        title=f"gta2 benchmark — {bench}",
+        throughput=throughput,
+    )
     print(report.read_text())
     print(
         f"\nreport: {report}  chart: {out / 'success.png'}  trials: {results_log.path}  "

@@ -9,6 +9,7 @@ import statistics
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -20,6 +21,7 @@ from clients.bench.attribution import CATEGORIES
 from clients.bench.trials import CONDITIONS, TrialResult
 from common.contracts.outcome import AXIS_ERROR_METRIC, KEYPOINT_ERROR_METRIC
 from common.contracts.tasks import PAPER_AVERAGE_ONE_SUCCESS, PAPER_AVERAGE_ZERO_SHOT, TASKS
+from common.lib.timing import median_table, median_times
 
 
 @dataclass
@@ -85,8 +87,22 @@ def _quantile(values: list[float], q: float) -> float | None:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def performance(results: list[TrialResult]) -> dict[str, float | None]:
-    """Latency and throughput figures over all runs (seconds unless stated)."""
+@dataclass(frozen=True)
+class Throughput:
+    """Trials finished by one bench invocation on this machine."""
+
+    trials: int
+    wall_s: float
+    robots: int
+
+    @property
+    def per_hour(self) -> float:
+        return 3600.0 * self.trials / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def performance(results: list[TrialResult], throughput: Throughput | None = None) -> dict[str, Any]:
+    """Latency and throughput figures over all runs (seconds unless stated); per stage, the
+    median split of the zero-shot chains' time (``stage_times_s``)."""
     tasks = [r for r in results if r.kind == "task"]
     reuse = [r for r in results if r.kind == "reuse"]
     program = [r.submit_to_program_s for r in tasks if r.submit_to_program_s is not None]
@@ -101,6 +117,10 @@ def performance(results: list[TrialResult]) -> dict[str, float | None]:
         "run_wall_median_s": _median([r.wall_s for r in results if r.wall_s]),
         "bus_store_overhead_median_s": _median([r.overhead_s for r in results if r.wall_s]),
         "sim_time_median_s": _median([r.sim_time_s for r in results if r.sim_time_s]),
+        "stage_times_median_s": median_times(r.stage_times_s for r in tasks if r.stage_times_s),
+        "throughput": asdict(throughput) | {"per_hour": throughput.per_hour}
+        if throughput is not None
+        else None,
     }
 
 
@@ -222,7 +242,7 @@ def markdown(
     rows: list[TaskRow],
     results: list[TrialResult],
     rounds: int,
-    perf: dict[str, float | None],
+    perf: dict[str, Any],
     *,
     title: str,
 ) -> str:
@@ -281,9 +301,29 @@ def markdown(
         f"{_fmt(perf['sim_time_median_s'])} of robot time",
         f"- bus + store + queueing overhead per run (wall time not spent inside a "
         f"stage): median {_fmt(perf['bus_store_overhead_median_s'])}",
-        "",
+        *_throughput_line(perf["throughput"]),
     ]
+    if perf["stage_times_median_s"]:
+        lines += [
+            "",
+            "Where the time of a run goes, per stage (median over the zero-shot runs, ms; "
+            "waited: from the input's commit to the start, read: the inputs from the store, "
+            "commit: to the store's stamp, done at: since submission; `common/lib/timing.py`):",
+            "",
+            *median_table(perf["stage_times_median_s"]),
+        ]
+    lines.append("")
     return "\n".join(lines)
+
+
+def _throughput_line(throughput: dict[str, Any] | None) -> list[str]:
+    if not throughput:
+        return []
+    return [
+        f"- throughput: {throughput['trials']} trials in {throughput['wall_s']:.0f} s with "
+        f"{throughput['robots']} robot(s) on this machine: {throughput['per_hour']:.0f} trials "
+        "per hour"
+    ]
 
 
 _CONDITION_COLOURS = {"realistic": ("#2e7d32", "#81c784"), "ideal": ("#1565c0", "#90caf9")}
@@ -363,10 +403,18 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
     plt.close(fig)
 
 
-def write_report(results: list[TrialResult], out: Path, *, rounds: int, title: str) -> Path:
-    """``report.json``, ``report.md`` and ``success.png`` in ``out``; returns the Markdown path."""
+def write_report(
+    results: list[TrialResult],
+    out: Path,
+    *,
+    rounds: int,
+    title: str,
+    throughput: Throughput | None = None,
+) -> Path:
+    """``report.json``, ``report.md`` and ``success.png`` in ``out``; returns the Markdown path.
+    ``throughput``: what this invocation ran, when it ran any."""
     rows = task_rows(results, rounds)
-    perf = performance(results)
+    perf = performance(results, throughput)
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(
         json.dumps(

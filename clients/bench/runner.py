@@ -25,6 +25,7 @@ from common.contracts.outcome import (
     Evaluation,
     Execution,
 )
+from common.lib.timing import first_times
 from common.runtime.client import Gta2Client
 
 log = logging.getLogger(__name__)
@@ -206,6 +207,7 @@ class BenchRunner:
             robot_id=robot,
             rounds=rounds,
             stage_latency_s=latency,
+            stage_times_s=first_times(detail.artifacts),
             kind=kind,
             condition=trial.condition,
         )

@@ -57,6 +57,8 @@ class TrialResult:
     robot_id: str
     rounds: list[Round]
     stage_latency_s: dict[str, float] = field(default_factory=dict)
+    stage_times_s: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Per stage of the zero-shot chain: waited, read, compute, commit, at (common.lib.timing)."""
     submit_to_program_s: float | None = None
     wall_s: float = 0.0
     sim_time_s: float = 0.0

@@ -74,6 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="every stage's output of a run, as text")
     show.add_argument("run")
     show.add_argument("--detail", action="store_true", help="full skill, grounding and program")
+    show.add_argument(
+        "--timing",
+        action="store_true",
+        help="where the run's time went, per stage: waited, read, compute, commit (ms)",
+    )
 
     for name, help_text in (
         ("feedback", "text feedback to one stage's agent"),

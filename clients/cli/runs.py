@@ -9,6 +9,7 @@ from common.contracts.artifact import Artifact, ErrorRecord, Feedback, TaskReque
 from common.contracts.errors import ConfigError
 from common.contracts.messages import RunDetail, SkillSave
 from common.contracts.stages import stage_named
+from common.lib.timing import run_times, timing_table
 from common.runtime.client import Event, Gta2Client
 
 Out = Callable[[str], None]
@@ -102,6 +103,9 @@ def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     detail = client.store.run(args.run)
     run = detail.run
     out(f"run {run.run_id} ({run.status}) created {run.created_at:%Y-%m-%d %H:%M:%S}")
+    if args.timing:
+        out("\n".join(timing_table(run_times(detail.artifacts))))
+        return 0
     feedback = {f.id: f for f in detail.feedback}
     for header in detail.artifacts:
         artifact = client.store.read(run.run_id, header.stage, header.version)

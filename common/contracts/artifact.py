@@ -104,8 +104,25 @@ class _ContentOfItsStage(Model):
         return self
 
 
+class StageTiming(Model):
+    """Where a producer's time went on one artifact (wall clock, UTC; durations in s).
+
+    ``started_at`` is when it took the work item; ``read_s`` the time spent reading its
+    inputs from the store (request, transfer, decoding); ``compute_s`` the rest of its work
+    (provider calls, geometry, physics); ``sent_at`` when it sent the commit. With the
+    store's ``created_at`` these give the waiting before the work and the commit's transfer
+    (:mod:`common.lib.timing`).
+    """
+
+    started_at: datetime
+    read_s: float = Field(ge=0.0)
+    compute_s: float = Field(ge=0.0)
+    sent_at: datetime
+
+
 class Provenance(Model):
-    """Who produced an artifact and at what cost."""
+    """Who produced an artifact and at what cost (``timing``: where the time went, when the
+    producer records it)."""
 
     producer: str = Field(description="service/instance that committed it")
     provider: str = ""
@@ -114,6 +131,7 @@ class Provenance(Model):
     tokens_in: int = 0
     tokens_out: int = 0
     calls: list[ProviderCall] = Field(default_factory=list)
+    timing: StageTiming | None = None
 
 
 class ArtifactHeader(Model):

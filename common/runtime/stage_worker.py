@@ -25,6 +25,8 @@ from common.contracts.artifact import (
     ErrorRecord,
     Feedback,
     Provenance,
+    StageTiming,
+    utc_now,
 )
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import ArtifactAnnouncement, ArtifactHeader, CommitReply, WorkItem
@@ -193,7 +195,8 @@ class StageWorker:
     def handle(self, item: WorkItem) -> CommitReply | ErrorRecord | None:
         """Process one item (retrying transient failures) and commit its output or error."""
         feedback_id = item.feedback.id if item.feedback else None
-        started = time.monotonic()
+        started_at, started = utc_now(), time.monotonic()
+        read_before = self.store.reading_s()
         try:
             output = self._process_with_retries(item)
         except Gta2Error as exc:
@@ -208,6 +211,7 @@ class StageWorker:
                 "a bug in the service; see its log",
             )
         latency = time.monotonic() - started
+        read_s = self.store.reading_s() - read_before
         tokens_in, tokens_out = output.tokens()
         commit = ArtifactCommit(
             run_id=item.run_id,
@@ -222,6 +226,12 @@ class StageWorker:
                 tokens_in=tokens_in,
                 tokens_out=tokens_out,
                 calls=output.calls,
+                timing=StageTiming(
+                    started_at=started_at,
+                    read_s=read_s,
+                    compute_s=max(0.0, latency - read_s),
+                    sent_at=utc_now(),
+                ),
             ),
             content=output.content,
         )

@@ -8,6 +8,7 @@ so a retried commit never creates a second version.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable
 from typing import TypeVar
@@ -67,6 +68,7 @@ class StoreClient:
         self.timeout_s = timeout_s
         # A committed version never changes: reads of an explicit version are cached.
         self._versions: LruCache[tuple[str, str, int], Artifact] = LruCache(cache_size)
+        self._reading = threading.local()
 
     def _call(self, key: str, message: Model, reply_type: type[T]) -> T:
         deadline = time.monotonic() + self.patience_s
@@ -96,13 +98,22 @@ class StoreClient:
 
     def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
         """One artifact (latest version when ``version`` is None; explicit versions cached)."""
-        query = ArtifactQuery(run_id=run_id, stage=stage, version=version)
-        if version is None:
-            return self._call(self.keys.store("read"), query, ArtifactReply).artifact
-        return self._versions.get_or_create(
-            (run_id, stage, version),
-            lambda: self._call(self.keys.store("read"), query, ArtifactReply).artifact,
-        )
+        started = time.perf_counter()
+        try:
+            query = ArtifactQuery(run_id=run_id, stage=stage, version=version)
+            if version is None:
+                return self._call(self.keys.store("read"), query, ArtifactReply).artifact
+            return self._versions.get_or_create(
+                (run_id, stage, version),
+                lambda: self._call(self.keys.store("read"), query, ArtifactReply).artifact,
+            )
+        finally:
+            self._reading.seconds = self.reading_s() + time.perf_counter() - started
+
+    def reading_s(self) -> float:
+        """Seconds the calling thread has spent in :meth:`read` so far (a stage worker
+        reports the difference over one work item as its ``read_s``)."""
+        return getattr(self._reading, "seconds", 0.0)
 
     def provider_calls(self, run_id: str) -> list[ProviderCall]:
         """Every provider call recorded in a run's artifacts, in commit order — the

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from common.contracts.artifact import Artifact, ArtifactHeader, ErrorRecord, Feedback
 from common.contracts.messages import RunDetail
+from common.lib.timing import run_times, timing_table
 
 
 def feedback_text(feedback: Feedback) -> str:
@@ -76,7 +77,8 @@ def errors_document(stage: str, errors: list[ErrorRecord]) -> str:
 
 
 def run_document(detail: RunDetail) -> str:
-    """Markdown overview: request, status, every stage's versions, feedback and failures."""
+    """Markdown overview: request, status, every stage's versions, where the time went
+    (:mod:`common.lib.timing`), feedback and failures."""
     run = detail.run
     request = run.request
     verdict = run.status.upper() + (
@@ -97,6 +99,7 @@ def run_document(detail: RunDetail) -> str:
     for header in detail.artifacts:
         versions.setdefault(header.stage, []).append(header.version)
     lines += [f"| {stage} | {', '.join(f'v{v}' for v in vs)} |" for stage, vs in versions.items()]
+    lines += ["", "## timing (ms)", "", *timing_table(run_times(detail.artifacts))]
     if detail.feedback:
         lines += ["", "## feedback", ""]
         made = {h.feedback_id: f"{h.stage} v{h.version}" for h in detail.artifacts if h.feedback_id}

@@ -6,7 +6,8 @@ lockstep real-time factor on the simulated robot, in process and over Zenoh.
 * ``compose``: :func:`common.lib.control.composition.compose` alone, on N objectives.
 * ``step tick``: one :meth:`common.lib.control.step.StepRun.tick` with N controllers — every
   controller's objective plus the composition, i.e. the executor's per-tick control cost.
-* ``runner``: a force + spiral program (5 N on the table, 4 cm spiral) run by
+* ``runner``: a force + spiral program (5 N on the table, 4 cm spiral), and the heuristic
+  pipeline's program for ``--scene`` (default close_drawer, seed 1000), each run by
   :class:`services.executor.runner.ProgramRunner` on ``SimRobot`` in process, then through
   :class:`common.runtime.robot_client.RemoteRobot` against the ``sim_robot`` service running as a
   separate process behind a private router (lockstep: one ``step`` query per tick).
@@ -33,14 +34,20 @@ from common.contracts.controllers import (
     PosDMPSpiral,
 )
 from common.contracts.outcome import Execution
-from common.contracts.program import ProgramFeature, ProgramStep
+from common.contracts.program import Program, ProgramFeature, ProgramStep
 from common.contracts.robot import ResetRequest, RobotState, SafetyEnvelope
 from common.lib.control.composition import compose
 from common.lib.control.features import FeatureState
 from common.lib.control.step import StepRun
 from common.lib.geometry import arrays_to_pose
-from common.runtime.settings import ExecutorSettings
+from common.runtime.settings import ExecutorSettings, load_settings
+from services.agents.heuristic.decomposer import decompose
+from services.agents.heuristic.parameter_setter import assign
+from services.agents.heuristic.skill_generator import generate
+from services.compiler.compile import compile_program
 from services.executor.runner import ProgramRunner
+from services.grounding.grounder import GroundingContext
+from services.grounding.vision import VisionModule
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.hybrid import hybrid_program
 from tests.support.deployment import remote_robot
@@ -117,25 +124,47 @@ def _report(where: str, execution: Execution) -> None:
     )
 
 
-def bench_runner() -> None:
-    program = hybrid_program()
+def heuristic_program(sim: SimRobot, scene: str, seed: int) -> Program:
+    """The program the heuristic pipeline makes for ``scene`` (ideal sensing), in process."""
+    settings = load_settings()
+    sim.reset(ResetRequest(scene=scene, seed=seed))
+    observation = sim.observe()
+    text = sim.scene.instructions[0]
+    decomposition = decompose(text, observation)
+    skill = generate(text, observation, decomposition)
+    parameters = assign(text, observation, skill)
+    grounding = VisionModule(settings.grounding).ground(skill, GroundingContext(observation))
+    return compile_program(skill, parameters, grounding.grounding, settings.safety)
+
+
+def bench_runner(scene: str, seed: int) -> None:
+    """The force + spiral program and the heuristic ``scene`` program, each in process and
+    over Zenoh in one run (the same seed's world reset before each)."""
     settings = ExecutorSettings()
     with SimRobot() as sim:
-        state = sim.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
-        _report("in process       ", ProgramRunner(sim, settings).run(program, state))
+        programs = {
+            ("ball_basket", 0, "force + spiral"): hybrid_program(),
+            (scene, seed, f"{scene} seed {seed}"): heuristic_program(sim, scene, seed),
+        }
+        for (world, world_seed, name), program in programs.items():
+            state = sim.reset(ResetRequest(scene=world, seed=world_seed)).robot_state
+            _report(f"{name}, in process", ProgramRunner(sim, settings).run(program, state))
     with remote_robot() as remote:
-        state = remote.reset(ResetRequest(scene="ball_basket", seed=0)).robot_state
-        _report("over Zenoh (2 processes)", ProgramRunner(remote, settings).run(program, state))
+        for (world, world_seed, name), program in programs.items():
+            state = remote.reset(ResetRequest(scene=world, seed=world_seed)).robot_state
+            _report(f"{name}, over Zenoh", ProgramRunner(remote, settings).run(program, state))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--ticks", type=int, default=2000)
     parser.add_argument("--no-sim", action="store_true", help="only the composition figures")
+    parser.add_argument("--scene", default="close_drawer", help="the heuristic program's task")
+    parser.add_argument("--seed", type=int, default=1000)
     args = parser.parse_args()
     bench_ticks(args.ticks)
     if not args.no_sim:
-        bench_runner()
+        bench_runner(args.scene, args.seed)
 
 
 if __name__ == "__main__":

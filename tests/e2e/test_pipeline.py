@@ -187,6 +187,26 @@ def test_cli_show_lists_versions_and_feedback(system):
     assert shown.returncode == 0 and "== request v1" in shown.stdout
 
 
+def test_cli_show_timing_splits_every_stage_the_services_produced(system):
+    """Every stage a service produced has its waiting, reading, computing and commit times
+    (ms, numbers); the request, made by submission, has none."""
+    with system.bus() as bus:
+        runs = Gta2Client(bus).store.runs(limit=50).runs
+    finished = next(r for r in reversed(runs) if r.status == "completed")
+    shown = gta2(system, "show", finished.run_id, "--timing")
+    assert shown.returncode == 0, shown.stderr
+    rows = {
+        line.split("|")[1].strip(): [cell.strip() for cell in line.split("|")[2:-1]]
+        for line in shown.stdout.splitlines()
+        if line.startswith("| ") and " v" in line.split("|")[1]
+    }
+    assert rows["request v1"][1:] == ["–"] * 4
+    for stage in ("observation", "decomposition", "grounding", "program", "execution"):
+        at, *parts = rows[f"{stage} v1"]
+        assert all(cell.isdigit() for cell in (at, *parts)), (stage, rows[f"{stage} v1"])
+    assert int(rows["execution v1"][3]) > int(rows["program v1"][3])  # physics takes longest
+
+
 SERVICES = ("router", "store", "agents", "grounding", "compiler", "executor", "sim_robot", "viz")
 
 
