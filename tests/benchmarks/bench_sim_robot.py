@@ -113,12 +113,14 @@ def export_tree(ref: str, into: Path) -> Path:
 
 
 def render_ms(robot: SimRobot, scene: str) -> float:
-    """Mean render time of the fixed camera (RGB + depth + segmentation), ms."""
+    """Mean render time of the fixed camera (RGB + depth + segmentation), ms: the camera
+    itself, since ``observe`` renders a still world once."""
     robot.reset(ResetRequest(scene=scene, seed=0))
-    robot.observe()  # warm the renderer
+    robot.observe()  # loads the scene into the renderer
+    camera = robot._camera
     start = time.perf_counter()
     for _ in range(5):
-        robot.observe()
+        camera.render(robot.data, robot._geom_segment)
     return (time.perf_counter() - start) / 5 * 1000
 
 
