@@ -172,6 +172,11 @@ class StoreSettings(BaseModel):
         default="FULL", description="SQLite synchronous mode: FULL survives power loss too"
     )
     announce_content_max_bytes: int = 256 * 1024
+    checkpoint_every_s: float = Field(
+        default=0.5,
+        gt=0,
+        description="WAL checkpoints run on a thread of their own this often, not in a commit",
+    )
 
 
 class Settings(BaseSettings):

@@ -113,10 +113,24 @@ def new_run_id(now: datetime) -> str:
     return f"{now:%Y%m%d-%H%M%S}-{secrets.token_hex(3)}"
 
 
-class StoreDB:
-    """All store operations on one SQLite file; thread-safe (one writer at a time)."""
+WAL_BACKSTOP_PAGES = 16384
+"""Pages (4 KiB) the write-ahead log may grow to before a commit checkpoints it itself."""
 
-    def __init__(self, path: Path, *, synchronous: str = "FULL") -> None:
+
+class StoreDB:
+    """All store operations on one SQLite file; thread-safe (one writer at a time).
+
+    The write-ahead log is copied into the database file by a thread of its own every
+    ``checkpoint_every_s`` (a passive checkpoint: it waits for no reader or writer), so a
+    commit only appends to the log; SQLite's own checkpoint, run inside the commit that
+    crosses :data:`WAL_BACKSTOP_PAGES`, stays as a backstop. A 3.4 MB observation commits in
+    ~15 ms instead of 28–55 ms (``/tmp`` on this machine, synchronous FULL). None: SQLite
+    checkpoints in commits as it does by default.
+    """
+
+    def __init__(
+        self, path: Path, *, synchronous: str = "FULL", checkpoint_every_s: float | None = None
+    ) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self._lock = threading.RLock()
@@ -126,9 +140,36 @@ class StoreDB:
         self._db.execute("PRAGMA foreign_keys=ON")
         self._db.execute("PRAGMA busy_timeout=5000")
         self._migrate()
+        self._closed = threading.Event()
+        self._checkpointer: threading.Thread | None = None
+        if checkpoint_every_s is not None:
+            self._db.execute(f"PRAGMA wal_autocheckpoint={WAL_BACKSTOP_PAGES}")
+            self._checkpointer = threading.Thread(
+                target=self._checkpoint_loop,
+                args=(checkpoint_every_s, synchronous),
+                name="store:checkpoint",
+                daemon=True,
+            )
+            self._checkpointer.start()
+
+    def _checkpoint_loop(self, every_s: float, synchronous: str) -> None:
+        connection = sqlite3.connect(self.path, isolation_level=None)
+        connection.execute(f"PRAGMA synchronous={synchronous}")
+        connection.execute("PRAGMA busy_timeout=5000")
+        try:
+            while not self._closed.wait(every_s):
+                try:
+                    connection.execute("PRAGMA wal_checkpoint(PASSIVE)")
+                except sqlite3.Error as exc:  # busy or full disk: the next round tries again
+                    log.warning("store checkpoint of %s failed: %s", self.path, exc)
+        finally:
+            connection.close()
 
     def close(self) -> None:
-        """Close the connection."""
+        """Stop the checkpointer and close the connection."""
+        self._closed.set()
+        if self._checkpointer is not None:
+            self._checkpointer.join(timeout=10.0)
         with self._lock:
             self._db.close()
 

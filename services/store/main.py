@@ -56,7 +56,11 @@ class StoreService(Service):
         self, settings: Settings, instance: str | None = None, path: Path | None = None
     ) -> None:
         super().__init__(settings, instance)
-        self.db = StoreDB(path or settings.store_path, synchronous=settings.store.synchronous)
+        self.db = StoreDB(
+            path or settings.store_path,
+            synchronous=settings.store.synchronous,
+            checkpoint_every_s=settings.store.checkpoint_every_s,
+        )
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

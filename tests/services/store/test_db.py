@@ -8,7 +8,8 @@ import pytest
 
 from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
-from services.store.db import SCHEMA_VERSION, StoreDB
+from common.runtime.store_client import wait_until
+from services.store.db import SCHEMA_VERSION, WAL_BACKSTOP_PAGES, StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
 
@@ -163,3 +164,24 @@ def test_skills_save_get_list_and_conflict(db):
     db.save_skill(samples.skill_sample(), overwrite=True)
     with pytest.raises(NotFoundError, match="valid: ball-into-basket"):
         db.skill("ball-in-basket")
+
+
+def test_the_log_is_checkpointed_by_a_thread_of_its_own_not_by_commits(tmp_path):
+    """With the checkpointer the database file takes a large observation's pages within a
+    few rounds; without it they stay in the write-ahead log (the backstop is 64 MB away)."""
+    path = tmp_path / "checkpointed.sqlite3"
+    with_thread = StoreDB(path, checkpoint_every_s=0.05)
+    plain = StoreDB(tmp_path / "plain.sqlite3", checkpoint_every_s=None)
+    plain._db.execute(f"PRAGMA wal_autocheckpoint={WAL_BACKSTOP_PAGES}")  # as the other
+    try:
+        for store in (with_thread, plain):
+            run_id, _ = store.create_run(samples.request())
+            commit(
+                store, run_id, "observation", {"request": 1}, samples.observation_sample(240, 320)
+            )
+        wait_until(lambda: path.stat().st_size > 500_000, timeout_s=10.0, what="a checkpoint")
+        assert (tmp_path / "plain.sqlite3").stat().st_size < 100_000
+    finally:
+        with_thread.close()
+        plain.close()
+    assert not with_thread._checkpointer.is_alive()
