@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from common.contracts.errors import SchemaError
+from common.lib.providers.base import ImagePart
 from common.lib.providers.images import (
     base64_text,
     data_url,
@@ -84,3 +85,22 @@ def test_redaction_replaces_exactly_the_image_payloads():
     assert redacted["messages"][1]["content"][0]["image_url"]["url"] == reference
     assert redacted["count"] == 3
     assert body["messages"][0]["content"][0]["source"]["data"] == base64_text(png)  # untouched
+
+
+def test_an_image_part_made_of_pixels_encodes_only_when_its_bytes_are_asked_for():
+    rgb = observation_sample().rgb
+    part = ImagePart(rgb)
+    assert part.size == (rgb.shape[1], rgb.shape[0])
+    assert "png" not in part.__dict__  # nothing encoded yet: the heuristic never asks
+    assert part.png == encode_png(rgb) and np.array_equal(decode(part.png), rgb)
+    assert part.png is part.png  # encoded once
+    assert ImagePart(part.png).size == part.size and ImagePart(part.png).sha256 == part.sha256
+
+
+@pytest.mark.parametrize(
+    ("pixels", "message"),
+    [(np.zeros((4, 4, 3), np.float32), "uint8"), (np.zeros((4, 4, 2), np.uint8), "shape")],
+)
+def test_an_image_part_of_pixels_png_cannot_hold_is_refused_at_once(pixels, message):
+    with pytest.raises(SchemaError, match=message):
+        ImagePart(pixels)
