@@ -8,7 +8,7 @@ import pytest
 
 from common.contracts.artifact import ArtifactCommit, Provenance, TaskRequest
 from common.contracts.base import Pose
-from common.contracts.errors import RemoteError
+from common.contracts.errors import PeerUnavailableError, RemoteError
 from common.contracts.outcome import Execution
 from common.contracts.robot import EvaluateRequest, ResetRequest, RobotCommand, StepRequest
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
@@ -28,6 +28,15 @@ def robot_service(deployment):
     return process
 
 
+def first_answer(robot: RemoteRobot, request: ResetRequest):
+    """The reply to ``request``, or None while a session opened a moment ago has not yet
+    learnt the route to the robot's queryable from the router (Zenoh sends it after open)."""
+    try:
+        return robot.reset(request)
+    except PeerUnavailableError:
+        return None
+
+
 def commands():
     for i in range(20):
         target = Pose(position=(0.35 + 0.004 * i, 0.02, 0.38), quaternion=(0.0, 1.0, 0.0, 0.0))
@@ -37,7 +46,11 @@ def commands():
 def test_a_second_process_resets_observes_and_steps_the_robot(deployment, robot_service):
     with deployment.bus() as bus, SimRobot("local") as local:
         robot = RemoteRobot(bus, "simA", timeout_s=10)
-        reply = robot.reset(ResetRequest(scene="ball_basket", seed=4))
+        reply = wait_for(
+            lambda: first_answer(robot, ResetRequest(scene="ball_basket", seed=4)),
+            10,
+            "the robot's answer to reset",
+        )
         assert reply.robot_state.time_s == 0.0
         local.reset(ResetRequest(scene="ball_basket", seed=4))
         observation = robot.observe()
