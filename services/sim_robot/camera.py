@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from common.contracts.base import Pose
+from common.contracts.errors import ConfigError
 from common.contracts.observation import CameraIntrinsics
 
 _MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
@@ -75,9 +76,11 @@ class Offscreen:
         """Render ``model`` from now on (its meshes and textures uploaded; the last freed)."""
         buffer = model.vis.global_
         if self.width > buffer.offwidth or self.height > buffer.offheight:
-            raise ValueError(
-                f"{self.width}×{self.height} exceeds the model's offscreen buffer "
-                f"{buffer.offwidth}×{buffer.offheight}; raise <visual><global offwidth/offheight>"
+            raise ConfigError(
+                f"a {self.width}×{self.height} camera image exceeds the model's offscreen "
+                f"buffer of {buffer.offwidth}×{buffer.offheight}",
+                hint="lower robot.render_width/render_height or raise <visual><global "
+                "offwidth/offheight> in the world",
             )
         self._gl.make_current()
         self._free_context()
@@ -92,10 +95,10 @@ class Offscreen:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RGB uint8 (H, W, 3), depth float32 (H, W, metres along the optical axis) and the
         (object id, object type) int32 (H, W, 2) of each pixel (−1 for background), row 0 at
-        the top: two passes, the colour one and a segment pass whose depth buffer is read too
-        (MuJoCo's renderer reads depth from a segment pass: more exact far away)."""
-        if self._context is None or self._scene is None or self.model is None:
-            raise RuntimeError("load a model before rendering")
+        the top, of the loaded model: two passes, the colour one and a segment pass whose
+        depth buffer is read too (MuJoCo's renderer reads depth from a segment pass: more
+        exact far away)."""
+        assert self._context is not None and self._scene is not None and self.model is not None
         self._gl.make_current()
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
