@@ -28,6 +28,10 @@ PAD_HALF_M = (0.012, 0.016)
 a little larger than the pad itself."""
 MIN_ABOVE_POINTS = 20
 """Fewer points than this above the support: a flat object, measured from all its points."""
+NEAR_RADIUS_M = 0.2
+"""Obstacle points this close to a grasp's centre (horizontally, m) are kept for its pads;
+pads reaching further (beyond :data:`NEAR_RADIUS_M` − :data:`NEAR_MARGIN_M`) test them all."""
+NEAR_MARGIN_M = 0.01
 PALM_HALF_M = (0.059, 0.034)
 """Half size of the palm seen from above (along, across the pinch; m), with margin."""
 
@@ -112,6 +116,23 @@ class SceneMeasure:
 
         return self.cloud.memoised(("obstacle_points", label, tuple(ignore)), compute)
 
+    def _others_near(
+        self, label: str, ignore: tuple[str, ...], centre_xy: np.ndarray, reach_m: float
+    ) -> np.ndarray:
+        """:meth:`_others` within ``reach_m`` of ``centre_xy`` (horizontally): the points
+        within :data:`NEAR_RADIUS_M` are kept per centre, so the yaws and pads tried around
+        one grasp test a few thousand points instead of the whole scene."""
+        others = self._others(label, ignore)
+        if reach_m > NEAR_RADIUS_M - NEAR_MARGIN_M:
+            return others
+
+        def compute() -> np.ndarray:
+            offset = others[:, :2] - centre_xy
+            return others[np.hypot(offset[:, 0], offset[:, 1]) <= NEAR_RADIUS_M]
+
+        key = ("obstacle_points_near", label, tuple(ignore), tuple(map(float, centre_xy)))
+        return self.cloud.memoised(key, compute)
+
     def obstacle_height(
         self,
         label: str,
@@ -129,7 +150,8 @@ class SceneMeasure:
         centred ``offsets_m`` from ``centre_xy`` along the direction ``direction_yaw`` (rad
         about world z); 0 when nothing is there.
         """
-        others = self._others(label, ignore)
+        reach = max(abs(o) for o in offsets_m) + float(np.hypot(*half_m))
+        others = self._others_near(label, ignore, centre_xy, reach)
         if len(others) == 0:
             return 0.0
         along = np.array([np.cos(direction_yaw), np.sin(direction_yaw)])

@@ -102,14 +102,20 @@ class SceneFacts:
         return None
 
     def usages(self, name: str) -> list[Usage]:
-        """Every controller (or step field) that reads ``$name``."""
-        found = []
+        """Every controller (or step field) that reads ``$name``, in skill order."""
+        return list(self._usages.get(name, ()))
+
+    @cached_property
+    def _usages(self) -> dict[str, list[Usage]]:
+        """Placeholder name → its usages (the rules ask for one placeholder many times)."""
+        found: dict[str, list[Usage]] = {}
         for index, step in enumerate(self.skill.steps):
             for controller in step.controllers:
                 for field_name in type(controller).model_fields:
                     value = getattr(controller, field_name)
-                    if is_placeholder(value) and value[1:] == name:
-                        found.append(Usage(index, step, controller, field_name))
+                    if is_placeholder(value):
+                        usage = Usage(index, step, controller, field_name)
+                        found.setdefault(value[1:], []).append(usage)
         return found
 
     def reference_of(self, name: str) -> str | None:
