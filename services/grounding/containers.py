@@ -76,24 +76,19 @@ def _codes(cells: np.ndarray) -> np.ndarray:
 
 
 class _Occupied:
-    """Which integer cells (N, 2) are in a set: a dense boolean grid over their bounding box,
-    so a lookup is one indexing instead of a hash per cell."""
+    """Which integer cells (N, 2) are in a set: a dense boolean grid over the bounding box of
+    ``around`` widened by ``pad`` cells, so that a lookup of any cell of ``around`` moved by
+    at most ``pad`` is one indexing (no hash per cell, no bounds check)."""
 
-    def __init__(self, cells: np.ndarray) -> None:
-        self.empty = len(cells) == 0
-        self.low = cells.min(axis=0) if not self.empty else np.zeros(2, dtype=np.int64)
-        shape = cells.max(axis=0) - self.low + 1 if not self.empty else np.ones(2, dtype=np.int64)
-        self.grid = np.zeros(tuple(shape), dtype=bool)
-        if not self.empty:
-            self.grid[tuple((cells - self.low).T)] = True
+    def __init__(self, cells: np.ndarray, around: np.ndarray, pad: int) -> None:
+        self.low = around.min(axis=0) - pad
+        self.grid = np.zeros(tuple(around.max(axis=0) + pad - self.low + 1), dtype=bool)
+        self.grid[tuple((cells - self.low).T)] = True
 
     def contains(self, cells: np.ndarray) -> np.ndarray:
-        """(N,) True where a cell of ``cells`` is in the set."""
+        """(N,) True where a cell of ``cells`` (within the grid) is in the set."""
         at = cells - self.low
-        inside = np.all((at >= 0) & (at < self.grid.shape), axis=1)
-        found = np.zeros(len(cells), dtype=bool)
-        found[inside] = self.grid[tuple(at[inside].T)]
-        return found
+        return self.grid[at[:, 0], at[:, 1]]
 
 
 def _lookup(hmap: HeightMap, cells: np.ndarray) -> np.ndarray:
@@ -109,10 +104,13 @@ def _lookup(hmap: HeightMap, cells: np.ndarray) -> np.ndarray:
 
 def _near(cells: np.ndarray, targets: np.ndarray, reach: int) -> np.ndarray:
     """Mask of ``cells`` with one of ``targets`` within ``reach`` cells (either axis)."""
-    occupied = _Occupied(targets)
     near = np.zeros(len(cells), dtype=bool)
-    if occupied.empty:
+    if len(targets) == 0 or len(cells) == 0:
         return near
+    # a target beyond the cells' box widened by ``reach`` is near none of them: leave it out
+    low, high = cells.min(axis=0) - reach, cells.max(axis=0) + reach
+    targets = targets[np.all((targets >= low) & (targets <= high), axis=1)]
+    occupied = _Occupied(targets, cells, reach)
     for dx in range(-reach, reach + 1):
         for dy in range(-reach, reach + 1):
             near |= occupied.contains(cells + np.array([dx, dy]))
@@ -124,8 +122,10 @@ def _enclosed(
 ) -> np.ndarray:
     """Mask of the ``candidates`` cells with a ``walls`` cell in at least
     :data:`ENCLOSED_DIRECTIONS` of the eight compass directions within ``reach`` cells."""
-    occupied = _Occupied(cells[walls])
     start = cells[candidates]
+    if len(start) == 0:
+        return np.zeros(len(cells), dtype=bool)
+    occupied = _Occupied(cells[walls], cells, reach)
     hits = np.zeros(len(start), dtype=int)
     for direction in ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)):
         step = np.array(direction)
