@@ -7,18 +7,16 @@ models themselves (``sensors/``) are pure numpy.
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 from common.contracts.base import Pose
 from common.contracts.observation import CameraIntrinsics
+from common.lib.perception.shapes import hull_area
 from services.sim_robot.sensors.detector import Candidate
 from services.sim_robot.sensors.rig import SPECULAR_CATEGORIES, SensingRig, category_of
 
 STUFF = ("table", "robot")
-EXPECTED_AREA_FILL = 0.35  # an object's silhouette ≈ a third of its bounding sphere's disc
 
 
 def candidates(
@@ -32,7 +30,6 @@ def candidates(
 ) -> list[Candidate]:
     """One detector candidate per labelled renderer segment other than table and robot."""
     out = []
-    cam = data.cam_xpos[camera_id]
     for seg_id, label in labels.items():
         if label in STUFF:
             continue
@@ -43,12 +40,64 @@ def candidates(
             model.mat_rgba[model.geom_matid[g]] if model.geom_matid[g] >= 0 else model.geom_rgba[g]
             for g in geoms
         ]
-        radius = float(model.geom_rbound[geoms].max())
-        distance = float(np.linalg.norm(data.geom_xpos[geoms].mean(axis=0) - cam))
-        expected = EXPECTED_AREA_FILL * math.pi * (focal_px * radius / max(distance, 0.1)) ** 2
+        # a convex object's unoccluded silhouette; a little more where the hull bridges a gap
+        expected = projected_hull_px(model, data, geoms, camera_id, focal_px)
         colour = tuple(float(c) for c in np.mean(colours, axis=0)[:3])
         out.append(Candidate(seg_id, category_of(label), colour, expected))
     return out
+
+
+def _directions() -> np.ndarray:
+    """(26, 3) unit vectors toward a cube's corners, edge middles and face centres."""
+    grid = np.array([[x, y, z] for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    grid = grid[np.any(grid != 0, axis=1)].astype(float)
+    return grid / np.linalg.norm(grid, axis=1, keepdims=True)
+
+
+_DIRECTIONS = _directions()
+_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+_RING = np.array([[np.cos(a), np.sin(a), 0.0] for a in np.linspace(0, 2 * np.pi, 16, False)])
+
+
+def geom_outline(model: mujoco.MjModel, g: int) -> np.ndarray:
+    """(N, 3) points in geom ``g``'s frame whose convex hull is (about) the geom: a box's
+    corners; points on a sphere, an ellipsoid or a capsule's end spheres; a cylinder's end
+    rings; the bounding box's corners for anything else (m)."""
+    size = model.geom_size[g]
+    kind = int(model.geom_type[g])
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return _CORNERS * size
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return _DIRECTIONS * size[0]
+    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return _DIRECTIONS * size
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        ends = [_DIRECTIONS * size[0] + [0.0, 0.0, z] for z in (-size[1], size[1])]
+        return np.vstack(ends)
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return np.vstack([_RING * size[0] + [0.0, 0.0, z] for z in (-size[1], size[1])])
+    return model.geom_aabb[g, :3] + _CORNERS * model.geom_aabb[g, 3:]
+
+
+def projected_hull_px(
+    model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray, camera_id: int, focal_px: float
+) -> float:
+    """Image area (px²) of the convex hull of ``geoms``' outlines (:func:`geom_outline`) seen
+    by camera ``camera_id``: what an object covers when nothing is in front of it (a long
+    flat tie a long strip, not the disc of its bounding sphere)."""
+    points = [
+        data.geom_xpos[g] + geom_outline(model, g) @ data.geom_xmat[g].reshape(3, 3).T
+        for g in geoms
+    ]
+    # MuJoCo cameras look along their −z axis, x to the right, y up
+    camera_rot = data.cam_xmat[camera_id].reshape(3, 3)
+    in_camera = (np.vstack(points) - data.cam_xpos[camera_id]) @ camera_rot
+    ahead = np.maximum(-in_camera[:, 2], MIN_RANGE_M)
+    return hull_area(focal_px * in_camera[:, :2] / ahead[:, None])
+
+
+MIN_RANGE_M = 0.1
+"""Points nearer the image plane than this are projected as if this far (m)."""
 
 
 def sense(

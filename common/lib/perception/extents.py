@@ -11,9 +11,12 @@ are what the camera sees, made robust where one stray pixel could decide:
 * ``underside_z``: where its underside is — on the support when the lowest visible point is
   near it (within 30 % of the height) or the footprint is round (a ball's lower half is
   hidden), else that lowest point (a handset held up by its cradle);
-* ``footprint``: the minimum-area rectangle around the horizontal projection of every
-  visible point (vertical faces toward the camera and top edges give the outline of a box or
-  a container), completed under objects lying on it; the same points give ``width_m`` (the
+* ``footprint``: the minimum-area rectangle around the horizontal projection of the visible
+  points (vertical faces toward the camera and top edges give the outline of a box or a
+  container) that stand above the support by more than its depth noise, when most do — a
+  detector's mask spilt past the outline takes points of the surface beside it, lateral to
+  the view, that no depth test tells from the object's foot; completed under objects lying
+  on it; the same points give ``width_m`` (the
   narrowest width), ``width_yaw`` (the direction across it: the way a parallel gripper
   pinches it), ``length_m`` (the widest) and ``roundness`` (their ratio: 1 for a circle, 0.71
   for a square);
@@ -31,7 +34,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.masks import dilate
-from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
+from common.lib.perception.pointcloud import ABOVE_SUPPORT_NOISE_M, ObjectCloud, SceneCloud
 from common.lib.perception.shapes import OrientedRect, calipers, min_area_rect
 from common.lib.perception.words import words_of
 
@@ -244,14 +247,30 @@ def visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
 def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     cloud = scene.object(label)
     z = cloud.points[:, 2]
+    support_z = min(support_height(scene, cloud), _post_base(scene, cloud))
     return ObjectExtents(
         label=label,
         top_z=float(np.percentile(z, TOP_PERCENTILE)),
         bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
-        support_z=min(support_height(scene, cloud), _post_base(scene, cloud)),
+        support_z=support_z,
         n_points=len(cloud),
-        **outline(cloud),  # type: ignore[arg-type]
+        **outline(cloud, standing_xy(cloud, support_z)),  # type: ignore[arg-type]
     )
+
+
+STANDING_FRACTION = 0.5
+"""The footprint is drawn from the points above the support when at least this fraction of
+the visible points are; a flatter object (a tie, a sheet) keeps all of them."""
+
+
+def standing_xy(cloud: ObjectCloud, support_z: float) -> np.ndarray:
+    """(N, 2) horizontal positions of the object's points the footprint is drawn from (m):
+    those more than :data:`ABOVE_SUPPORT_NOISE_M` above ``support_z`` when they are at least
+    :data:`STANDING_FRACTION` of its visible points, else all of them."""
+    above = cloud.points[:, 2] > support_z + ABOVE_SUPPORT_NOISE_M
+    if above.sum() >= STANDING_FRACTION * len(cloud):
+        return cloud.points[above, :2]
+    return cloud.points[:, :2]
 
 
 OCCLUSION_DEPTH_M = 0.005
@@ -327,9 +346,8 @@ def _amodal_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     covers = resting_on(scene, label, visible)
     if not covers:
         return visible
-    cloud = scene.object(label)
-    xy = cloud.points[:, :2]
+    xy = standing_xy(scene.object(label), visible.support_z)
     mirrored = [2.0 * visible_extents(scene, other).footprint.center - xy for other in covers]
     return dataclasses.replace(
-        visible, hidden_by=tuple(covers), **outline(cloud, np.vstack([xy, *mirrored]))
+        visible, hidden_by=tuple(covers), **outline(scene.object(label), np.vstack([xy, *mirrored]))
     )

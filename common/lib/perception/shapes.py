@@ -96,6 +96,16 @@ def _hull_2d(xy: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def hull_area(xy: np.ndarray) -> float:
+    """Area of the convex hull of 2D points (their units squared; 0 for fewer than three
+    corners): the shoelace formula over :func:`_hull_2d`."""
+    hull = _hull_2d(xy)
+    if len(hull) < _MIN_POINTS:
+        return 0.0
+    x, y = hull[:, 0], hull[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
 def _hull_edges(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """The convex hull of horizontal points and the unit directions of its edges, or None
     when the hull has fewer than three corners."""

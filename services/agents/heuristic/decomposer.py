@@ -88,8 +88,10 @@ def _pick_up(b: Binding, plan: Plan) -> str:
     return f"Grasp the {moved} and lift it clear of where it rests."
 
 
-GRASP_CLEARANCE_M = 0.01
-"""An object is graspable across its narrowest width when the open fingers clear it by this."""
+GRASP_CLEARANCE_M = 0.015
+"""An object is graspable across its narrowest width when the open fingers clear it by this
+(m): about 7 mm each side, the error of a body centre placed from one noisy view (the far
+side is unseen) — a pad with less to spare comes down on the object's rim."""
 OPEN_FINGERS_M = 0.02
 """Fingers further apart than this at capture are open: their distance is the widest grasp."""
 APPROACH_ABOVE_TOP_M = 0.075
@@ -106,7 +108,10 @@ def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
     open_at_capture = not b.measure.observation.robot_state.holding and opening > OPEN_FINGERS_M
     if open_at_capture and width > opening - GRASP_CLEARANCE_M:
         across, fingers = width * 100, opening * 100
-        return f"{across:.0f} cm across, wider than the open gripper ({fingers:.0f} cm)"
+        return (
+            f"{across:.1f} cm across: the open fingers ({fingers:.1f} cm apart) would clear it "
+            f"by less than {GRASP_CLEARANCE_M * 100:.1f} cm"
+        )
     inside = b.measure.size(container)
     if size.width_m > inside.width_m or size.length_m > inside.length_m:
         return f"larger than the {container}'s opening"
@@ -221,7 +226,7 @@ def _erase(b: Binding, plan: Plan) -> str:
 
 def _iron(b: Binding, plan: Plan) -> str:
     tool = _tool(b, "ironing")
-    strips = [o for o in b.mentioned((tool,))] or [o for o in b.objects if o != tool]
+    strips = b.mentioned((tool,))  # never another object in view: that is clutter
     if not strips:
         raise b.fail("what to iron")
     strip = strips[0]

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from common.contracts.errors import AgentError
+from common.contracts.robot import ResetRequest
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.lib.providers.base import CompletionRequest, Message, TextPart
 from common.lib.providers.heuristic import HeuristicProvider
@@ -125,6 +126,21 @@ def test_the_sort_plan_sends_each_object_to_its_container(scenes):
     for move in moves:
         target = "white_bowl" if any(f in move.name for f in fruit) else "pink_container"
         assert move.name.endswith(f"over_{target}"), move.name
+
+
+def test_an_object_the_open_fingers_would_not_clear_is_left_where_it_is():
+    """Realistic seed 14001 sets a mug (8 cm across; 7.5 cm of it seen) among the objects to
+    sort: with 8.6 cm between the open fingers, a pad would have under 7 mm to spare each side
+    of a centre placed from one noisy view, so the plan leaves it and says why; the soda can
+    (6 cm seen) is still sorted."""
+    instruction = SCENES["separate_objects"].instructions[0]
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="separate_objects", seed=14001, condition="realistic"))
+        inputs = AgentInputs(instruction, robot.observe())
+    decomposition = HEURISTICS["task_decomposer"](light_request("task_decomposer", inputs))
+    names = [s.name for s in decomposition.subtasks]
+    assert "grasp_can" in names and not any("mug" in n for n in names)
+    assert "the mug (7.5 cm across: the open fingers (8.6 cm apart)" in decomposition.rationale
 
 
 def test_objects_sharing_a_container_come_down_beside_a_bar_not_on_it(scenes):

@@ -85,6 +85,26 @@ def test_a_small_object_is_missed_in_some_frames():
     assert 0 < sum(seen) < len(seen), seen
 
 
+def test_the_detector_reads_an_object_in_full_view_as_unoccluded_whatever_its_shape():
+    """The detector's "mostly occluded" test compares an object's visible pixels with its
+    unoccluded silhouette (the hull of its geoms projected into the image): a long flat tie,
+    a ball and a basket in full view fill about all of it — against a bounding sphere's disc
+    the tie would read 60% hidden and be missed in a third of the frames — while a phone
+    base under its handset, or a brush held in the gripper, fills clearly less."""
+    fill = {}
+    with SimRobot() as robot:
+        for scene, seed in [("iron_tie", 14006), ("ball_basket", 14000), ("phone_call", 14000)]:
+            robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+            robot.observe()
+            rendered_ids = robot._render()[2]
+            for cand in robot._sensor.candidates:
+                visible = int((rendered_ids == cand.segment_id).sum())
+                fill[cand.category] = visible / cand.expected_px
+    for category in ("tie", "ball", "basket", "handset"):
+        assert 0.9 < fill[category] < 1.35, (category, fill[category])
+    assert fill["phone"] < 0.8
+
+
 def _settles_in_view(robot: SimRobot, scene: str, seed: int) -> None:
     robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
     data = robot.data

@@ -13,10 +13,12 @@ from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.lib.perception.extents import (
     depth_noise_m,
     object_extents,
+    outline,
     resting_on,
     visible_extents,
 )
 from common.lib.perception.heightmap import height_map
+from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import SceneCloud, project
 from services.grounding.objects import ObjectView
 from services.grounding.parts import body_center
@@ -79,6 +81,28 @@ def test_footprint_covers_what_an_object_on_top_hides(views):
     assert handset.hidden_by == ()
     assert handset.length_m > 3 * handset.width_m  # a bar: pinched across
     assert handset.underside_z > handset.support_z  # held up by its cradle
+
+
+def test_a_mask_spilt_onto_the_table_leaves_the_footprint_as_it_was():
+    """A detector's mask dilated 3 px over the table beside a block takes table points lateral
+    to the view: drawn from every point, the outline grows by more than a centimetre and its
+    centre moves; the footprint (of the points standing above the support) does not."""
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="separate_objects", seed=3, condition="ideal"))
+        observation = robot.observe()
+        truth = robot.scene.data.body("toy_block").xpos[:2]
+    ids = {label: sid for sid, label in observation.labels.items()}
+    segmentation = observation.segmentation.copy()
+    spill = dilate(segmentation == ids["toy block"], 3) & (segmentation == ids["table"])
+    segmentation[spill] = ids["toy block"]
+    spilt = SceneCloud(observation.model_copy(update={"segmentation": segmentation}))
+    every_point = outline(spilt.object("toy block"))["footprint"]
+    assert 2 * every_point.half.max() > 2 * 0.022 + 0.01
+    assert np.linalg.norm(every_point.center - truth) > 0.003
+    clean = object_extents(SceneCloud(observation), "toy block")
+    block = object_extents(spilt, "toy block")
+    np.testing.assert_allclose(block.size_xy, clean.size_xy, atol=0.002)
+    assert np.linalg.norm(block.footprint_center - truth) < 0.002
 
 
 def test_height_map_counts_each_cell_once():
