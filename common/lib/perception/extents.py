@@ -13,7 +13,8 @@ are what the camera sees, made robust where one stray pixel could decide:
   hidden), else that lowest point (a handset held up by its cradle);
 * ``footprint``: the minimum-area rectangle around the horizontal projection of the visible
   points (vertical faces toward the camera and top edges give the outline of a box or a
-  container) that stand above the support by more than its depth noise, when most do — a
+  container) that stand above the support by more than the depth noise measured around it,
+  when most do — a
   detector's mask spilt past the outline takes points of the surface beside it, lateral to
   the view, that no depth test tells from the object's foot; completed under objects lying
   on it; the same points give ``width_m`` (the
@@ -254,20 +255,28 @@ def _visible_extents(scene: SceneCloud, label: str) -> ObjectExtents:
         bottom_z=float(np.percentile(z, BOTTOM_PERCENTILE)),
         support_z=support_z,
         n_points=len(cloud),
-        **outline(cloud, standing_xy(cloud, support_z)),  # type: ignore[arg-type]
+        **outline(cloud, standing_xy(scene, cloud, support_z)),  # type: ignore[arg-type]
     )
 
 
 STANDING_FRACTION = 0.5
 """The footprint is drawn from the points above the support when at least this fraction of
 the visible points are; a flatter object (a tie, a sheet) keeps all of them."""
+SUPPORT_BAND_SIGMAS = 3.0
+"""Points within this many depth-noise sigmas of the support may be the support itself."""
+MIN_SUPPORT_BAND_M = 0.002
+"""The least such band (m): noiseless depth still puts a surface's pixels a hair apart."""
 
 
-def standing_xy(cloud: ObjectCloud, support_z: float) -> np.ndarray:
+def standing_xy(scene: SceneCloud, cloud: ObjectCloud, support_z: float) -> np.ndarray:
     """(N, 2) horizontal positions of the object's points the footprint is drawn from (m):
-    those more than :data:`ABOVE_SUPPORT_NOISE_M` above ``support_z`` when they are at least
-    :data:`STANDING_FRACTION` of its visible points, else all of them."""
-    above = cloud.points[:, 2] > support_z + ABOVE_SUPPORT_NOISE_M
+    those above ``support_z`` by more than the depth noise measured around the object
+    (:data:`SUPPORT_BAND_SIGMAS` · :func:`depth_noise_m`, at least
+    :data:`MIN_SUPPORT_BAND_M`, at most :data:`ABOVE_SUPPORT_NOISE_M`) when they are at
+    least :data:`STANDING_FRACTION` of its visible points, else all of them."""
+    noise = SUPPORT_BAND_SIGMAS * depth_noise_m(scene, cloud.label)
+    band = float(np.clip(noise, MIN_SUPPORT_BAND_M, ABOVE_SUPPORT_NOISE_M))
+    above = cloud.points[:, 2] > support_z + band
     if above.sum() >= STANDING_FRACTION * len(cloud):
         return cloud.points[above, :2]
     return cloud.points[:, :2]
@@ -346,7 +355,7 @@ def _amodal_extents(scene: SceneCloud, label: str) -> ObjectExtents:
     covers = resting_on(scene, label, visible)
     if not covers:
         return visible
-    xy = standing_xy(scene.object(label), visible.support_z)
+    xy = standing_xy(scene, scene.object(label), visible.support_z)
     mirrored = [2.0 * visible_extents(scene, other).footprint.center - xy for other in covers]
     return dataclasses.replace(
         visible, hidden_by=tuple(covers), **outline(scene.object(label), np.vstack([xy, *mirrored]))

@@ -17,10 +17,11 @@ from functools import cached_property
 
 import numpy as np
 
+from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
 from common.lib.perception.burst import MASK_SLACK_PX
 from common.lib.perception.extents import ObjectExtents, extent_along, object_extents
-from common.lib.perception.held import held_label, tool_frame
+from common.lib.perception.held import held_label, tool_frame, working_end
 from common.lib.perception.pointcloud import ABOVE_SUPPORT_NOISE_M, ObjectCloud, SceneCloud
 
 PAD_HALF_M = (0.012, 0.016)
@@ -80,6 +81,22 @@ class SceneMeasure:
     def gripper_opening_m(self) -> float:
         """How far apart the fingers are at capture (m): the widest grasp, when it is open."""
         return float(self.observation.robot_state.gripper_width_m)
+
+    def working_face(self, tool: str) -> np.ndarray | None:
+        """Extent (m) of the held ``tool``'s working face along eef x and y
+        (:func:`common.lib.perception.held.working_end`), or None where it cannot be read."""
+
+        def measure() -> np.ndarray | None:
+            observation = self.observation
+            try:
+                end = working_end(
+                    self.points(tool), tool_frame(observation), observation=observation
+                )
+            except GroundingError:
+                return None
+            return None if end is None else np.asarray(end.size_m, dtype=float)
+
+        return self.cloud.memoised(("working_face", tool), measure)
 
     def in_hand(self) -> str | None:
         """The label of the object held by the gripper at capture (a tool in hand), or None."""

@@ -14,7 +14,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.control.frames import task_frame
-from common.lib.perception.held import tool_frame, working_end
+from common.lib.perception.held import tool_frame
 from common.lib.perception.masks import dilate
 from services.agents.heuristic.measure import PALM_HALF_M
 from services.agents.heuristic.reach import reachable_from_above
@@ -407,16 +407,7 @@ def spiral_radius(facts: SceneFacts, name: str) -> Rule:
 
 def _face_size(facts: SceneFacts) -> np.ndarray | None:
     """Extent (m) of the held tool's working face along eef x and y, or None."""
-    if not facts.tool:
-        return None
-    try:
-        observation = facts.measure.observation
-        end = working_end(
-            facts.measure.points(facts.tool), tool_frame(observation), observation=observation
-        )
-    except GroundingError:
-        return None
-    return np.asarray(end.size_m, dtype=float)
+    return facts.measure.working_face(facts.tool) if facts.tool else None
 
 
 def _spiral_from_sizes(facts: SceneFacts, mark: str | None) -> Rule:
@@ -473,14 +464,8 @@ the table are the table (depth noise); higher ones something the brush would lan
 
 def _brush_half_length(facts: SceneFacts) -> float | None:
     """Half the held brush's working face across the tool (m), None when not measured."""
-    observation = facts.measure.observation
-    try:
-        end = working_end(
-            facts.measure.points(facts.tool), tool_frame(observation), observation=observation
-        )
-    except GroundingError:
-        return None
-    return None if end is None else float(end.size_m.max()) / 2
+    face = facts.measure.working_face(facts.tool) if facts.tool else None
+    return None if face is None else float(face.max()) / 2
 
 
 def _clear_behind(facts: SceneFacts, piece: str, base: float, half_brush: float) -> float | None:
@@ -795,16 +780,9 @@ def lip_stop(facts: SceneFacts, name: str) -> Rule:
     tool_size = facts.size(facts.tool) if facts.tool else None
     half_brush = tool_size.width_m / 2 if tool_size else 0.02
     stop = half_brush + 0.03
-    if facts.tool:
-        observation = facts.measure.observation
-        try:
-            end = working_end(
-                facts.measure.points(facts.tool), tool_frame(observation), observation=observation
-            )
-        except GroundingError:
-            end = None
-        if end is not None:
-            stop = max(stop, float(end.size_m.max()) / 2 + LIP_CLEAR_M)
+    face = facts.measure.working_face(facts.tool) if facts.tool else None
+    if face is not None:
+        stop = max(stop, float(face.max()) / 2 + LIP_CLEAR_M)
     return round(stop, 4), "m", "the brush's ends clear of the dustpan's walls, on its axis"
 
 

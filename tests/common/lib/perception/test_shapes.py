@@ -14,6 +14,7 @@ from common.lib.perception.shapes import (
     fit_resting_sphere,
     fit_sphere,
     fit_upright_ellipsoid,
+    hull_area,
     min_area_rect,
     principal_direction,
 )
@@ -43,6 +44,15 @@ def test_min_area_rect_recovers_a_rotated_rectangle(cx, cy, hx, hy, yaw):
     assert abs(rect.axes[0] @ rect.axes[1]) < 1e-9
     (ax, ay), (bx, by) = rect.axes
     assert ax * by - ay * bx > 0  # right-handed
+
+
+@settings(max_examples=20, deadline=None)
+@given(hx=st.floats(0.01, 300.0), hy=st.floats(0.01, 300.0), yaw=st.floats(-np.pi, np.pi))
+def test_hull_area_of_a_rotated_rectangle_and_of_too_few_points(hx, hy, yaw):
+    """Any units (metres, pixels): the hull of a filled rectangle's points is the rectangle."""
+    points = rectangle_points(np.array([5.0, -3.0]), np.array([hx, hy]), yaw)
+    assert hull_area(points) == pytest.approx(4 * hx * hy, rel=1e-4)
+    assert hull_area(points[:2]) == 0.0
 
 
 def test_min_area_rect_side_midpoint_and_degenerate_input():
