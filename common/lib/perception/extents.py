@@ -14,13 +14,11 @@ are what the camera sees, made robust where one stray pixel could decide:
 * ``footprint``: the minimum-area rectangle around the horizontal projection of the visible
   points (vertical faces toward the camera and top edges give the outline of a box or a
   container) that stand above the support by more than the depth noise measured around it,
-  when most do — a
-  detector's mask spilt past the outline takes points of the surface beside it, lateral to
-  the view, that no depth test tells from the object's foot; completed under objects lying
-  on it; the same points give ``width_m`` (the
-  narrowest width), ``width_yaw`` (the direction across it: the way a parallel gripper
-  pinches it), ``length_m`` (the widest) and ``roundness`` (their ratio: 1 for a circle, 0.71
-  for a square);
+  when most do (a detector's mask spilt past the outline takes points of the surface beside
+  it, lateral to the view, that no depth test tells from the object's foot); completed under
+  objects lying on it; the same points give ``width_m`` (the narrowest width), ``width_yaw``
+  (the direction across it: the way a parallel gripper pinches it), ``length_m`` (the
+  widest) and ``roundness`` (their ratio: 1 for a circle, 0.71 for a square);
 * ``center``: the footprint's centre at ``mid_z``, halfway between underside and top (a
   body's middle); ``visible_mid_z`` is halfway between the lowest and highest visible points
   (the middle of a face as seen).

@@ -90,7 +90,7 @@ def test_the_detector_reads_an_object_in_full_view_as_unoccluded_whatever_its_sh
     unoccluded silhouette (the hull of its geoms projected into the image): a long flat tie,
     a ball and a basket in full view fill about all of it — against a bounding sphere's disc
     the tie would read 60% hidden and be missed in a third of the frames — while a phone
-    base under its handset, or a brush held in the gripper, fills clearly less."""
+    base under its handset fills clearly less."""
     fill = {}
     with SimRobot() as robot:
         for scene, seed in [("iron_tie", 14006), ("ball_basket", 14000), ("phone_call", 14000)]:
