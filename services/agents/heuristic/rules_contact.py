@@ -540,6 +540,10 @@ HAND_MARGIN_M = 0.03
 """Something tall counts as in the way this far out from the brush's face along the stroke:
 the hand holding the brush (its palm 11 cm wide along the pinch, which lies along the
 stroke) reaches past the bristles there."""
+FACE_END_MARGIN_M = 0.02
+"""Something tall counts as in the way this far past either end of the brush's face: the
+face's length is measured from a view that may lose an end of it, a centimetre or two short
+(a face measured 9.4 cm long rested on a lemon 6 cm from the tool point)."""
 TALL_MIN_POINTS = 5
 """Fewer points than this over a piece's top are depth noise (flying pixels), not an object."""
 
@@ -647,7 +651,7 @@ def _stroke(facts: SceneFacts, piece: str) -> _Stroke:
     aside = np.array([-away[1], away[0]])
     stop = lip_xy + out * float(lip_stop(facts, "lip_stop")[0])
     half_brush = tool_size.width_m / 2 if tool_size else 0.02
-    pad = (half_brush + HAND_MARGIN_M, half_length + BEHIND_MARGIN_M)
+    pad = (half_brush + HAND_MARGIN_M, half_length + FACE_END_MARGIN_M)
     limit = piece_size.top_z + TALL_ABOVE_M
 
     def blocked(spot: np.ndarray) -> tuple[bool, float]:
