@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import time
 
-from common.contracts.robot import ResetRequest
+from common.contracts.robot import ResetRequest, SensingCondition
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.instances import name_instances
 from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.parameter_setter import assign
@@ -22,11 +24,23 @@ from services.sim_robot.sim import SimRobot
 from tests.support.sim_truth import truth_grounding
 
 
-def run_one(robot: SimRobot, task: str, seed: int, instruction: int, truth: bool) -> dict:
-    """One episode; returns what happened."""
+def run_one(
+    robot: SimRobot,
+    task: str,
+    seed: int,
+    instruction: int,
+    truth: bool,
+    condition: SensingCondition = "ideal",
+) -> dict:
+    """One episode; returns what happened. The view is what the pipeline grounds on: one
+    frame in the ideal condition, a fused burst with its instances named in the realistic
+    one."""
     settings = load_settings()
-    reply = robot.reset(ResetRequest(scene=task, seed=seed))
-    observation = robot.observe()
+    reply = robot.reset(ResetRequest(scene=task, seed=seed, condition=condition))
+    if condition == "ideal":
+        observation = robot.observe()
+    else:
+        observation = name_instances(fuse_burst([robot.observe() for _ in range(BURST_FRAMES)]))
     text = robot.scene.instructions[instruction]
     started = time.perf_counter()
     decomposition = decompose(text, observation)

@@ -35,3 +35,12 @@ def test_task_succeeds_on_seeds_0_to_2(task, robot):
         if not r["success"]
     }
     assert not failed, failed
+
+
+def test_a_stroke_turned_around_a_piece_keeps_its_brush_off_what_stands_beside_it(robot):
+    """Realistic seed 16000: a lemon stands behind a piece, so the brush comes down turned
+    around it. Judged with the face's length as measured (a centimetre or two short of the
+    real brush), the turned brush came to rest on the lemon, 5 cm above the table, and rode
+    over the piece; with the margin past the face's ends it sweeps every piece in."""
+    result = run_one(robot, "sweep", 16000, 0, truth=False, condition="realistic")
+    assert result["success"], (result["status"], result["reason"], result["metrics"])
