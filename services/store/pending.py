@@ -6,8 +6,11 @@ A stage S of a run is *pending* when every input stage of S has a version and
 * S's latest version is stale (one of the inputs it recorded has a newer version), or
 * feedback addressed to S has not been consumed (no artifact or error of S carries its id),
 
-unless an error record of S already covers exactly these inputs and this feedback: a failed
-stage waits for ``gta2 retry`` (or new inputs) instead of failing again and again.
+unless an error record of S already covers exactly these inputs and this feedback (a failed
+stage waits for ``gta2 retry`` or new inputs instead of failing again and again), or an
+input of S is itself out of date: computed from a version older than the latest, it is due
+to be recomputed, and S waits for it instead of mixing versions (a new parameter assignment
+with the grounding of the old skill).
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ def pending_item(records: RunRecords, stage: Stage) -> Pending | None:
     needed = STAGE_INPUTS[stage]
     if not needed or any(s not in latest for s in needed):
         return None
+    if any(_outdated(latest, s) for s in needed):
+        return None  # an input is due to be recomputed: wait for it rather than mix versions
     current = {s: latest[s].version for s in needed}
     feedback = _unconsumed_feedback(records, stage)
     if stage in latest and feedback is None:
@@ -83,6 +88,18 @@ def run_status(records: RunRecords) -> RunStatus:
     if "evaluation" in latest and not _stale_chain(latest, "evaluation"):
         return "completed"
     return "error" if records.errors else "running"
+
+
+def _outdated(latest: dict[Stage, ArtifactHeader], stage: Stage) -> bool:
+    """Whether ``stage``'s latest version, or one it was computed from, recorded an input
+    older than that input's latest version (it will be recomputed). Inputs a run does not
+    hold (a stored skill's lifted skill, reused) do not count."""
+    for input_stage, version in latest[stage].inputs.items():
+        if input_stage not in latest:
+            continue
+        if latest[input_stage].version > version or _outdated(latest, input_stage):
+            return True
+    return False
 
 
 def _stale_chain(latest: dict[Stage, ArtifactHeader], stage: Stage) -> bool:

@@ -149,6 +149,29 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
     assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 2, "observation": 1}
 
 
+def test_a_stage_waits_for_an_input_that_is_due_to_be_recomputed(db):
+    """After a new lifted skill, new parameters may arrive before the grounding of that skill:
+    the program waits for the grounding instead of compiling the new parameters against the
+    old skill's grounding (and compiling again when it comes)."""
+    run_id = advance_to_lifted_skill(db)
+    skill_inputs = {"lifted_skill": 1, "observation": 1}
+    parameters = samples.all_samples()["ParameterAssignment"]
+    commit(db, run_id, "parameters", skill_inputs, parameters)
+    commit(db, run_id, "grounding", skill_inputs, samples.grounding_sample())
+    assert pending(db, run_id, "program") is not None
+    feedback = db.add_feedback(Feedback(run_id=run_id, stage="lifted_skill", text="x"))
+    inputs = {"decomposition": 1, "observation": 1}
+    commit(db, run_id, "lifted_skill", inputs, samples.lifted_skill(), feedback.id)
+    new_skill = {"lifted_skill": 2, "observation": 1}
+    commit(db, run_id, "parameters", new_skill, parameters)
+    assert pending(db, run_id, "grounding").inputs == new_skill
+    assert pending(db, run_id, "program") is None  # the grounding is of lifted skill 1
+    assert run_status(RunRecords.load(db, run_id)) == "running"
+    commit(db, run_id, "grounding", new_skill, samples.grounding_sample())
+    item = pending(db, run_id, "program")
+    assert item is not None and item.inputs["grounding"] == 2 and item.inputs["parameters"] == 2
+
+
 def test_feedback_needs_an_output_to_address(db):
     run_id, _ = db.create_run(samples.request())
     with pytest.raises(ConflictError, match="has no parameters output yet"):
