@@ -543,7 +543,7 @@ stroke) reaches past the bristles there."""
 FACE_END_MARGIN_M = 0.02
 """Something tall counts as in the way this far past either end of the brush's face: the
 face's length is measured from a view that may lose an end of it, a centimetre or two short
-(a face measured 9.4 cm long rested on a lemon 6 cm from the tool point)."""
+(a face measured 9.4 cm long came down with an end on a lemon the check had put past it)."""
 TALL_MIN_POINTS = 5
 """Fewer points than this over a piece's top are depth noise (flying pixels), not an object."""
 
