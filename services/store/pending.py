@@ -63,7 +63,7 @@ def pending_item(records: RunRecords, stage: Stage) -> Pending | None:
     needed = STAGE_INPUTS[stage]
     if not needed or any(s not in latest for s in needed):
         return None
-    if any(_outdated(latest, s) for s in needed):
+    if any(_stale_chain(latest, s, missing_is_stale=False) for s in needed):
         return None  # an input is due to be recomputed: wait for it rather than mix versions
     current = {s: latest[s].version for s in needed}
     feedback = _unconsumed_feedback(records, stage)
@@ -90,23 +90,20 @@ def run_status(records: RunRecords) -> RunStatus:
     return "error" if records.errors else "running"
 
 
-def _outdated(latest: dict[Stage, ArtifactHeader], stage: Stage) -> bool:
+def _stale_chain(
+    latest: dict[Stage, ArtifactHeader], stage: Stage, *, missing_is_stale: bool = True
+) -> bool:
     """Whether ``stage``'s latest version, or one it was computed from, recorded an input
-    older than that input's latest version (it will be recomputed). Inputs a run does not
-    hold (a stored skill's lifted skill, reused) do not count."""
+    older than that input's latest version (it is due to be recomputed). An input the run
+    does not hold counts as stale unless ``missing_is_stale`` is off (a stored skill's
+    lifted skill, reused, records inputs of another run)."""
     for input_stage, version in latest[stage].inputs.items():
         if input_stage not in latest:
+            if missing_is_stale:
+                return True
             continue
-        if latest[input_stage].version > version or _outdated(latest, input_stage):
-            return True
-    return False
-
-
-def _stale_chain(latest: dict[Stage, ArtifactHeader], stage: Stage) -> bool:
-    header = latest[stage]
-    for input_stage, version in header.inputs.items():
-        if input_stage not in latest or latest[input_stage].version > version:
-            return True
-        if _stale_chain(latest, input_stage):
+        if latest[input_stage].version > version or _stale_chain(
+            latest, input_stage, missing_is_stale=missing_is_stale
+        ):
             return True
     return False
