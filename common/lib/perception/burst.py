@@ -7,7 +7,7 @@ surface. RGB: the frames' mean (sensor noise falls by √n). Segments: the frame
 most objects, plus every detection another frame made of an object not listed yet (one whose
 mask, with a few pixels' slack, touches no listed object of the same kind: mask edges wander
 from frame to frame); labels come from the frame that saw it; each object's mask is then the
-majority of the frames' masks of it (:func:`_voted`).
+majority of the frames' masks of it around the median one (:func:`_voted`).
 The camera does not move during a burst, so pixels align.
 """
 
@@ -33,11 +33,6 @@ dilation by a few pixels, so an object's masks in two frames lie within this of 
 SAME_OBJECT_OVERLAP = 0.5
 """Two frames' masks are of one object when at least this fraction of the smaller lies in
 the larger (a neighbour's mask touches only at its edge)."""
-
-
-MAX_AREA_CHANGE = 3.0
-"""One object's masks in two frames differ in area by at most this factor (a 20 px object
-eroded by 3 px in one frame and dilated by 3 px in the next: 14² against 26² px)."""
 
 
 def fuse_burst(frames: list[Observation]) -> Observation:
@@ -79,25 +74,36 @@ def _voted(
     base: Observation,
     depth_m: np.ndarray,
 ) -> np.ndarray:
-    """Each listed object's mask as most of the frames that saw it draw it: a pixel within a
-    few pixels of its listed mask stays when more than half of those frames' masks of that
-    object hold it (a mask eroded in one frame and dilated in another settles on the
-    object's outline; a detection another frame merged with a neighbour cannot swallow it).
+    """Each listed object's mask as most of the frames that saw it draw it.
+
+    The frames' masks of one object are its listed mask and each other frame's detection of
+    it (:func:`_same_object`). The anchor is the one of median area (the larger middle one
+    of an even count): a detector erodes or dilates each frame's mask by a few pixels, and
+    erosion can leave a thin or partly hidden object a sliver. A pixel within a few pixels
+    of the anchor stays when more than half of the masks hold it, ties going to the anchor
+    (a mask eroded in one frame and dilated in another settles on the object's outline).
     Objects are painted far to near, so a nearer one covers a farther one where they meet."""
     voted: list[tuple[float, int, np.ndarray]] = []
     for segment_id, label in labels.items():
         mask = segmentation == segment_id
         if not mask.any():
             continue
-        votes, seen, noun = mask.astype(np.int32), 1, head_noun(label)
+        noun = head_noun(label)
+        kin = [
+            segmentation == other
+            for other, other_label in labels.items()
+            if other != segment_id and head_noun(other_label) == noun
+        ]
+        masks = [mask]
         for frame in frames:
             if frame is base:  # its masks are the listed ones
                 continue
-            match = _same_object(mask, noun, frame)
+            match = _same_object(mask, noun, frame, kin)
             if match is not None and not np.array_equal(match, mask):
-                votes += match
-                seen += 1
-        kept = (votes * 2 > seen) & dilate(mask, MASK_SLACK_PX)  # another frame's merge
+                masks.append(match)
+        anchor = sorted(masks, key=lambda m: int(m.sum()))[len(masks) // 2]
+        votes = 2 * np.sum(masks, axis=0) + anchor
+        kept = (votes > len(masks)) & dilate(anchor, MASK_SLACK_PX)
         depths = depth_m[kept & (depth_m > 0)]
         distance = float(np.median(depths)) if depths.size else float("inf")
         voted.append((distance, segment_id, kept))
@@ -107,10 +113,14 @@ def _voted(
     return out
 
 
-def _same_object(mask: np.ndarray, noun: str | None, frame: Observation) -> np.ndarray | None:
+def _same_object(
+    mask: np.ndarray, noun: str | None, frame: Observation, kin: list[np.ndarray]
+) -> np.ndarray | None:
     """``frame``'s mask of the object under ``mask``: its detection of the same kind with the
     largest overlap relative to the smaller of the two masks (an eroded mask lies inside a
-    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`; else None."""
+    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`, and not one that also holds
+    most of another listed object of that kind (``kin``: touching objects the detector
+    merged in that frame); else None."""
     inside = frame.segmentation[mask]
     area = int(mask.sum())
     best, best_overlap = None, SAME_OBJECT_OVERLAP
@@ -118,10 +128,9 @@ def _same_object(mask: np.ndarray, noun: str | None, frame: Observation) -> np.n
         if head_noun(frame.labels.get(int(segment_id), "")) != noun:
             continue
         other = frame.segmentation == segment_id
-        small, large = sorted((area, int(other.sum())))
-        if large > MAX_AREA_CHANGE * small:  # a merged detection, or a sliver: not its mask
+        if any((other & k).sum() >= SAME_OBJECT_OVERLAP * k.sum() for k in kin):
             continue
-        overlap = count / small
+        overlap = count / min(area, int(other.sum()))
         if overlap >= best_overlap:
             best, best_overlap = other, overlap
     return best

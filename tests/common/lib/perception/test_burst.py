@@ -56,6 +56,45 @@ def test_a_mask_grown_in_another_frame_is_the_same_object():
     assert sorted(fuse_burst(frames).labels.values()) == ["cup", "table", "trash"]
 
 
+def _fused_mask(frames, label: str) -> np.ndarray:
+    fused = fuse_burst(frames)
+    ids = [i for i, name in fused.labels.items() if name == label]
+    assert len(ids) == 1, fused.labels
+    return fused.segmentation == ids[0]
+
+
+def test_a_sliver_left_by_erosion_in_the_listing_frame_does_not_set_the_mask():
+    """The frame listing most objects eroded a thin nut to a sliver; the other frames drew
+    it whole (eroded and dilated by a pixel): the fused mask is the middle one, not the
+    sliver (it used to be the sliver: a 7× larger mask was taken for a merge)."""
+    sliver, whole = (slice(20, 22), slice(20, 24)), (slice(16, 26), slice(16, 28))
+    smaller, larger = (slice(17, 25), slice(17, 27)), (slice(15, 27), slice(15, 29))
+    cup = (slice(30, 40), slice(40, 50))
+    frames = [
+        frame(1.0, {"nut": sliver, "cup": cup}),
+        frame(1.0, {"nut": smaller}),
+        frame(1.0, {"nut": larger}),
+    ]
+    expected = np.zeros((48, 64), bool)
+    expected[smaller] = True
+    assert np.array_equal(_fused_mask(frames, "nut"), expected)
+    assert _fused_mask(frames[:2], "nut")[whole].sum() >= 80  # two frames: the larger one
+
+
+def test_a_detection_merging_two_listed_objects_does_not_grow_either():
+    """Two touching pieces listed apart in one frame and merged in another keep their own
+    masks."""
+    left, right = (slice(10, 20), slice(10, 20)), (slice(10, 20), slice(20, 30))
+    merged = (slice(10, 20), slice(10, 30))
+    frames = [frame(1.0, {"trash": left, "trash ": right}), frame(1.0, {"trash": merged})]
+    frames[0].labels = {0: "table", 1: "trash", 2: "trash"}
+    fused = fuse_burst(frames)
+    areas = sorted(
+        int((fused.segmentation == i).sum()) for i, n in fused.labels.items() if n == "trash"
+    )
+    assert areas == [100, 100]
+
+
 def test_depth_is_the_median_of_the_returns_and_a_lone_return_is_no_surface():
     frames = [frame(1.0, {}), frame(1.02, {}), frame(3.0, {})]
     for f in frames[1:]:
