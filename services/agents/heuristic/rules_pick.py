@@ -185,12 +185,20 @@ def grasp_yaw(facts: SceneFacts, name: str) -> Rule:
     offsets = (-OPEN_PAD_OFFSET_M, OPEN_PAD_OFFSET_M)
     places = [(centre, ()), *_known_placement(facts, label)]
 
+    tcp_z = grasp_tcp_z(facts, label)
+
     def blocked(yaw: float) -> float:
         """The highest obstacle under the open fingers where they pick and where they place
-        (the pinch keeps its yaw while carried)."""
-        return max(
+        (the pinch keeps its yaw while carried), and under the palm where it comes down
+        closing on the object, if it reaches the palm (the palm is wide along the pinch: a
+        drawer opened beside a cube was struck by it)."""
+        fingers = max(
             facts.measure.obstacle_height(label, xy, yaw, offsets, ignore) for xy, ignore in places
         )
+        overlap = -1.0 if tcp_z is None else _palm_overlap(facts, label, centre, yaw, tcp_z)
+        if overlap <= 0 or tcp_z is None:
+            return fingers
+        return max(fingers, tcp_z + PALM_ABOVE_TCP + overlap)  # the top under the palm
 
     def turn(yaw: float) -> float:
         return abs(pinch_angle(yaw, current) - current)
