@@ -14,11 +14,15 @@ import pytest
 from common.contracts.errors import AgentError
 from common.contracts.robot import ResetRequest
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
+from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.instances import name_instances
 from common.lib.providers.base import CompletionRequest, Message, TextPart
 from common.lib.providers.heuristic import HeuristicProvider
 from services.agents.heuristic import HEURISTICS
 from services.agents.heuristic.families import recognise
-from services.agents.heuristic.measure import SceneMeasure
+from services.agents.heuristic.measure import PALM_HALF_M, SceneMeasure
+from services.agents.heuristic.rules_pick import PALM_ABOVE_TCP, grasp_tcp_z
+from services.agents.heuristic.scene_facts import SceneFacts
 from services.agents.heuristic.typo import find_typo, letter_of
 from services.agents.prompting import AgentInputs, build_request
 from services.agents.roles import ROLES
@@ -141,6 +145,33 @@ def test_an_object_the_open_fingers_would_not_clear_is_left_where_it_is():
     names = [s.name for s in decomposition.subtasks]
     assert "grasp_can" in names and not any("mug" in n for n in names)
     assert "the mug (7.5 cm across: the open fingers (8.6 cm apart)" in decomposition.rationale
+
+
+def test_the_pinch_turns_the_palm_off_a_drawer_opened_beside_the_cube():
+    """Realistic seed 17009 puts the cube beside the opened drawer: pinched across its
+    narrowest width the pads come down clear but the palm (11 cm along the pinch) lands on
+    the drawer's side; the grasp turns so that the palm is clear too."""
+    instruction = SCENES["cube_drawer"].instructions[0]
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="cube_drawer", seed=17009, condition="realistic"))
+        frames = [robot.observe() for _ in range(BURST_FRAMES)]
+    observation = name_instances(fuse_burst(frames))
+    inputs = AgentInputs(instruction, observation)
+    decomposition = HEURISTICS["task_decomposer"](light_request("task_decomposer", inputs))
+    inputs = AgentInputs(instruction, observation, decomposition=decomposition)
+    skill = HEURISTICS["skill_generator"](light_request("skill_generator", inputs))
+    inputs = AgentInputs(instruction, observation, decomposition=decomposition, lifted_skill=skill)
+    params = HEURISTICS["parameter_setter"](light_request("parameter_setter", inputs))
+    measure = SceneMeasure(observation)
+    cube = measure.size("cube")
+    palm_bottom = grasp_tcp_z(SceneFacts(measure, skill, "place"), "cube") + PALM_ABOVE_TCP
+
+    def under_palm(yaw: float) -> float:
+        centre = cube.center[:2]
+        return measure.obstacle_height("cube", centre, yaw, (0.0,), half_m=PALM_HALF_M)
+
+    assert under_palm(cube.width_yaw) > palm_bottom + 0.02  # the narrow pinch: on the drawer
+    assert under_palm(params.values["grasp_yaw_cube"].value) <= palm_bottom
 
 
 def test_objects_sharing_a_container_come_down_beside_a_bar_not_on_it(scenes):
