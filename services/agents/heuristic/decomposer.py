@@ -28,6 +28,7 @@ from services.agents.heuristic.families import recognise
 from services.agents.heuristic.feedback import refine_decomposition
 from services.agents.heuristic.measure import SceneMeasure
 from services.agents.heuristic.reach import reachable_from_above
+from services.agents.heuristic.rules_contact import button_view, struck_in_front
 from services.agents.heuristic.rules_pick import ELONGATED, PALM_ABOVE_TCP
 from services.agents.heuristic.typo import find_typo
 
@@ -98,8 +99,8 @@ APPROACH_ABOVE_TOP_M = 0.075
 """The TCP waits about this far above an object's top before coming down on it (m)."""
 
 
-def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
-    """Why ``item`` cannot be carried into ``container`` as this view shows them, or None."""
+def _cannot_pick(b: Binding, item: str) -> str | None:
+    """Why ``item`` cannot be picked up from above as this view shows it, or None."""
     size, opening = b.measure.size(item), b.measure.gripper_opening_m
     bulk = fitted_bulk(b.measure.cloud, item)
     # the narrower of the fitted bulk's width (it sees the far side) and the visible one (a
@@ -112,13 +113,21 @@ def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
             f"{across:.1f} cm across: the open fingers ({fingers:.1f} cm apart) would clear it "
             f"by less than {GRASP_CLEARANCE_M * 100:.1f} cm"
         )
-    inside = b.measure.size(container)
-    if size.width_m > inside.width_m or size.length_m > inside.length_m:
-        return f"larger than the {container}'s opening"
     hover = np.array([*size.footprint_center, size.top_z + APPROACH_ABOVE_TOP_M])
     if not reachable_from_above(hover):
         distance = float(np.hypot(*size.footprint_center))
         return f"{distance:.2f} m from the robot's base, beyond the arm's reach from above"
+    return None
+
+
+def _cannot_carry(b: Binding, item: str, container: str) -> str | None:
+    """Why ``item`` cannot be carried into ``container`` as this view shows them, or None."""
+    why = _cannot_pick(b, item)
+    if why is not None:
+        return why
+    size, inside = b.measure.size(item), b.measure.size(container)
+    if size.width_m > inside.width_m or size.length_m > inside.length_m:
+        return f"larger than the {container}'s opening"
     return None
 
 
@@ -181,17 +190,53 @@ def _close_drawer(b: Binding, plan: Plan) -> str:
     return f"Push the {drawer}'s front with the closed fingers until the {drawer} is shut."
 
 
+def _clear_the_way(b: Binding, plan: Plan, button: str) -> str:
+    """Subtasks that move aside what stands in front of ``button`` where the hand would
+    strike it on its way in (:func:`.rules_contact.struck_in_front`), and what the rationale
+    says of it."""
+    size = b.measure.size_if_seen(button)
+    view = (
+        button_view(b.measure, b.measure.size_if_seen, button, float(size.center[2]))
+        if size is not None
+        else None
+    )
+    if view is None:
+        return ""
+    clearance, struck = struck_in_front(view)
+    said = []
+    for obstacle in struck:
+        why = _cannot_pick(b, obstacle)
+        if why is not None:
+            said.append(f" The {obstacle} stands in front of the {button}, but is {why}.")
+            continue
+        s, housing = slug(obstacle), view.housing
+        plan.pick(obstacle)
+        plan.add(
+            f"move_{s}_aside",
+            f"Carry the {obstacle} aside, out of the way in front of the {housing}.",
+        )
+        plan.add(f"lower_{s}", f"Lower the {obstacle} onto the table beside the {housing}.")
+        plan.add(f"release_{s}", f"Open the gripper to let go of the {obstacle}.")
+        plan.add(f"retreat_from_{s}", "Move the gripper straight up.")
+        said.append(
+            f" The {obstacle} stands in front of the {button}: the hand would pass "
+            f"{max(clearance, 0.0) * 100:.0f} cm over it, so it is moved aside first."
+        )
+    return "".join(said)
+
+
 def _press_button(b: Binding, plan: Plan) -> str:
     button = (b.with_words({"button", "switch"}) or [None])[0]
     if button is None:
         raise b.fail("which button to press")
+    cleared = _clear_the_way(b, plan, button)
     appliance = next((o for o in b.mentioned() if o != button), None)
     of = f" of the {appliance}" if appliance else ""
     s = slug(button)
     plan.add(f"approach_{s}", f"Point the closed gripper at the {button}{of} from in front of it.")
     plan.add(f"press_{s}", f"Push the {button} in until it stops.")
     plan.add("back_off", f"Move the gripper back from the {button}.")
-    return f"Starting means pressing the {button}{of} with the closed fingers."
+    return f"Starting means pressing the {button}{of} with the closed fingers.{cleared}"
 
 
 def _tool(b: Binding, needed: str) -> str:

@@ -66,6 +66,13 @@ class SceneMeasure:
         """The extents of ``label`` (top, support, underside, footprint, widths, centre)."""
         return object_extents(self.cloud, label)
 
+    def size_if_seen(self, label: str) -> ObjectExtents | None:
+        """The extents of ``label``, or None if it is not visible enough to measure."""
+        try:
+            return self.size(label)
+        except GroundingError:
+            return None
+
     def width_along(self, label: str, yaw: float) -> float:
         """Extent of ``label``'s visible points along the direction ``yaw`` (m) — of those
         above the surface it stands on (:data:`ABOVE_SUPPORT_NOISE_M`) when there are any:

@@ -8,15 +8,18 @@ the objects and of the tool in hand. Values are SI, as ``(value, unit, rationale
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.control.frames import task_frame
+from common.lib.perception.extents import ObjectExtents
 from common.lib.perception.held import tool_frame
 from common.lib.perception.masks import dilate
-from services.agents.heuristic.measure import PALM_HALF_M
+from common.lib.perception.words import slug
+from services.agents.heuristic.measure import PALM_HALF_M, SceneMeasure
 from services.agents.heuristic.reach import reachable_from_above
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 
@@ -157,24 +160,32 @@ ARM_SPAN_M = 0.45
 
 
 @dataclass(frozen=True)
-class _ButtonView:
+class ButtonView:
     """What the camera shows in front of a button: its face point (x, y, z), the outward
-    horizontal normal of the face it sits on, and the other objects' points in the button's
-    frame (out along the normal, along the face, up; m)."""
+    horizontal normal of the face it sits on (of the ``housing``), the other objects' points
+    in the button's frame (out along the normal, along the face, up; m) and the label of
+    each."""
 
     front: np.ndarray
     normal: np.ndarray
     obstacles: np.ndarray
+    owners: tuple[str, ...]
+    housing: str = ""
 
 
-def _housing_normal(facts: SceneFacts, button: str, centre: np.ndarray) -> tuple[str, np.ndarray]:
+SizeOf = Callable[[str], "ObjectExtents | None"]
+
+
+def _housing_normal(
+    measure: SceneMeasure, size_of: SizeOf, button: str, centre: np.ndarray
+) -> tuple[str, np.ndarray]:
     """The object the button sits on (its footprint nearest the button) and the outward
     normal of the footprint side the button is on."""
     best = None
-    for label in facts.measure.labels:
+    for label in measure.labels:
         if label in (button, "table", "robot"):
             continue
-        size = facts.size(label)
+        size = size_of(label)
         if size is None:
             continue
         rect = size.footprint
@@ -193,66 +204,117 @@ def _housing_normal(facts: SceneFacts, button: str, centre: np.ndarray) -> tuple
     return label, min(sides, key=lambda side: side[0])[1]
 
 
-def _button_view(facts: SceneFacts) -> _ButtonView | None:
-    reference = facts.reference_of("button_way_in") or facts.reference_of("button_way_out")
-    button = facts.object_in(reference) if reference else None
-    size = facts.size(button) if button else None
-    z = facts.keypoint_z(reference) if reference else None
-    if button is None or size is None or z is None:
+def button_view(
+    measure: SceneMeasure,
+    size_of: SizeOf,
+    button: str,
+    z: float,
+    moved: tuple[str, ...] = (),
+) -> ButtonView | None:
+    """The view in front of ``button`` whose face point stands ``z`` high (m), leaving out
+    the objects the plan ``moved`` out of the way first; None when the button or what it
+    sits on is not measured."""
+    size = size_of(button)
+    if size is None:
         return None
     centre = np.asarray(size.footprint_center, dtype=float)
     try:
-        housing, normal = _housing_normal(facts, button, centre)
+        housing, normal = _housing_normal(measure, size_of, button, centre)
     except GroundingError:
         return None
     along = np.array([-normal[1], normal[0]])
-    others = []
-    for label in facts.measure.labels:
-        if label in (button, housing, "table", "robot"):
+    others, owners = [], []
+    for label in measure.labels:
+        if label in (button, housing, "table", "robot", *moved):
             continue
         try:
-            points = facts.measure.points(label).points
+            points = measure.points(label).points
         except GroundingError:
             continue
         relative = points - np.array([*centre, z])
         others.append(
             np.column_stack([relative[:, :2] @ normal, relative[:, :2] @ along, relative[:, 2]])
         )
+        owners += [label] * len(points)
     obstacles = np.concatenate(others) if others else np.zeros((0, 3))
-    return _ButtonView(np.array([*centre, z]), normal, obstacles)
+    return ButtonView(np.array([*centre, z]), normal, obstacles, tuple(owners), housing)
 
 
-def _in_the_way(view: _ButtonView, pitch: float) -> tuple[float, np.ndarray]:
-    """The least distance of the obstacles in the hand's band from the TCP's pitched line
-    in to the standoff (inf when none), and those obstacles."""
+def button_view_of(facts: SceneFacts) -> ButtonView | None:
+    """The view in front of the button the skill's way in (or out) is measured from."""
+    reference = facts.reference_of("button_way_in") or facts.reference_of("button_way_out")
+    button = facts.object_in(reference) if reference else None
+    z = facts.keypoint_z(reference) if reference else None
+    if button is None or z is None:
+        return None
+    moved = tuple(
+        label for label in facts.measure.labels if facts.usages(f"aside_offset_{slug(label)}")
+    )
+    return button_view(facts.measure, facts.size, button, z, moved)
+
+
+def _below_line(view: ButtonView, pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) mask of the obstacle points in the hand's band near the TCP's pitched line in to
+    the standoff, and (N,) how far each lies below that line (m; inf outside the mask)."""
     out, side = view.obstacles[:, 0], view.obstacles[:, 1]
-    band = view.obstacles[(np.abs(side) <= HAND_HALF_WIDTH_M) & (out > BUTTON_STANDOFF_M)]
-    if len(band) == 0:
-        return math.inf, band
-    a, h = band[:, 0] - BUTTON_STANDOFF_M, band[:, 2]
+    a, h = out - BUTTON_STANDOFF_M, view.obstacles[:, 2]
     behind = a * math.cos(pitch) + h * math.sin(pitch)
     below = a * math.sin(pitch) - h * math.cos(pitch)
-    near = behind <= ARM_SPAN_M
-    return (float(below[near].min()) if near.any() else math.inf), band
+    near = (np.abs(side) <= HAND_HALF_WIDTH_M) & (out > BUTTON_STANDOFF_M) & (behind <= ARM_SPAN_M)
+    return near, np.where(near, below, math.inf)
 
 
-def _pitch(facts: SceneFacts) -> tuple[float, str]:
+def _in_the_way(view: ButtonView, pitch: float) -> tuple[float, np.ndarray]:
+    """The least distance of the obstacles in the hand's band from the TCP's pitched line
+    in to the standoff (inf when none), and the obstacles in the band."""
+    out, side = view.obstacles[:, 0], view.obstacles[:, 1]
+    band = view.obstacles[(np.abs(side) <= HAND_HALF_WIDTH_M) & (out > BUTTON_STANDOFF_M)]
+    _, below = _below_line(view, pitch)
+    return (float(below.min()) if len(below) else math.inf), band
+
+
+def best_pitch(view: ButtonView) -> tuple[float, float]:
+    """(pitch, clearance): the least pitch of :data:`BUTTON_PITCH_RANGE_RAD` (whole degrees)
+    keeping the TCP's line :data:`HAND_CLEARANCE_M` over the obstacles, else the one with
+    the most clearance."""
     low, high = BUTTON_PITCH_RANGE_RAD
-    view = _button_view(facts)
-    if view is None:
-        return low, "button or what it sits on not measured"
     best = None
     for degrees in range(round(math.degrees(low)), round(math.degrees(high)) + 1):
         pitch = math.radians(degrees)
         clearance, _ = _in_the_way(view, pitch)
         if clearance >= HAND_CLEARANCE_M:
-            return pitch, (
-                "the lowest pitch keeping the hand and wrist "
-                f"{min(clearance, 1.0) * 100:.0f} cm over what stands in front of the button"
-            )
-        if best is None or clearance > best[0]:
-            best = (clearance, pitch)
-    return best[1], f"the most clearance over what stands in front ({best[0] * 100:.0f} cm)"
+            return pitch, clearance
+        if best is None or clearance > best[1]:
+            best = (pitch, clearance)
+    assert best is not None
+    return best
+
+
+PALM_OFF_LINE_M = 0.03
+"""The palm reaches this far off the TCP's line in to the button (m): something nearer the
+line than this at the best pitch is struck by the hand, whatever path leads there."""
+
+
+def struck_in_front(view: ButtonView) -> tuple[float, tuple[str, ...]]:
+    """The clearance at the best pitch (m) and the objects nearer the line than
+    :data:`PALM_OFF_LINE_M` there, which the hand would strike: they must be moved first."""
+    pitch, clearance = best_pitch(view)
+    _, below = _below_line(view, pitch)
+    hit = below < PALM_OFF_LINE_M
+    return clearance, tuple(sorted({view.owners[i] for i in np.flatnonzero(hit)}))
+
+
+def _pitch(facts: SceneFacts) -> tuple[float, str]:
+    view = button_view_of(facts)
+    if view is None:
+        return BUTTON_PITCH_RANGE_RAD[0], "button or what it sits on not measured"
+    pitch, clearance = best_pitch(view)
+    if clearance >= HAND_CLEARANCE_M:
+        return pitch, (
+            "the lowest pitch keeping the hand and wrist "
+            f"{min(clearance, 1.0) * 100:.0f} cm over what stands in front of the button"
+        )
+    return pitch, f"the most clearance over what stands in front ({clearance * 100:.0f} cm)"
 
 
 def button_pitch(facts: SceneFacts, name: str) -> Rule:
@@ -270,7 +332,7 @@ def _clear_distance(facts: SceneFacts) -> tuple[float, float]:
     TCP :data:`TURN_CLEARANCE_M` over everything standing in the band up to
     :data:`TURN_REACH_M` beyond it (nearer the button, the pitch keeps the line clear)."""
     pitch, _ = _pitch(facts)
-    view = _button_view(facts)
+    view = button_view_of(facts)
     if view is None:
         return pitch, BUTTON_CLEAR_M
     _, band = _in_the_way(view, pitch)
@@ -302,7 +364,7 @@ def _clear_point(facts: SceneFacts) -> list[float]:
     the clear distance up the pitched approach axis from the standoff (as high but on a
     :data:`STEEP_LEG_RAD` steeper line where the pitched one is not clear)."""
     pitch, distance = _clear_distance(facts)
-    view = _button_view(facts)
+    view = button_view_of(facts)
     normal = np.array([0.0, 1.0, 0.0]) if view is None else np.array([*view.normal, 0.0])
     up = float(task_frame(normal)[:, 1] @ np.array([0.0, 0.0, 1.0]))
     out = BUTTON_STANDOFF_M + distance * math.cos(pitch)

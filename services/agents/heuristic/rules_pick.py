@@ -18,7 +18,12 @@ from common.lib.perception.words import slug
 from services.agents.heuristic.context import is_obstacle
 from services.agents.heuristic.measure import PALM_HALF_M, pinch_angle
 from services.agents.heuristic.packing import Item, centre_row, strip_layout
-from services.agents.heuristic.rules_contact import POUR_CLEARANCE
+from services.agents.heuristic.reach import reachable_from_above
+from services.agents.heuristic.rules_contact import (
+    HAND_HALF_WIDTH_M,
+    POUR_CLEARANCE,
+    button_view_of,
+)
 from services.agents.heuristic.scene_facts import Rule, RuleFn, SceneFacts, fixed, gentle
 from services.agents.heuristic.typo import find_typo
 
@@ -588,8 +593,63 @@ def _aside_spot(facts: SceneFacts, block: str, slot: np.ndarray) -> tuple[np.nda
     return toward_robot, "10 cm toward the robot (no bare spot)"
 
 
+OUT_OF_BAND_MARGIN_M = 0.03
+"""An object moved out of the hand's way in front of a button comes down with its side this
+far beyond the band the hand and wrist pass through (m)."""
+OUT_OF_BAND_STEPS_M = (0.0, 0.03, 0.06, 0.09)
+"""Further out along the face tried, nearest first, where the first spot is not bare."""
+
+
+def _out_of_the_way(facts: SceneFacts, name: str) -> Rule:
+    """Beside the band the hand passes through to reach the button (along the face it sits
+    on, the side the object stands on first), on bare table within reach, carried at the
+    height it was lifted to."""
+    held, reference = facts.object_in(name), facts.reference_of(name)
+    size = facts.size(held) if held else None
+    target = facts.object_in(reference) if reference else None
+    target_size = facts.size(target) if target else None
+    view = button_view_of(facts)
+    grasp_point = facts.reference_of(f"grasp_offset_{slug(held)}") if held else None
+    kp_z = facts.keypoint_z(grasp_point) if grasp_point else None
+    ref_z = facts.keypoint_z(reference) if reference else None
+    if None in (held, size, target_size, view, kp_z, ref_z):
+        return _vector(0.1), "m", "out of the way is not measured: 10 cm up where it stands"
+    assert size is not None and target_size is not None and view is not None and held
+    centre = np.asarray(size.center[:2], dtype=float)
+    along = np.array([-view.normal[1], view.normal[0]])
+    side = float((centre - view.front[:2]) @ along)
+    yaw = float(grasp_yaw(facts, f"grasp_yaw_{slug(held)}")[0])  # type: ignore[arg-type]
+    radius = size.length_m / 2
+    half = (radius + ASIDE_FINGER_ROOM_M[0], radius + ASIDE_FINGER_ROOM_M[1])
+    z = float(kp_z) + float(lift_height(facts, "lift_height")[0]) - float(ref_z)  # type: ignore[arg-type]
+    first = 1.0 if side >= 0 else -1.0
+    for sign in (first, -first):
+        for extra in OUT_OF_BAND_STEPS_M:
+            reach = HAND_HALF_WIDTH_M + radius + OUT_OF_BAND_MARGIN_M + extra
+            spot = centre + (sign * reach - side) * along
+            bare = facts.measure.obstacle_height(held, spot, yaw, (0.0,), half_m=half)
+            hover = np.array([*spot, size.top_z + CLEARANCE])
+            if bare <= size.support_z + ASIDE_LOW_M and reachable_from_above(hover):
+                shift = spot - np.asarray(target_size.center[:2], dtype=float)
+                return (
+                    _vector(z, float(shift[0]), float(shift[1])),
+                    "m",
+                    f"{abs(sign * reach - side) * 100:.0f} cm along the {target}'s face, "
+                    "out of the hand's way to the button, on bare table",
+                )
+    shift = centre - np.asarray(target_size.center[:2], dtype=float)
+    return (
+        _vector(z, float(shift[0]), float(shift[1])),
+        "m",
+        "no bare spot out of the hand's way: put back where it stood",
+    )
+
+
 def aside_offset(facts: SceneFacts, name: str) -> Rule:
-    """Out of the row onto bare table near the slot it came from (:func:`_aside_spot`)."""
+    """Out of the row onto bare table near the slot it came from (:func:`_aside_spot`); an
+    object standing in front of a button out of the hand's way (:func:`_out_of_the_way`)."""
+    if facts.family != "fix_typo":
+        return _out_of_the_way(facts, name)
     value, unit, _ = _row_offset(facts, name, 0.0)
     typo = find_typo(facts.measure)
     slot = np.asarray(facts.measure.size(typo.wrong).center[:2], dtype=float)

@@ -138,10 +138,7 @@ class SceneFacts:
 
     def size(self, label: str) -> ObjectExtents | None:
         """The measured size of ``label``, or None if it is not visible enough."""
-        try:
-            return self.measure.size(label)
-        except GroundingError:
-            return None
+        return self.measure.size_if_seen(label)
 
     def keypoint_z(self, keypoint: str) -> float | None:
         """Estimated height (m) of ``keypoint`` from its object's extents; None when the name

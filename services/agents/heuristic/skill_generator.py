@@ -34,6 +34,19 @@ StepTemplate = Callable[[SkillContext, ReadSubtask], None]
 
 _TOOL_LIFT = {"retreat": tools.tool_lift, "lift": tools.tool_lift}
 
+
+def _button_or_pick(at_button: StepTemplate, action: str) -> StepTemplate:
+    """The button template for a subtask about a button; for one about anything else (an
+    object moved out of the way in front of it first) the picking template of ``action``."""
+
+    def template(ctx: SkillContext, sub: ReadSubtask) -> None:
+        about_button = any(contact.is_button(o) for o in sub.objects)
+        (at_button if about_button else PICK_STEPS[action])(ctx, sub)
+
+    template.__doc__ = at_button.__doc__
+    return template
+
+
 FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
     {
         "place": dict(PICK_STEPS),
@@ -57,10 +70,11 @@ FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
             "retreat": contact.drawer_back_off,
         },
         "press_button": {
-            "approach": contact.button_approach,
+            **PICK_STEPS,
+            "approach": _button_or_pick(contact.button_approach, "approach"),
             "press": contact.button_press,
             "push": contact.button_press,
-            "retreat": contact.button_back_off,
+            "retreat": _button_or_pick(contact.button_back_off, "retreat"),
         },
         "erase": {
             "approach": contact.erase_approach,

@@ -118,8 +118,13 @@ def drawer_back_off(ctx: SkillContext, sub: ReadSubtask) -> None:
 # --- press a button ---------------------------------------------------------------------------
 
 
+def is_button(label: str) -> bool:
+    """True for labels that name a button or a switch."""
+    return bool({"button", "switch"} & set(words_of(label)))
+
+
 def _button(ctx: SkillContext, sub: ReadSubtask) -> str:
-    buttons = [o for o in sub.objects + ctx.labels if {"button", "switch"} & set(words_of(o))]
+    buttons = [o for o in sub.objects + ctx.labels if is_button(o)]
     return keypoint(ctx.require(sub, "button", buttons), "front_center")
 
 

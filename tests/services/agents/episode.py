@@ -64,4 +64,5 @@ def run_one(
         "wall_s": time.perf_counter() - started,
         "agents_s": agents_s,
         "metrics": evaluation.metrics,
+        "subtasks": [subtask.name for subtask in decomposition.subtasks],
     }

@@ -11,8 +11,9 @@ import pytest
 from services.agents.heuristic import rules_contact as rc
 
 
-def _view(obstacles: np.ndarray) -> rc._ButtonView:
-    return rc._ButtonView(np.array([0.5, -0.2, 0.1]), np.array([0.0, 1.0]), obstacles)
+def _view(obstacles: np.ndarray, owner: str = "can") -> rc.ButtonView:
+    front, normal = np.array([0.5, -0.2, 0.1]), np.array([0.0, 1.0])
+    return rc.ButtonView(front, normal, obstacles, (owner,) * len(obstacles))
 
 
 def _block(out: tuple[float, float], side: tuple[float, float], up: tuple[float, float]):
@@ -23,7 +24,7 @@ def _block(out: tuple[float, float], side: tuple[float, float], up: tuple[float,
 @pytest.fixture
 def seen(monkeypatch):
     def use(obstacles: np.ndarray) -> None:
-        monkeypatch.setattr(rc, "_button_view", lambda facts: _view(obstacles))
+        monkeypatch.setattr(rc, "button_view_of", lambda facts: _view(obstacles))
 
     return use
 
@@ -60,3 +61,14 @@ def test_a_can_in_front_brings_the_leg_in_down_over_it(seen):
         edge = tcp + behind + below
         if 0.11 <= edge[0] <= 0.18:
             assert edge[1] >= 0.04 + 0.02
+
+
+def test_a_can_standing_on_the_line_in_is_struck_and_one_beside_the_band_is_not():
+    """A can 6 cm wide, 8 cm in front of the button and 3 cm taller than it: no pitch takes
+    the palm over it, so it must be moved first; the same can beside the hand's band is
+    left where it is."""
+    on_line = _block((0.08, 0.14), (-0.03, 0.03), (-0.1, 0.03))
+    clearance, struck = rc.struck_in_front(_view(on_line))
+    assert clearance < rc.PALM_OFF_LINE_M and struck == ("can",)
+    beside = on_line + np.array([0.0, rc.HAND_HALF_WIDTH_M + 0.04, 0.0])
+    assert rc.struck_in_front(_view(beside)) == (math.inf, ())

@@ -44,3 +44,14 @@ def test_a_stroke_turned_around_a_piece_keeps_its_brush_off_what_stands_beside_i
     over the piece; with the margin past the face's ends it sweeps every piece in."""
     result = run_one(robot, "sweep", 16000, 0, truth=False, condition="realistic")
     assert result["success"], (result["status"], result["reason"], result["metrics"])
+
+
+def test_a_can_standing_in_front_of_the_button_is_moved_aside_before_the_press(robot):
+    """Realistic seed 17009: a can stands in front of the microwave's start button, taller
+    than it; no approach takes the hand over it (it was struck, 18 N, and the button never
+    moved). The plan picks the can up, sets it down out of the hand's way along the
+    microwave's face, then presses the button."""
+    result = run_one(robot, "microwave", 17009, 0, truth=False, condition="realistic")
+    subtasks = result["subtasks"]
+    assert subtasks.index("move_can_aside") < subtasks.index("approach_button"), subtasks
+    assert result["success"], (result["status"], result["reason"], result["metrics"])
