@@ -1,7 +1,8 @@
 """Stored observations as the agents and the Vision Module read them, built once per process.
 
-A :class:`SceneView` is an observation read from the store with its repeated labels' instances
-named (:func:`~common.lib.perception.instances.name_instances`) and its depth back-projected
+A :class:`SceneView` is an observation read from the store as the pipeline sees it
+(:func:`as_seen`: its camera pose levelled to the work table, its repeated labels' instances
+named) and its depth back-projected
 (:class:`~common.lib.perception.pointcloud.SceneCloud`, whose memo keeps what is derived from
 it). :class:`SceneViews` keeps the recent ones by (run id, observation version) — a committed
 version never changes — so the roles of one process share one view, and a service can
@@ -19,6 +20,7 @@ from typing import Generic, TypeVar
 
 from common.contracts.errors import Gta2Error
 from common.contracts.observation import Observation
+from common.lib.perception.calibration import level_to_table
 from common.lib.perception.instances import name_instances
 from common.lib.perception.pointcloud import SceneCloud
 from common.runtime.lru import LruCache
@@ -46,6 +48,14 @@ class Once(Generic[V]):
             return self._value  # type: ignore[return-value]
 
 
+def as_seen(observation: Observation, table_z_m: float) -> Observation:
+    """``observation`` as the agents and the Vision Module read it: the camera pose levelled
+    to the work table at ``table_z_m`` (:func:`~common.lib.perception.calibration.level_to_table`),
+    then the instances of repeated labels named (the letters on blocks are read from top
+    faces rectified by that pose)."""
+    return name_instances(level_to_table(observation, table_z_m))
+
+
 @dataclass(frozen=True)
 class SceneView:
     """One observation with its instances named, and its cloud (base frame, m)."""
@@ -57,8 +67,9 @@ class SceneView:
 class SceneViews:
     """Recent scene views by (run id, observation version), shared by a process's stages."""
 
-    def __init__(self, store: StoreClient, size: int) -> None:
+    def __init__(self, store: StoreClient, size: int, table_z_m: float = 0.0) -> None:
         self.store = store
+        self.table_z_m = table_z_m
         self._views: LruCache[tuple[str, int], Once[SceneView]] = LruCache(size)
 
     def get(self, run_id: str, version: int) -> SceneView:
@@ -67,8 +78,8 @@ class SceneViews:
         def build() -> SceneView:
             observation = self.store.read(run_id, "observation", version).content
             assert isinstance(observation, Observation)
-            named = name_instances(observation)
-            return SceneView(named, SceneCloud(named))
+            seen = as_seen(observation, self.table_z_m)
+            return SceneView(seen, SceneCloud(seen))
 
         return self._views.get_or_create((run_id, version), lambda: Once(build)).value()
 

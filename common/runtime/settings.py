@@ -112,6 +112,11 @@ class RobotSettings(BaseModel):
     physics_dt_s: float = Field(default=0.002, gt=0)
     render_width: int = 640
     render_height: int = 480
+    table_z_m: float = Field(
+        default=0.0,
+        description="height of the work table's surface in the robot's base frame (m), "
+        "measured when the cell is set up; the camera's pose is levelled to it",
+    )
 
 
 class ExecutorSettings(BaseModel):

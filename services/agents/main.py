@@ -150,7 +150,9 @@ class AgentsService(Service):
 
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
-        self.views = SceneViews(self.store, self.settings.agents.cache_observations)
+        self.views = SceneViews(
+            self.store, self.settings.agents.cache_observations, self.settings.robot.table_z_m
+        )
         self.build_providers(calls=self.store)
         for role in self.role_names:
             spec = ROLES[role]

@@ -35,8 +35,8 @@ class ObservationContexts:
     """Grounding contexts (observation + its point cloud), by (run id, observation version);
     the view of an observation is built when it is announced, while the agents still work."""
 
-    def __init__(self, store: StoreClient, size: int) -> None:
-        self.views = SceneViews(store, size)
+    def __init__(self, store: StoreClient, size: int, table_z_m: float = 0.0) -> None:
+        self.views = SceneViews(store, size, table_z_m)
         self._cache: LruCache[tuple[str, int], GroundingContext] = LruCache(size)
 
     def context(self, run_id: str, version: int) -> GroundingContext:
@@ -63,7 +63,9 @@ class GroundingService(StageService):
                 config.pointing, role=POINTING_ROLE, heuristic=heuristic_pointing, calls=self.store
             )
         self.vision = VisionModule(config, provider)
-        self.cache = ObservationContexts(self.store, config.cache_observations)
+        self.cache = ObservationContexts(
+            self.store, config.cache_observations, self.settings.robot.table_z_m
+        )
 
     def release(self) -> None:
         if self.vision.provider is not None:

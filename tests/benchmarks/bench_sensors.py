@@ -3,8 +3,9 @@ frame of the ``ideal`` observation (render of RGB + depth + segments) beside the
 one (the same render, then the depth, RGB and detector models), split into render and sensor
 time, the median over ``--frames`` frames, both conditions measured in one run on one machine.
 Then the run-start view: ideal takes one observation; realistic a burst of
-``BURST_FRAMES`` observations fused (``perception.burst``), and the agents and the Vision
-Module name repeated labels' instances (``perception.instances``, letters read from pixels).
+``BURST_FRAMES`` observations fused (``perception.burst``); then the agents and the Vision
+Module read it as seen (``scene_views.as_seen``: the camera pose levelled to the table, repeated
+labels' instances named, letters read from pixels).
 
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_sensors.py [--frames 5] [scene ...]
 
@@ -26,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from common.contracts.robot import ResetRequest  # noqa: E402
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst  # noqa: E402
-from common.lib.perception.instances import name_instances  # noqa: E402
+from common.runtime.scene_views import as_seen  # noqa: E402
 from services.sim_robot import sensing  # noqa: E402
 from services.sim_robot.camera import camera_pose, intrinsics_for  # noqa: E402
 from services.sim_robot.scenes import SCENES  # noqa: E402
@@ -67,7 +68,8 @@ def measure(robot: SimRobot, scene: str, condition: str, frames: int) -> tuple[f
 
 
 def run_start(robot: SimRobot, scene: str, condition: str) -> tuple[float, float]:
-    """(ms for the run-start observation, ms to name its instances) of ``scene`` seed 0: from
+    """(ms for the run-start observation, ms to make it the view the pipeline reads — pose
+    levelled to the table, instances named) of ``scene`` seed 0: from
     the reset, as the simulator takes it (the scene loaded into the renderer, rendered once,
     the burst's sensor frames drawn on that render)."""
     robot.reset(ResetRequest(scene=scene, seed=0, condition=condition))
@@ -76,7 +78,7 @@ def run_start(robot: SimRobot, scene: str, condition: str) -> tuple[float, float
     view = fuse_burst([robot.observe() for _ in range(frames)])
     observed = _ms(start)
     start = time.perf_counter()
-    name_instances(view)
+    as_seen(view, 0.0)
     return observed, _ms(start)
 
 
@@ -102,7 +104,7 @@ def main() -> None:
             f"{'median':22s} {med[0]:11.1f}ms {med[1]:11.1f}ms {med[2]:7.1f}ms "
             f"{med[1] + med[2]:7.1f}ms   ({args.frames} frames per scene, seed 0)"
         )
-        print(f"\n{'run-start view':22s} {'ideal':>13s} {'realistic':>13s} {'naming':>9s}")
+        print(f"\n{'run-start view':22s} {'ideal':>13s} {'realistic':>13s} {'as seen':>9s}")
         views = []
         for scene in args.scenes:
             ideal, _ = run_start(robot, scene, "ideal")

@@ -11,7 +11,7 @@ import time
 
 from common.contracts.robot import ResetRequest, SensingCondition
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
-from common.lib.perception.instances import name_instances
+from common.runtime.scene_views import as_seen
 from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.parameter_setter import assign
@@ -40,7 +40,8 @@ def run_one(
     if condition == "ideal":
         observation = robot.observe()
     else:
-        observation = name_instances(fuse_burst([robot.observe() for _ in range(BURST_FRAMES)]))
+        frames = [robot.observe() for _ in range(BURST_FRAMES)]
+        observation = as_seen(fuse_burst(frames), settings.robot.table_z_m)
     text = robot.scene.instructions[instruction]
     started = time.perf_counter()
     decomposition = decompose(text, observation)

@@ -15,9 +15,9 @@ from common.contracts.errors import AgentError
 from common.contracts.robot import ResetRequest
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
-from common.lib.perception.instances import name_instances
 from common.lib.providers.base import CompletionRequest, Message, TextPart
 from common.lib.providers.heuristic import HeuristicProvider
+from common.runtime.scene_views import as_seen
 from services.agents.heuristic import HEURISTICS
 from services.agents.heuristic.families import recognise
 from services.agents.heuristic.measure import PALM_HALF_M, SceneMeasure
@@ -155,7 +155,7 @@ def test_the_pinch_turns_the_palm_off_a_drawer_opened_beside_the_cube():
     with SimRobot() as robot:
         robot.reset(ResetRequest(scene="cube_drawer", seed=17009, condition="realistic"))
         frames = [robot.observe() for _ in range(BURST_FRAMES)]
-    observation = name_instances(fuse_burst(frames))
+    observation = as_seen(fuse_burst(frames), 0.0)
     inputs = AgentInputs(instruction, observation)
     decomposition = HEURISTICS["task_decomposer"](light_request("task_decomposer", inputs))
     inputs = AgentInputs(instruction, observation, decomposition=decomposition)
