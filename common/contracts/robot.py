@@ -37,10 +37,12 @@ class SafetyEnvelope(Model):
 
 
 class GripperCommand(Model):
-    """Open or close the gripper; closing squeezes with at most ``force_n`` newtons."""
+    """Open or close the gripper; closing squeezes with at most ``force_n`` newtons; opening
+    stops with the fingers ``width_m`` apart (m; None: all the way)."""
 
     action: Literal["open", "close"] = "open"
     force_n: float = Field(default=20.0, ge=0)
+    width_m: float | None = Field(default=None, gt=0)
 
 
 class RobotCommand(Model):

@@ -144,6 +144,8 @@ class _Run:
         self.state: RobotState | None = None
         self.setpoint: SetPoint | None = None
         self.gripper: GripperAction = "open"
+        self.gripper_width_m: float | None = None
+        """Where the last opening stopped the fingers (m; None: all the way)."""
 
     # --- robot I/O -----------------------------------------------------------------------------
     def _step_robot(self, command_request: StepRequest) -> RobotState:
@@ -164,7 +166,9 @@ class _Run:
     def _safe_stop(self) -> None:
         if self.state is None:
             return
-        hold = hold_command(self.state.tcp_pose, self.gripper, self.settings, self.envelope)
+        hold = hold_command(
+            self.state.tcp_pose, self.gripper, self.settings, self.envelope, self.gripper_width_m
+        )
         for _ in range(max(1, round(self.settings.safe_stop_s / self.dt_s))):
             try:
                 self.state = self.robot.step(StepRequest(command=hold, duration_s=self.dt_s))
@@ -207,7 +211,14 @@ class _Run:
     def _run_step(self, index: int, step: ProgramStep) -> None:
         assert self.state is not None and self.setpoint is not None
         try:
-            run = StepRun(step, self.features, self.settings, self.envelope, self.gripper)
+            run = StepRun(
+                step,
+                self.features,
+                self.settings,
+                self.envelope,
+                self.gripper,
+                gripper_width_m=self.gripper_width_m,
+            )
         except Gta2Error as exc:
             self._record(index, step, "aborted", message=str(exc))
             raise _StopRunError("aborted", f"step {index + 1} {step.name}: {exc}") from exc
@@ -219,7 +230,7 @@ class _Run:
             for tick_index in range(max_ticks + 1):
                 elapsed = self.state.time_s - started
                 tick = run.tick(self.state, elapsed, self.dt_s)
-                self.gripper = run.gripper
+                self.gripper, self.gripper_width_m = run.gripper, run.gripper_width_m
                 if tick.status == "converged":
                     self._record(
                         index,
@@ -263,7 +274,9 @@ class _Run:
         self.setpoint.advance(
             tick.command, self.state.tcp_pose, self.dt_s, self.settings, self.envelope
         )
-        command = self.setpoint.command(tick.command, self.gripper, self.settings, self.envelope)
+        command = self.setpoint.command(
+            tick.command, self.gripper, self.settings, self.envelope, self.gripper_width_m
+        )
         self._step_robot(StepRequest(command=command, duration_s=self.dt_s))
 
     def _record(

@@ -43,22 +43,32 @@ def stiffness(settings: ExecutorSettings) -> tuple[float, float, float, float, f
 
 
 def gripper_command(
-    action: GripperAction, settings: ExecutorSettings, envelope: SafetyEnvelope
+    action: GripperAction,
+    settings: ExecutorSettings,
+    envelope: SafetyEnvelope,
+    width_m: float | None = None,
 ) -> GripperCommand:
-    """Open, or close with the configured squeeze capped by the envelope."""
+    """Open (to ``width_m`` between the fingers, m; None: all the way), or close with the
+    configured squeeze capped by the envelope."""
     return GripperCommand(
-        action=action, force_n=min(settings.grip_force_n, envelope.max_grip_force_n)
+        action=action,
+        force_n=min(settings.grip_force_n, envelope.max_grip_force_n),
+        width_m=width_m if action == "open" else None,
     )
 
 
 def hold_command(
-    pose: Pose, action: GripperAction, settings: ExecutorSettings, envelope: SafetyEnvelope
+    pose: Pose,
+    action: GripperAction,
+    settings: ExecutorSettings,
+    envelope: SafetyEnvelope,
+    width_m: float | None = None,
 ) -> RobotCommand:
     """Hold ``pose`` with no force control and the gripper as it is (the safe stop)."""
     return RobotCommand(
         tcp_target=pose,
         stiffness=stiffness(settings),
-        gripper=gripper_command(action, settings, envelope),
+        gripper=gripper_command(action, settings, envelope, width_m),
         envelope=envelope,
     )
 
@@ -110,8 +120,10 @@ class SetPoint:
         action: GripperAction,
         settings: ExecutorSettings,
         envelope: SafetyEnvelope,
+        width_m: float | None = None,
     ) -> RobotCommand:
-        """The robot command for this set-point, force subspace and gripper action."""
+        """The robot command for this set-point, force subspace and gripper action (an
+        opening stops with the fingers ``width_m`` apart, m)."""
         forces = task.force_n
         total = float(np.linalg.norm(forces))
         if total > envelope.max_force_n:
@@ -121,6 +133,6 @@ class SetPoint:
             stiffness=stiffness(settings),
             force_directions=[tuple(float(c) for c in d) for d in task.force_directions],
             force_n=[float(f) for f in forces],
-            gripper=gripper_command(action, settings, envelope),
+            gripper=gripper_command(action, settings, envelope, width_m),
             envelope=envelope,
         )

@@ -63,6 +63,10 @@ from services.sim_robot.world import (
 log = logging.getLogger(__name__)
 
 OPEN_FORCE_N = 30.0  # per jaw, when opening
+OPEN_RAMP_M = 0.004
+"""Opening to a width, the jaw force falls off over the last this many metres (m)."""
+OPEN_DAMPING_S = 0.02
+"""Opening to a width, the fingers' speed times this counts against the distance left (s)."""
 HOLD_MIN_WIDTH_M = 0.004  # narrower than this the jaws closed on nothing
 HOLD_MAX_FINGER_SPEED = 0.01  # m/s: still closing freely above this
 SETTLE_MIN_S = 0.3
@@ -296,6 +300,7 @@ class SimRobot:
         grip_q = tool.grip_half_width_m if tool else FINGER_HALF_STROKE_M
         data.qpos[finger_qadr] = grip_q
         self._setpoint = SetpointFilter(HOME_TCP_POSITION_M, HOME_TCP_ROTATION)
+        self._grip_width: float | None = None
         grip = GripperCommand(action="close", force_n=20.0) if tool else None
         self._violations: list[str] = []
         self._apply(home_command(grip), 1.0)
@@ -340,7 +345,19 @@ class SimRobot:
         self._grip_action = command.gripper.action
         ctrl = -2.0 * grip_force if command.gripper.action == "close" else 2.0 * OPEN_FORCE_N
         self._grip_ctrl = ctrl  # coupled jaws: actuator force = the two jaw forces together
+        self._grip_width = command.gripper.width_m if command.gripper.action == "open" else None
         self._note(notes)
+
+    def _opening_force(self, width_m: float) -> float:
+        """Jaw force (N, both jaws) opening the fingers to ``width_m`` apart: the full opening
+        force far from it, falling off over the last :data:`OPEN_RAMP_M`, damped by the
+        fingers' speed (a servo's position loop, the way a parallel gripper moves to a
+        width)."""
+        data = self.data
+        width = 2.0 * float(data.qpos[self._finger_qadr])
+        speed = 2.0 * float(data.qvel[self._finger_dadr])
+        drive = (width_m - width) / OPEN_RAMP_M - OPEN_DAMPING_S * speed / OPEN_RAMP_M
+        return 2.0 * OPEN_FORCE_N * float(np.clip(drive, -1.0, 1.0))
 
     def _note(self, notes: list[str]) -> None:
         for note in notes:
@@ -356,7 +373,9 @@ class SimRobot:
         if report.force_clamped_n or report.speed_governed_mps:
             self._note_limits(report)
         data.ctrl[self._act] = tau
-        data.ctrl[self._grip_act] = self._grip_ctrl
+        data.ctrl[self._grip_act] = (
+            self._grip_ctrl if self._grip_width is None else self._opening_force(self._grip_width)
+        )
         mujoco.mj_step(model, data)
         ft, change = self._ft, self._ft_change
         np.subtract(data.sensordata[self._ft_index], ft, out=change)

@@ -57,8 +57,9 @@ class TaskCommand:
 
     ``linear_mps``/``angular_radps``: TCP twist. ``force_directions`` (m×3, orthonormal) and
     ``force_n`` (m,): push of the TCP along each. ``gripper``: the highest-priority gripper
-    action of the tick, or None. ``translational_free``/``rotational_free``: projectors onto
-    the directions no objective claimed (held still).
+    action of the tick, or None; ``gripper_width_m``: where its opening stops (m).
+    ``translational_free``/``rotational_free``: projectors onto the directions no objective
+    claimed (held still).
     """
 
     linear_mps: np.ndarray
@@ -66,6 +67,7 @@ class TaskCommand:
     force_directions: np.ndarray
     force_n: np.ndarray
     gripper: GripperAction | None
+    gripper_width_m: float | None
     translational_free: np.ndarray
     rotational_free: np.ndarray
 
@@ -138,13 +140,14 @@ def compose(objectives: list[Objective]) -> TaskCommand:
     ]
     motion_space = np.eye(3) - force_directions.T @ force_directions
     linear, translational_free = solve_stack(translational, motion_space)
-    gripper = next((o.gripper for o in objectives if o.gripper is not None), None)
+    acting = next((o for o in objectives if o.gripper is not None), None)
     return TaskCommand(
         linear_mps=linear,
         angular_radps=angular,
         force_directions=force_directions,
         force_n=force_n,
-        gripper=gripper,
+        gripper=acting.gripper if acting else None,
+        gripper_width_m=acting.gripper_width_m if acting else None,
         translational_free=translational_free,
         rotational_free=rotational_free,
     )

@@ -55,6 +55,8 @@ class Objective:
     lever_arm: np.ndarray = field(default_factory=lambda: np.zeros(3))
     force_n: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gripper: GripperAction | None = None
+    gripper_width_m: float | None = None
+    """With ``gripper`` "open": how far apart the fingers stop (m; None: all the way)."""
 
     @property
     def error(self) -> float:

@@ -68,12 +68,16 @@ class StepRun:
         settings: ExecutorSettings,
         envelope: SafetyEnvelope,
         gripper: GripperAction,
+        *,
+        gripper_width_m: float | None = None,
     ) -> None:
         self.step = step
         self.features = features
         self.settings = settings
         self.envelope = envelope
         self.gripper: GripperAction = gripper
+        self.gripper_width_m = gripper_width_m
+        """Where the gripper's last opening stops (m; None: all the way)."""
         for spec in step.controllers:
             for feature in controlled_features(spec):
                 if not features.moves_with_robot(feature):
@@ -127,7 +131,7 @@ class StepRun:
         command = limit_twist(
             compose(self.objectives), ctx.max_speed_mps, ctx.max_angular_speed_radps
         )
-        self._gripper_events(command.gripper, state.holding)
+        self._gripper_events(command.gripper, command.gripper_width_m, state.holding)
         done = all(self._converged(o, command.force_directions) for o in self.objectives)
         self._done_ticks = self._done_ticks + 1 if done else 0
         status: StepStatus = "running"
@@ -147,13 +151,16 @@ class StepRun:
         free = error - force_directions.T @ (force_directions @ error)
         return float(np.linalg.norm(free)) <= self.settings.position_tolerance_m
 
-    def _gripper_events(self, action: GripperAction | None, holding: bool) -> None:
+    def _gripper_events(
+        self, action: GripperAction | None, width_m: float | None, holding: bool
+    ) -> None:
         if action == "open" and self.gripper == "close":
             released = self.features.detach_all("grasp")
             if released:
                 logger.info("released %s", ", ".join(released))
         if action is not None:
             self.gripper = action
+            self.gripper_width_m = width_m if action == "open" else None
         grasped = "grasp" in self.features.attached.values()
         closed = any(
             o.kind == "gripper" and o.done and o.gripper == "close" for o in self.objectives

@@ -40,6 +40,9 @@ class SkillContext:
     instruction: tuple[str, ...]
     tool: str | None = None
     held: str | None = None
+    set_down: bool = False
+    """The held object has been lowered onto or into its target (a release lets go of it
+    there, among whatever stands beside it)."""
     draft: SkillDraft = field(default_factory=SkillDraft)
     handle_grasp: bool = False
 

@@ -95,9 +95,10 @@ def pinch_along(axis: str) -> ctl.AxisAlign:
     return ctl.AxisAlign(control="eef_y", reference=axis, about="world_z")
 
 
-def gripper(state: str, time: float = 0.0) -> ctl.GripperControl:
-    """Open or close the gripper at normalised step time ``time``."""
-    return ctl.GripperControl(state=state, time=time)
+def gripper(state: str, time: float = 0.0, by: str | float | None = None) -> ctl.GripperControl:
+    """Open or close the gripper at normalised step time ``time`` (an opening ``by`` this
+    much wider than the fingers are, m; None: all the way)."""
+    return ctl.GripperControl(state=state, time=time, by=by)
 
 
 def push(axis: str, force: str | float) -> ctl.ForceConstant:

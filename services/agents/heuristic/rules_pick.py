@@ -668,6 +668,12 @@ def carry_speed(facts: SceneFacts, name: str) -> Rule:
     return 0.12, "m/s", "moderate: the grasped object does not swing"
 
 
+RELEASE_OPENING_M = 0.03
+"""How much further apart the fingers open to let go of an object set down (m): each pad comes
+1.5 cm off it, clear of its sides as the hand rises; the full opening (8.6 cm) would push into
+an object standing beside it (a marker let go beside a can in a box: 31 N)."""
+
+
 PICK_RULES: dict[str, RuleFn] = {
     "carry_speed": carry_speed,
     "approach_offset": approach_offset,
@@ -682,6 +688,12 @@ PICK_RULES: dict[str, RuleFn] = {
     "slot_offset": slot_offset,
     "aside_offset": aside_offset,
     "retreat_height": fixed(0.1, "m", "10 cm straight up"),
+    "release_opening": fixed(
+        RELEASE_OPENING_M,
+        "m",
+        "the pads 1.5 cm off each side of what they let go: fully open they reach 4 cm "
+        "further, into what stands beside it",
+    ),
     "slow_speed": gentle(0.06, 0.04, "m/s", "slow near objects"),
 }
 """Placeholder stem → rule."""

@@ -162,12 +162,20 @@ def lower(ctx: SkillContext, sub: ReadSubtask) -> None:
         [align(ctx.held_point(), ctx.place_point(target), "world_z", height), point_down()],
         speed=speed,
     )
+    ctx.set_down = True
 
 
 def release(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Open the gripper; nothing is held afterwards."""
-    ctx.held = None
-    ctx.draft.add(sub.name, [gripper("open")])
+    """Open the gripper; nothing is held afterwards. An object set down is let go of with the
+    fingers opened just off it, not all the way: fully open, they reach into what was put
+    beside it."""
+    by = None
+    if ctx.held is not None and ctx.set_down:
+        by = ctx.draft.param(
+            "release_opening", "length", "how much further apart the fingers open to let go"
+        )
+    ctx.held, ctx.set_down = None, False
+    ctx.draft.add(sub.name, [gripper("open", by=by)])
 
 
 def retreat(ctx: SkillContext, sub: ReadSubtask) -> None:

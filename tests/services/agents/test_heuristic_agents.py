@@ -238,3 +238,22 @@ def test_a_skill_for_other_objects_gets_a_clear_error_from_the_parameter_setter(
                 AgentInputs(other.instructions[0], other.observation, lifted_skill=skill),
             )
         )
+
+
+def test_an_object_set_down_is_let_go_with_the_fingers_just_off_it(scenes):
+    """Releases after lowering into the container open 3 cm wider than the grasp; the
+    unscrewing strokes let go of the nut all the way (the wrist turns back between them)."""
+    _, skill, params = run_roles(
+        scenes["separate_objects"].instructions[0], scenes["separate_objects"]
+    )
+    releases = [s for s in skill.steps if s.subtask.startswith("release_")]
+    assert releases and all(
+        c.by == "$release_opening"
+        for s in releases
+        for c in s.controllers
+        if c.type == "GripperControl"
+    )
+    assert params.values["release_opening"].value == pytest.approx(0.03)
+    _, unscrew, _ = run_roles("Unscrew the black nut", scenes["unscrew_nut"])
+    grippers = [c for s in unscrew.steps for c in s.controllers if c.type == "GripperControl"]
+    assert grippers and all(c.by is None for c in grippers)

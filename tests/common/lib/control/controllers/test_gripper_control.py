@@ -1,6 +1,10 @@
-"""GripperControl: firing time, settling of the fingers, its listing line."""
+"""GripperControl: firing time, settling of the fingers, an opening stopped short, its
+listing line."""
 
 from __future__ import annotations
+
+import pytest
+from pydantic import ValidationError
 
 from common.lib.control.controllers.gripper_control import (
     GripperControl,
@@ -55,3 +59,31 @@ def test_gripper_lists_when_it_acts_and_plans_its_action():
     controller = GripperController(last, "1", features)
     assert evaluated_last(controller)
     assert last.plan(controller, PlanContext(features, True, 0.15, 0.8)).gripper == "close"
+
+
+def test_an_opening_by_a_width_stops_that_much_wider_than_the_grasp():
+    """Fired holding something 4.2 cm wide, an opening ``by`` 3 cm asks for the fingers
+    7.2 cm apart; without ``by`` it opens all the way (no width)."""
+    features = features_at({})
+    short = GripperController(GripperControl(state="open", by=0.03), "1:G", features)
+    objective = short.objective(context(features, 0.0, gripper_width_m=0.042))
+    assert objective.gripper == "open"
+    assert objective.gripper_width_m == pytest.approx(0.072)
+    full = GripperController(GripperControl(state="open"), "1:G", features)
+    assert full.objective(context(features, 0.0, gripper_width_m=0.042)).gripper_width_m is None
+    assert GripperControl(state="open", by=0.03).listing(str) == (
+        "GripperControl(open by 3.0 cm at t = 0.00)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"state": "close", "by": 0.03}, "only an opening stops short"),
+        ({"state": "open", "by": 30.0}, "at most 0.2 m"),
+        ({"state": "open", "by": -0.01}, "more than 0"),
+    ],
+)
+def test_a_wrong_opening_is_refused_with_what_is_wrong(fields, message):
+    with pytest.raises(ValidationError, match=message):
+        GripperControl(**fields)
