@@ -59,6 +59,8 @@ from services.agents.heuristic.language import normalise
 
 HEIGHT_STEP_M, SHIFT_STEP_M, FORCE_FACTOR, SPEED_FACTOR = 0.03, 0.02, 1.5, 1.5
 HEIGHT_STEMS = ("lift_height", "pickup_height", "wall_clearance", "hover_height")
+HEIGHT_WORDS = ("height", "clearance", "hover", "lift")
+"""A scalar length whose name has one of these is a height "higher" and "lower" change."""
 RAISED_OFFSETS = ("place_offset", "pour_offset")
 PLACEMENT_OFFSETS = ("place_offset", "slot_offset", "aside_offset", "pour_offset")
 PHRASE_WORDS = phrase_words() | {"by", "much", "lot", "please", "it", "be", "should"}
@@ -141,6 +143,12 @@ def _targets(change: Change, skill: LiftedSkill, feedback: str, labels: list[str
     ]
     if change.kind == "shift":
         eligible = [spec for spec in eligible if spec.shape == "vector3"]
+    if change.kind == "height":  # an offset's z, or a length that is a height (not a width)
+        eligible = [
+            spec
+            for spec in eligible
+            if spec.shape == "vector3" or any(word in spec.name for word in HEIGHT_WORDS)
+        ]
     words = {w for w in normalise(feedback) if w not in PHRASE_WORDS and len(w) > 2}
     objects = {label for label in labels if set(words_of(label)) & words}
     by_stem = [s.name for s in eligible if words & _stem_tokens(s.name, labels)]
