@@ -66,4 +66,5 @@ def run_one(
         "agents_s": agents_s,
         "metrics": evaluation.metrics,
         "subtasks": [subtask.name for subtask in decomposition.subtasks],
+        "parameters": {name: value.value for name, value in parameters.values.items()},
     }

@@ -9,6 +9,7 @@ The success table over seeds 0–9 comes from ``tests/benchmarks/bench_heuristic
 
 from __future__ import annotations
 
+import mujoco
 import pytest
 
 from services.sim_robot.scenes import SCENES
@@ -37,13 +38,42 @@ def test_task_succeeds_on_seeds_0_to_2(task, robot):
     assert not failed, failed
 
 
-def test_a_stroke_turned_around_a_piece_keeps_its_brush_off_what_stands_beside_it(robot):
+def _distractors_touched(robot: SimRobot) -> set[str]:
+    """The distractor bodies in contact with the brush now."""
+    model, data = robot.scene.model, robot.scene.data
+    touched = set()
+    for contact in data.contact[: data.ncon]:
+        names = {
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.geom_bodyid[geom]) or ""
+            for geom in (contact.geom1, contact.geom2)
+        }
+        if "brush" in names:
+            touched |= {name for name in names if name.startswith("distractor")}
+    return touched
+
+
+def test_a_stroke_turned_around_a_piece_keeps_its_brush_off_what_stands_beside_it(
+    robot, monkeypatch
+):
     """Realistic seed 16000: a lemon stands behind a piece, so the brush comes down turned
     around it. Judged with the face's length as measured (a centimetre or two short of the
     real brush), the turned brush came to rest on the lemon, 5 cm above the table, and rode
-    over the piece; with the margin past the face's ends it sweeps every piece in."""
+    over the piece; with the margin past the face's ends it never touches the lemon. (Whether
+    every piece ends in the dustpan also depends on pieces the first stroke pushes along and
+    sideways, which the open loop does not see.)"""
+    touched: set[str] = set()
+    step = robot.step
+
+    def watched(request):
+        state = step(request)
+        touched.update(_distractors_touched(robot))
+        return state
+
+    monkeypatch.setattr(robot, "step", watched)
     result = run_one(robot, "sweep", 16000, 0, truth=False, condition="realistic")
-    assert result["success"], (result["status"], result["reason"], result["metrics"])
+    assert result["status"] == "completed", result["reason"]
+    assert result["parameters"]["stroke_turn_trash_3"] != 0.0  # turned around the lemon
+    assert not touched, touched
 
 
 def test_a_can_standing_in_front_of_the_button_is_moved_aside_before_the_press(robot):

@@ -74,16 +74,19 @@ def test_with_no_depth_around_the_mask_either_the_error_says_so(nut_scene):
         SceneCloud(observation).object(NUT)
 
 
-def test_a_realistic_view_whose_black_nut_returned_no_depth_grounds_it():
-    """Dev seed 2033 under ``realistic``: the detector's 'black nut' mask (a few pixels) has
-    no depth return at all in the run-start burst."""
+def test_a_realistic_black_nut_whose_returns_are_all_lost_is_ranged_from_around_it():
+    """Dev seed 2033 under ``realistic``: the burst's 'black nut' mask is a few pixels with
+    barely a depth return (one frame's eroded sliver once set the mask, and it had none);
+    with every return on the mask lost, as a black nut gives a stereo camera, the nut is
+    placed by the depth around it, within the calibration error and the bolt's noise."""
     with SimRobot() as robot:
         robot.reset(ResetRequest(scene="unscrew_nut", seed=2033, condition="realistic"))
         observation = fuse_burst([robot.observe() for _ in range(BURST_FRAMES)])
         truth = robot.scene.ground_truth_keypoints()[KEYPOINT]
     mask = _nut_mask(observation)
-    assert mask.any() and not (observation.depth_m[mask] > 0).any()
-    keypoint = _ground(observation).keypoints[KEYPOINT]
-    # within the camera's calibration error and the depth noise of the bolt it sits on
+    assert mask.any()
+    blind = _blanked(observation, mask)
+    assert SceneCloud(blind).object(NUT).ranged  # placed by what is around it
+    keypoint = _ground(blind).keypoints[KEYPOINT]
     assert np.linalg.norm(np.asarray(keypoint.position)[:2] - truth[:2]) < 0.008
     assert abs(keypoint.position[2] - truth[2]) < 0.008
