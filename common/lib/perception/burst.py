@@ -35,6 +35,12 @@ SAME_OBJECT_OVERLAP = 0.5
 the larger (a neighbour's mask touches only at its edge)."""
 
 
+MERGED_SHARE = 0.25
+"""A frame's mask of an object this much of which lies on other listed objects of its kind is
+a merged detection (a neighbour's mask, dilated a few pixels, meets an object's only along
+an edge; two letter blocks merged in one frame lay half on the one listed beside it)."""
+
+
 def fuse_burst(frames: list[Observation]) -> Observation:
     """One observation from ``frames`` of a still camera (the first frame's pose and robot
     state); a single frame is returned unchanged."""
@@ -118,9 +124,9 @@ def _same_object(
 ) -> np.ndarray | None:
     """``frame``'s mask of the object under ``mask``: its detection of the same kind with the
     largest overlap relative to the smaller of the two masks (an eroded mask lies inside a
-    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`, and not one that also holds
-    most of another listed object of that kind (``kin``: touching objects the detector
-    merged in that frame); else None."""
+    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`, and not one of which
+    :data:`MERGED_SHARE` lies on other listed objects of that kind (``kin``: touching
+    objects the detector merged in that frame); else None."""
     inside = frame.segmentation[mask]
     area = int(mask.sum())
     best, best_overlap = None, SAME_OBJECT_OVERLAP
@@ -128,7 +134,7 @@ def _same_object(
         if head_noun(frame.labels.get(int(segment_id), "")) != noun:
             continue
         other = frame.segmentation == segment_id
-        if any((other & k).sum() >= SAME_OBJECT_OVERLAP * k.sum() for k in kin):
+        if sum(int((other & k).sum()) for k in kin) >= MERGED_SHARE * other.sum():
             continue
         overlap = count / min(area, int(other.sum()))
         if overlap >= best_overlap:

@@ -145,3 +145,21 @@ def test_a_burst_lists_the_sweep_trash_a_single_frame_misses():
             single_seen += sum("trash" in label for label in frames[0].labels.values())
             fused_seen += sum("trash" in label for label in fuse_burst(frames).labels.values())
     assert fused_seen > single_seen
+
+
+def test_an_eroded_merge_beside_a_dilated_neighbour_grows_neither():
+    """Two touching blocks: the frame listing most objects draws the left one dilated by
+    3 px and the right one eroded by a pixel; two frames merge them, eroded. The merged
+    masks lie mostly on the left block's listed mask, so they are no mask of the right one
+    (taken for it, as the median of its three, they made one long block of the two)."""
+    left, right = (slice(7, 24), slice(7, 24)), (slice(11, 20), slice(21, 30))
+    merged = (slice(12, 19), slice(12, 29))
+    cup = (slice(30, 40), slice(40, 50))
+    frames = [frame(1.0, {"block": left, "block ": right, "cup": cup})]
+    frames[0].labels = {0: "table", 1: "block", 2: "block", 3: "cup"}
+    frames += [frame(1.0, {"block": merged}), frame(1.0, {"block": merged})]
+    fused = fuse_burst(frames)
+    areas = sorted(
+        int((fused.segmentation == i).sum()) for i, n in fused.labels.items() if n == "block"
+    )
+    assert areas == [9 * 9, 17 * 17 - 3 * 9], areas  # as listed (the right one drawn over)
