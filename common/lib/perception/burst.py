@@ -38,7 +38,8 @@ the larger (a neighbour's mask touches only at its edge)."""
 MERGED_SHARE = 0.25
 """A frame's mask of an object this much of which lies on other listed objects of its kind is
 a merged detection (a neighbour's mask, dilated a few pixels, meets an object's only along
-an edge; two letter blocks merged in one frame lay half on the one listed beside it)."""
+an edge; two letter blocks merged in one frame lay half on the one listed beside it, dilated
+in its own frame)."""
 
 
 def fuse_burst(frames: list[Observation]) -> Observation:
@@ -124,9 +125,8 @@ def _same_object(
 ) -> np.ndarray | None:
     """``frame``'s mask of the object under ``mask``: its detection of the same kind with the
     largest overlap relative to the smaller of the two masks (an eroded mask lies inside a
-    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`, and not one of which
-    :data:`MERGED_SHARE` lies on other listed objects of that kind (``kin``: touching
-    objects the detector merged in that frame); else None."""
+    dilated one: 1), if at least :data:`SAME_OBJECT_OVERLAP`, and not a merge with another
+    listed object of that kind (:func:`_merged`); else None."""
     inside = frame.segmentation[mask]
     area = int(mask.sum())
     best, best_overlap = None, SAME_OBJECT_OVERLAP
@@ -134,12 +134,22 @@ def _same_object(
         if head_noun(frame.labels.get(int(segment_id), "")) != noun:
             continue
         other = frame.segmentation == segment_id
-        if sum(int((other & k).sum()) for k in kin) >= MERGED_SHARE * other.sum():
+        if _merged(other, kin):
             continue
         overlap = count / min(area, int(other.sum()))
         if overlap >= best_overlap:
             best, best_overlap = other, overlap
     return best
+
+
+def _merged(mask: np.ndarray, kin: list[np.ndarray]) -> bool:
+    """Whether ``mask`` is a detection merging its object with others listed of its kind
+    (``kin``, touching objects the detector merged in that frame): it holds most of one of
+    them (:data:`SAME_OBJECT_OVERLAP`), or :data:`MERGED_SHARE` of it lies on them."""
+    shared = [int((mask & k).sum()) for k in kin]
+    if any(n >= SAME_OBJECT_OVERLAP * k.sum() for n, k in zip(shared, kin, strict=True)):
+        return True
+    return sum(shared) >= MERGED_SHARE * mask.sum()
 
 
 def _listed(
