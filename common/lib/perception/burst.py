@@ -5,8 +5,9 @@ Depth: per pixel, the median of the frames that returned a depth; a pixel that r
 fewer than :data:`MIN_RETURNS` frames stays 0 (no return), so a flicker of one frame is not a
 surface. RGB: the frames' mean (sensor noise falls by √n). Segments: the frame that listed the
 most objects, plus every detection another frame made of an object not listed yet (one whose
-mask, with a few pixels' slack, touches no listed object of the same kind: mask edges wander
-from frame to frame); labels come from the frame that saw it; each object's mask is then the
+mask does not mostly cover, nor lie mostly on, a listed object of the same kind: mask edges
+wander by a few pixels from frame to frame, and small neighbours of one kind lie that close to
+each other); labels come from the frame that saw it; each object's mask is then the
 majority of the frames' masks of it around the median one (:func:`_voted`).
 The camera does not move during a burst, so pixels align.
 """
@@ -155,9 +156,18 @@ def _merged(mask: np.ndarray, kin: list[np.ndarray]) -> bool:
 def _listed(
     mask: np.ndarray, noun: str | None, segmentation: np.ndarray, labels: dict[int, str]
 ) -> bool:
-    """True if an object of kind ``noun`` already listed lies within the slack of ``mask``."""
-    near = np.unique(segmentation[dilate(mask, MASK_SLACK_PX)])
-    return any(i >= 0 and head_noun(labels[int(i)]) == noun for i in near)
+    """True if ``mask`` is of an object of kind ``noun`` already listed: it and the listed
+    mask share at least :data:`SAME_OBJECT_OVERLAP` of the smaller of the two. Mere nearness
+    is not enough: trash pieces of 10 px lie within a few pixels of each other, and a piece
+    another frame saw beside a listed one was dropped (realistic sweep seed 30035)."""
+    area = int(mask.sum())
+    ids, counts = np.unique(segmentation[mask], return_counts=True)
+    for segment_id, shared in zip(ids.tolist(), counts.tolist(), strict=True):
+        if segment_id < 0 or head_noun(labels[segment_id]) != noun:
+            continue
+        if shared >= SAME_OBJECT_OVERLAP * min(area, int((segmentation == segment_id).sum())):
+            return True
+    return False
 
 
 def _median_depth(frames: list[Observation]) -> np.ndarray:

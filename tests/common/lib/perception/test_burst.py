@@ -56,6 +56,23 @@ def test_a_mask_grown_in_another_frame_is_the_same_object():
     assert sorted(fuse_burst(frames).labels.values()) == ["cup", "table", "trash"]
 
 
+def test_a_piece_another_frame_saw_beside_a_listed_one_is_listed_too():
+    """Trash pieces of 10 px lie a few pixels apart: one the listing frame missed, seen 2 px
+    beside a listed piece in another frame, is an object of its own (it used to be taken
+    for the listed piece's wandering edge and dropped)."""
+    listed, beside = (slice(10, 20), slice(10, 20)), (slice(10, 20), slice(22, 32))
+    frames = [
+        frame(1.0, {"trash": listed, "cup": (slice(30, 40), slice(40, 50))}),
+        frame(1.0, {"trash": beside}),
+    ]
+    for f in frames:
+        f.segmentation[f.segmentation == 0] = -1
+    fused = fuse_burst(frames)
+    assert sorted(fused.labels.values()) == ["cup", "table", "trash", "trash"]
+    pieces = [fused.segmentation == i for i, n in fused.labels.items() if n == "trash"]
+    assert sorted(int(m[beside].sum()) for m in pieces) == [0, 100]
+
+
 def _fused_mask(frames, label: str) -> np.ndarray:
     fused = fuse_burst(frames)
     ids = [i for i, name in fused.labels.items() if name == label]
