@@ -2,11 +2,15 @@
 the agents and the Vision Module refer to objects by label, so they must tell them apart the
 same way. Both call :func:`name_instances` on the observation they read.
 
-A detection of a repeated label whose footprint seen from above (its upper half, from depth)
-is about k times its label's median holds up to k touching objects the detector merged —
-unless one letter reads surely on it. It is cut across its longest image direction into the
-number of pieces that reads the most letters; where the label's objects carry letters and no
-cut reads one, it stays whole (:data:`MERGED_AREA_RATIO`, :func:`_best_cut`).
+Where a label's objects carry letters, a detection whose footprint seen from above (its
+upper half, from depth) is about k times its label's median holds up to k touching objects
+the detector merged — unless one letter reads surely on it. It is cut across its longest
+image direction into the number of pieces that reads the most letters; where no cut reads
+one, it stays whole (:data:`MERGED_AREA_RATIO`, :func:`_best_cut`). Without letters to
+confirm a cut, area alone does not cut: a small object's mask, eroded or dilated by a
+detector's few pixels, varies in area several times over (trash pieces of 86 and 184 px came
+back as 31 and 208 px, and the larger was cut into four), so touching objects without
+letters stay one detection.
 
 A repeated label's instances are named by what is printed on them when it can be read
 (``"block T"``: the letter of :func:`common.lib.perception.glyphs.read_glyph`, kept only
@@ -59,8 +63,9 @@ def name_instances(observation: Observation) -> Observation:
     for label, ids in repeated.items():
         reads = {i: _read(observation, segmentation == i, label) for i in ids}
         lettered = any(read is not None for read in reads.values())
-        for merged, parts in _merged(points, segmentation, ids, reads).items():
-            pieces = _best_cut(observation, segmentation == merged, parts, label, lettered)
+        merges = _merged(points, segmentation, ids, reads) if lettered else {}
+        for merged, parts in merges.items():
+            pieces = _best_cut(observation, segmentation == merged, parts, label)
             reads[merged] = pieces[0][1]
             for piece, read in pieces[1:]:
                 new_id = max(labels) + 1
@@ -141,15 +146,13 @@ def _merged(
 
 
 def _best_cut(
-    observation: Observation, mask: np.ndarray, parts: int, label: str, lettered: bool
+    observation: Observation, mask: np.ndarray, parts: int, label: str
 ) -> list[tuple[np.ndarray, GlyphRead | None]]:
     """``mask`` cut into the number of pieces, from 2 to ``parts``, whose pieces read the most
     letters surely (the fewest pieces on a tie: a footprint can be swollen by stray points),
-    each piece with its read. Where the label's objects carry letters (``lettered``: another
-    instance reads one) and no cut reads any, the detection stays whole; objects without
-    letters are cut into ``parts``."""
+    each piece with its read; whole where no cut reads any."""
     tried: dict[int, list[tuple[np.ndarray, GlyphRead | None]]] = {}
-    best_count, best_sure = (1 if lettered else parts), 0
+    best_count, best_sure = 1, 0
     for count in range(2, parts + 1):
         tried[count] = [(piece, _read(observation, piece, label)) for piece in _cut(mask, count)]
         sure = sum(read is not None for _, read in tried[count])

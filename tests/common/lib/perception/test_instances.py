@@ -30,12 +30,14 @@ def test_unreadable_instances_are_numbered_left_to_right_in_the_image():
     assert named.labels == {0: "table", 1: "trash 2", 2: "trash 1"}
 
 
-def test_a_detection_holding_two_touching_objects_is_cut_in_two():
+def test_a_blank_detection_twice_its_kinds_area_is_not_cut_without_letters_to_confirm_it():
+    """A small object's mask, eroded or dilated a few pixels, varies in area several times
+    over: area alone made phantom trash pieces, so without letters it stays one object."""
     observation = observation_sample()
     segmentation = np.zeros((48, 64), np.int32)
     segmentation[10:20, 2:12] = 1
     segmentation[10:20, 20:30] = 2
-    segmentation[30:40, 20:40] = 3  # two blocks side by side, one detection
+    segmentation[30:40, 20:40] = 3
     looking_down = Pose(position=(0.5, 0.0, 0.8), quaternion=(0.0, 1.0, 0.0, 0.0))
     named = name_instances(
         observation.model_copy(
@@ -43,15 +45,34 @@ def test_a_detection_holding_two_touching_objects_is_cut_in_two():
                 "camera_pose": looking_down,
                 "segmentation": segmentation,
                 "depth_m": np.full((48, 64), 0.8, np.float32),
-                "labels": {0: "table", 1: "block", 2: "block", 3: "block"},
+                "labels": {0: "table", 1: "trash", 2: "trash", 3: "trash"},
             }
         )
     )
-    blocks = {i: n for i, n in named.labels.items() if n.startswith("block")}
-    assert len(blocks) == 4 and len(set(blocks.values())) == 4
-    halves = [named.segmentation[30:40, 20:30], named.segmentation[30:40, 30:40]]
-    assert len(np.unique(halves[0])) == 1 and len(np.unique(halves[1])) == 1
-    assert halves[0][0, 0] != halves[1][0, 0]
+    assert sorted(named.labels.values()) == ["table", "trash 1", "trash 2", "trash 3"]
+    assert np.array_equal(named.segmentation == 3, segmentation == 3)
+
+
+def test_two_lettered_blocks_in_one_detection_are_cut_apart_and_read():
+    """Two neighbouring letter blocks of the rendered row given as one "block" detection
+    come back as two, each named by its own letter."""
+    with SimRobot() as robot:
+        robot.reset(ResetRequest(scene="fix_typo", seed=3))
+        seen = robot.observe()
+    blocks = {
+        i: label.removeprefix("letter block ")
+        for i, label in seen.labels.items()
+        if label.startswith("letter block ")
+    }
+    by_column = sorted(blocks, key=lambda i: np.nonzero(seen.segmentation == i)[1].mean())
+    first, second = by_column[:2]
+    segmentation = seen.segmentation.copy()
+    segmentation[segmentation == second] = first
+    labels = {i: ("block" if i in blocks else label) for i, label in seen.labels.items()}
+    del labels[second]
+    named = name_instances(seen.model_copy(update={"segmentation": segmentation, "labels": labels}))
+    names = sorted(n for n in named.labels.values() if n.startswith("block"))
+    assert names == sorted(f"block {letter}" for letter in blocks.values())
 
 
 def test_realistic_letter_blocks_are_named_by_their_letters():
