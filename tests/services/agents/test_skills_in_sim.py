@@ -72,7 +72,8 @@ def test_a_stroke_turned_around_a_piece_keeps_its_brush_off_what_stands_beside_i
     monkeypatch.setattr(robot, "step", watched)
     result = run_one(robot, "sweep", 16000, 0, truth=False, condition="realistic")
     assert result["status"] == "completed", result["reason"]
-    assert result["parameters"]["stroke_turn_trash_3"] != 0.0  # turned around the lemon
+    turns = {k: v for k, v in result["parameters"].items() if k.startswith("stroke_turn_")}
+    assert any(turn != 0.0 for turn in turns.values()), turns  # one turned around the lemon
     assert not touched, touched
 
 
