@@ -6,8 +6,10 @@ Measured features are the keypoints and axes the Vision Module estimated from th
 derived and edited features are exact by construction and skipped. Each is matched to the
 true feature of the same name, else — names follow the detector's words, the truth the
 scene's (``nut_top_center`` vs ``black_nut_top_center``) — to the nearest true feature of
-the same type. A keypoint's type is its part (the name's last two words, ``top_center``);
-an axis's its function (``surface_normal``). Axes are compared as lines (sign-free).
+the same type; a numbered instance (``trash_1_body_center``) to the nearest instance of its
+kind, as the pipeline's numbers are not the scene's. A keypoint's type is its part (the
+name's last two words, ``top_center``); an axis's its function (``surface_normal``). Axes
+are compared as lines (sign-free).
 
 Results go into ``Evaluation.metrics`` as ``keypoint_error_m/<type>/<name>`` (metres) and
 ``axis_error_deg/<type>/<name>`` (degrees).
@@ -64,7 +66,22 @@ def grounding_errors(
 
 
 def _match(name: str, kind: str, truth: dict[str, np.ndarray], type_of) -> list[str]:
-    """The true feature of ``name``, else every true feature of its type."""
+    """The true feature of ``name``, else every true feature of its type. A numbered
+    instance (``trash_1_body_center``) is matched to every instance of its kind: the
+    pipeline numbers them left to right in the image, the scene in its own order, so the
+    same number may be another object."""
+    words = name.split("_")
+    numbered = [i for i, word in enumerate(words) if word.isdigit()]
+    if numbered:
+        i = numbered[0]
+        head, tail = "_".join(words[:i]) + "_", "_" + "_".join(words[i + 1 :])
+        same_kind = [
+            t
+            for t in truth
+            if t.startswith(head) and t.endswith(tail) and t[len(head) : -len(tail)].isdigit()
+        ]
+        if same_kind:
+            return same_kind
     if name in truth:
         return [name]
     return [t for t in truth if type_of(t) == kind]

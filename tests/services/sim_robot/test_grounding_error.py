@@ -60,6 +60,22 @@ def test_errors_by_name_by_type_and_only_for_measured_features():
     assert angle == pytest.approx(10.0)
 
 
+def test_a_numbered_instance_is_matched_to_the_nearest_of_its_kind():
+    """The pipeline numbers trash pieces left to right in the image, the scene in its own
+    order: "trash 1" seen is the scene's trash 2 here, 3 mm off (not the 10 cm to trash 1)."""
+    truth = {
+        "trash_1_body_center": np.array([0.5, 0.1, 0.01]),
+        "trash_2_body_center": np.array([0.5, 0.0, 0.01]),
+        "ball_body_center": np.array([0.5, 0.003, 0.01]),
+    }
+    grounding = Grounding(keypoints={"trash_1_body_center": keypoint([0.5, 0.003, 0.01])})
+    errors = grounding_errors(grounding, truth, {})
+    assert errors["keypoint_error_m/body_center/trash_1_body_center"] == pytest.approx(0.003)
+    truth.pop("trash_2_body_center")  # only another kind nearer: the same name still counts
+    errors = grounding_errors(grounding, truth, {})
+    assert errors["keypoint_error_m/body_center/trash_1_body_center"] == pytest.approx(0.097)
+
+
 def test_a_feature_without_a_truth_of_its_type_is_not_scored():
     grounding = Grounding(keypoints={"mug_handle_center": keypoint([0.3, 0.3, 0.1])})
     assert grounding_errors(grounding, TRUE_KEYPOINTS, TRUE_AXES) == {}
