@@ -72,6 +72,15 @@ class Plan:
         self.add(f"release_{s}", f"Open the gripper to let go of the {label}.")
         self.add(f"retreat_from_{t}", f"Move the gripper straight up, away from the {target}.")
 
+    def set_down(self, label: str, called: str, move: tuple[str, str], lower: str) -> None:
+        """Carry ``label`` (the texts call it ``called``) as ``move`` says (subtask name
+        suffix, description), lower it onto the table as ``lower`` says, release, retreat."""
+        s = slug(label)
+        self.add(f"move_{s}_{move[0]}", move[1])
+        self.add(f"lower_{s}", lower)
+        self.add(f"release_{s}", f"Open the gripper to let go of {called}.")
+        self.add(f"retreat_from_{s}", "Move the gripper straight up.")
+
 
 def _place(b: Binding, plan: Plan) -> str:
     moved = b.moved_object()
@@ -209,15 +218,14 @@ def _clear_the_way(b: Binding, plan: Plan, button: str) -> str:
         if why is not None:
             said.append(f" The {obstacle} stands in front of the {button}, but is {why}.")
             continue
-        s, housing = slug(obstacle), view.housing
+        housing = view.housing
         plan.pick(obstacle)
-        plan.add(
-            f"move_{s}_aside",
-            f"Carry the {obstacle} aside, out of the way in front of the {housing}.",
+        plan.set_down(
+            obstacle,
+            f"the {obstacle}",
+            ("aside", f"Carry the {obstacle} aside, out of the way in front of the {housing}."),
+            f"Lower the {obstacle} onto the table beside the {housing}.",
         )
-        plan.add(f"lower_{s}", f"Lower the {obstacle} onto the table beside the {housing}.")
-        plan.add(f"release_{s}", f"Open the gripper to let go of the {obstacle}.")
-        plan.add(f"retreat_from_{s}", "Move the gripper straight up.")
         said.append(
             f" The {obstacle} stands in front of the {button}: the hand would pass "
             f"{max(clearance, 0.0) * 100:.0f} cm over it, so it is moved aside first."
@@ -374,22 +382,23 @@ def _fix_typo(b: Binding, plan: Plan) -> str:
     typo = find_typo(b.measure, b.instruction)
     wrong, spare, neighbour = typo.wrong, typo.spare, typo.neighbour
     plan.pick(wrong)
-    plan.add(
-        f"move_{slug(wrong)}_aside",
-        f"Carry {wrong} out of the row, toward the robot, beside {neighbour}.",
+    plan.set_down(
+        wrong,
+        wrong,
+        ("aside", f"Carry {wrong} out of the row, toward the robot, beside {neighbour}."),
+        f"Lower {wrong} onto the table next to {neighbour}.",
     )
-    plan.add(f"lower_{slug(wrong)}", f"Lower {wrong} onto the table next to {neighbour}.")
-    plan.add(f"release_{slug(wrong)}", f"Open the gripper to let go of {wrong}.")
-    plan.add(f"retreat_from_{slug(wrong)}", "Move the gripper straight up.")
     plan.pick(spare)
-    plan.add(
-        f"move_{slug(spare)}_into_row",
-        f"Carry {spare} into the row, to the {typo.neighbour_side} of {neighbour}, where "
-        "the wrong letter stood.",
+    plan.set_down(
+        spare,
+        spare,
+        (
+            "into_row",
+            f"Carry {spare} into the row, to the {typo.neighbour_side} of {neighbour}, where "
+            "the wrong letter stood.",
+        ),
+        f"Lower {spare} onto the table beside {neighbour}.",
     )
-    plan.add(f"lower_{slug(spare)}", f"Lower {spare} onto the table beside {neighbour}.")
-    plan.add(f"release_{slug(spare)}", f"Open the gripper to let go of {spare}.")
-    plan.add(f"retreat_from_{slug(spare)}", "Move the gripper straight up.")
     return (
         f"The row reads {typo.shown}; replacing {wrong} with the spare {spare} spells {typo.word}."
     )
