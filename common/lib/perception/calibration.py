@@ -18,7 +18,7 @@ import numpy as np
 
 from common.contracts.observation import Observation
 from common.lib.geometry import arrays_to_pose, pose_to_arrays, rotation_about
-from common.lib.perception.normals import fit_plane
+from common.lib.perception.normals import fit_plane, least_squares_plane
 from common.lib.perception.pointcloud import backproject
 
 log = logging.getLogger(__name__)
@@ -54,10 +54,8 @@ def _refined(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     of outliers: RANSAC's plane through three of them is noisier."""
     keep = np.ones(len(points), dtype=bool)
     for _ in range(REFINE_ROUNDS + 1):
-        centre = points[keep].mean(axis=0)
-        centred = points[keep] - centre
-        _, vectors = np.linalg.eigh(centred.T @ centred)
-        normal = vectors[:, 0] if vectors[2, 0] > 0 else -vectors[:, 0]
+        centre, normal = least_squares_plane(points[keep])
+        normal = normal if normal[2] > 0 else -normal
         residual = np.abs((points - centre) @ normal)
         spread = float(np.median(residual[keep]))
         keep = residual <= TRIM_MADS * 1.4826 * spread + 1e-9

@@ -235,15 +235,22 @@ def _surface_through(
     return direction, agreeing
 
 
+def least_squares_plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(centroid, unit normal of either sign) of the least-squares plane of (N, 3) points:
+    the direction of their covariance's least eigenvalue."""
+    centre = points.mean(axis=0)
+    centred = points - centre
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    return centre, vectors[:, 0]
+
+
 def _plane_normal(points: np.ndarray, guess: np.ndarray) -> np.ndarray:
     """The normal of the plane through the points of one surface (their covariance's least
     direction), which per-point normals blurred near edges do not tilt; ``guess`` when the
     points are too few or the plane disagrees with it by more than AGREEMENT_DEG."""
     if len(points) < 3:
         return guess
-    centred = points - points.mean(axis=0)
-    _, vectors = np.linalg.eigh(centred.T @ centred)
-    normal = vectors[:, 0]
+    normal = least_squares_plane(points)[1]
     if normal @ guess < 0:
         normal = -normal
     if normal @ guess < np.cos(np.radians(AGREEMENT_DEG)):
