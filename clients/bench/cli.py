@@ -25,11 +25,13 @@ from clients.bench.trials import (
     Trial,
     TrialResult,
     parse_conditions,
+    parse_modes,
     parse_seeds,
     plan,
 )
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import SkillSave
+from common.contracts.perturbations import PERTURBATIONS
 from common.contracts.stages import PROVIDER_ROLES
 from common.contracts.tasks import select_tasks
 from common.runtime.bus import Bus
@@ -59,6 +61,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="simulator sensing: realistic (default), ideal, or both side by side",
     )
     bench.add_argument("--trials", type=int, default=1, help="runs per task and seed")
+    bench.add_argument(
+        "--perturb",
+        action="store_true",
+        help="run the perturbation suite (of the chosen tasks) instead of the tasks: "
+        + ", ".join(PERTURBATIONS),
+    )
+    bench.add_argument(
+        "--regrounding",
+        default=None,
+        metavar="MODES",
+        help="re-grounding modes side by side, e.g. off,subtask (default: the deployment's "
+        "executor.regrounding)",
+    )
     bench.add_argument(
         "--parallel",
         type=int,
@@ -100,7 +115,10 @@ def _name(args: argparse.Namespace) -> str:
         return args.name
     tasks = "all" if args.tasks == "all" else args.tasks.replace(",", "+")
     conditions = "+".join(parse_conditions(args.condition))
-    return f"{tasks}_{conditions}_s{args.seeds}_t{args.trials}_r{args.refine}"
+    variant = ("_perturbed" if args.perturb else "") + (
+        f"_reground-{args.regrounding.replace(',', '+')}" if args.regrounding else ""
+    )
+    return f"{tasks}_{conditions}_s{args.seeds}_t{args.trials}_r{args.refine}{variant}"
 
 
 @contextlib.contextmanager
@@ -137,13 +155,24 @@ def run(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     try:
         conditions = parse_conditions(args.condition)
+        modes = parse_modes(args.regrounding)
     except ValueError as exc:
         print(f"gta2 bench: {exc}")
+        return 2
+    scenes_chosen = {t.scene for t in tasks}
+    perturbations = (
+        tuple(p for p in PERTURBATIONS.values() if p.scene in scenes_chosen) if args.perturb else ()
+    )
+    if args.perturb and not perturbations:
+        print(
+            "gta2 bench: no perturbation disturbs the chosen tasks; the suite covers "
+            + ", ".join(sorted({p.scene for p in PERTURBATIONS.values()}))
+        )
         return 2
     bench = _name(args)
     out = args.out or REPO_ROOT / "data" / "bench" / bench
     results_log = ResultLog(out / "trials.jsonl")
-    trials = plan(tasks, seeds, args.trials, conditions)
+    trials = plan(tasks, seeds, args.trials, conditions, modes=modes, perturbations=perturbations)
     already = results_log.load()
     todo = [t for t in trials if f"task:{t.key}" not in already]
     print(
@@ -161,8 +190,11 @@ def run(args: argparse.Namespace) -> int:
         else None
     )
     scenes = {t.scene for t in tasks}
+    planned = {f"task:{t.key}" for t in trials}
     results = [
-        r for r in results_log.load().values() if r.task in scenes and r.condition in conditions
+        r
+        for key, r in results_log.load().items()
+        if r.task in scenes and r.condition in conditions and (key in planned or r.kind != "task")
     ]
     report = write_report(
         results,

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 from clients.bench.attribution import CATEGORIES
 from clients.bench.trials import CONDITIONS, TrialResult
 from common.contracts.outcome import AXIS_ERROR_METRIC, KEYPOINT_ERROR_METRIC
+from common.contracts.perturbations import PERTURBATIONS
 from common.contracts.tasks import PAPER_AVERAGE_ONE_SUCCESS, PAPER_AVERAGE_ZERO_SHOT, TASKS
 from common.lib.timing import median_table, median_times
 
@@ -41,21 +42,25 @@ def _pct(hits: int, total: int) -> float:
 
 
 def conditions_of(results: list[TrialResult]) -> list[str]:
-    """The sensing conditions present, in the report's order (realistic first)."""
-    present = {r.condition for r in results}
-    return [c for c in CONDITIONS if c in present]
+    """The report columns present (:attr:`TrialResult.column`: a sensing condition, with
+    the re-grounding mode when the benchmark set one), realistic first."""
+    present = {r.column: r.condition for r in results}
+    return sorted(present, key=lambda column: (CONDITIONS.index(present[column]), column))
+
+
+def _unperturbed(results: list[TrialResult]) -> list[TrialResult]:
+    return [r for r in results if r.perturbation is None]
 
 
 def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
     """One row per (condition, task) present: conditions in the report's order, tasks in the
     paper's."""
     rows = []
+    results = _unperturbed(results)
     for condition in conditions_of(results):
         for scene in TASKS:
             trials = [
-                r
-                for r in results
-                if r.task == scene and r.kind == "task" and r.condition == condition
+                r for r in results if r.task == scene and r.kind == "task" and r.column == condition
             ]
             if not trials:
                 continue
@@ -108,6 +113,7 @@ def performance(results: list[TrialResult], throughput: Throughput | None = None
     program = [r.submit_to_program_s for r in tasks if r.submit_to_program_s is not None]
     reuse_program = [r.submit_to_program_s for r in reuse if r.submit_to_program_s is not None]
     rtf = [r.sim_time_s / r.execution_wall_s for r in results if r.execution_wall_s > 0]
+    regrounding = [s for r in results for s in r.regrounding_latency_s]
     return {
         "submit_to_program_median_s": _median(program),
         "submit_to_program_p90_s": _quantile(program, 0.9),
@@ -118,6 +124,9 @@ def performance(results: list[TrialResult], throughput: Throughput | None = None
         "bus_store_overhead_median_s": _median([r.overhead_s for r in results if r.wall_s]),
         "sim_time_median_s": _median([r.sim_time_s for r in results if r.sim_time_s]),
         "stage_times_median_s": median_times(r.stage_times_s for r in tasks if r.stage_times_s),
+        "regroundings": len(regrounding),
+        "regrounding_median_s": _median(regrounding),
+        "regrounding_p95_s": _quantile(regrounding, 0.95),
         "throughput": asdict(throughput) | {"per_hour": throughput.per_hour}
         if throughput is not None
         else None,
@@ -128,6 +137,7 @@ def grounding_error_rows(results: list[TrialResult]) -> list[dict[str, object]]:
     """Per condition and feature type: count, median and p95 of the evaluator's grounding
     errors over the zero-shot runs (keypoints in mm, axes in degrees); type ``all`` first."""
     rows: list[dict[str, object]] = []
+    results = _unperturbed(results)
     for condition in conditions_of(results):
         for prefix, unit, scale in (
             (KEYPOINT_ERROR_METRIC, "mm", 1000.0),
@@ -135,7 +145,7 @@ def grounding_error_rows(results: list[TrialResult]) -> list[dict[str, object]]:
         ):
             by_type: dict[str, list[float]] = {}
             for result in results:
-                if result.condition != condition or result.kind != "task":
+                if result.column != condition or result.kind != "task":
                     continue
                 for name, value in result.grounding_error.items():
                     if name.startswith(prefix):
@@ -273,10 +283,14 @@ def markdown(
     if failed:
         lines += ["", "### Failed trials", ""]
         lines += [
-            f"- {r.condition} `{r.task}` seed {r.seed} (run `{r.run_id}`): "
+            f"- {r.column} `{r.task}`{f' + {r.perturbation}' if r.perturbation else ''} "
+            f"seed {r.seed} (run `{r.run_id}`): "
             f"**{r.rounds[0].failure_stage}** — {r.rounds[0].failure_reason[:300]}"
             for r in failed
         ]
+    perturbed = perturbation_rows(results)
+    if perturbed:
+        lines += ["", *_perturbation_table(perturbed)]
     lines += [
         "",
         "## Grounding error (the evaluator's truth; zero-shot runs)",
@@ -302,6 +316,7 @@ def markdown(
         f"- bus + store + queueing overhead per run (wall time not spent inside a "
         f"stage): median {_fmt(perf['bus_store_overhead_median_s'])}",
         *_throughput_line(perf["throughput"]),
+        *_regrounding_line(perf),
     ]
     if perf["stage_times_median_s"]:
         lines += [
@@ -314,6 +329,67 @@ def markdown(
         ]
     lines.append("")
     return "\n".join(lines)
+
+
+def perturbation_rows(results: list[TrialResult]) -> list[dict[str, object]]:
+    """Per perturbation and report column: trials, zero-shot success (%), and the
+    re-groundings that failed."""
+    rows: list[dict[str, object]] = []
+    perturbed = [r for r in results if r.perturbation is not None and r.kind == "task"]
+    for name in PERTURBATIONS:
+        for column in conditions_of(perturbed):
+            own = [r for r in perturbed if r.perturbation == name and r.column == column]
+            if own:
+                rows.append(
+                    {
+                        "perturbation": name,
+                        "task": PERTURBATIONS[name].scene,
+                        "column": column,
+                        "trials": len(own),
+                        "successes": sum(r.zero_shot_success for r in own),
+                        "success": _pct(sum(r.zero_shot_success for r in own), len(own)),
+                        "regrounding_errors": sum(len(r.regrounding_errors) for r in own),
+                    }
+                )
+    return rows
+
+
+def _perturbation_table(rows: list[dict[str, object]]) -> list[str]:
+    columns = list(dict.fromkeys(str(r["column"]) for r in rows))
+    by_key = {(r["perturbation"], r["column"]): r for r in rows}
+    lines = [
+        "## Perturbation suite (zero-shot success, %)",
+        "",
+        "A scripted disturbance moves one object mid-run (`common/contracts/perturbations.py`).",
+        "",
+        "| perturbation | task | " + " | ".join(columns) + " |",
+        "|---|---|" + "---:|" * len(columns),
+    ]
+    for name, spec in PERTURBATIONS.items():
+        cells = []
+        for column in columns:
+            row = by_key.get((name, column))
+            cells.append(f"{row['success']:.0f} ({row['trials']})" if row else "–")
+        if any(cell != "–" for cell in cells):
+            lines.append(f"| {name} | {spec.scene} | " + " | ".join(cells) + " |")
+    averages = []
+    for column in columns:
+        own = [r for r in rows if r["column"] == column]
+        trials = sum(int(r["trials"]) for r in own)  # type: ignore[call-overload]
+        hits = sum(int(r["successes"]) for r in own)  # type: ignore[call-overload]
+        averages.append(f"**{_pct(hits, trials):.1f}** ({trials})")
+    lines.append("| **all** | | " + " | ".join(averages) + " |")
+    return lines
+
+
+def _regrounding_line(perf: dict[str, Any]) -> list[str]:
+    if not perf.get("regroundings"):
+        return []
+    return [
+        f"- re-grounding while the program runs (observe → new program): "
+        f"{perf['regroundings']} points, median {_fmt(perf['regrounding_median_s'])}, "
+        f"p95 {_fmt(perf['regrounding_p95_s'])}"
+    ]
 
 
 def _throughput_line(throughput: dict[str, Any] | None) -> list[str]:
@@ -339,7 +415,10 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
     series = []
     for condition in dict.fromkeys(r.condition for r in rows):
         by_task = {r.task: r for r in rows if r.condition == condition}
-        zero, after = _CONDITION_COLOURS.get(condition, ("#6d4c41", "#bcaaa4"))
+        base = condition.split(" · ")[0]
+        zero, after = _CONDITION_COLOURS.get(base, ("#6d4c41", "#bcaaa4"))
+        if base != condition and condition.endswith("off"):
+            zero, after = after, zero  # the same condition, without re-grounding: paler
         series.append(
             (
                 f"gta2 zero-shot, {condition} (sim)",
@@ -424,6 +503,7 @@ def write_report(
                 "tasks": [asdict(r) for r in rows],
                 "performance": perf,
                 "grounding_error": grounding_error_rows(results),
+                "perturbations": perturbation_rows(results),
                 "trials": [json.loads(r.to_json()) for r in results],
             },
             indent=2,

@@ -116,6 +116,8 @@ class BenchRunner:
             condition=trial.condition,
             robot_id=robot,
             skill=skill,
+            perturbation=trial.perturbation,
+            regrounding=trial.regrounding,
             tags={
                 "bench": self.bench,
                 "task": trial.task,
@@ -123,6 +125,8 @@ class BenchRunner:
                 "seed": str(trial.seed),
                 "condition": trial.condition,
                 "trial": str(trial.trial),
+                **({"perturbation": trial.perturbation} if trial.perturbation else {}),
+                **({"regrounding": trial.regrounding} if trial.regrounding else {}),
             },
         )
         run_id = self.client.submit(request)
@@ -173,7 +177,7 @@ class BenchRunner:
         execution, evaluation = self._outcome(detail)
         attribution = attribute(detail, execution, evaluation)
         success = evaluation is not None and evaluation.success and detail.run.status == "completed"
-        versions = {h.stage: h.version for h in detail.artifacts}
+        versions = {h.stage: h.version for h in detail.artifacts if h.reground is None}
         return Round(
             round=number,
             success=success,
@@ -210,6 +214,8 @@ class BenchRunner:
             stage_times_s=first_times(detail.artifacts),
             kind=kind,
             condition=trial.condition,
+            perturbation=trial.perturbation,
+            regrounding=trial.regrounding,
         )
         program, evaluation = _first(detail, "program"), _first(detail, "evaluation")
         if evaluation is not None:
@@ -231,4 +237,8 @@ class BenchRunner:
             ).content
             result.sim_time_s = execution.sim_time_s
             result.execution_wall_s = execution.wall_time_s
+            result.regrounding_latency_s = [
+                r.latency_s for r in execution.regroundings if r.program
+            ]
+            result.regrounding_errors = [r.error for r in execution.regroundings if r.error]
         return result

@@ -9,27 +9,38 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import get_args
 
-from common.contracts.robot import SensingCondition
-from common.contracts.tasks import TaskSpec
+from common.contracts.perturbations import Perturbation
+from common.contracts.robot import RegroundingMode, SensingCondition
+from common.contracts.tasks import TASKS, TaskSpec
 
 CONDITIONS: tuple[SensingCondition, ...] = ("realistic", "ideal")
 """The simulator's sensing conditions, in the order the report shows them."""
 
 
+def _variant(perturbation: str | None, regrounding: str | None) -> str:
+    """The part of a trial's key that names its perturbation and re-grounding mode."""
+    return (f"+{perturbation}" if perturbation else "") + (f"@{regrounding}" if regrounding else "")
+
+
 @dataclass(frozen=True)
 class Trial:
-    """One planned run."""
+    """One planned run (``perturbation``: of the suite; ``regrounding``: the run's mode, None
+    for the deployment's)."""
 
     task: str
     seed: int
     trial: int
     instruction: str
     condition: SensingCondition = "realistic"
+    perturbation: str | None = None
+    regrounding: RegroundingMode | None = None
 
     @property
     def key(self) -> str:
-        return f"{self.condition}:{self.task}/{self.seed}/{self.trial}"
+        variant = _variant(self.perturbation, self.regrounding)
+        return f"{self.condition}:{self.task}/{self.seed}/{self.trial}{variant}"
 
 
 @dataclass
@@ -67,10 +78,22 @@ class TrialResult:
     kind: str = "task"  # "task" or "reuse"
     condition: SensingCondition = "ideal"  # logs written before conditions existed were ideal
     grounding_error: dict[str, float] = field(default_factory=dict)  # the evaluator's metrics
+    perturbation: str | None = None
+    regrounding: RegroundingMode | None = None
+    regrounding_latency_s: list[float] = field(default_factory=list)
+    """Observe → new program of each re-observation point that produced one (s)."""
+    regrounding_errors: list[str] = field(default_factory=list)
 
     @property
     def key(self) -> str:
-        return f"{self.kind}:{self.condition}:{self.task}/{self.seed}/{self.trial}"
+        variant = _variant(self.perturbation, self.regrounding)
+        return f"{self.kind}:{self.condition}:{self.task}/{self.seed}/{self.trial}{variant}"
+
+    @property
+    def column(self) -> str:
+        """The report column it counts in: its sensing condition, and its re-grounding mode
+        when the benchmark set one."""
+        return self.condition + (f" · re-grounding {self.regrounding}" if self.regrounding else "")
 
     @property
     def zero_shot_success(self) -> bool:
@@ -95,16 +118,37 @@ def plan(
     seeds: list[int],
     trials: int,
     conditions: tuple[SensingCondition, ...] = ("realistic",),
+    *,
+    modes: tuple[RegroundingMode | None, ...] = (None,),
+    perturbations: tuple[Perturbation, ...] = (),
 ) -> list[Trial]:
-    """Every (condition, task, seed, trial), task-major so that a partial run covers tasks
-    evenly."""
+    """Every (condition, task, seed, trial, mode), task-major so that a partial run covers
+    tasks evenly, and the modes of one scene side by side. With ``perturbations``, each of
+    them takes the place of the tasks: its scene, disturbed."""
+    variants = [(TASKS[p.scene], p.name) for p in perturbations] or [(t, None) for t in tasks]
     return [
-        Trial(t.scene, seed, k, t.instruction, condition)
+        Trial(task.scene, seed, k, task.instruction, condition, perturbation, mode)
         for condition in conditions
         for seed in seeds
         for k in range(trials)
-        for t in tasks
+        for task, perturbation in variants
+        for mode in modes
     ]
+
+
+def parse_modes(spec: str | None) -> tuple[RegroundingMode | None, ...]:
+    """``None`` → the deployment's mode; ``"off,subtask"`` → those modes side by side."""
+    if spec is None:
+        return (None,)
+    valid = get_args(RegroundingMode)
+    wanted = [part.strip() for part in spec.split(",") if part.strip()]
+    unknown = [m for m in wanted if m not in valid]
+    if unknown or not wanted:
+        raise ValueError(
+            f"unknown re-grounding mode {', '.join(unknown) or repr(spec)}; choose from "
+            + ", ".join(valid)
+        )
+    return tuple(m for m in valid if m in wanted)  # type: ignore[misc]
 
 
 def parse_conditions(spec: str) -> tuple[SensingCondition, ...]:

@@ -23,7 +23,8 @@ from clients import viewer
 from clients.bench import cli as bench_cli
 from clients.cli import runs, supervisor, system
 from common.contracts.errors import Gta2Error
-from common.contracts.robot import SensingCondition
+from common.contracts.perturbations import PERTURBATIONS
+from common.contracts.robot import RegroundingMode, SensingCondition
 from common.contracts.stages import stage_choices
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
@@ -46,6 +47,20 @@ def _add_scene(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--robot", default=None, help="robot id (default: the first in settings)")
     parser.add_argument("--tag", action="append", help="key=value label for the run")
+    parser.add_argument(
+        "--perturb",
+        choices=list(PERTURBATIONS),
+        default=None,
+        metavar="NAME",
+        help="a scripted disturbance the simulator applies mid-run: " + ", ".join(PERTURBATIONS),
+    )
+    parser.add_argument(
+        "--regrounding",
+        choices=get_args(RegroundingMode),
+        default=None,
+        help="re-ground the running program: off, or at every subtask boundary "
+        "(default: executor.regrounding)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -73,6 +73,8 @@ def _submit_and_follow(
         condition=args.condition,
         robot_id=args.robot,
         skill=skill,
+        perturbation=args.perturb,
+        regrounding=args.regrounding,
         tags=parse_pairs(args.tag or [], "tag"),
     )
     run_id = client.submit(request)

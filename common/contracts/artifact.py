@@ -14,11 +14,13 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from common.contracts.base import Model
+from common.contracts.errors import ConfigError
 from common.contracts.grounding import Grounding
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
+from common.contracts.perturbations import perturbation
 from common.contracts.program import Program
-from common.contracts.robot import SensingCondition
+from common.contracts.robot import RegroundingMode, SensingCondition
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.contracts.stages import Stage
 
@@ -35,6 +37,9 @@ class TaskRequest(Model):
     the scene); agents never see them. ``skill`` names a stored skill to re-ground instead of
     calling the Task Decomposer and Skill Generator. ``condition`` is the simulator's sensing
     condition (``ideal`` or ``realistic``, DESIGN §8); agents never see it either.
+    ``perturbation`` names a disturbance of the suite (:mod:`common.contracts.perturbations`)
+    the simulator applies mid-run; ``regrounding`` overrides the executor's
+    ``executor.regrounding`` for this run.
     """
 
     kind: Literal["request"] = "request"
@@ -44,15 +49,27 @@ class TaskRequest(Model):
     condition: SensingCondition = "ideal"
     robot_id: str = "sim0"
     skill: str | None = None
+    perturbation: str | None = None
+    regrounding: RegroundingMode | None = None
     tags: dict[str, str] = Field(default_factory=dict)
 
+    @model_validator(mode="after")
+    def _perturbation_of_the_scene(self) -> TaskRequest:
+        if self.perturbation is not None:
+            try:
+                perturbation(self.perturbation, self.scene)
+            except ConfigError as exc:
+                raise ValueError(exc.message) from None
+        return self
+
     def summary(self, detail: bool = False) -> str:
-        """The instruction, robot, scene and seed (and the reused skill)."""
+        """The instruction, robot, scene and seed (the reused skill, the perturbation)."""
         del detail
         skill = f", skill {self.skill}" if self.skill else ""
+        disturbed = f", perturbed: {self.perturbation}" if self.perturbation else ""
         return (
             f"{self.instruction!r} on robot {self.robot_id}, scene {self.scene} "
-            f"seed {self.seed}{skill}"
+            f"seed {self.seed}{skill}{disturbed}"
         )
 
 
@@ -134,8 +151,28 @@ class Provenance(Model):
     timing: StageTiming | None = None
 
 
+class RegroundMark(Model):
+    """Marks an artifact made while a program ran, at one of its re-observation points.
+
+    A re-observation, the grounding made from it and the program recompiled from that carry
+    lineage like every artifact, but they never make another stage stale and are never a
+    stage's "latest" version: feedback, retries and re-execution start from the run's chain
+    as it was before the execution began (DESIGN §2).
+    """
+
+    execution: str = Field(min_length=1, description="id of the execution attempt")
+    program: int = Field(ge=1, description="version of the program the attempt started with")
+    point: int = Field(ge=1, description="1-based re-observation point within the attempt")
+    step: int = Field(ge=0, description="0-based index of the first step left to run")
+
+    def dedupe_suffix(self) -> str:
+        """What makes two re-groundings with the same inputs distinct versions."""
+        return f"|reground={self.execution}/{self.point}"
+
+
 class ArtifactHeader(Model):
-    """Identity and lineage of an artifact, without its content."""
+    """Identity and lineage of an artifact, without its content (``reground``: made while a
+    program ran, see :class:`RegroundMark`)."""
 
     run_id: str
     stage: Stage
@@ -144,6 +181,7 @@ class ArtifactHeader(Model):
     feedback_id: str | None = None
     provenance: Provenance
     created_at: datetime
+    reground: RegroundMark | None = None
 
 
 class Artifact(ArtifactHeader, _ContentOfItsStage):
@@ -162,12 +200,13 @@ class Artifact(ArtifactHeader, _ContentOfItsStage):
 
 class _StageOfRun(Model):
     """What a stage's output (or failure) was computed from: run, stage, input versions and
-    the feedback that asked for it."""
+    the feedback that asked for it (``reground``: made while a program ran)."""
 
     run_id: str
     stage: Stage
     inputs: dict[Stage, int] = Field(default_factory=dict)
     feedback_id: str | None = None
+    reground: RegroundMark | None = None
 
 
 class ArtifactCommit(_StageOfRun, _ContentOfItsStage):

@@ -156,6 +156,19 @@ class Keys:
         """Queryable: Empty → Health (every instance of a service answers)."""
         return self._k("svc", check_chunk(service, "service name"), "health")
 
+    def service_call(self, service: str, operation: str) -> str:
+        """Queryable of a service's own work outside the stage pipeline: the Vision
+        Module's ``reground`` and the compiler's ``compile`` (re-grounding while a program
+        runs)."""
+        operations = SERVICE_OPERATIONS.get(service, ())
+        if operation not in operations:
+            known = [f"{s}/{o}" for s, ops in SERVICE_OPERATIONS.items() for o in ops]
+            raise ConfigError(
+                f"unknown service operation {service}/{operation}"
+                + did_you_mean(f"{service}/{operation}", known)
+            )
+        return self._k("svc", service, operation)
+
     def health_all(self) -> str:
         """Every service's health queryable."""
         return self._k("svc", "*", "health")
@@ -194,6 +207,10 @@ STORE_OPERATIONS = (
     "skills/get",
     "skills/list",
 )
+SERVICE_OPERATIONS: dict[str, tuple[str, ...]] = {
+    "grounding": ("reground",),
+    "compiler": ("compile",),
+}
 ROBOT_OPERATIONS = ("observe", "reset", "step", "evaluate", "command", "state")
 
 

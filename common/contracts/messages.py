@@ -12,6 +12,7 @@ from common.contracts.artifact import (
     ArtifactHeader,
     ErrorRecord,
     Feedback,
+    RegroundMark,
     TaskRequest,
 )
 from common.contracts.base import Model
@@ -212,6 +213,37 @@ class ArtifactReply(Model):
     """An artifact read from the store."""
 
     artifact: Artifact
+
+
+class RegroundRequest(Model):
+    """Executor → Vision Module (``svc/grounding/reground``): ground a run's lifted skill
+    again in a re-observation taken while its program runs; the reply is the committed
+    ``grounding`` (an :class:`ArtifactReply`).
+
+    ``features`` (canonical texts) and every feature they are computed from are grounded
+    anew; every other feature — those of the steps already run, and those of the objects in
+    ``keep_objects`` (held: they move with the gripper, not as the camera sees them) — keeps
+    its value in grounding version ``grounding``.
+    """
+
+    run_id: str
+    lifted_skill: int = Field(ge=1)
+    observation: int = Field(ge=1, description="version of the re-observation")
+    grounding: int = Field(ge=1, description="the grounding whose values are updated")
+    features: list[str] = Field(min_length=1)
+    keep_objects: list[str] = Field(default_factory=list)
+    mark: RegroundMark
+
+
+class CompileRequest(Model):
+    """Executor → compiler (``svc/compiler/compile``): compile a re-grounding into a program;
+    the reply is the committed ``program`` (an :class:`ArtifactReply`)."""
+
+    run_id: str
+    lifted_skill: int = Field(ge=1)
+    parameters: int = Field(ge=1)
+    grounding: int = Field(ge=1)
+    mark: RegroundMark
 
 
 class FeedbackReply(Model):

@@ -46,11 +46,34 @@ class Trajectory(Model):
     errors: dict[str, NDArray] = Field(default_factory=dict)
 
 
+class Regrounding(Model):
+    """One re-observation point of an execution: where, what it produced, what moved.
+
+    ``observation``/``grounding``/``program`` are the versions committed there (0: none,
+    when it failed); ``moved_m`` maps each keypoint that moved to how far (m, base frame);
+    ``latency_s`` is wall time from the observe request to the new program, ``split_s`` its
+    parts.
+    """
+
+    step: int = Field(ge=0, description="0-based index of the first step it preceded")
+    time_s: float = Field(description="robot time of the re-observation (s)")
+    observation: int = 0
+    grounding: int = 0
+    program: int = 0
+    latency_s: float = 0.0
+    split_s: dict[str, float] = Field(
+        default_factory=dict, description="latency by part: observe, commit, ground, compile"
+    )
+    moved_m: dict[str, float] = Field(default_factory=dict)
+    error: str = ""
+
+
 class Execution(Model):
     """The executor's record of running a program on a robot.
 
     ``trajectory`` holds the decimated samples of the whole run, so that the recording of a
-    run can be rebuilt from the store alone.
+    run can be rebuilt from the store alone; ``regroundings`` the re-observation points
+    (``executor.regrounding``), in order.
     """
 
     kind: Literal["execution"] = "execution"
@@ -62,16 +85,32 @@ class Execution(Model):
     ticks: int = 0
     reason: str = ""
     trajectory: Trajectory | None = None
+    regroundings: list[Regrounding] = Field(default_factory=list)
 
     def summary(self, detail: bool = False) -> str:
-        """Status, robot and wall time, every step's status, the reason of a stop."""
-        del detail
+        """Status, robot and wall time, every step's status, the reason of a stop;
+        ``detail``: every re-grounding too."""
         steps = ", ".join(f"{s.name}:{s.status}" for s in self.steps)
         reason = f"; {self.reason}" if self.reason else ""
-        return (
+        text = (
             f"{self.status} in {self.sim_time_s:.1f} s robot time "
             f"({self.wall_time_s:.1f} s wall); {steps}{reason}"
         )
+        if detail:
+            text += "".join("\n" + _regrounding_line(r) for r in self.regroundings)
+        return text
+
+
+def _regrounding_line(point: Regrounding) -> str:
+    head = f"re-grounded before step {point.step + 1} at {point.time_s:.2f} s"
+    if point.error:
+        return f"{head}: FAILED {point.error}"
+    moved = ", ".join(f"{k} {v * 100:.1f} cm" for k, v in sorted(point.moved_m.items()))
+    return (
+        f"{head}: observation v{point.observation} → grounding v{point.grounding} → "
+        f"program v{point.program} in {point.latency_s * 1000:.0f} ms; "
+        f"moved: {moved or 'nothing'}"
+    )
 
 
 KEYPOINT_ERROR_METRIC = "keypoint_error_m/"

@@ -57,6 +57,8 @@ _MODELS: tuple[type[Model], ...] = (
     messages.CommitReply,
     messages.ArtifactReply,
     messages.FeedbackReply,
+    messages.RegroundRequest,
+    messages.CompileRequest,
 )
 
 SCHEMA_VERSIONS: MappingProxyType[str, int] = MappingProxyType({m.__name__: 1 for m in _MODELS})

@@ -112,6 +112,8 @@ class StepRequest(Model):
 
 
 SensingCondition = Literal["ideal", "realistic"]
+RegroundingMode = Literal["off", "subtask"]
+"""When the executor re-grounds a running program: never, or at every subtask boundary."""
 """How the simulator senses its world (DESIGN §8): ``ideal`` (fixed camera, exact depth,
 renderer segments; regression) or ``realistic`` (camera pose and calibration error, depth
 noise and holes, a detector's segments and labels, clutter, wide placements)."""
@@ -120,13 +122,15 @@ noise and holes, a detector's segments and labels, clutter, wide placements)."""
 class ResetRequest(Model):
     """Reset the robot's world to a task scene and seed (the simulator rebuilds it).
 
-    ``condition`` selects the simulator's sensing condition; a real arm ignores it.
+    ``condition`` selects the simulator's sensing condition and ``perturbation`` a scripted
+    disturbance (:mod:`common.contracts.perturbations`); a real arm ignores both.
     """
 
     scene: str
     seed: int = 0
     run_id: str | None = None
     condition: SensingCondition = "ideal"
+    perturbation: str | None = None
 
 
 class ResetReply(Model):

@@ -78,10 +78,11 @@ class Gta2Client:
         return self.store.feedback(feedback)
 
     def latest(self, run_id: str) -> dict[str, ArtifactHeader]:
-        """Stage → latest header of a run."""
+        """Stage → latest header of a run (re-groundings made while a program ran aside)."""
         out: dict[str, ArtifactHeader] = {}
         for header in self.store.run(run_id).artifacts:
-            out[header.stage] = header
+            if header.reground is None:
+                out[header.stage] = header
         return out
 
     def check_stage_exists(self, run_id: str, stage: str) -> None:

@@ -238,6 +238,11 @@ class StageService(Service):
     def release(self) -> None:
         """Free what :meth:`prepare` built (after the worker stopped)."""
 
+    @property
+    def producer(self) -> str:
+        """``service/instance``, as its artifacts' provenance names it."""
+        return f"{self.name}/{self.instance}"
+
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
         self.prepare(bus)
@@ -246,7 +251,7 @@ class StageService(Service):
             bus=bus,
             store=self.store,
             process=self.process,
-            producer=f"{self.name}/{self.instance}",
+            producer=self.producer,
             **self.worker_options(),
         )
         self.worker.start()

@@ -24,7 +24,7 @@ from pydantic_settings import (
 )
 
 from common.contracts.errors import ConfigError
-from common.contracts.robot import SafetyEnvelope
+from common.contracts.robot import RegroundingMode, SafetyEnvelope
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SETTINGS_FILE = REPO_ROOT / "deploy" / "settings.toml"
@@ -83,6 +83,15 @@ class AgentsSettings(BaseModel):
     cache_observations: int = Field(
         default=8, ge=1, description="observations (per run and version) kept in memory"
     )
+    reground_deadband_m: float = Field(
+        default=0.01,
+        ge=0,
+        description="a keypoint re-grounded while a program runs that moved less than this "
+        "keeps its value (the noise of one re-observation, not a moved object)",
+    )
+    reground_deadband_deg: float = Field(
+        default=3.0, ge=0, description="the same for an axis (degrees)"
+    )
 
 
 class GroundingSettings(BaseModel):
@@ -101,6 +110,15 @@ class GroundingSettings(BaseModel):
     )
     cache_observations: int = Field(
         default=8, ge=1, description="observations (per run and version) kept in memory"
+    )
+    reground_deadband_m: float = Field(
+        default=0.01,
+        ge=0,
+        description="a keypoint re-grounded while a program runs that moved less than this "
+        "keeps its value (the noise of one re-observation, not a moved object)",
+    )
+    reground_deadband_deg: float = Field(
+        default=3.0, ge=0, description="the same for an axis (degrees)"
     )
 
 
@@ -151,6 +169,14 @@ class ExecutorSettings(BaseModel):
         default=0.3, gt=0, description="minimum wait after a gripper command before it counts"
     )
     safe_stop_s: float = Field(default=0.2, gt=0, description="hold time commanded on a stop")
+    regrounding: RegroundingMode = Field(
+        default="subtask",
+        description="re-observe and re-ground the rest of the program while it runs: never "
+        "(off), or at every subtask boundary (subtask)",
+    )
+    reground_timeout_s: float = Field(
+        default=10.0, gt=0, description="patience for the Vision Module and the compiler"
+    )
 
 
 class VizSettings(BaseModel):

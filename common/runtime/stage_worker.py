@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from common.contracts.artifact import (
+    Artifact,
     ArtifactCommit,
     ErrorRecord,
     Feedback,
@@ -29,7 +30,13 @@ from common.contracts.artifact import (
     utc_now,
 )
 from common.contracts.errors import Gta2Error
-from common.contracts.messages import ArtifactAnnouncement, ArtifactHeader, CommitReply, WorkItem
+from common.contracts.messages import (
+    ArtifactAnnouncement,
+    ArtifactHeader,
+    ArtifactReply,
+    CommitReply,
+    WorkItem,
+)
 from common.contracts.stages import STAGE_INPUTS, Stage
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
@@ -40,6 +47,48 @@ log = logging.getLogger(__name__)
 
 Process = Callable[[WorkItem], StageOutput]
 Partition = Callable[[WorkItem], str]
+
+
+class ProducerClock:
+    """Times one piece of a producer's work from its creation: its store reads and the rest
+    (see :class:`~common.contracts.artifact.StageTiming`)."""
+
+    def __init__(self, store: StoreClient) -> None:
+        self.store = store
+        self.started_at = utc_now()
+        self._started = time.monotonic()
+        self._read_before = store.reading_s()
+
+    def provenance(self, producer: str, output: StageOutput) -> Provenance:
+        """The provenance of ``output``, timed up to now."""
+        latency = time.monotonic() - self._started
+        read_s = self.store.reading_s() - self._read_before
+        tokens_in, tokens_out = output.tokens()
+        return Provenance(
+            producer=producer,
+            provider=output.provider,
+            model=output.model,
+            latency_s=latency,
+            tokens_in=tokens_in,
+            tokens_out=tokens_out,
+            calls=output.calls,
+            timing=StageTiming(
+                started_at=self.started_at,
+                read_s=read_s,
+                compute_s=max(0.0, latency - read_s),
+                sent_at=utc_now(),
+            ),
+        )
+
+
+def commit_reground(store: StoreClient, commit: ArtifactCommit) -> ArtifactReply:
+    """Commit an artifact made while a program runs; the reply carries it whole."""
+    reply = store.commit(commit)
+    artifact = Artifact(**dict(reply.header), content=commit.content)
+    log.info(
+        "%s v%d of %s committed (re-grounding)", commit.stage, reply.header.version, commit.run_id
+    )
+    return ArtifactReply(artifact=artifact)
 
 
 def _item_key(item: WorkItem) -> tuple:
@@ -195,8 +244,7 @@ class StageWorker:
     def handle(self, item: WorkItem) -> CommitReply | ErrorRecord | None:
         """Process one item (retrying transient failures) and commit its output or error."""
         feedback_id = item.feedback.id if item.feedback else None
-        started_at, started = utc_now(), time.monotonic()
-        read_before = self.store.reading_s()
+        clock = ProducerClock(self.store)
         try:
             output = self._process_with_retries(item)
         except Gta2Error as exc:
@@ -210,29 +258,14 @@ class StageWorker:
                 False,
                 "a bug in the service; see its log",
             )
-        latency = time.monotonic() - started
-        read_s = self.store.reading_s() - read_before
-        tokens_in, tokens_out = output.tokens()
+        provenance = clock.provenance(self.producer, output)
+        latency = provenance.latency_s
         commit = ArtifactCommit(
             run_id=item.run_id,
             stage=self.stage,
             inputs=item.inputs,
             feedback_id=feedback_id,
-            provenance=Provenance(
-                producer=self.producer,
-                provider=output.provider,
-                model=output.model,
-                latency_s=latency,
-                tokens_in=tokens_in,
-                tokens_out=tokens_out,
-                calls=output.calls,
-                timing=StageTiming(
-                    started_at=started_at,
-                    read_s=read_s,
-                    compute_s=max(0.0, latency - read_s),
-                    sent_at=utc_now(),
-                ),
-            ),
+            provenance=provenance,
             content=output.content,
         )
         try:

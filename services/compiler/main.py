@@ -11,11 +11,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from common.contracts.artifact import ArtifactCommit
 from common.contracts.grounding import Grounding
-from common.contracts.messages import RoleInfo, WorkItem
+from common.contracts.messages import ArtifactReply, CompileRequest, RoleInfo, WorkItem
 from common.contracts.skill import LiftedSkill, ParameterAssignment
 from common.runtime.output import StageOutput
 from common.runtime.service import StageService, run_service
+from common.runtime.stage_worker import ProducerClock, commit_reground
 from services.compiler.compile import compile_program
 
 
@@ -32,15 +34,40 @@ class CompilerService(StageService):
         return {"compiler": RoleInfo(provider="deterministic")}
 
     def process(self, item: WorkItem) -> StageOutput:
+        return self._compiled(item.run_id, item.inputs)
+
+    def _compiled(self, run_id: str, inputs: dict[str, int]) -> StageOutput:
         read = self.store.read
-        lifted = read(item.run_id, "lifted_skill", item.inputs["lifted_skill"]).content
-        parameters = read(item.run_id, "parameters", item.inputs["parameters"]).content
-        grounding = read(item.run_id, "grounding", item.inputs["grounding"]).content
+        lifted = read(run_id, "lifted_skill", inputs["lifted_skill"]).content
+        parameters = read(run_id, "parameters", inputs["parameters"]).content
+        grounding = read(run_id, "grounding", inputs["grounding"]).content
         assert isinstance(lifted, LiftedSkill)
         assert isinstance(parameters, ParameterAssignment)
         assert isinstance(grounding, Grounding)
         program = compile_program(lifted, parameters, grounding, self.settings.safety)
         return StageOutput(content=program, provider="compiler")
+
+    def compile(self, request: CompileRequest, _key: str) -> ArtifactReply:
+        """Handler of ``svc/compiler/compile``: the program of a re-grounding, committed
+        with the request's mark (a rejected program is the error reply)."""
+        clock = ProducerClock(self.store)
+        inputs = {
+            "lifted_skill": request.lifted_skill,
+            "parameters": request.parameters,
+            "grounding": request.grounding,
+        }
+        output = self._compiled(request.run_id, inputs)
+        return commit_reground(
+            self.store,
+            ArtifactCommit(
+                run_id=request.run_id,
+                stage="program",
+                inputs=inputs,  # type: ignore[arg-type]
+                reground=request.mark,
+                provenance=clock.provenance(self.producer, output),
+                content=output.content,
+            ),
+        )
 
 
 def main() -> int:

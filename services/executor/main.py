@@ -22,6 +22,7 @@ from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.robot_client import RemoteRobot, StreamingRobot
 from common.runtime.service import StageService, run_service
+from services.executor.regrounding import BusRegrounder
 from services.executor.runner import ProgramRunner
 from services.executor.telemetry import TrajectoryRecorder
 
@@ -71,7 +72,8 @@ class ExecutorService(StageService):
 
     def process(self, item: WorkItem) -> StageOutput:
         assert self.bus is not None
-        program = self.store.read(item.run_id, "program", item.inputs["program"]).content
+        program_artifact = self.store.read(item.run_id, "program", item.inputs["program"])
+        program = program_artifact.content
         assert isinstance(program, Program)
         request = item.request
         robot = self._robot(request.robot_id)
@@ -81,6 +83,7 @@ class ExecutorService(StageService):
                 seed=request.seed,
                 run_id=item.run_id,
                 condition=request.condition,
+                perturbation=request.perturbation,
             )
         )
         key = self.bus.keys.run_telemetry(item.run_id)
@@ -92,10 +95,22 @@ class ExecutorService(StageService):
         )
         runner = self._runner(request.robot_id)
         runner.telemetry = recorder
+        if (request.regrounding or self.settings.executor.regrounding) != "off":
+            runner.regrounder = BusRegrounder(
+                self.bus,
+                self.store,
+                robot,
+                run_id=item.run_id,
+                program=program_artifact.version,
+                inputs=program_artifact.inputs,
+                producer=self.producer,
+                timeout_s=self.settings.executor.reground_timeout_s,
+            )
         try:
             execution = runner.run(program, initial_state=reset.robot_state)
         finally:
             runner.telemetry = None
+            runner.regrounder = None
         recorder.flush()
         execution = execution.model_copy(update={"trajectory": recorder.trajectory()})
         self.log.info(
@@ -133,7 +148,7 @@ class ExecutorService(StageService):
                 code=exc.code,
                 reason=f"the robot could not evaluate the task: {exc.message}",
                 retryable=False,
-                producer=f"executor/{self.instance}",
+                producer=self.producer,
                 hint=f"re-run the execution with 'gta2 retry {item.run_id} --stage execution'",
             )
         )

@@ -29,11 +29,12 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from common.contracts.errors import ConflictError, Gta2Error
-from common.contracts.outcome import Execution, StepOutcome
+from common.contracts.outcome import Execution, Regrounding, StepOutcome
 from common.contracts.program import Program, ProgramStep
 from common.contracts.robot import RobotState, SafetyEnvelope, StepRequest
 from common.lib.control.features import FeatureState
@@ -65,6 +66,19 @@ class TelemetrySample:
 
 
 TelemetryCallback = Callable[[TelemetrySample], None]
+
+
+class Regrounder(Protocol):
+    """Re-grounds the rest of a program from a new observation (``executor.regrounding``)."""
+
+    def reground(
+        self, step: int, state: RobotState, program: Program, held: tuple[str, ...]
+    ) -> tuple[Program | None, Regrounding]:
+        """Before ``step`` (0-based): the recompiled program (None: go on with ``program``,
+        e.g. a peer did not answer) and the point's record. ``held``: objects moving with
+        the gripper. Raises a Gta2Error when the rest cannot run (a feature that is no
+        longer found, a target that left the workspace)."""
+        ...
 
 
 class _StopRunError(Exception):
@@ -110,6 +124,8 @@ class ProgramRunner:
         self.robot = robot
         self.settings = settings
         self.telemetry = telemetry
+        self.regrounder: Regrounder | None = None
+        """Asked at every subtask boundary when set (one run's, like ``telemetry``)."""
         self.realtime = realtime
         self._busy = threading.Lock()
         self.dt_s = 1.0 / settings.rate_hz
@@ -146,6 +162,7 @@ class _Run:
         self.gripper: GripperAction = "open"
         self.gripper_width_m: float | None = None
         """Where the last opening stopped the fingers (m; None: all the way)."""
+        self.regroundings: list[Regrounding] = []
 
     # --- robot I/O -----------------------------------------------------------------------------
     def _step_robot(self, command_request: StepRequest) -> RobotState:
@@ -186,8 +203,10 @@ class _Run:
         start_time = self.state.time_s
         self._start()
         try:
-            for index, step in enumerate(self.program.steps):
-                self._run_step(index, step)
+            for index in range(len(self.program.steps)):
+                if self._at_subtask_boundary(index):
+                    self._reground(index)
+                self._run_step(index, self.program.steps[index])
         except _StopRunError as stop:
             self._safe_stop()
             return self._execution(stop.status, stop.reason, start_time)
@@ -207,6 +226,57 @@ class _Run:
             owner = self.features.nearest_object(self.settings.tool_attach_radius_m)
             if owner is not None:
                 self.features.attach(owner, "grasp")
+
+    def _at_subtask_boundary(self, index: int) -> bool:
+        """A re-observation point: a new subtask begins and the rest reads some feature
+        (a rest that only works the gripper has nothing to look at)."""
+        steps = self.program.steps
+        return (
+            self.runner.regrounder is not None
+            and index > 0
+            and steps[index].name != steps[index - 1].name
+            and any(c.features() for s in steps[index:] for c in s.controllers)
+        )
+
+    def _reground(self, index: int) -> None:
+        """Re-ground the rest of the program from a new observation; the features of held
+        objects keep following the gripper."""
+        assert self.runner.regrounder is not None and self.state is not None
+        held = tuple(sorted(self.features.attached))
+        try:
+            program, record = self.runner.regrounder.reground(index, self.state, self.program, held)
+        except Gta2Error as exc:
+            self.regroundings.append(
+                Regrounding(step=index, time_s=self.state.time_s, error=exc.message)
+            )
+            raise _StopRunError(
+                "aborted", f"re-grounding before step {index + 1}: {exc.message}"
+            ) from exc
+        except Exception as exc:  # a bug there must not stop a run the program can finish
+            logger.exception("re-grounding before step %d failed", index + 1)
+            self.regroundings.append(
+                Regrounding(
+                    step=index,
+                    time_s=self.state.time_s,
+                    error=f"{type(exc).__name__}: {exc}; the run goes on with the program it had",
+                )
+            )
+            return
+        if program is not None and len(program.steps) != len(self.program.steps):
+            record = record.model_copy(
+                update={
+                    "error": f"the recompiled program has {len(program.steps)} steps, not "
+                    f"{len(self.program.steps)}; the run goes on with the program it had"
+                }
+            )
+        elif program is not None:
+            moved = self.features.reground(self.program.features, program.features)
+            record = record.model_copy(
+                update={"moved_m": {k: round(v, 4) for k, v in moved.items()}}
+            )
+            self.program = program
+        self.regroundings.append(record)
+        logger.info("%s", record.model_dump(exclude_defaults=True))
 
     def _run_step(self, index: int, step: ProgramStep) -> None:
         assert self.state is not None and self.setpoint is not None
@@ -345,4 +415,5 @@ class _Run:
             wall_time_s=round(time.monotonic() - self.wall_start, 6),
             ticks=self.ticks,
             reason=reason,
+            regroundings=self.regroundings,
         )

@@ -13,9 +13,16 @@ Keys: subscribes to ``run/*/*`` announcements and feedback through
 
 from __future__ import annotations
 
-from common.contracts.errors import NotFoundError
+from common.contracts.artifact import ArtifactCommit, ErrorRecord
+from common.contracts.errors import Gta2Error, NotFoundError
 from common.contracts.grounding import Grounding
-from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
+from common.contracts.messages import (
+    ArtifactAnnouncement,
+    ArtifactReply,
+    RegroundRequest,
+    RoleInfo,
+    WorkItem,
+)
 from common.contracts.skill import LiftedSkill
 from common.lib.providers.base import Provider
 from common.lib.providers.config import POINTING_ROLE
@@ -25,6 +32,7 @@ from common.runtime.lru import LruCache
 from common.runtime.output import StageOutput
 from common.runtime.scene_views import SceneViews
 from common.runtime.service import StageService, run_service
+from common.runtime.stage_worker import ProducerClock, commit_reground
 from common.runtime.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
 from services.grounding.pointing import heuristic_pointing
@@ -94,6 +102,48 @@ class GroundingService(StageService):
         if header.stage == "observation":
             self.cache.views.prefetch(header.run_id, header.version)
         super().on_announcement(announcement, key)
+
+    def reground(self, request: RegroundRequest, _key: str) -> ArtifactReply:
+        """Handler of ``svc/grounding/reground``: the run's grounding updated from a
+        re-observation, committed with the request's mark; a feature that can no longer be
+        found is an error record of the re-grounding (and the error reply)."""
+        clock = ProducerClock(self.store)
+        read = self.store.read
+        lifted = read(request.run_id, "lifted_skill", request.lifted_skill).content
+        previous = read(request.run_id, "grounding", request.grounding).content
+        assert isinstance(lifted, LiftedSkill) and isinstance(previous, Grounding)
+        inputs = {"lifted_skill": request.lifted_skill, "observation": request.observation}
+        try:
+            context = self.cache.context(request.run_id, request.observation)
+            result = self.vision.reground(
+                lifted, context, previous, request.features, request.keep_objects
+            )
+        except Gta2Error as exc:
+            self.store.commit_error(
+                ErrorRecord(
+                    run_id=request.run_id,
+                    stage="grounding",
+                    inputs=inputs,  # type: ignore[arg-type]
+                    reground=request.mark,
+                    code=exc.code,
+                    reason=f"re-grounding before step {request.mark.step + 1}: {exc.message}",
+                    retryable=True,
+                    hint=exc.hint,
+                    producer=self.producer,
+                )
+            )
+            raise
+        return commit_reground(
+            self.store,
+            ArtifactCommit(
+                run_id=request.run_id,
+                stage="grounding",
+                inputs=inputs,  # type: ignore[arg-type]
+                reground=request.mark,
+                provenance=clock.provenance(self.producer, result),
+                content=result.content,
+            ),
+        )
 
     def process(self, item: WorkItem) -> StageOutput:
         """Ground one work item (with its feedback, if any)."""

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from common.contracts.artifact import Feedback
 from common.contracts.errors import ConfigError, GroundingError
 from common.contracts.features import Along, CrossProd, Negated, parse_feature
@@ -93,6 +95,78 @@ class VisionModule:
             return ground_features(features, context, self.locator(text, previous))
         base = previous or ground_features(features, context, self.locator()).grounding
         return apply_text(lifted, context, base, text, self.locator())
+
+    def reground(
+        self,
+        lifted: LiftedSkill,
+        context: GroundingContext,
+        previous: Grounding,
+        features: list[str],
+        keep_objects: list[str],
+    ) -> GroundingResult:
+        """``previous`` updated from a re-observation (``context``) while the program runs.
+
+        ``features`` and everything they are computed from are grounded anew, except the
+        features of ``keep_objects`` (held ones) and those of the steps already run, which
+        keep their ``previous`` values. A renewed value closer to its previous one than the
+        settings' deadband (the re-observation's own noise) keeps the previous one, so that
+        a still object does not jitter between re-groundings.
+        """
+        renew = renewed_features(previous, features, set(keep_objects))
+        known = Grounding(
+            keypoints={k: v for k, v in previous.keypoints.items() if k not in renew},
+            axes={k: v for k, v in previous.axes.items() if k not in renew},
+        )
+        result = ground_features(lifted.features(), context, self.locator(), known=known)
+        return GroundingResult(
+            _within_deadband(result.grounding, previous, renew, self.settings),
+            provider=result.provider,
+            model=result.model,
+            calls=result.calls,
+        )
+
+
+def renewed_features(previous: Grounding, features: list[str], keep: set[str]) -> set[str]:
+    """The canonical texts a re-grounding computes anew: ``features`` and their inputs,
+    minus those on a kept object (an axis whose keypoints are all kept is kept too)."""
+    owners = {k: v.object for k, v in previous.keypoints.items()}
+    owners |= {k: v.object for k, v in previous.axes.items()}
+    renew: set[str] = set()
+    for feature in feature_closure(parse_feature(text) for text in features):
+        name = str(feature)
+        if owners.get(name) in keep:
+            continue
+        inputs = {str(k) for k in feature.keypoints()} - {name}
+        if inputs and all(owners.get(k) in keep for k in inputs):
+            continue
+        renew.add(name)
+    return renew
+
+
+def _within_deadband(
+    grounding: Grounding, previous: Grounding, renewed: set[str], settings: GroundingSettings
+) -> Grounding:
+    keypoints = dict(grounding.keypoints)
+    for name in renewed & set(keypoints) & set(previous.keypoints):
+        old, new = previous.keypoints[name], keypoints[name]
+        moved = float(np.linalg.norm(np.subtract(new.position, old.position)))
+        if moved < settings.reground_deadband_m:
+            keypoints[name] = _kept(old, f"re-observed {moved * 1000:.0f} mm away: kept")
+    axes = dict(grounding.axes)
+    for name in renewed & set(axes) & set(previous.axes):
+        old_axis, new_axis = previous.axes[name], axes[name]
+        cosine = float(np.clip(np.dot(new_axis.vector, old_axis.vector), -1.0, 1.0))
+        turned = float(np.degrees(np.arccos(cosine)))
+        if turned < settings.reground_deadband_deg:
+            axes[name] = _kept(old_axis, f"re-observed {turned:.1f}° away: kept")
+    return Grounding(keypoints=keypoints, axes=axes)
+
+
+def _kept(value, note: str):
+    evidence = value.evidence.model_copy(
+        update={"note": "; ".join(n for n in (value.evidence.note, note) if n)}
+    )
+    return value.model_copy(update={"evidence": evidence})
 
 
 def _dependents(lifted: LiftedSkill, keypoints: set[str], derived_only: bool) -> set[str]:

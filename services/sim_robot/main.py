@@ -30,6 +30,7 @@ from common.contracts.robot import (
     ResetRequest,
     RobotCommand,
     RobotState,
+    SensingCondition,
     StepRequest,
 )
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
@@ -45,6 +46,13 @@ from services.sim_robot.scenes.clutter import distractor_centers
 from services.sim_robot.sim import SimRobot, home_command
 
 REALTIME_PERIOD_S = 0.01  # physics advanced and state published every 10 ms of wall time
+
+
+def camera_view(robot: SimRobot, condition: SensingCondition) -> Observation:
+    """What the camera node hands over: the frame (ideal), or a short burst filtered and
+    tracked into one view (realistic, :mod:`common.lib.perception.burst`)."""
+    frames = 1 if condition == "ideal" else BURST_FRAMES
+    return fuse_burst([robot.observe() for _ in range(frames)])
 
 
 class SimRobotService(Service):
@@ -63,7 +71,7 @@ class SimRobotService(Service):
         self._world = threading.Lock()  # one MuJoCo world, many request threads
         self._command: RobotCommand | None = None
         self._realtime = settings.robot.mode == "realtime"
-        self._episode: tuple[str, int, str | None] | None = None
+        self._episode: tuple[str, int, str | None, SensingCondition] | None = None
         self._truth: tuple[dict[str, np.ndarray], dict[str, np.ndarray]] = ({}, {})
 
     @classmethod
@@ -152,9 +160,7 @@ class SimRobotService(Service):
                 condition=request.condition,
             )
         )
-        # a real camera node hands over a short burst, filtered and tracked (perception.burst)
-        frames = 1 if request.condition == "ideal" else BURST_FRAMES
-        observation = fuse_burst([self.scratch.observe() for _ in range(frames)])
+        observation = camera_view(self.scratch, request.condition)
         condition = "" if request.condition == "ideal" else f"/{request.condition}"
         return StageOutput(
             content=observation,
@@ -165,13 +171,14 @@ class SimRobotService(Service):
     # --- robot interface ----------------------------------------------------------------
     def observe(self, _request: Empty, _key: str) -> Observation:
         with self._world:
-            return self.robot.observe()
+            condition = self._episode[3] if self._episode else "ideal"
+            return camera_view(self.robot, condition)
 
     def reset(self, request: ResetRequest, _key: str) -> ResetReply:
         scene_class(request.scene)
         with self._world:
             reply = self.robot.reset(request)
-            self._episode = (request.scene, request.seed, request.run_id)
+            self._episode = (request.scene, request.seed, request.run_id, request.condition)
             # the run-start truth, for the evaluator's grounding error (never the pipeline's)
             scene = self.robot.scene
             keypoints = {**distractor_centers(scene), **scene.ground_truth_keypoints()}

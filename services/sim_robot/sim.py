@@ -25,6 +25,7 @@ from common.contracts.base import Pose
 from common.contracts.errors import ConflictError
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation
+from common.contracts.perturbations import perturbation
 from common.contracts.robot import (
     EvaluateRequest,
     GripperCommand,
@@ -37,6 +38,7 @@ from common.contracts.robot import (
 from services.sim_robot import sensing
 from services.sim_robot.camera import Camera, Offscreen, camera_pose, intrinsics_for
 from services.sim_robot.controller import CartesianController, ControlReport, ControlTarget
+from services.sim_robot.disturbance import Disturber
 from services.sim_robot.envelope import SetpointFilter, command_target
 from services.sim_robot.robot_model import (
     ARM_ACTUATORS,
@@ -113,6 +115,7 @@ class SimRobot:
         self._episodes = 0
         self._rendered: tuple[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] | None
         self._rendered = None
+        self._disturber: Disturber | None = None
 
     # --- context management -----------------------------------------------------------
     def __enter__(self) -> SimRobot:
@@ -163,6 +166,10 @@ class SimRobot:
         self._episodes += 1
         scene.start_episode()
         self._violations = []
+        self._disturber = None
+        if request.perturbation is not None:
+            chosen = perturbation(request.perturbation, request.scene)
+            self._disturber = Disturber(chosen, model, data, request.seed)
         log.info(
             "robot %s reset to %s seed %d (%s)",
             self.robot_id,
@@ -234,7 +241,10 @@ class SimRobot:
         self._apply(request.command, request.duration_s)
         for _ in range(max(1, round(request.duration_s / model.opt.timestep))):
             self._physics_step()
-        return self.state()
+        state = self.state()
+        if self._disturber is not None:
+            self._disturber.after_step(state)
+        return state
 
     def evaluate(self, request: EvaluateRequest | None = None) -> Evaluation:
         """The current scene's success predicate (simulator state)."""

@@ -27,6 +27,7 @@ from common.contracts.artifact import (
     ErrorRecord,
     Feedback,
     Provenance,
+    RegroundMark,
     TaskRequest,
     utc_now,
 )
@@ -91,6 +92,10 @@ MIGRATIONS: tuple[str, ...] = (
         source_run TEXT
     );
     """,
+    # version 2: artifacts made while a program ran (RegroundMark as JSON; NULL otherwise)
+    """
+    ALTER TABLE artifacts ADD COLUMN reground TEXT;
+    """,
 )
 SCHEMA_VERSION = len(MIGRATIONS)
 
@@ -98,6 +103,20 @@ SCHEMA_VERSION = len(MIGRATIONS)
 def canonical_inputs(inputs: dict[str, int]) -> str:
     """Inputs as canonical JSON (sorted keys), the form stored and compared."""
     return json.dumps(dict(sorted(inputs.items())), separators=(",", ":"))
+
+
+def _dedupe_key(commit: ArtifactCommit) -> str:
+    """(inputs, feedback, re-observation point): a repeat of these is the same version."""
+    key = canonical_inputs(commit.inputs) + "|" + (commit.feedback_id or "")
+    return key + (commit.reground.dedupe_suffix() if commit.reground else "")
+
+
+def _mark_text(mark: RegroundMark | None) -> str | None:
+    return None if mark is None else mark.model_dump_json()
+
+
+def _mark(text: str | None) -> RegroundMark | None:
+    return None if text is None else RegroundMark.model_validate_json(text)
 
 
 def _pack(model: Model) -> bytes:
@@ -277,7 +296,7 @@ class StoreDB:
             raise ValidationFailedError("the request stage is created by task submission only")
         with self.transaction() as db:
             self._check_commit(db, commit)
-            key = canonical_inputs(commit.inputs) + "|" + (commit.feedback_id or "")
+            key = _dedupe_key(commit)
             row = db.execute(
                 "SELECT version FROM artifacts WHERE run_id=? AND stage=? AND dedupe_key=?",
                 (commit.run_id, commit.stage, key),
@@ -305,20 +324,20 @@ class StoreDB:
             (commit.run_id, commit.stage),
         ).fetchone()
         version = row[0] + 1
-        key = canonical_inputs(commit.inputs) + "|" + (commit.feedback_id or "")
         db.execute(
             "INSERT INTO artifacts (run_id, stage, version, inputs, feedback_id, dedupe_key, "
-            "provenance, content, created_at) VALUES (?,?,?,?,?,?,?,?,?)",
+            "provenance, content, created_at, reground) VALUES (?,?,?,?,?,?,?,?,?,?)",
             (
                 commit.run_id,
                 commit.stage,
                 version,
                 canonical_inputs(commit.inputs),
                 commit.feedback_id,
-                key,
+                _dedupe_key(commit),
                 _pack(commit.provenance),
                 codec.pack(commit.content),
                 now.isoformat(),
+                _mark_text(commit.reground),
             ),
         )
         return Artifact(
@@ -330,10 +349,12 @@ class StoreDB:
             provenance=commit.provenance,
             created_at=now,
             content=commit.content,
+            reground=commit.reground,
         )
 
     def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
-        """One artifact; the latest version when ``version`` is None."""
+        """One artifact; the latest version when ``version`` is None (never one made while
+        a program ran: see :class:`~common.contracts.artifact.RegroundMark`)."""
         with self._lock:
             return self._read(self._db, run_id, stage, version)
 
@@ -342,14 +363,16 @@ class StoreDB:
     ) -> Artifact:
         if version is None:
             row = db.execute(
-                "SELECT MAX(version) FROM artifacts WHERE run_id=? AND stage=?", (run_id, stage)
+                "SELECT MAX(version) FROM artifacts WHERE run_id=? AND stage=? "
+                "AND reground IS NULL",
+                (run_id, stage),
             ).fetchone()
             version = row[0] if row else None
             if version is None:
                 self._raise_missing(db, run_id, stage)
         row = db.execute(
-            "SELECT inputs, feedback_id, provenance, content, created_at FROM artifacts "
-            "WHERE run_id=? AND stage=? AND version=?",
+            "SELECT inputs, feedback_id, provenance, content, created_at, reground FROM "
+            "artifacts WHERE run_id=? AND stage=? AND version=?",
             (run_id, stage, version),
         ).fetchone()
         if row is None:
@@ -365,6 +388,7 @@ class StoreDB:
                 "provenance": codec.unpack(row[2]),
                 "created_at": datetime.fromisoformat(row[4]),
                 "content": content,
+                "reground": _mark(row[5]),
             }
         )
 
@@ -384,8 +408,8 @@ class StoreDB:
         """Every artifact header of a run, in pipeline then version order."""
         with self._lock:
             rows = self._db.execute(
-                "SELECT stage, version, inputs, feedback_id, provenance, created_at FROM "
-                "artifacts WHERE run_id=?",
+                "SELECT stage, version, inputs, feedback_id, provenance, created_at, reground "
+                "FROM artifacts WHERE run_id=?",
                 (run_id,),
             ).fetchall()
         headers = [
@@ -397,6 +421,7 @@ class StoreDB:
                 feedback_id=r[3],
                 provenance=_unpack(r[4], Provenance),
                 created_at=datetime.fromisoformat(r[5]),
+                reground=_mark(r[6]),
             )
             for r in rows
         ]

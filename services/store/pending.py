@@ -11,6 +11,10 @@ stage waits for ``gta2 retry`` or new inputs instead of failing again and again)
 input of S is itself out of date: computed from a version older than the latest, it is due
 to be recomputed, and S waits for it instead of mixing versions (a new parameter assignment
 with the grounding of the old skill).
+
+Artifacts made while a program ran (re-observations, their groundings and programs: a
+:class:`~common.contracts.artifact.RegroundMark`) are lineage, not work: they are never a
+stage's latest version, so they make nothing pending.
 """
 
 from __future__ import annotations
@@ -36,8 +40,11 @@ class RunRecords:
         return cls(db.headers(run_id), db.errors(run_id), db.feedback(run_id))
 
     def latest(self) -> dict[Stage, ArtifactHeader]:
+        """Each stage's latest version; artifacts made while a program ran do not count."""
         out: dict[Stage, ArtifactHeader] = {}
         for header in self.headers:
+            if header.reground is not None:
+                continue
             if header.stage not in out or header.version > out[header.stage].version:
                 out[header.stage] = header
         return out

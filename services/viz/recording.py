@@ -53,8 +53,9 @@ class RunRecord:
         return sorted(self.artifacts.values(), key=lambda a: (STAGES.index(a.stage), a.version))
 
     def latest(self, stage: Stage) -> Artifact | None:
-        """The newest version of a stage, if any."""
-        versions = [a for (s, _), a in self.artifacts.items() if s == stage]
+        """The newest version of a stage, if any (re-groundings made while a program ran
+        aside)."""
+        versions = [a for (s, _), a in self.artifacts.items() if s == stage and a.reground is None]
         return max(versions, key=lambda a: a.version) if versions else None
 
     def input_of(self, artifact: Artifact, stage: Stage) -> Artifact | None:

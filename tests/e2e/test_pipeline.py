@@ -31,7 +31,8 @@ CLIENT = Path(__file__).with_name("minimal_client.py")
 
 
 def versions(client: Gta2Client, run_id: str) -> dict[str, int]:
-    return {h.stage: h.version for h in client.store.run(run_id).artifacts}
+    """Each stage's latest version (re-groundings made while a program ran aside)."""
+    return {h.stage: h.version for h in client.latest(run_id).values()}
 
 
 def test_a_plain_zenoh_msgpack_client_completes_runs_on_three_tasks(system):
@@ -69,8 +70,7 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
         after = versions(client, run_id)
         for stage in ("request", "observation", "decomposition", "lifted_skill", "grounding"):
             assert after[stage] == before[stage], stage
-        for stage in ("parameters", "program", "execution", "evaluation"):
-            assert after[stage] == before[stage] + 1, stage
+        assert_recomputed(client, run_id, before, after, ("parameters", *downstream("parameters")))
         old, new = (
             client.store.read(run_id, "parameters", v).content
             for v in (before["parameters"], after["parameters"])
@@ -82,8 +82,9 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
         client.wait(run_id, timeout_s=900, since=detail)
         final = versions(client, run_id)
         assert final["observation"] == after["observation"]
-        for stage in ("decomposition", *downstream("decomposition")):
-            assert final[stage] == after[stage] + 1, stage
+        assert_recomputed(
+            client, run_id, after, final, ("decomposition", *downstream("decomposition"))
+        )
 
         client.store.save_skill(SkillSave(run_id=run_id, name="e2e-ball", overwrite=True))
         calls_before = agent_calls(bus)
@@ -103,6 +104,17 @@ def test_feedback_is_targeted_and_reuse_skips_the_language_agents(system):
         assert calls_after["parameter_setter"] == calls_before["parameter_setter"] + 1
         providers = {h.stage: h.provenance.provider for h in reuse_detail.artifacts}
         assert providers["decomposition"] == providers["lifted_skill"] == "skill"
+
+
+def assert_recomputed(client, run_id, before, after, stages) -> None:
+    """Each stage has a newer version, computed from the newer versions of its inputs
+    (version numbers leave gaps: re-groundings during execution take some)."""
+    headers = client.latest(run_id)
+    for stage in stages:
+        assert after[stage] > before[stage], stage
+        for source, version in headers[stage].inputs.items():
+            if source in stages:
+                assert version == after[source], f"{stage} from {source} v{version}"
 
 
 def agent_calls(bus) -> dict[str, int]:

@@ -249,6 +249,7 @@ def trajectory(n: int = 7) -> outcome.Trajectory:
 
 
 def _samples() -> dict[str, Model]:
+    mark = artifact.RegroundMark(execution="e1", program=1, point=1, step=3)
     feedback = artifact.Feedback(
         run_id="r1", stage="parameters", text="lift higher", id="fb-1", created_at=NOW
     )
@@ -353,6 +354,18 @@ def _samples() -> dict[str, Model]:
         "CommitReply": messages.CommitReply(header=header()),
         "ArtifactReply": messages.ArtifactReply(artifact=full_artifact()),
         "FeedbackReply": messages.FeedbackReply(feedback=feedback),
+        "RegroundRequest": messages.RegroundRequest(
+            run_id="r1",
+            lifted_skill=1,
+            observation=2,
+            grounding=1,
+            features=["basket_rim_center", "surface_normal(basket_rim_center)"],
+            keep_objects=["ball"],
+            mark=mark,
+        ),
+        "CompileRequest": messages.CompileRequest(
+            run_id="r1", lifted_skill=1, parameters=1, grounding=2, mark=mark
+        ),
     }
 
 

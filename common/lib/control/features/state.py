@@ -222,6 +222,34 @@ class FeatureState:
             self.detach(owner)
         return names
 
+    # --- re-grounding ---------------------------------------------------------------------
+    def reground(
+        self, before: Mapping[str, ProgramFeature], after: Mapping[str, ProgramFeature]
+    ) -> dict[str, float]:
+        """Take what a re-grounding changed between two feature tables (the running
+        program's, ``before``, and the recompiled one's, ``after``) for every grounded
+        feature that does not move with the TCP. A value the re-grounding kept is not taken:
+        the feature may have moved since (an object carried and released). Features of held
+        objects keep following the gripper. Returns each keypoint taken, and how far it
+        moved from where the executor had it (m)."""
+        moved: dict[str, float] = {}
+        for text, entry in sorted(after.items()):
+            if entry.object is not None:
+                self._object.setdefault(text, entry.object)
+            if text in self._local or entry.definition.role != "grounded" or entry.value is None:
+                continue
+            old = before.get(text)
+            if old is not None and old.value == entry.value:
+                continue
+            value = np.array(entry.value, dtype=float)
+            if not isinstance(entry.definition, KeypointFeature):
+                self._axes[text] = value
+                continue
+            if text in self._points:
+                moved[text] = float(np.linalg.norm(value - self._points[text]))
+            self._points[text] = value
+        return moved
+
 
 class Reference:
     """A reference feature: read live, or once at the step's start if it moves with the robot.
