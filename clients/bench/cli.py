@@ -31,7 +31,7 @@ from clients.bench.trials import (
 )
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import SkillSave
-from common.contracts.perturbations import PERTURBATIONS
+from common.contracts.perturbations import SUITE
 from common.contracts.stages import PROVIDER_ROLES
 from common.contracts.tasks import select_tasks
 from common.runtime.bus import Bus
@@ -65,7 +65,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--perturb",
         action="store_true",
         help="run the perturbation suite (of the chosen tasks) instead of the tasks: "
-        + ", ".join(PERTURBATIONS),
+        + ", ".join(p.name for p in SUITE),
     )
     bench.add_argument(
         "--regrounding",
@@ -161,12 +161,12 @@ def run(args: argparse.Namespace) -> int:
         return 2
     scenes_chosen = {t.scene for t in tasks}
     perturbations = (
-        tuple(p for p in PERTURBATIONS.values() if p.scene in scenes_chosen) if args.perturb else ()
+        tuple(p for p in SUITE if p.scene in scenes_chosen) if args.perturb else ()
     )
     if args.perturb and not perturbations:
         print(
             "gta2 bench: no perturbation disturbs the chosen tasks; the suite covers "
-            + ", ".join(sorted({p.scene for p in PERTURBATIONS.values()}))
+            + ", ".join(sorted({p.scene for p in SUITE}))
         )
         return 2
     bench = _name(args)

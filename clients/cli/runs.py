@@ -117,6 +117,12 @@ def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
         if header.feedback_id and header.feedback_id in feedback:
             f = feedback[header.feedback_id]
             why = f"  ← feedback {f.id}: " + (f.text or (f"edit {f.edit}" if f.edit else "retry"))
+        if header.reground is not None:
+            mark = header.reground
+            why = (
+                f"  ⟲ re-grounding {mark.point} while program v{mark.program} ran, "
+                f"before step {mark.step + 1}"
+            )
         out(
             f"\n== {header.stage} v{header.version} (from {inputs}; by {made_by}; "
             f"{header.provenance.latency_s:.2f} s){why}"

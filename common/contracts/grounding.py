@@ -30,6 +30,11 @@ class Evidence(Model):
     segment_label: str | None = None
     n_points: int = 0
     note: str = ""
+    observation: int | None = Field(
+        default=None,
+        description="version of the observation the value was measured in, when it is not "
+        "the grounding's own (a re-grounding kept it from an earlier view)",
+    )
 
 
 class GroundedKeypoint(Model):

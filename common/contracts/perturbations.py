@@ -27,6 +27,8 @@ class Perturbation:
 
     ``shift_m`` is a horizontal displacement (m, base frame) and ``turn_deg`` a turn about
     the vertical through the object's origin (degrees, counter-clockwise seen from above).
+    A ``removed`` object leaves the cell instead; such perturbations are not in the
+    benchmark's :data:`SUITE`.
     """
 
     name: str
@@ -37,6 +39,8 @@ class Perturbation:
     shift_m: float = 0.0
     turn_deg: float = 0.0
     near_m: float = 0.15
+    removed: bool = False
+    """The object is taken out of the cell (no task can succeed: the run must say why)."""
 
 
 _SUITE = (
@@ -99,8 +103,24 @@ _SUITE = (
     ),
 )
 
-PERTURBATIONS: MappingProxyType[str, Perturbation] = MappingProxyType({p.name: p for p in _SUITE})
-"""Name → perturbation, in the suite's order."""
+_REMOVALS = (
+    Perturbation(
+        "basket_taken",
+        "ball_basket",
+        "basket",
+        "grasp",
+        "the basket is taken out of the cell once the ball is grasped",
+        removed=True,
+    ),
+)
+
+PERTURBATIONS: MappingProxyType[str, Perturbation] = MappingProxyType(
+    {p.name: p for p in (*_SUITE, *_REMOVALS)}
+)
+"""Name → perturbation: the suite's, in order, then the removals."""
+
+SUITE: tuple[Perturbation, ...] = _SUITE
+"""What ``gta2 bench --perturb`` runs: every perturbation a run can recover from."""
 
 
 def perturbation(name: str, scene: str | None = None) -> Perturbation:
@@ -112,7 +132,7 @@ def perturbation(name: str, scene: str | None = None) -> Perturbation:
         )
     found = PERTURBATIONS[name]
     if scene is not None and found.scene != scene:
-        valid = [p.name for p in _SUITE if p.scene == scene]
+        valid = [p.name for p in PERTURBATIONS.values() if p.scene == scene]
         raise ConfigError(
             f"perturbation {name!r} disturbs scene {found.scene!r}, not {scene!r}; "
             f"for {scene!r}: {', '.join(valid) or 'none'}"

@@ -30,10 +30,24 @@ class LruCache(Generic[K, V]):
         value = factory()
         with self._lock:
             value = self._items.setdefault(key, value)
+        self.put(key, value)
+        return value
+
+    def get(self, key: K) -> V | None:
+        """The value of ``key`` if kept (it becomes the most recent), else None."""
+        with self._lock:
+            if key not in self._items:
+                return None
+            self._items.move_to_end(key)
+            return self._items[key]
+
+    def put(self, key: K, value: V) -> None:
+        """Keep ``value`` as the most recent one of ``key``."""
+        with self._lock:
+            self._items[key] = value
             self._items.move_to_end(key)
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
-        return value
 
     def __len__(self) -> int:
         with self._lock:

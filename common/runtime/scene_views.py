@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
+from common.contracts.base import Pose
 from common.contracts.errors import Gta2Error
 from common.contracts.observation import Observation
 from common.lib.perception.calibration import level_to_table
@@ -48,12 +49,19 @@ class Once(Generic[V]):
             return self._value  # type: ignore[return-value]
 
 
-def as_seen(observation: Observation, table_z_m: float) -> Observation:
+def as_seen(
+    observation: Observation, table_z_m: float, levelled: Pose | None = None
+) -> Observation:
     """``observation`` as the agents and the Vision Module read it: the camera pose levelled
-    to the work table at ``table_z_m`` (:func:`~common.lib.perception.calibration.level_to_table`),
-    then the instances of repeated labels named (the letters on blocks are read from top
-    faces rectified by that pose)."""
-    return name_instances(level_to_table(observation, table_z_m))
+    to the work table at ``table_z_m`` (:func:`~common.lib.perception.calibration.level_to_table`;
+    ``levelled``: a pose already levelled for the same camera's same report), then the
+    instances of repeated labels named (the letters on blocks are read from top faces
+    rectified by that pose)."""
+    if levelled is not None:
+        level = observation.model_copy(update={"camera_pose": levelled})
+    else:
+        level = level_to_table(observation, table_z_m)
+    return name_instances(level)
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,7 @@ class SceneViews:
         self.store = store
         self.table_z_m = table_z_m
         self._views: LruCache[tuple[str, int], Once[SceneView]] = LruCache(size)
+        self._levelled: LruCache[tuple[str, tuple, tuple], Pose] = LruCache(size)
 
     def get(self, run_id: str, version: int) -> SceneView:
         """The view of one stored observation version (read and built on first use)."""
@@ -78,7 +87,12 @@ class SceneViews:
         def build() -> SceneView:
             observation = self.store.read(run_id, "observation", version).content
             assert isinstance(observation, Observation)
-            seen = as_seen(observation, self.table_z_m)
+            # A re-observation by the same camera reports the same pose: its calibration
+            # error is the same, so the levelling found for the first one holds for it.
+            pose = observation.camera_pose
+            reported = (run_id, tuple(pose.position), tuple(pose.quaternion))
+            seen = as_seen(observation, self.table_z_m, self._levelled.get(reported))
+            self._levelled.put(reported, seen.camera_pose)
             return SceneView(seen, SceneCloud(seen))
 
         return self._views.get_or_create((run_id, version), lambda: Once(build)).value()

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -42,7 +42,9 @@ class GroundingContext:
     """One observation, its cloud, and the object views shared by all features.
 
     ``overrides`` maps a keypoint name to the label it must be grounded on (set by feedback
-    such as "use the other nut"); ``scene`` is the observation's cloud when the caller has it.
+    such as "use the other nut"); ``splits`` maps a keypoint name to its object label and
+    part words outright (a re-grounding keeps an object's identity under a new label);
+    ``scene`` is the observation's cloud when the caller has it.
     """
 
     def __init__(
@@ -55,13 +57,14 @@ class GroundingContext:
         self.observation = observation
         self.scene = scene if scene is not None else SceneCloud(observation)
         self.overrides = dict(overrides or {})
+        self.splits: dict[str, KeypointName] = {}
         self._views: dict[str, ObjectView] = {}
 
     def fresh(self) -> GroundingContext:
         """A context on the same observation (cloud and object views shared), no overrides."""
         other = GroundingContext.__new__(GroundingContext)
         other.observation, other.scene, other._views = self.observation, self.scene, self._views
-        other.overrides = {}
+        other.overrides, other.splits = {}, {}
         return other
 
     @property
@@ -75,7 +78,9 @@ class GroundingContext:
         return self._views[label]
 
     def split(self, keypoint: ObjectKeypoint) -> KeypointName:
-        """The object label and part words of a keypoint name (overrides first)."""
+        """The object label and part words of a keypoint name (splits, then overrides)."""
+        if keypoint.name in self.splits:
+            return self.splits[keypoint.name]
         found = split_keypoint(keypoint.name, self.labels, all_words())
         label = self.overrides.get(keypoint.name)
         return (
@@ -174,6 +179,17 @@ def feature_closure(features: Iterable[FeatureBase]) -> list[FeatureBase]:
     return list(ordered.values())
 
 
+Grounded = TypeVar("Grounded", GroundedKeypoint, GroundedAxis)
+
+
+def kept_value(value: Grounded, note: str) -> Grounded:
+    """``value`` unchanged, with ``note`` added to its evidence (why it was kept)."""
+    evidence = value.evidence.model_copy(
+        update={"note": "; ".join(n for n in (value.evidence.note, note) if n)}
+    )
+    return value.model_copy(update={"evidence": evidence})
+
+
 def eef_keypoint(observation: Observation) -> GroundedKeypoint:
     """``eef_tcp`` at capture time (base frame)."""
     position = observation.robot_state.tcp_pose.position
@@ -189,10 +205,12 @@ def ground_features(
     locator: KeypointLocator,
     *,
     known: Grounding | None = None,
+    fallback: Grounding | None = None,
 ) -> GroundingResult:
-    """Ground every feature (and its inputs); ``known`` values are reused, not recomputed.
+    """Ground every feature (and its inputs); ``known`` values are reused, not recomputed; a
+    feature that cannot be grounded takes its ``fallback`` value, if it has one.
 
-    Raises one GroundingError listing every feature that could not be grounded.
+    Raises one GroundingError listing every other feature that could not be grounded.
     """
     closure = feature_closure(features)
     keypoints: dict[str, GroundedKeypoint] = dict(known.keypoints) if known else {}
@@ -202,6 +220,11 @@ def ground_features(
     located = locator.locate(wanted, context) if wanted else Located()
     keypoints.update(located.found)
     errors.update(located.errors)
+    if fallback is not None:
+        for name in [n for n in errors if n in fallback.keypoints]:
+            keypoints[name] = kept_value(
+                fallback.keypoints[name], f"not found again ({errors.pop(name)}): kept"
+            )
     if any(isinstance(f, EefTcp) for f in closure):
         keypoints.setdefault("eef_tcp", eef_keypoint(context.observation))
 
@@ -219,7 +242,12 @@ def ground_features(
         try:
             axes[name] = grounder.ground(feature)  # type: ignore[arg-type]
         except Gta2Error as exc:
-            errors[name] = exc.message
+            if fallback is not None and name in fallback.axes:
+                axes[name] = kept_value(
+                    fallback.axes[name], f"not found again ({exc.message}): kept"
+                )
+            else:
+                errors[name] = exc.message
     if errors:
         listed = "; ".join(f"{name}: {reason}" for name, reason in errors.items())
         raise GroundingError(

@@ -110,13 +110,20 @@ class GroundingService(StageService):
         clock = ProducerClock(self.store)
         read = self.store.read
         lifted = read(request.run_id, "lifted_skill", request.lifted_skill).content
-        previous = read(request.run_id, "grounding", request.grounding).content
+        previous_artifact = read(request.run_id, "grounding", request.grounding)
+        previous = previous_artifact.content
         assert isinstance(lifted, LiftedSkill) and isinstance(previous, Grounding)
         inputs = {"lifted_skill": request.lifted_skill, "observation": request.observation}
         try:
             context = self.cache.context(request.run_id, request.observation)
             result = self.vision.reground(
-                lifted, context, previous, request.features, request.keep_objects
+                lifted,
+                context,
+                previous,
+                request.features,
+                keep_objects=request.keep_objects,
+                made_from=previous_artifact.inputs["observation"],
+                view=lambda version: self.cache.context(request.run_id, version),
             )
         except Gta2Error as exc:
             self.store.commit_error(

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
 from common.contracts.observation import Observation
 from common.contracts.skill import LiftedSkill
 from common.lib.edits import apply_edit
+from common.lib.perception.keypoint_names import KeypointName
 from common.lib.perception.labels import other_label
 from common.lib.providers.base import Provider
 from common.runtime.settings import GroundingSettings
@@ -32,8 +34,10 @@ from services.grounding.grounder import (
     KeypointLocator,
     feature_closure,
     ground_features,
+    kept_value,
 )
 from services.grounding.pointing import PointingLocator
+from services.grounding.tracking import Track, track_objects
 
 
 @dataclass
@@ -102,35 +106,171 @@ class VisionModule:
         context: GroundingContext,
         previous: Grounding,
         features: list[str],
+        *,
         keep_objects: list[str],
+        made_from: int,
+        view: Callable[[int], GroundingContext],
     ) -> GroundingResult:
-        """``previous`` updated from a re-observation (``context``) while the program runs.
+        """``previous`` (made from observation version ``made_from``; ``view`` gives the
+        context of a version) updated from a re-observation (``context``) while the program
+        runs.
 
         ``features`` and everything they are computed from are grounded anew, except the
         features of ``keep_objects`` (held ones) and those of the steps already run, which
-        keep their ``previous`` values. A renewed value closer to its previous one than the
-        settings' deadband (the re-observation's own noise) keeps the previous one, so that
-        a still object does not jitter between re-groundings.
+        keep their ``previous`` values. Each object keeps its identity under the label the
+        re-observation gives it, and one hidden where it was keeps its values — both judged
+        against the view its values were measured in (:mod:`services.grounding.tracking`);
+        a feature of a seen object that cannot be grounded again keeps its value too, while
+        one of an object no longer found is a GroundingError. A renewed value closer to its
+        previous one than the settings' deadband (the re-observation's own noise) keeps the
+        previous one, so that a still object does not jitter between re-groundings. A kept
+        value's evidence names the observation it was measured in.
         """
         renew = renewed_features(previous, features, set(keep_objects))
+        owners = _owners(previous)
+        measured = _measured_in(previous, made_from)
+        by_view: dict[int, set[str]] = {}
+        for name in renew:
+            if owners.get(name):
+                by_view.setdefault(measured[name], set()).add(owners[name])  # type: ignore[arg-type]
+        tracks = {
+            (version, label): track
+            for version, labels in by_view.items()
+            for label, track in track_objects(view(version).scene, context.scene, labels).items()
+        }
+        kept: dict[str, str] = {}
+        seen: set[str] = set()
+        for name in sorted(renew):
+            track = tracks.get((measured.get(name, made_from), owners.get(name) or ""))
+            if track is None:
+                continue
+            if track.lost:
+                raise GroundingError(
+                    f"{owners[name]} is no longer in view: nothing of its kind is seen and "
+                    f"its place is empty ({track.left_share:.0%} of it left)",
+                    hint="put it back in the cell and retry the execution",
+                )
+            if track.hidden:
+                kept[name] = track.note()
+            elif track.label is None:
+                kept[name] = "not found in the re-observation: kept"
+            else:
+                seen.add(name)
+                if name in previous.keypoints:
+                    found = view(measured[name]).split(parse_feature(name))  # type: ignore[arg-type]
+                    context.splits[name] = KeypointName(
+                        found.name, track.label, found.object_words, found.part_words
+                    )
+        renew -= set(kept)
+
+        def carried(values: dict, wanted) -> dict:
+            return {
+                k: kept_value(v, kept[k]) if k in kept else v
+                for k, v in values.items()
+                if wanted(k)
+            }
+
         known = Grounding(
-            keypoints={k: v for k, v in previous.keypoints.items() if k not in renew},
-            axes={k: v for k, v in previous.axes.items() if k not in renew},
+            keypoints=carried(previous.keypoints, lambda k: k not in renew),
+            axes=carried(previous.axes, lambda k: k not in renew),
         )
-        result = ground_features(lifted.features(), context, self.locator(), known=known)
+        fallback = Grounding(
+            keypoints=carried(previous.keypoints, lambda k: k in seen),
+            axes=carried(previous.axes, lambda k: k in seen),
+        )
+        result = ground_features(
+            lifted.features(), context, self.locator(), known=known, fallback=fallback
+        )
+        updated = _within_deadband(result.grounding, previous, renew, self.settings)
+        updated = _consistent(
+            updated,
+            previous,
+            renew,
+            lambda name: tracks.get((measured.get(name, made_from), owners.get(name) or "")),
+        )
         return GroundingResult(
-            _within_deadband(result.grounding, previous, renew, self.settings),
+            _provenance_of_kept(updated, previous, measured),
             provider=result.provider,
             model=result.model,
             calls=result.calls,
         )
 
 
+SUPPORT_DROP = 0.25
+"""A re-grounded axis measured on fewer than this share of its first points keeps its value:
+the surface it was fitted on is mostly hidden (a board under the eraser's arm)."""
+
+
+def _consistent(
+    grounding: Grounding,
+    previous: Grounding,
+    renewed: set[str],
+    track_of: Callable[[str], Track | None],
+) -> Grounding:
+    """Renewed values the re-observation does not support keep their previous ones: a
+    keypoint whose displacement its object's does not explain, an axis fitted on a small
+    share of its earlier points."""
+    keypoints = dict(grounding.keypoints)
+    for name in renewed & set(keypoints) & set(previous.keypoints):
+        old, new = previous.keypoints[name], keypoints[name]
+        track = track_of(name)
+        moved = np.subtract(new.position, old.position)
+        if new.position != old.position and track is not None and not track.agrees(moved):
+            keypoints[name] = kept_value(
+                old,
+                f"re-observed {np.linalg.norm(moved) * 100:.1f} cm away, but its object moved "
+                f"{np.linalg.norm(track.shift) * 100:.1f} cm: kept",
+            )
+    axes = dict(grounding.axes)
+    for name in renewed & set(axes) & set(previous.axes):
+        old_axis, new_axis = previous.axes[name], axes[name]
+        support, before = new_axis.evidence.n_points, old_axis.evidence.n_points
+        if new_axis.vector != old_axis.vector and 0 < support < SUPPORT_DROP * before:
+            axes[name] = kept_value(
+                old_axis, f"re-observed on {support} points, {before} before: kept"
+            )
+    return Grounding(keypoints=keypoints, axes=axes)
+
+
+def _measured_in(grounding: Grounding, made_from: int) -> dict[str, int]:
+    """Feature text → the observation version its value was measured in."""
+    values = [*grounding.keypoints.items(), *grounding.axes.items()]
+    return {k: v.evidence.observation or made_from for k, v in values}
+
+
+def _provenance_of_kept(
+    grounding: Grounding, previous: Grounding, measured: dict[str, int]
+) -> Grounding:
+    """``grounding`` with each value it kept from ``previous`` naming its observation."""
+
+    def named(name: str, value, old):
+        if old is None or old.evidence.method in ("robot_state", "fixed"):
+            return value
+        if getattr(value, "position", None) != getattr(old, "position", None) or getattr(
+            value, "vector", None
+        ) != getattr(old, "vector", None):
+            return value  # measured in this re-observation
+        update = {"observation": measured[name]}
+        return value.model_copy(update={"evidence": value.evidence.model_copy(update=update)})
+
+    return Grounding(
+        keypoints={
+            k: named(k, v, previous.keypoints.get(k)) for k, v in grounding.keypoints.items()
+        },
+        axes={k: named(k, v, previous.axes.get(k)) for k, v in grounding.axes.items()},
+    )
+
+
+def _owners(grounding: Grounding) -> dict[str, str | None]:
+    """Feature text → the object it lies on."""
+    owners = {k: v.object for k, v in grounding.keypoints.items()}
+    return owners | {k: v.object for k, v in grounding.axes.items()}
+
+
 def renewed_features(previous: Grounding, features: list[str], keep: set[str]) -> set[str]:
     """The canonical texts a re-grounding computes anew: ``features`` and their inputs,
     minus those on a kept object (an axis whose keypoints are all kept is kept too)."""
-    owners = {k: v.object for k, v in previous.keypoints.items()}
-    owners |= {k: v.object for k, v in previous.axes.items()}
+    owners = _owners(previous)
     renew: set[str] = set()
     for feature in feature_closure(parse_feature(text) for text in features):
         name = str(feature)
@@ -151,22 +291,15 @@ def _within_deadband(
         old, new = previous.keypoints[name], keypoints[name]
         moved = float(np.linalg.norm(np.subtract(new.position, old.position)))
         if moved < settings.reground_deadband_m:
-            keypoints[name] = _kept(old, f"re-observed {moved * 1000:.0f} mm away: kept")
+            keypoints[name] = kept_value(old, f"re-observed {moved * 1000:.0f} mm away: kept")
     axes = dict(grounding.axes)
     for name in renewed & set(axes) & set(previous.axes):
         old_axis, new_axis = previous.axes[name], axes[name]
         cosine = float(np.clip(np.dot(new_axis.vector, old_axis.vector), -1.0, 1.0))
         turned = float(np.degrees(np.arccos(cosine)))
         if turned < settings.reground_deadband_deg:
-            axes[name] = _kept(old_axis, f"re-observed {turned:.1f}° away: kept")
+            axes[name] = kept_value(old_axis, f"re-observed {turned:.1f}° away: kept")
     return Grounding(keypoints=keypoints, axes=axes)
-
-
-def _kept(value, note: str):
-    evidence = value.evidence.model_copy(
-        update={"note": "; ".join(n for n in (value.evidence.note, note) if n)}
-    )
-    return value.model_copy(update={"evidence": evidence})
 
 
 def _dependents(lifted: LiftedSkill, keypoints: set[str], derived_only: bool) -> set[str]:

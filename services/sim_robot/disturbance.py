@@ -5,8 +5,8 @@ its trigger fires, moves its object: a free body through its joint (and at rest)
 one (a basket, a cabinet with its drawer, a whiteboard with its scribble) through its pose
 in the model, so that everything attached to it moves along. The direction is drawn from the
 episode's seed among eight horizontal ones, keeping the object's origin inside
-:data:`REACH_MIN_M`..:data:`REACH_MAX_M` and not bringing it toward the gripper. The robot
-is never told: only a new observation shows it.
+:data:`REACH_MIN_M`..:data:`REACH_MAX_M` and not bringing it toward the gripper; a removed object is
+taken out of the cell. The robot is never told: only a new observation shows it.
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ REACH_MIN_M = np.array([0.30, -0.40])
 REACH_MAX_M = np.array([0.75, 0.40])
 """The table area (x, y in the base frame, m) a moved object's origin stays in."""
 DIRECTIONS = 8
+REMOVED_SHIFT_M = np.array([0.0, 0.0, -5.0])
+"""Where a removed object goes: below the floor, out of every camera's view and reach."""
 
 
 class Disturber:
@@ -96,7 +98,7 @@ class Disturber:
     def _apply(self, tcp: np.ndarray) -> None:
         model, data = self.model, self.data
         origin = data.xpos[self.body].copy()
-        shift = self._shift(origin, tcp)
+        shift = REMOVED_SHIFT_M if self.perturbation.removed else self._shift(origin, tcp)
         turn = parts.yaw_quat(np.radians(self.perturbation.turn_deg))
         if model.body_jntnum[self.body] > 0:
             joint = model.body_jntadr[self.body]

@@ -37,6 +37,7 @@ SEGMENTATION = "scene/camera/segmentation"
 IMAGE_KEYPOINTS = "scene/camera/keypoints"
 POINTS = "scene/points"
 KEYPOINTS = "grounding/keypoints"
+REGROUNDED = "grounding/regrounded"
 AXES = "grounding/axes"
 CAPTURE_TCP = "robot/capture_tcp"
 TCP = "robot/tcp"
@@ -66,6 +67,12 @@ def part(name: str) -> str:
 def keypoint(name: str) -> str:
     """3D entity of a grounded keypoint."""
     return f"{KEYPOINTS}/{part(name)}"
+
+
+def regrounded_keypoint(name: str) -> str:
+    """3D entity of a keypoint as a re-grounding while the program ran found it (on the
+    execution's robot-time timeline, beside the first grounding's :func:`keypoint`)."""
+    return f"{REGROUNDED}/{part(name)}"
 
 
 def image_keypoint(name: str) -> str:

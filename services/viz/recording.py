@@ -23,6 +23,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from common.contracts.artifact import Artifact
+from common.contracts.grounding import Grounding
 from common.contracts.messages import RunDetail, TelemetryBatch
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
@@ -167,6 +168,30 @@ class RunLogger:
                 previous_step=self._last_step.get(version),
             )
         trajectory.log_path(self.rec, samples, timeline)
+        self._log_regroundings(timeline, execution, record)
+
+    def _log_regroundings(self, timeline: str, execution: Execution, record: RunRecord) -> None:
+        """Each keypoint a re-grounding moved, where it was found, at the robot time of its
+        re-observation."""
+        for point in execution.regroundings:
+            grounding = record.artifacts.get(("grounding", point.grounding))
+            if grounding is None or not point.moved_m:
+                continue
+            assert isinstance(grounding.content, Grounding)
+            self.rec.set_time(timeline, duration=point.time_s)
+            for name in sorted(point.moved_m):
+                keypoint = grounding.content.keypoints.get(name)
+                if keypoint is None:
+                    continue
+                self.rec.log(
+                    ent.regrounded_keypoint(name),
+                    rr.Points3D(
+                        [keypoint.position],
+                        labels=[f"{name} (re-grounded, moved {point.moved_m[name] * 100:.1f} cm)"],
+                        radii=scene.KEYPOINT_RADIUS_M,
+                    ),
+                )
+            self.rec.reset_time()
 
     def _log_evaluation(
         self, artifact: Artifact, evaluation: Evaluation, record: RunRecord, latest: bool

@@ -22,6 +22,7 @@ from common.contracts.messages import Empty, ErrorReply, Health, SkillSave
 from common.contracts.stages import downstream
 from common.runtime.client import Gta2Client
 from common.runtime.recordings import recording_path
+from services.viz.entities import regrounded_keypoint
 from tests.e2e.conftest import gta2
 from tests.services.viz.readback import read
 from tests.support.deployment import wait_for
@@ -190,6 +191,76 @@ def test_the_runs_recording_holds_every_stage(system):
             "evaluation",
         ):
             assert entity in paths, entity
+
+
+def test_a_basket_moved_after_the_grasp_is_followed_by_regrounding(system):
+    """Realistic sensing, the basket moved 10 cm once the ball is grasped: the next subtask
+    boundary's re-observation finds it moved, the rest of the program is recompiled, and the
+    ball lands in the basket; the re-grounding is lineage in the store, not a new latest."""
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(
+            instruction="Put the ball into the basket",
+            scene="ball_basket",
+            seed=23,
+            condition="realistic",
+            perturbation="basket_moved",
+            regrounding="subtask",
+        )
+        run_id = client.submit(request)
+        detail = client.wait(run_id, timeout_s=900)
+        execution = client.store.read(run_id, "execution").content
+        evaluation = client.store.read(run_id, "evaluation").content
+        assert evaluation.success, (execution.summary(detail=True), evaluation.message)
+        moved = [p for p in execution.regroundings if "basket_rim_center" in p.moved_m]
+        assert len(moved) == 1, execution.summary(detail=True)
+        assert moved[0].moved_m["basket_rim_center"] == pytest.approx(0.10, abs=0.02)
+        assert all(not p.error for p in execution.regroundings)
+        point = moved[0]
+        grounding = client.store.read(run_id, "grounding", point.grounding)
+        program = client.store.read(run_id, "program", point.program)
+        assert grounding.inputs["observation"] == point.observation
+        assert program.inputs["grounding"] == point.grounding
+        assert grounding.reground is not None and grounding.reground.step == point.step
+        latest = client.latest(run_id)
+        assert latest["program"].version == 1 and latest["grounding"].version == 1
+        assert detail.run.status == "completed"
+    shown = gta2(system, "show", run_id, "--detail")
+    assert f"re-grounded before step {point.step + 1}" in shown.stdout
+    path = recording_path(system.settings().recordings_dir, run_id)
+    entity = "/" + regrounded_keypoint("basket_rim_center")
+    wait_for(
+        lambda: path.exists() and entity in read(path).entities,
+        60,
+        "the re-grounded basket in the recording",
+    )
+    (chunk,) = read(path).temporal_chunks(entity)
+    assert "robot_time_v1" in chunk.to_record_batch().schema.names
+    assert f"⟲ re-grounding {grounding.reground.point} while program v1 ran" in shown.stdout
+
+
+def test_an_object_taken_away_ends_the_run_with_a_regrounding_error(system):
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        run_id = client.submit(
+            TaskRequest(
+                instruction="Put the ball into the basket",
+                scene="ball_basket",
+                seed=22,
+                condition="realistic",
+                perturbation="basket_taken",
+                regrounding="subtask",
+            )
+        )
+        detail = client.wait(run_id, timeout_s=900)
+        execution = client.store.read(run_id, "execution").content
+        assert execution.status == "aborted"
+        assert execution.reason.startswith("re-grounding before step")
+        assert "basket" in execution.reason
+        records = [e for e in detail.errors if e.stage == "grounding" and e.reground]
+        assert len(records) == 2  # the first try and the fresh observation's
+        assert all(r.retryable and "basket" in r.reason for r in records)
+        assert not client.store.read(run_id, "evaluation").content.success
 
 
 def test_cli_show_lists_versions_and_feedback(system):

@@ -114,3 +114,29 @@ def test_a_reference_that_moves_with_the_robot_is_read_once():
     assert tcp_ref.frozen and not box_ref.frozen
     np.testing.assert_allclose(tcp_ref.value(features), [0.4, 0.0, 0.3])
     np.testing.assert_allclose(box_ref.value(features), [0.6, -0.2, 0.1])
+
+
+def test_regrounding_takes_what_changed_and_leaves_held_and_kept_features_alone():
+    features = features_at(ENTRIES, tcp=(0.5, 0.1, 0.05))
+    features.attach("cup", "grasp")
+    features.update(arrays_to_pose(np.array([0.5, 0.1, 0.25]), DOWN))  # carried up 20 cm
+    features.detach("cup")
+    features.attach("box", "grasp")  # now held: its features follow the gripper
+    moved_box = table(box_rim_center=((0.7, -0.2, 0.1), "box"))
+    kept_cup = table(
+        cup_handle_center=((0.5, 0.1, 0.05), "cup"),  # as before: the re-grounding kept it
+        cup_rim_center=((0.65, 0.1, 0.1), "cup"),  # re-observed 10 cm away
+    )
+    after = {
+        **ENTRIES,
+        **moved_box,
+        **kept_cup,
+        **table(**{"surface_normal(cup_rim_center)": ((0.0, 1.0, 0.0), "cup")}),
+    }
+    moved = features.reground(ENTRIES, after)
+    # kept: still where the carry left it, not the stale value of the table
+    np.testing.assert_allclose(features.point(f("cup_handle_center")), [0.5, 0.1, 0.25])
+    np.testing.assert_allclose(features.point(f("cup_rim_center")), [0.65, 0.1, 0.1])
+    np.testing.assert_allclose(features.point(f("box_rim_center")), [0.6, -0.2, 0.1])  # held
+    np.testing.assert_allclose(features.axis(f("surface_normal(cup_rim_center)")), [0, 1, 0])
+    assert moved == pytest.approx({"cup_rim_center": np.hypot(0.1, 0.2)})

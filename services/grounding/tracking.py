@@ -1,0 +1,140 @@
+"""Which object of a re-observation is which object of the last one, and whether it is hidden.
+
+A detector names objects per frame: "trash 2" is numbered by where it lies now, "pink
+trash" loses its colour once the other trash of its kind is out of sight, a scribble under
+the eraser is not listed at all. Re-grounding while a program runs must keep each object's
+identity through that, and must not take a view of an object that the arm or the tool in
+hand hides for where the object is.
+
+:func:`track_objects` compares the view a grounding was made from (``before``) with the new
+one (``after``), from the same camera:
+
+* **identity** — each object of ``before`` is matched to the label in ``after`` of its kind
+  (same head noun: "trash 2" and "pink trash" are both trash) whose points lie nearest its
+  own, within :data:`TRACK_GATE_M`; nearest pairs first, each label taken once;
+* **visibility** — over the object's pixels in ``before``, the share where ``after`` sees
+  another object (the arm, the tool in hand, a neighbour) nearer the camera
+  (:data:`DEPTH_MARGIN_M`) is what now hides it; the share where it sees farther is where it
+  left. An object hidden (≥ :data:`HIDDEN_SHARE`) that has not left (< :data:`LEFT_SHARE`)
+  keeps its values: where it is seen now is not where it is;
+* **lost** — an object with nothing of its kind in view and its place empty has left the
+  cell (a re-grounding cannot go on); one merely not found keeps its values;
+* **motion** — the shift of its points' median, the displacement its keypoints should share
+  (a re-grounded keypoint that disagrees by more than :data:`AGREE_M` was measured on a view
+  the shift does not explain, and keeps its value).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.contracts.errors import GroundingError
+from common.lib.perception.pointcloud import SceneCloud
+from common.lib.perception.words import head_noun
+
+TRACK_GATE_M = 0.25
+"""Farthest an object's points may have gone between two views and still be the object (m):
+a sweep stroke pushes a piece about this far."""
+DEPTH_MARGIN_M = 0.02
+"""A pixel's depth changed when it differs by more than this (m): several σ of the noise."""
+HIDDEN_SHARE = 0.1
+LEFT_SHARE = 0.2
+"""Shares of an object's former pixels: seen nearer (something in front of it), seen farther
+(it is no longer there)."""
+AGREE_M = 0.05
+"""How far a re-grounded keypoint's displacement may differ from its object's (m): the
+median of a partly hidden object's points shifts by a few centimetres."""
+
+
+@dataclass(frozen=True)
+class Track:
+    """One object of the earlier view in the new one: its label there (None: not found) and
+    whether it is hidden where it was (then its values are kept)."""
+
+    label: str | None
+    hidden: bool
+    hidden_share: float
+    left_share: float
+    lost: bool = False
+    shift: np.ndarray | None = None
+    """Displacement of the median of its points (m, base frame), when it was matched."""
+
+    def agrees(self, displacement: np.ndarray) -> bool:
+        """Whether a keypoint's ``displacement`` is the object's own (see the module)."""
+        return self.shift is None or bool(np.linalg.norm(displacement - self.shift) <= AGREE_M)
+
+    def note(self) -> str:
+        """Why its values were kept, for the evidence."""
+        return (
+            f"hidden in the re-observation ({self.hidden_share:.0%} of it behind something "
+            f"nearer the camera, {self.left_share:.0%} left): kept"
+        )
+
+
+def _kind(label: str) -> str:
+    return head_noun(label) or label
+
+
+def _centre(scene: SceneCloud, label: str) -> np.ndarray | None:
+    try:
+        points = scene.object(label).points
+    except GroundingError:
+        return None
+    return np.median(points, axis=0) if len(points) else None
+
+
+def _shares(
+    before: SceneCloud, after: SceneCloud, label: str, same: str | None
+) -> tuple[float, float]:
+    """(hidden, left) shares of ``label``'s pixels in ``before``; ``same``: its label in
+    ``after``, whose own pixels hide nothing of it (see the module)."""
+    mask = np.isin(before.observation.segmentation, before.segment_ids(label))
+    old, new = before.observation.depth_m[mask], after.observation.depth_m[mask]
+    valid = np.isfinite(old) & np.isfinite(new) & (old > 0) & (new > 0)
+    if not valid.any():
+        return 0.0, 0.0
+    change = new[valid] - old[valid]
+    itself = np.isin(after.observation.segmentation[mask][valid], after.segment_ids(same or ""))
+    hidden = (change < -DEPTH_MARGIN_M) & ~itself
+    return float(np.mean(hidden)), float(np.mean(change > DEPTH_MARGIN_M))
+
+
+def track_objects(before: SceneCloud, after: SceneCloud, labels: set[str]) -> dict[str, Track]:
+    """Each of ``labels`` (objects of ``before``) in ``after`` (see the module docstring)."""
+    centres = {label: _centre(before, label) for label in labels}
+    kinds = {_kind(label) for label in labels}
+    candidates = {
+        label: _centre(after, label)
+        for label in set(after.labels.values())
+        if _kind(label) in kinds
+    }
+    pairs = []
+    for label, centre in centres.items():
+        for other, seen in candidates.items():
+            if centre is None or seen is None or _kind(other) != _kind(label):
+                continue
+            distance = float(np.linalg.norm(seen - centre))
+            if distance <= TRACK_GATE_M:
+                pairs.append((distance, label, other))
+    matched: dict[str, str] = {}
+    for _distance, label, other in sorted(pairs):
+        if label not in matched and other not in matched.values():
+            matched[label] = other
+    tracks = {}
+    for label in labels:
+        other = matched.get(label)
+        hidden, left = _shares(before, after, label, other)
+        centre, seen = centres[label], candidates.get(other) if other else None
+        tracks[label] = Track(
+            label=other,
+            hidden=hidden >= HIDDEN_SHARE and left < LEFT_SHARE,
+            hidden_share=hidden,
+            left_share=left,
+            lost=other is None
+            and left >= LEFT_SHARE
+            and not any(_kind(c) == _kind(label) for c in candidates),
+            shift=seen - centre if seen is not None and centre is not None else None,
+        )
+    return tracks
