@@ -10,8 +10,10 @@ hand hides for where the object is.
 one (``after``), from the same camera:
 
 * **identity** — each object of ``before`` is matched to the label in ``after`` of its kind
-  (same head noun: "trash 2" and "pink trash" are both trash) whose points lie nearest its
-  own, within :data:`TRACK_GATE_M`; nearest pairs first, each label taken once;
+  (same head noun: "trash 2" and "pink trash" are both trash) and of its colour (the
+  chromaticity of its pixels within :data:`HUE_TOLERANCE`: the scribble that lost its
+  adjective "red" is not the blue one) whose points lie nearest its own, within
+  :data:`TRACK_GATE_M`; nearest pairs first, each label taken once;
 * **visibility** — over the object's pixels in ``before``, the share where ``after`` sees
   another object (the arm, the tool in hand, a neighbour) nearer the camera
   (:data:`DEPTH_MARGIN_M`) is what now hides it; the share where it sees farther is where it
@@ -19,9 +21,12 @@ one (``after``), from the same camera:
   keeps its values: where it is seen now is not where it is;
 * **lost** — an object with nothing of its kind in view and its place empty has left the
   cell (a re-grounding cannot go on); one merely not found keeps its values;
-* **motion** — the shift of its points' median, the displacement its keypoints should share
-  (a re-grounded keypoint that disagrees by more than :data:`AGREE_M` was measured on a view
-  the shift does not explain, and keeps its value).
+* **motion** — how the object moved: its points registered from the earlier view onto the
+  new one (:func:`~common.lib.perception.registration.rigid_motion`, from the shift of their
+  median); a re-grounded value farther than :data:`AGREE_M` (:data:`AGREE_DEG`) from where
+  that motion puts the old one was measured on a view the motion does not explain — a part
+  hidden, another object's points joined — and the motion's value stands instead. Without a
+  registration, the shift of the median is the displacement its keypoints should share.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.pointcloud import SceneCloud
+from common.lib.perception.registration import Motion, rigid_motion
 from common.lib.perception.words import head_noun
 
 TRACK_GATE_M = 0.25
@@ -43,9 +49,16 @@ HIDDEN_SHARE = 0.1
 LEFT_SHARE = 0.2
 """Shares of an object's former pixels: seen nearer (something in front of it), seen farther
 (it is no longer there)."""
-AGREE_M = 0.05
-"""How far a re-grounded keypoint's displacement may differ from its object's (m): the
-median of a partly hidden object's points shifts by a few centimetres."""
+HUE_TOLERANCE = 0.1
+"""Largest distance of two objects' mean chromaticities (r, g of r+g+b = 1) for one to be the
+other: the camera's exposure and white balance change brightness, not this."""
+AGREE_M = 0.02
+"""How far a re-grounded keypoint may lie from where its object's motion puts it (m)."""
+AGREE_DEG = 10.0
+"""The same for an axis fixed in the object (degrees)."""
+SHIFT_AGREE_M = 0.05
+"""Without a registration: how far a keypoint's displacement may differ from the shift of
+its object's median (m), which a partly hidden object's moves by a few centimetres."""
 
 
 @dataclass(frozen=True)
@@ -60,10 +73,26 @@ class Track:
     lost: bool = False
     shift: np.ndarray | None = None
     """Displacement of the median of its points (m, base frame), when it was matched."""
+    motion: Motion | None = None
+    """Its registered rigid motion, when the two views share enough of it."""
 
-    def agrees(self, displacement: np.ndarray) -> bool:
-        """Whether a keypoint's ``displacement`` is the object's own (see the module)."""
-        return self.shift is None or bool(np.linalg.norm(displacement - self.shift) <= AGREE_M)
+    def expected_point(self, old: np.ndarray, new: np.ndarray) -> np.ndarray | None:
+        """Where the object's motion puts a keypoint that was at ``old``, if ``new`` (as
+        re-grounded) disagrees with it; None when ``new`` is the object's own."""
+        if self.motion is not None:
+            expected = self.motion.point(old)
+            return expected if np.linalg.norm(new - expected) > AGREE_M else None
+        if self.shift is not None and np.linalg.norm(new - old - self.shift) > SHIFT_AGREE_M:
+            return old
+        return None
+
+    def expected_axis(self, old: np.ndarray, new: np.ndarray) -> np.ndarray | None:
+        """The same for a direction fixed in the object."""
+        if self.motion is None:
+            return None
+        expected = self.motion.direction(old)
+        cosine = float(np.clip(np.dot(expected, new), -1.0, 1.0))
+        return expected if np.degrees(np.arccos(cosine)) > AGREE_DEG else None
 
     def note(self) -> str:
         """Why its values were kept, for the evidence."""
@@ -83,6 +112,23 @@ def _centre(scene: SceneCloud, label: str) -> np.ndarray | None:
     except GroundingError:
         return None
     return np.median(points, axis=0) if len(points) else None
+
+
+def _chromaticity(scene: SceneCloud, label: str) -> np.ndarray | None:
+    """Mean (r, g) of the label's pixels, brightness divided out."""
+    mask = np.isin(scene.observation.segmentation, scene.segment_ids(label))
+    if not mask.any():
+        return None
+    rgb = scene.observation.rgb[mask].astype(float).mean(axis=0)
+    total = float(rgb.sum())
+    return rgb[:2] / total if total > 0 else None
+
+
+def _same_colour(before: SceneCloud, label: str, after: SceneCloud, other: str) -> bool:
+    first, second = _chromaticity(before, label), _chromaticity(after, other)
+    if first is None or second is None:
+        return True
+    return bool(np.linalg.norm(first - second) <= HUE_TOLERANCE)
 
 
 def _shares(
@@ -116,7 +162,7 @@ def track_objects(before: SceneCloud, after: SceneCloud, labels: set[str]) -> di
             if centre is None or seen is None or _kind(other) != _kind(label):
                 continue
             distance = float(np.linalg.norm(seen - centre))
-            if distance <= TRACK_GATE_M:
+            if distance <= TRACK_GATE_M and _same_colour(before, label, after, other):
                 pairs.append((distance, label, other))
     matched: dict[str, str] = {}
     for _distance, label, other in sorted(pairs):
@@ -127,6 +173,11 @@ def track_objects(before: SceneCloud, after: SceneCloud, labels: set[str]) -> di
         other = matched.get(label)
         hidden, left = _shares(before, after, label, other)
         centre, seen = centres[label], candidates.get(other) if other else None
+        motion = None
+        if other is not None and centre is not None and seen is not None:
+            motion = rigid_motion(
+                before.object(label).points, after.object(other).points, seen - centre
+            )
         tracks[label] = Track(
             label=other,
             hidden=hidden >= HIDDEN_SHARE and left < LEFT_SHARE,
@@ -134,7 +185,8 @@ def track_objects(before: SceneCloud, after: SceneCloud, labels: set[str]) -> di
             left_share=left,
             lost=other is None
             and left >= LEFT_SHARE
-            and not any(_kind(c) == _kind(label) for c in candidates),
+            and not any(_kind(c) == _kind(label) for c, at in candidates.items() if at is not None),
             shift=seen - centre if seen is not None and centre is not None else None,
+            motion=motion,
         )
     return tracks

@@ -181,13 +181,21 @@ class VisionModule:
         result = ground_features(
             lifted.features(), context, self.locator(), known=known, fallback=fallback
         )
-        updated = _within_deadband(result.grounding, previous, renew, self.settings)
         updated = _consistent(
-            updated,
+            result.grounding,
             previous,
             renew,
             lambda name: tracks.get((measured.get(name, made_from), owners.get(name) or "")),
         )
+        updated = _within_deadband(updated, previous, renew, self.settings)
+        # what is derived from the values now settled is derived again
+        measured_now = Grounding(
+            keypoints=updated.keypoints,
+            axes={k: v for k, v in updated.axes.items() if v.evidence.method != "derived"},
+        )
+        updated = ground_features(
+            lifted.features(), context, self.locator(), known=measured_now
+        ).grounding
         return GroundingResult(
             _provenance_of_kept(updated, previous, measured),
             provider=result.provider,
@@ -207,25 +215,41 @@ def _consistent(
     renewed: set[str],
     track_of: Callable[[str], Track | None],
 ) -> Grounding:
-    """Renewed values the re-observation does not support keep their previous ones: a
-    keypoint whose displacement its object's does not explain, an axis fitted on a small
-    share of its earlier points."""
+    """Renewed values the re-observation does not support give way: a value its object's
+    motion does not explain takes the motion's (:class:`~services.grounding.tracking.Track`),
+    an axis fitted on a small share of its earlier points keeps its value."""
     keypoints = dict(grounding.keypoints)
     for name in renewed & set(keypoints) & set(previous.keypoints):
         old, new = previous.keypoints[name], keypoints[name]
         track = track_of(name)
-        moved = np.subtract(new.position, old.position)
-        if new.position != old.position and track is not None and not track.agrees(moved):
+        if track is None or new.position == old.position:
+            continue
+        expected = track.expected_point(np.asarray(old.position), np.asarray(new.position))
+        if expected is not None:
+            miss = np.linalg.norm(np.subtract(new.position, expected)) * 100
             keypoints[name] = kept_value(
-                old,
-                f"re-observed {np.linalg.norm(moved) * 100:.1f} cm away, but its object moved "
-                f"{np.linalg.norm(track.shift) * 100:.1f} cm: kept",
+                old.model_copy(update={"position": tuple(float(c) for c in expected)}),
+                f"re-observed {miss:.1f} cm from where its object's motion puts it: moved "
+                "with the object",
             )
     axes = dict(grounding.axes)
     for name in renewed & set(axes) & set(previous.axes):
         old_axis, new_axis = previous.axes[name], axes[name]
+        if new_axis.vector == old_axis.vector:
+            continue
         support, before = new_axis.evidence.n_points, old_axis.evidence.n_points
-        if new_axis.vector != old_axis.vector and 0 < support < SUPPORT_DROP * before:
+        track = track_of(name)
+        expected = (
+            track.expected_axis(np.asarray(old_axis.vector), np.asarray(new_axis.vector))
+            if track is not None
+            else None
+        )
+        if expected is not None:
+            axes[name] = kept_value(
+                old_axis.model_copy(update={"vector": tuple(float(c) for c in expected)}),
+                "re-observed turned from where its object's motion puts it: turned with it",
+            )
+        elif 0 < support < SUPPORT_DROP * before:
             axes[name] = kept_value(
                 old_axis, f"re-observed on {support} points, {before} before: kept"
             )
@@ -274,8 +298,8 @@ def renewed_features(previous: Grounding, features: list[str], keep: set[str]) -
     renew: set[str] = set()
     for feature in feature_closure(parse_feature(text) for text in features):
         name = str(feature)
-        if owners.get(name) in keep:
-            continue
+        if feature.role in ("robot", "fixed") or owners.get(name) in keep:
+            continue  # the robot's own and the world's are read live; held ones follow it
         inputs = {str(k) for k in feature.keypoints()} - {name}
         if inputs and all(owners.get(k) in keep for k in inputs):
             continue

@@ -20,6 +20,7 @@ import numpy as np
 from common.contracts.perturbations import Perturbation
 from common.contracts.robot import RobotState
 from services.sim_robot.scenes import parts
+from services.sim_robot.world import TABLE_BODY
 
 log = logging.getLogger(__name__)
 
@@ -27,6 +28,8 @@ REACH_MIN_M = np.array([0.30, -0.40])
 REACH_MAX_M = np.array([0.75, 0.40])
 """The table area (x, y in the base frame, m) a moved object's origin stays in."""
 DIRECTIONS = 8
+PENETRATION_M = 0.002
+"""A moved object sinking this far into another one is in its way (m)."""
 REMOVED_SHIFT_M = np.array([0.0, 0.0, -5.0])
 """Where a removed object goes: below the floor, out of every camera's view and reach."""
 
@@ -41,6 +44,8 @@ class Disturber:
         self.model, self.data = model, data
         self.body = model.body(perturbation.body).id
         self._geoms = np.array(sorted(parts.body_geoms(model, perturbation.body)), dtype=int)
+        self._supports = {0, model.body(TABLE_BODY).id}
+        """Bodies an object may stand on: the world (floor) and the table."""
         self._rng = np.random.default_rng([seed, zlib.crc32(perturbation.name.encode())])
         self._was_holding: bool | None = None
         self.applied_at_s: float | None = None
@@ -80,26 +85,43 @@ class Disturber:
         reach = np.linalg.norm(centres - tcp, axis=1) - self.model.geom_rbound[self._geoms]
         return bool(np.min(reach) <= self.perturbation.near_m)
 
-    def _shift(self, origin: np.ndarray, tcp: np.ndarray) -> np.ndarray:
-        """A horizontal displacement of ``shift_m`` in a seeded allowed direction (m)."""
+    def _shifts(self, origin: np.ndarray, tcp: np.ndarray) -> list[np.ndarray]:
+        """Horizontal displacements of ``shift_m`` in the allowed directions, in seeded order
+        (m); none when there is no shift."""
         size = self.perturbation.shift_m
         if size <= 0.0:
-            return np.zeros(3)
+            return [np.zeros(3)]
         angles = self._rng.permutation(DIRECTIONS) * (2 * np.pi / DIRECTIONS)
         away = np.linalg.norm(origin[:2] - tcp[:2])
+        found = []
         for angle in angles:
             step = size * np.array([np.cos(angle), np.sin(angle)])
             target = origin[:2] + step
             inside = bool(np.all(target >= REACH_MIN_M) and np.all(target <= REACH_MAX_M))
             if inside and np.linalg.norm(target - tcp[:2]) >= away - size / 2:
-                return np.array([*step, 0.0])
-        return np.zeros(3)  # nowhere to go: the object stays (the log says so)
+                found.append(np.array([*step, 0.0]))
+        return found
 
     def _apply(self, tcp: np.ndarray) -> None:
+        origin = self.data.xpos[self.body].copy()
+        if self.perturbation.removed:
+            self._move(REMOVED_SHIFT_M)
+            self.moved_by_m = REMOVED_SHIFT_M
+            return
+        for shift in self._shifts(origin, tcp):
+            self._move(shift)
+            if not self._colliding():
+                self.moved_by_m = shift
+                return
+            self._move(-shift, turn_deg=-self.perturbation.turn_deg)  # back: try the next
+        self.moved_by_m = np.zeros(3)  # nowhere free to go: the object stays
+        log.warning("perturbation %s: no free place to move to", self.perturbation.name)
+
+    def _move(self, shift: np.ndarray, turn_deg: float | None = None) -> None:
         model, data = self.model, self.data
-        origin = data.xpos[self.body].copy()
-        shift = REMOVED_SHIFT_M if self.perturbation.removed else self._shift(origin, tcp)
-        turn = parts.yaw_quat(np.radians(self.perturbation.turn_deg))
+        turn = parts.yaw_quat(
+            np.radians(self.perturbation.turn_deg if turn_deg is None else turn_deg)
+        )
         if model.body_jntnum[self.body] > 0:
             joint = model.body_jntadr[self.body]
             adr, dof = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
@@ -110,4 +132,15 @@ class Disturber:
             model.body_pos[self.body] += shift
             model.body_quat[self.body] = parts.quat_mul(turn, list(model.body_quat[self.body]))
         mujoco.mj_forward(model, data)
-        self.moved_by_m = shift
+
+    def _colliding(self) -> bool:
+        """Whether the moved object now sinks into anything but what it stands on."""
+        mine = set(self._geoms.tolist())
+        for contact in self.data.contact[: self.data.ncon]:
+            pair = {int(contact.geom1), int(contact.geom2)}
+            if len(pair & mine) != 1 or contact.dist > -PENETRATION_M:
+                continue
+            other = (pair - mine).pop()
+            if self.model.geom_bodyid[other] not in self._supports:
+                return True
+        return False

@@ -22,6 +22,7 @@ from services.sim_robot.sensors.rig import SensingRig
 
 TABLE_HALF_SIZE_M = (0.65, 0.6, 0.02)
 TABLE_CENTER_XY_M = (0.35, 0.0)
+TABLE_BODY = "table"
 CAMERA_NAME = "scene_camera"
 CAMERA_POSITION_M = np.array([1.25, 0.45, 0.85])
 CAMERA_LOOK_AT_M = np.array([0.52, -0.02, 0.04])
@@ -141,7 +142,7 @@ def base_world_spec(
     spec.visual.map.znear = 0.01
     spec.visual.map.zfar = 50.0
     world = spec.worldbody
-    table = world.add_body(name="table", pos=[*TABLE_CENTER_XY_M, -TABLE_HALF_SIZE_M[2]])
+    table = world.add_body(name=TABLE_BODY, pos=[*TABLE_CENTER_XY_M, -TABLE_HALF_SIZE_M[2]])
     table.add_geom(
         name="table_top",
         type=mujoco.mjtGeom.mjGEOM_BOX,

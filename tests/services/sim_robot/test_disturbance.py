@@ -13,6 +13,10 @@ from services.sim_robot.scenes import parts
 from tests.services.sim_robot.conftest import move, tcp_pose
 
 
+def up(height_m: float) -> np.ndarray:
+    return np.array([0.0, 0.0, height_m])
+
+
 def reset(robot, scene: str, seed: int, disturbance: str | None = None):
     robot.reset(ResetRequest(scene=scene, seed=seed, perturbation=disturbance))
     return robot
@@ -33,7 +37,7 @@ def test_a_grasp_moves_a_fixed_object_once_by_its_shift_away_from_the_gripper(ro
     before = parts.body_pos(robot.data, "basket").copy()
     ball = parts.body_pos(robot.data, "ball").copy()
     disturber = Disturber(perturbation("basket_moved"), robot.model, robot.data, seed=7)
-    assert not disturber.after_step(at(robot, ball + [0, 0, 0.1], holding=False))
+    assert not disturber.after_step(at(robot, ball + up(0.1), holding=False))
     assert disturber.after_step(at(robot, ball, holding=True))
     assert not disturber.after_step(at(robot, ball, holding=False))
     assert not disturber.after_step(at(robot, ball, holding=True))  # once only
@@ -58,8 +62,8 @@ def test_coming_near_nudges_a_free_object_and_leaves_it_at_rest(robot):
     reset(robot, "ball_basket", 8)
     ball = parts.body_pos(robot.data, "ball").copy()
     disturber = Disturber(perturbation("ball_nudged"), robot.model, robot.data, seed=8)
-    assert not disturber.after_step(at(robot, ball + [0, 0, 0.3], holding=False))
-    assert disturber.after_step(at(robot, ball + [0, 0, 0.1], holding=False))
+    assert not disturber.after_step(at(robot, ball + up(0.3), holding=False))
+    assert disturber.after_step(at(robot, ball + up(0.1), holding=False))
     moved = parts.body_pos(robot.data, "ball") - ball
     assert np.linalg.norm(moved[:2]) == pytest.approx(0.05, abs=1e-9)
     assert parts.body_speed(robot.model, robot.data, "ball") == 0.0
@@ -70,7 +74,7 @@ def test_a_turn_is_about_the_vertical_through_the_object(robot):
     cup = parts.body_pos(robot.data, "cup").copy()
     yaw = yaw_of(robot, "cup")
     disturber = Disturber(perturbation("cup_rotated"), robot.model, robot.data, seed=3)
-    assert disturber.after_step(at(robot, cup + [0, 0, 0.12], holding=False))
+    assert disturber.after_step(at(robot, cup + up(0.12), holding=False))
     turned = np.degrees(np.angle(np.exp(1j * (yaw_of(robot, "cup") - yaw))))
     assert turned == pytest.approx(30.0, abs=1e-6)
     np.testing.assert_allclose(parts.body_pos(robot.data, "cup"), cup, atol=1e-9)
@@ -79,12 +83,12 @@ def test_a_turn_is_about_the_vertical_through_the_object(robot):
 def test_the_robot_applies_its_episodes_perturbation_while_it_steps(robot):
     reset(robot, "ball_basket", 8, "ball_nudged")
     ball = parts.body_pos(robot.data, "ball").copy()
-    move(robot, ball + [0, 0, 0.4], seconds=0.4)
+    move(robot, ball + up(0.4), seconds=0.4)
     np.testing.assert_allclose(parts.body_pos(robot.data, "ball"), ball, atol=1e-3)
-    move(robot, ball + [0, 0, 0.12], seconds=2.0)
+    move(robot, ball + up(0.12), seconds=2.0)
     assert np.linalg.norm((parts.body_pos(robot.data, "ball") - ball)[:2]) > 0.04
     reset(robot, "ball_basket", 8)  # the next episode is undisturbed
-    move(robot, ball + [0, 0, 0.12], seconds=2.0)
+    move(robot, ball + up(0.12), seconds=2.0)
     np.testing.assert_allclose(parts.body_pos(robot.data, "ball"), ball, atol=1e-3)
 
 

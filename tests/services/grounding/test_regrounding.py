@@ -1,0 +1,146 @@
+"""Re-grounding while a program runs (VisionModule.reground), on real MuJoCo renders: a moved
+object is followed, a still one keeps its values, a held one is left alone, one hidden where
+it was keeps its values, and one gone from the cell is a clear error."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.contracts.errors import GroundingError
+from common.contracts.perturbations import perturbation
+from common.contracts.robot import ResetRequest, StepRequest
+from common.runtime.settings import load_settings
+from services.agents.heuristic.decomposer import decompose
+from services.agents.heuristic.skill_generator import generate
+from services.grounding.grounder import GroundingContext
+from services.grounding.tracking import track_objects
+from services.grounding.vision import VisionModule
+from services.sim_robot.disturbance import Disturber
+from services.sim_robot.scenes import parts
+from services.sim_robot.sim import SimRobot, home_command
+from tests.services.sim_robot.conftest import tcp_pose
+
+INSTRUCTION = "Put the ball into the basket"
+
+
+@pytest.fixture
+def robot():
+    with SimRobot() as sim:
+        yield sim
+
+
+def first_grounding(robot, seed: int):
+    """The run-start view, the heuristic skill and its grounding (ideal sensing)."""
+    robot.reset(ResetRequest(scene="ball_basket", seed=seed))
+    observation = robot.observe()
+    skill = generate(INSTRUCTION, observation, decompose(INSTRUCTION, observation))
+    vision = VisionModule(load_settings().grounding)
+    context = GroundingContext(observation)
+    return vision, skill, context, vision.ground(skill, context).grounding
+
+
+def disturb(robot, name: str, seed: int, *, holding: bool = True) -> None:
+    """Apply a perturbation of the suite now (its trigger fired)."""
+    disturber = Disturber(perturbation(name), robot.model, robot.data, seed)
+    disturber.after_step(robot.state().model_copy(update={"holding": False}))
+    ball = parts.body_pos(robot.data, "ball")
+    state = robot.state().model_copy(update={"holding": holding, "tcp_pose": tcp_pose(ball)})
+    assert disturber.after_step(state)
+
+
+def observe_now(robot) -> GroundingContext:
+    """A new view of the world as it is now (one control tick on, so the camera renders
+    again)."""
+    robot.step(StepRequest(command=home_command(), duration_s=0.02))
+    return GroundingContext(robot.observe())
+
+
+def reground(vision, skill, before, previous, after, *, keep=()):
+    features = sorted(str(f) for f in skill.features())
+    views = {1: before, 2: after}
+    return vision.reground(
+        skill,
+        after,
+        previous,
+        features,
+        keep_objects=list(keep),
+        made_from=1,
+        view=views.__getitem__,
+    ).grounding
+
+
+def test_a_moved_basket_is_followed_and_the_still_ball_keeps_its_values(robot):
+    vision, skill, before, previous = first_grounding(robot, 5)
+    disturb(robot, "basket_moved", 5)
+    after = observe_now(robot)
+    updated = reground(vision, skill, before, previous, after)
+    old, new = (g.keypoints["basket_rim_center"].position for g in (previous, updated))
+    assert np.linalg.norm(np.subtract(new, old)[:2]) == pytest.approx(0.10, abs=0.01)
+    ball = updated.keypoints["ball_body_center"]
+    assert ball.position == previous.keypoints["ball_body_center"].position
+    assert "kept" in ball.evidence.note and ball.evidence.observation == 1
+    assert updated.keypoints["basket_rim_center"].evidence.observation is None
+
+
+def test_a_held_object_is_not_grounded_again(robot):
+    vision, skill, before, previous = first_grounding(robot, 5)
+    parts.teleport(robot.model, robot.data, "ball", [0.45, 0.0, 0.3])  # "in the gripper"
+    after = observe_now(robot)
+    updated = reground(vision, skill, before, previous, after, keep=["ball"])
+    held = updated.keypoints["ball_body_center"]
+    assert held.position == previous.keypoints["ball_body_center"].position
+    assert held.evidence.observation == 1  # measured in the first view, not this one
+
+
+def test_an_object_hidden_where_it_was_keeps_its_values(robot):
+    vision, skill, before, previous = first_grounding(robot, 5)
+    basket = parts.body_pos(robot.data, "basket").copy()
+    # the ball, lifted, hangs between the camera and the basket: the basket is partly hidden
+    camera = robot.observe().camera_pose.position
+    between = basket + 0.35 * (np.asarray(camera) - basket) + [0, 0, 0.06]
+    parts.teleport(robot.model, robot.data, "ball", between)
+    after = observe_now(robot)
+    tracks = track_objects(before.scene, after.scene, {"basket"})
+    assert tracks["basket"].hidden and tracks["basket"].left_share < 0.05
+    assert np.linalg.norm(tracks["basket"].shift) > 0.02  # its visible rest seems to move
+    updated = reground(vision, skill, before, previous, after, keep=["ball"])
+    kept = updated.keypoints["basket_rim_center"]
+    assert kept.position == previous.keypoints["basket_rim_center"].position
+    assert "hidden in the re-observation" in kept.evidence.note
+
+
+def test_an_object_taken_out_of_the_cell_is_a_clear_error(robot):
+    vision, skill, before, previous = first_grounding(robot, 6)
+    disturb(robot, "basket_taken", 6)
+    after = observe_now(robot)
+    with pytest.raises(GroundingError, match=r"basket is no longer in view.*place is empty"):
+        reground(vision, skill, before, previous, after)
+
+
+def relabelled(observation, names: dict[str, str | None]):
+    """``observation`` as a detector might list it in another frame: labels renamed, or
+    dropped (None: its pixels become the table's)."""
+    labels = dict(observation.labels)
+    segmentation = observation.segmentation.copy()
+    table = next(sid for sid, name in labels.items() if name == "table")
+    for sid, name in list(labels.items()):
+        if name in names and names[name] is None:
+            segmentation[segmentation == sid] = table
+            del labels[sid]
+        elif name in names:
+            labels[sid] = names[name]
+    return observation.model_copy(update={"labels": labels, "segmentation": segmentation})
+
+
+def test_identity_follows_kind_place_and_colour_not_the_detectors_words(robot):
+    robot.reset(ResetRequest(scene="erase_scribble", seed=1))
+    first = robot.observe()
+    before = GroundingContext(first).scene
+    # the red one lost its adjective: still the red one
+    renamed = GroundingContext(relabelled(first, {"red scribble": "scribble"})).scene
+    assert track_objects(before, renamed, {"red scribble"})["red scribble"].label == "scribble"
+    # the red one is hidden and the blue one lost its adjective: not the red one
+    swapped = relabelled(first, {"red scribble": None, "blue scribble": "scribble"})
+    track = track_objects(before, GroundingContext(swapped).scene, {"red scribble"})
+    assert track["red scribble"].label is None and not track["red scribble"].lost
