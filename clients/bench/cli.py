@@ -160,9 +160,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"gta2 bench: {exc}")
         return 2
     scenes_chosen = {t.scene for t in tasks}
-    perturbations = (
-        tuple(p for p in SUITE if p.scene in scenes_chosen) if args.perturb else ()
-    )
+    perturbations = tuple(p for p in SUITE if p.scene in scenes_chosen) if args.perturb else ()
     if args.perturb and not perturbations:
         print(
             "gta2 bench: no perturbation disturbs the chosen tasks; the suite covers "

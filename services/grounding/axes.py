@@ -16,7 +16,7 @@ keypoints, parallel axes) raises
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -67,15 +67,25 @@ def _unit(vector: np.ndarray) -> tuple[float, float, float]:
 
 
 class AxisGrounder:
-    """Grounds axis features once the keypoints they depend on are grounded."""
+    """Grounds axis features once the keypoints they depend on are grounded; an axis in
+    ``known`` (grounded already) is taken from there, also as another's input."""
 
-    def __init__(self, keypoint: KeypointLookup, view: ViewLookup, scene: SceneCloud) -> None:
+    def __init__(
+        self,
+        keypoint: KeypointLookup,
+        view: ViewLookup,
+        scene: SceneCloud,
+        known: Mapping[str, GroundedAxis] | None = None,
+    ) -> None:
         self.keypoint = keypoint
         self.view = view
         self.scene = scene
+        self.known = known if known is not None else {}
 
     def ground(self, feature: AxisFeature) -> GroundedAxis:
         """The unit vector of ``feature`` with its evidence."""
+        if str(feature) in self.known:
+            return self.known[str(feature)]
         handlers = {
             WorldAxis: self._world,
             EefAxis: self._eef,

@@ -234,7 +234,7 @@ def ground_features(
             return keypoints[name]
         raise GroundingError(f"depends on {name}, which could not be grounded")
 
-    grounder = AxisGrounder(lookup, context.view, context.scene)
+    grounder = AxisGrounder(lookup, context.view, context.scene, known=axes)
     for feature in closure:
         name = str(feature)
         if is_keypoint(feature) or name in axes:  # type: ignore[arg-type]

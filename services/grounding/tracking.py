@@ -49,9 +49,11 @@ HIDDEN_SHARE = 0.1
 LEFT_SHARE = 0.2
 """Shares of an object's former pixels: seen nearer (something in front of it), seen farther
 (it is no longer there)."""
-HUE_TOLERANCE = 0.1
+HUE_TOLERANCE = 0.2
 """Largest distance of two objects' mean chromaticities (r, g of r+g+b = 1) for one to be the
-other: the camera's exposure and white balance change brightness, not this."""
+other: exposure and shade change brightness, not this; the white balance of another frame and
+the arm's shadow move it by up to about 0.1 (a ball under the gripper), red and blue lie 0.8
+apart."""
 AGREE_M = 0.02
 """How far a re-grounded keypoint may lie from where its object's motion puts it (m)."""
 AGREE_DEG = 10.0

@@ -15,6 +15,11 @@ import rerun.blueprint as rrb
 from common.contracts.stages import Stage
 from services.viz import entities as ent
 
+WORKSPACE_CENTRE_M = (0.5, 0.0, 0.05)
+WORKSPACE_EYE_M = (-0.25, -0.75, 0.85)
+"""The 3D view opens on the table in front of the robot (base frame, m), seen from behind
+and beside the robot's base, instead of on the whole cloud from far away."""
+
 
 def _image_view(name: str, *layers: str) -> rrb.Spatial2DView:
     return rrb.Spatial2DView(
@@ -60,6 +65,9 @@ def blueprint(
         name="scene (base frame)",
         origin="/",
         contents=[f"+ /{ent.SCENE}/**", "+ /grounding/**", "+ /robot/**"],
+        eye_controls=rrb.EyeControls3D(
+            position=WORKSPACE_EYE_M, look_target=WORKSPACE_CENTRE_M, eye_up=(0.0, 0.0, 1.0)
+        ),
     )
     images = rrb.Horizontal(
         _image_view("camera + keypoints", ent.RGB),

@@ -1,8 +1,8 @@
 """How an object moved between two views: rigid registration of its points (open3d ICP).
 
 :func:`rigid_motion` aligns an object's points in an earlier view with its points in a new
-one, starting from a guessed translation, first with a wide correspondence distance and
-then a tight one. Partial views register on what they share, so the motion holds for the
+one, starting from a guessed translation, in passes from a wide correspondence distance to
+a tight one. Partial views register on what they share, so the motion holds for the
 parts the new view does not show: a keypoint measured on a half-hidden object can be
 checked against where the motion puts it. Objects on a table slide and turn about the
 vertical; a registration that tilts one further than :data:`MAX_TILT_DEG` is no motion of it.
@@ -15,13 +15,15 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-CORRESPONDENCE_M = (0.05, 0.015)
-"""Correspondence distances of the coarse and the fine pass (m)."""
+CORRESPONDENCE_M = (0.05, 0.015, 0.006)
+"""Correspondence distances of the passes, coarse to fine (m): the last one, about twice the
+depth noise, keeps the points the new view does not show from pulling the object toward
+what it does."""
 MAX_POINTS = 3000
 """Points per cloud registered (an even subsample): enough for an object, fast."""
 MAX_TILT_DEG = 10.0
 MIN_FITNESS = 0.3
-"""Share of the earlier points with a partner in the fine pass below which the views share
+"""Share of the earlier points with a partner in the last pass below which the views share
 too little to tell the motion."""
 
 

@@ -67,7 +67,9 @@ def blueprint_fields(path: Path) -> dict[str, list]:
     for chunk in reader.stream(store=store):
         batch = chunk.to_record_batch()
         for name in batch.schema.names:
-            if name.startswith(("ViewBlueprint:", "TimePanelBlueprint:", "ContainerBlueprint:")):
+            if name.startswith(
+                ("ViewBlueprint:", "TimePanelBlueprint:", "ContainerBlueprint:", "EyeControls3D:")
+            ):
                 fields[name] += [v for row in batch.column(name).to_pylist() for v in row or []]
     return fields
 

@@ -113,6 +113,8 @@ def test_blueprint_lays_out_every_document_and_the_latest_execution(written):
         "parameters v2",
     } <= set(fields["ViewBlueprint:display_name"])
     assert fields["TimePanelBlueprint:timeline"] == [ent.timeline(2)]
+    eye = [c for c in fields if c.startswith("EyeControls3D:")]
+    assert eye, "the 3D view opens framed on the workspace"
 
 
 def test_each_execution_has_its_own_robot_time_timeline(written):
