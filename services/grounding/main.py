@@ -13,7 +13,7 @@ Keys: subscribes to ``run/*/*`` announcements and feedback through
 
 from __future__ import annotations
 
-from common.contracts.artifact import ArtifactCommit, ErrorRecord
+from common.contracts.artifact import Artifact, ArtifactCommit, ErrorRecord
 from common.contracts.errors import Gta2Error, NotFoundError
 from common.contracts.grounding import Grounding
 from common.contracts.messages import (
@@ -124,6 +124,7 @@ class GroundingService(StageService):
                 keep_objects=request.keep_objects,
                 made_from=previous_artifact.inputs["observation"],
                 view=lambda version: self.cache.context(request.run_id, version),
+                names=self.cache.context(request.run_id, self._names_view(previous_artifact)),
             )
         except Gta2Error as exc:
             self.store.commit_error(
@@ -151,6 +152,13 @@ class GroundingService(StageService):
                 content=result.content,
             ),
         )
+
+    def _names_view(self, previous: Artifact) -> int:
+        """The observation version the run's own grounding was made from: the skill's
+        keypoint names were matched to its labels."""
+        if previous.reground is None:
+            return previous.inputs["observation"]
+        return self.store.read(previous.run_id, "grounding").inputs["observation"]
 
     def process(self, item: WorkItem) -> StageOutput:
         """Ground one work item (with its feedback, if any)."""

@@ -31,7 +31,9 @@ one (``after``), from the same camera:
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -39,6 +41,8 @@ from common.contracts.errors import GroundingError
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.registration import Motion, rigid_motion
 from common.lib.perception.words import head_noun
+
+K = TypeVar("K", bound=Hashable)
 
 TRACK_GATE_M = 0.25
 """Farthest an object's points may have gone between two views and still be the object (m):
@@ -149,38 +153,41 @@ def _shares(
     return float(np.mean(hidden)), float(np.mean(change > DEPTH_MARGIN_M))
 
 
-def track_objects(before: SceneCloud, after: SceneCloud, labels: set[str]) -> dict[str, Track]:
-    """Each of ``labels`` (objects of ``before``) in ``after`` (see the module docstring)."""
-    centres = {label: _centre(before, label) for label in labels}
-    kinds = {_kind(label) for label in labels}
+def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud) -> dict[K, Track]:
+    """Each object — keyed by the caller, seen in its own earlier view under a label — in
+    ``after`` (see the module docstring); one assignment over all of them, so that two
+    objects last seen in different views never take the same label."""
+    centres = {key: _centre(before, label) for key, (before, label) in objects.items()}
+    kinds = {_kind(label) for _before, label in objects.values()}
     candidates = {
         label: _centre(after, label)
         for label in set(after.labels.values())
         if _kind(label) in kinds
     }
     pairs = []
-    for label, centre in centres.items():
+    for key, (before, label) in objects.items():
+        centre = centres[key]
         for other, seen in candidates.items():
             if centre is None or seen is None or _kind(other) != _kind(label):
                 continue
             distance = float(np.linalg.norm(seen - centre))
             if distance <= TRACK_GATE_M and _same_colour(before, label, after, other):
-                pairs.append((distance, label, other))
-    matched: dict[str, str] = {}
-    for _distance, label, other in sorted(pairs):
-        if label not in matched and other not in matched.values():
-            matched[label] = other
+                pairs.append((distance, key, other))
+    matched: dict[K, str] = {}
+    for _distance, key, other in sorted(pairs, key=lambda pair: pair[0]):
+        if key not in matched and other not in matched.values():
+            matched[key] = other
     tracks = {}
-    for label in labels:
-        other = matched.get(label)
+    for key, (before, label) in objects.items():
+        other = matched.get(key)
         hidden, left = _shares(before, after, label, other)
-        centre, seen = centres[label], candidates.get(other) if other else None
+        centre, seen = centres[key], candidates.get(other) if other else None
         motion = None
         if other is not None and centre is not None and seen is not None:
             motion = rigid_motion(
                 before.object(label).points, after.object(other).points, seen - centre
             )
-        tracks[label] = Track(
+        tracks[key] = Track(
             label=other,
             hidden=hidden >= HIDDEN_SHARE and left < LEFT_SHARE,
             hidden_share=hidden,

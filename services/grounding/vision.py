@@ -110,10 +110,12 @@ class VisionModule:
         keep_objects: list[str],
         made_from: int,
         view: Callable[[int], GroundingContext],
+        names: GroundingContext,
     ) -> GroundingResult:
         """``previous`` (made from observation version ``made_from``; ``view`` gives the
-        context of a version) updated from a re-observation (``context``) while the program
-        runs.
+        context of a version; ``names``: the view whose labels the skill's keypoint names
+        were first grounded on) updated from a re-observation (``context``) while the
+        program runs.
 
         ``features`` and everything they are computed from are grounded anew, except the
         features of ``keep_objects`` (held ones) and those of the steps already run, which
@@ -129,15 +131,12 @@ class VisionModule:
         renew = renewed_features(previous, features, set(keep_objects))
         owners = _owners(previous)
         measured = _measured_in(previous, made_from)
-        by_view: dict[int, set[str]] = {}
-        for name in renew:
-            if owners.get(name):
-                by_view.setdefault(measured[name], set()).add(owners[name])  # type: ignore[arg-type]
-        tracks = {
-            (version, label): track
-            for version, labels in by_view.items()
-            for label, track in track_objects(view(version).scene, context.scene, labels).items()
+        objects = {
+            (measured[name], owner): (view(measured[name]).scene, owner)
+            for name in renew
+            if (owner := owners.get(name))
         }
+        tracks = track_objects(objects, context.scene)
         kept: dict[str, str] = {}
         seen: set[str] = set()
         for name in sorted(renew):
@@ -157,7 +156,7 @@ class VisionModule:
             else:
                 seen.add(name)
                 if name in previous.keypoints:
-                    found = view(measured[name]).split(parse_feature(name))  # type: ignore[arg-type]
+                    found = names.split(parse_feature(name))  # type: ignore[arg-type]
                     context.splits[name] = KeypointName(
                         found.name, track.label, found.object_words, found.part_words
                     )

@@ -9,10 +9,19 @@ from PIL import Image
 
 from clients.bench.attribution import attribute
 from clients.bench.report import write_report
-from clients.bench.trials import ResultLog, Round, TrialResult, parse_conditions, parse_seeds, plan
+from clients.bench.trials import (
+    ResultLog,
+    Round,
+    TrialResult,
+    parse_conditions,
+    parse_modes,
+    parse_seeds,
+    plan,
+)
 from common.contracts.artifact import ErrorRecord
 from common.contracts.messages import RunDetail, RunInfo
 from common.contracts.outcome import Evaluation, Execution, StepOutcome
+from common.contracts.perturbations import SUITE
 from common.contracts.tasks import TASKS
 from tests.support import samples
 
@@ -167,3 +176,39 @@ def test_report_gives_grounding_error_per_condition_and_type(tmp_path):
     assert "| realistic | keypoint | rim_center | 1 | 12.0 mm | 12.0 mm |" in text
     assert "| realistic | axis | surface_normal | 1 | 3.0 deg | 3.0 deg |" in text
     assert "| ideal | keypoint | all | 1 | 1.0 mm | 1.0 mm |" in text
+
+
+def test_a_perturbed_plan_runs_each_disturbance_in_each_mode_side_by_side():
+    modes = parse_modes("subtask,off")
+    assert modes == ("off", "subtask")
+    with pytest.raises(ValueError, match="choose from off, subtask"):
+        parse_modes("always")
+    trials = plan([], [1, 2], 1, ("realistic",), modes=modes, perturbations=SUITE[:2])
+    assert len(trials) == 2 * 2 * 2 and len({t.key for t in trials}) == 8
+    assert {(t.task, t.perturbation) for t in trials} == {
+        ("ball_basket", "basket_moved"),
+        ("ball_basket", "ball_nudged"),
+    }
+    assert trials[0].key == "realistic:ball_basket/1/0+basket_moved@off"
+
+
+def test_report_sets_the_modes_side_by_side_and_the_perturbations_apart(tmp_path):
+    def run(seed, ok, mode, disturbance=None):
+        made = result("ball_basket", seed, ok, condition="realistic")
+        made.regrounding, made.perturbation = mode, disturbance
+        made.regrounding_latency_s = [0.2, 0.4] if mode == "subtask" else []
+        return made
+
+    results = [
+        run(1, True, "off"),
+        run(1, True, "subtask"),
+        run(1, False, "off", "basket_moved"),
+        run(1, True, "subtask", "basket_moved"),
+        run(2, True, "subtask", "basket_moved"),
+    ]
+    text = write_report(results, tmp_path, rounds=0, title="modes").read_text()
+    head = next(line for line in text.splitlines() if line.startswith("| task |"))
+    assert "realistic · re-grounding off" in head and "realistic · re-grounding subtask" in head
+    assert "| basket_moved | ball_basket | 0 (1) | 100 (2) |" in text
+    assert "| **all** | | **0.0** (1) | **100.0** (2) |" in text
+    assert "median 0.30 s" in text and "6 points" in text

@@ -67,6 +67,7 @@ def reground(vision, skill, before, previous, after, *, keep=()):
         keep_objects=list(keep),
         made_from=1,
         view=views.__getitem__,
+        names=before,
     ).grounding
 
 
@@ -101,7 +102,7 @@ def test_an_object_hidden_where_it_was_keeps_its_values(robot):
     between = basket + 0.35 * (np.asarray(camera) - basket) + [0, 0, 0.06]
     parts.teleport(robot.model, robot.data, "ball", between)
     after = observe_now(robot)
-    tracks = track_objects(before.scene, after.scene, {"basket"})
+    tracks = track_objects({"basket": (before.scene, "basket")}, after.scene)
     assert tracks["basket"].hidden and tracks["basket"].left_share < 0.05
     assert np.linalg.norm(tracks["basket"].shift) > 0.02  # its visible rest seems to move
     updated = reground(vision, skill, before, previous, after, keep=["ball"])
@@ -139,8 +140,18 @@ def test_identity_follows_kind_place_and_colour_not_the_detectors_words(robot):
     before = GroundingContext(first).scene
     # the red one lost its adjective: still the red one
     renamed = GroundingContext(relabelled(first, {"red scribble": "scribble"})).scene
-    assert track_objects(before, renamed, {"red scribble"})["red scribble"].label == "scribble"
+    red = {"red scribble": (before, "red scribble")}
+    assert track_objects(red, renamed)["red scribble"].label == "scribble"
     # the red one is hidden and the blue one lost its adjective: not the red one
     swapped = relabelled(first, {"red scribble": None, "blue scribble": "scribble"})
-    track = track_objects(before, GroundingContext(swapped).scene, {"red scribble"})
+    track = track_objects(red, GroundingContext(swapped).scene)
     assert track["red scribble"].label is None and not track["red scribble"].lost
+
+
+def test_two_objects_last_seen_in_different_views_never_take_one_label(robot):
+    robot.reset(ResetRequest(scene="ball_basket", seed=5))
+    first = robot.observe()
+    earlier = GroundingContext(first).scene
+    later = GroundingContext(relabelled(first, {"ball": "red ball"})).scene
+    tracks = track_objects({1: (earlier, "ball"), 2: (later, "red ball")}, earlier)
+    assert sorted(str(t.label) for t in tracks.values()) == ["None", "ball"]
