@@ -257,22 +257,30 @@ def markdown(
     title: str,
 ) -> str:
     """The report as Markdown."""
-    conditions = list(dict.fromkeys(r.condition for r in rows))
+    conditions = list(dict.fromkeys(r.condition for r in rows)) or conditions_of(results)
     lines = [
         f"# {title}",
         "",
         f"Simulator sensing: {' and '.join(conditions) or '–'} (DESIGN §8; realistic is a "
         "noisy camera with calibration error, D435-class depth, a detector, clutter).",
         "",
-        *_success_table(rows, rounds),
-        "",
-        f"† the paper's real-robot results (20 trials per task; averages over all 14 "
-        f"tasks {PAPER_AVERAGE_ZERO_SHOT}% zero-shot, {PAPER_AVERAGE_ONE_SUCCESS}% "
-        "one-success), shown for reference; ours are simulated.",
-        "",
+    ]
+    if rows:
+        lines += [
+            *_success_table(rows, rounds),
+            "",
+            f"† the paper's real-robot results (20 trials per task; averages over all 14 "
+            f"tasks {PAPER_AVERAGE_ZERO_SHOT}% zero-shot, {PAPER_AVERAGE_ONE_SUCCESS}% "
+            "one-success), shown for reference; ours are simulated.",
+            "",
+        ]
+    perturbed = perturbation_rows(results)
+    if perturbed:
+        lines += [*_perturbation_table(perturbed), ""]
+    lines += [
         "## Failure attribution (zero-shot failures)",
     ]
-    for condition in conditions:
+    for condition in conditions if rows else []:
         own = [r for r in rows if r.condition == condition]
         lines += [
             "",
@@ -288,9 +296,6 @@ def markdown(
             f"**{r.rounds[0].failure_stage}** — {r.rounds[0].failure_reason[:300]}"
             for r in failed
         ]
-    perturbed = perturbation_rows(results)
-    if perturbed:
-        lines += ["", *_perturbation_table(perturbed)]
     lines += [
         "",
         "## Grounding error (the evaluator's truth; zero-shot runs)",

@@ -170,7 +170,7 @@ class ExecutorSettings(BaseModel):
     )
     safe_stop_s: float = Field(default=0.2, gt=0, description="hold time commanded on a stop")
     regrounding: RegroundingMode = Field(
-        default="subtask",
+        default="off",
         description="re-observe and re-ground the rest of the program while it runs: never "
         "(off), or at every subtask boundary (subtask)",
     )

@@ -16,11 +16,12 @@ one (``after``), from the same camera:
   :data:`TRACK_GATE_M`; nearest pairs first, each label taken once;
 * **visibility** — over the object's pixels in ``before``, the share where ``after`` sees
   another object (the arm, the tool in hand, a neighbour) nearer the camera
-  (:data:`DEPTH_MARGIN_M`) is what now hides it; the share where it sees farther is where it
-  left. An object hidden (≥ :data:`HIDDEN_SHARE`) that has not left (< :data:`LEFT_SHARE`)
-  keeps its values: where it is seen now is not where it is;
-* **lost** — an object with nothing of its kind in view and its place empty has left the
-  cell (a re-grounding cannot go on); one merely not found keeps its values;
+  (:data:`DEPTH_MARGIN_M`) is what now hides it; the share where it sees farther, or the
+  table, is where it left. An object hidden (≥ :data:`HIDDEN_SHARE`) that has not left
+  (< :data:`LEFT_SHARE`) keeps its values: where it is seen now is not where it is;
+* **lost** — an object with nothing of its kind in view and its place empty
+  (:data:`LOST_SHARE`) has left the cell (a re-grounding cannot go on); one merely not found
+  keeps its values;
 * **motion** — how the object moved: its points registered from the earlier view onto the
   new one (:func:`~common.lib.perception.registration.rigid_motion`, from the shift of their
   median); a re-grounded value farther than :data:`AGREE_M` (:data:`AGREE_DEG`) from where
@@ -58,6 +59,10 @@ HUE_TOLERANCE = 0.2
 other: exposure and shade change brightness, not this; the white balance of another frame and
 the arm's shadow move it by up to about 0.1 (a ball under the gripper), red and blue lie 0.8
 apart."""
+LOST_SHARE = 0.8
+"""Share of an object's former pixels that must show what was behind it (or the table) for
+the object to count as gone."""
+SUPPORT_LABEL = "table"
 AGREE_M = 0.02
 """How far a re-grounded keypoint may lie from where its object's motion puts it (m)."""
 AGREE_DEG = 10.0
@@ -148,9 +153,13 @@ def _shares(
     if not valid.any():
         return 0.0, 0.0
     change = new[valid] - old[valid]
-    itself = np.isin(after.observation.segmentation[mask][valid], after.segment_ids(same or ""))
+    seen_now = after.observation.segmentation[mask][valid]
+    itself = np.isin(seen_now, after.segment_ids(same or ""))
     hidden = (change < -DEPTH_MARGIN_M) & ~itself
-    return float(np.mean(hidden)), float(np.mean(change > DEPTH_MARGIN_M))
+    # left: something farther shows there now, or the table itself (a low object's floor
+    # lies within the depth margin of the table it stood on)
+    left = (change > DEPTH_MARGIN_M) | np.isin(seen_now, after.segment_ids(SUPPORT_LABEL))
+    return float(np.mean(hidden)), float(np.mean(left))
 
 
 def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud) -> dict[K, Track]:
@@ -193,7 +202,7 @@ def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud
             hidden_share=hidden,
             left_share=left,
             lost=other is None
-            and left >= LEFT_SHARE
+            and left >= LOST_SHARE
             and not any(_kind(c) == _kind(label) for c, at in candidates.items() if at is not None),
             shift=seen - centre if seen is not None and centre is not None else None,
             motion=motion,

@@ -264,7 +264,8 @@ def _measured_in(grounding: Grounding, made_from: int) -> dict[str, int]:
 def _provenance_of_kept(
     grounding: Grounding, previous: Grounding, measured: dict[str, int]
 ) -> Grounding:
-    """``grounding`` with each value it kept from ``previous`` naming its observation."""
+    """``grounding`` with each value naming the observation it was measured in: one kept
+    from ``previous`` its earlier one, the others none (this re-observation)."""
 
     def named(name: str, value, old):
         if old is None or old.evidence.method in ("robot_state", "fixed"):
@@ -272,8 +273,9 @@ def _provenance_of_kept(
         if getattr(value, "position", None) != getattr(old, "position", None) or getattr(
             value, "vector", None
         ) != getattr(old, "vector", None):
-            return value  # measured in this re-observation
-        update = {"observation": measured[name]}
+            update: dict = {"observation": None}  # as of this re-observation
+        else:
+            update = {"observation": measured[name]}
         return value.model_copy(update={"evidence": value.evidence.model_copy(update=update)})
 
     return Grounding(
