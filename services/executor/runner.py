@@ -18,6 +18,10 @@ It interprets a typed program; it never evaluates code.
   a failing callback is logged and never stops the run.
 * **Tools in hand.** If the robot reports ``holding`` at the start, the object with a keypoint
   nearest the TCP (within ``tool_attach_radius_m``) is attached from the first step on.
+* **Re-grounding.** With a :class:`Regrounder` set, each subtask boundary whose rest reads a
+  feature asks it for the rest recompiled from a new observation; the features it moved are
+  taken (held objects' keep following the gripper), and a re-grounding that says the rest
+  cannot run ends the run as ``aborted``.
 
 The result is an :class:`~common.contracts.outcome.Execution` with one outcome per step.
 """

@@ -183,9 +183,11 @@ Grounded = TypeVar("Grounded", GroundedKeypoint, GroundedAxis)
 
 
 def kept_value(value: Grounded, note: str) -> Grounded:
-    """``value`` unchanged, with ``note`` added to its evidence (why it was kept)."""
+    """``value`` unchanged, with ``note`` added to its evidence (why it was kept; a reason
+    given already is not repeated)."""
+    notes = [n for n in value.evidence.note.split("; ") if n]
     evidence = value.evidence.model_copy(
-        update={"note": "; ".join(n for n in (value.evidence.note, note) if n)}
+        update={"note": "; ".join(notes if note in notes else [*notes, note])}
     )
     return value.model_copy(update={"evidence": evidence})
 
