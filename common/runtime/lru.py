@@ -23,14 +23,13 @@ class LruCache(Generic[K, V]):
         self._lock = threading.Lock()
 
     def get_or_create(self, key: K, factory: Callable[[], V]) -> V:
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                return self._items[key]
+        found = self.get(key)
+        if found is not None:
+            return found
         value = factory()
         with self._lock:
-            value = self._items.setdefault(key, value)
-        self.put(key, value)
+            value = self._items.get(key, value)
+            self._keep(key, value)
         return value
 
     def get(self, key: K) -> V | None:
@@ -44,10 +43,14 @@ class LruCache(Generic[K, V]):
     def put(self, key: K, value: V) -> None:
         """Keep ``value`` as the most recent one of ``key``."""
         with self._lock:
-            self._items[key] = value
-            self._items.move_to_end(key)
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
+            self._keep(key, value)
+
+    def _keep(self, key: K, value: V) -> None:
+        """(Under the lock.) ``value`` becomes the most recent; the oldest beyond ``size`` go."""
+        self._items[key] = value
+        self._items.move_to_end(key)
+        while len(self._items) > self.size:
+            self._items.popitem(last=False)
 
     def __len__(self) -> int:
         with self._lock:

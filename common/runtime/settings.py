@@ -83,15 +83,6 @@ class AgentsSettings(BaseModel):
     cache_observations: int = Field(
         default=8, ge=1, description="observations (per run and version) kept in memory"
     )
-    reground_deadband_m: float = Field(
-        default=0.01,
-        ge=0,
-        description="a keypoint re-grounded while a program runs that moved less than this "
-        "keeps its value (the noise of one re-observation, not a moved object)",
-    )
-    reground_deadband_deg: float = Field(
-        default=3.0, ge=0, description="the same for an axis (degrees)"
-    )
 
 
 class GroundingSettings(BaseModel):

@@ -26,6 +26,8 @@ from common.contracts.artifact import (
     ErrorRecord,
     Feedback,
     Provenance,
+    RegroundMark,
+    StageContent,
     StageTiming,
     utc_now,
 )
@@ -81,8 +83,26 @@ class ProducerClock:
         )
 
 
-def commit_reground(store: StoreClient, commit: ArtifactCommit) -> ArtifactReply:
-    """Commit an artifact made while a program runs; the reply carries it whole."""
+def commit_reground(
+    store: StoreClient,
+    *,
+    stage: Stage,
+    inputs: dict[str, int],
+    mark: RegroundMark,
+    run_id: str,
+    provenance: Provenance,
+    content: StageContent,
+) -> ArtifactReply:
+    """Commit an artifact made while a program runs (marked ``mark``); the reply carries
+    it whole."""
+    commit = ArtifactCommit(
+        run_id=run_id,
+        stage=stage,
+        inputs=inputs,  # type: ignore[arg-type]
+        reground=mark,
+        provenance=provenance,
+        content=content,
+    )
     reply = store.commit(commit)
     artifact = Artifact(**dict(reply.header), content=commit.content)
     log.info(

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from common.contracts.artifact import ArtifactCommit
 from common.contracts.grounding import Grounding
 from common.contracts.messages import ArtifactReply, CompileRequest, RoleInfo, WorkItem
 from common.contracts.skill import LiftedSkill, ParameterAssignment
@@ -59,14 +58,12 @@ class CompilerService(StageService):
         output = self._compiled(request.run_id, inputs)
         return commit_reground(
             self.store,
-            ArtifactCommit(
-                run_id=request.run_id,
-                stage="program",
-                inputs=inputs,  # type: ignore[arg-type]
-                reground=request.mark,
-                provenance=clock.provenance(self.producer, output),
-                content=output.content,
-            ),
+            stage="program",
+            inputs=inputs,
+            mark=request.mark,
+            run_id=request.run_id,
+            provenance=clock.provenance(self.producer, output),
+            content=output.content,
         )
 
 

@@ -154,13 +154,7 @@ class BusRegrounder:
             keep_objects=list(held),
             mark=mark,
         )
-        key = self.bus.keys.service_call("grounding", "reground")
-        started = time.perf_counter()
-        try:
-            reply = self.bus.request(key, request, ArtifactReply, timeout_s=self.timeout_s)
-        finally:
-            self._timed("ground", started)
-        return reply.artifact.version
+        return self._ask("ground", "grounding", "reground", request).artifact.version
 
     def _compile(self, mark: RegroundMark, grounding: int) -> ArtifactReply:
         request = CompileRequest(
@@ -170,12 +164,18 @@ class BusRegrounder:
             grounding=grounding,
             mark=mark,
         )
-        key = self.bus.keys.service_call("compiler", "compile")
+        return self._ask("compile", "compiler", "compile", request)
+
+    def _ask(
+        self, part: str, service: str, operation: str, request: RegroundRequest | CompileRequest
+    ) -> ArtifactReply:
+        """A service's reply to ``request``, its wall time counted as ``part``."""
+        key = self.bus.keys.service_call(service, operation)
         started = time.perf_counter()
         try:
             return self.bus.request(key, request, ArtifactReply, timeout_s=self.timeout_s)
         finally:
-            self._timed("compile", started)
+            self._timed(part, started)
 
     def _record(
         self,

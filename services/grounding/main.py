@@ -13,7 +13,7 @@ Keys: subscribes to ``run/*/*`` announcements and feedback through
 
 from __future__ import annotations
 
-from common.contracts.artifact import Artifact, ArtifactCommit, ErrorRecord
+from common.contracts.artifact import Artifact, ErrorRecord
 from common.contracts.errors import Gta2Error, NotFoundError
 from common.contracts.grounding import Grounding
 from common.contracts.messages import (
@@ -143,14 +143,12 @@ class GroundingService(StageService):
             raise
         return commit_reground(
             self.store,
-            ArtifactCommit(
-                run_id=request.run_id,
-                stage="grounding",
-                inputs=inputs,  # type: ignore[arg-type]
-                reground=request.mark,
-                provenance=clock.provenance(self.producer, result),
-                content=result.content,
-            ),
+            stage="grounding",
+            inputs=inputs,
+            mark=request.mark,
+            run_id=request.run_id,
+            provenance=clock.provenance(self.producer, result),
+            content=result.content,
         )
 
     def _names_view(self, previous: Artifact) -> int:

@@ -14,13 +14,6 @@ from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
 
 
-@pytest.fixture
-def db(tmp_path):
-    store = StoreDB(tmp_path / "store.sqlite3")
-    yield store
-    store.close()
-
-
 def commit(db, run_id, stage, inputs, content, feedback_id=None):
     artifact, _ = db.commit(samples.artifact_commit(run_id, stage, inputs, content, feedback_id))
     return artifact

@@ -5,19 +5,10 @@ from __future__ import annotations
 
 import sqlite3
 
-import pytest
-
 from common.contracts.artifact import Feedback, RegroundMark
 from services.store.db import MIGRATIONS, SCHEMA_VERSION, StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
-
-
-@pytest.fixture
-def db(tmp_path):
-    store = StoreDB(tmp_path / "store.sqlite3")
-    yield store
-    store.close()
 
 
 def commit(db, run_id, stage, inputs, content, mark=None):
