@@ -19,9 +19,12 @@ one (``after``), from the same camera:
   (:data:`DEPTH_MARGIN_M`) is what now hides it; the share where it sees farther, or the
   table, is where it left. An object hidden (≥ :data:`HIDDEN_SHARE`) that has not left
   (< :data:`LEFT_SHARE`) keeps its values: where it is seen now is not where it is;
-* **lost** — an object with nothing of its kind in view and its place empty
-  (:data:`LOST_SHARE`) has left the cell (a re-grounding cannot go on); one merely not found
-  keeps its values;
+* **lost** — an object with nothing of its kind in view, its place empty
+  (:data:`LOST_SHARE`) and nowhere near it to hide has left the cell (a re-grounding cannot
+  go on); one merely not found keeps its values. Somewhere to hide is anything (the arm, the
+  tool in hand, a container's wall) standing in front of the surface the object stood on,
+  within :data:`TRACK_GATE_M` of its place, over at least as many pixels as the object
+  showed (:func:`room_to_hide`): a piece swept into the dustpan under the brush is not gone;
 * **motion** — how the object moved: its points registered from the earlier view onto the
   new one (:func:`~common.lib.perception.registration.rigid_motion`, from the shift of their
   median); a re-grounded value farther than :data:`AGREE_M` (:data:`AGREE_DEG`) from where
@@ -162,6 +165,40 @@ def _shares(
     return float(np.mean(hidden)), float(np.mean(left))
 
 
+def room_to_hide(before: SceneCloud, label: str, after: SceneCloud) -> bool:
+    """Whether ``after`` could hide ``label`` of ``before`` within :data:`TRACK_GATE_M` of
+    where it was: over as many pixels as it showed, the ray to what ``after`` sees (not the
+    support, not one of its kind) passes higher than the object stands before it meets the
+    height of the object's base there."""
+    try:
+        cloud = before.object(label)
+    except GroundingError:
+        return False
+    if not len(cloud.points):
+        return False
+    base_z = float(np.percentile(cloud.points[:, 2], 5))
+    height = float(np.percentile(cloud.points[:, 2], 95)) - base_z
+    centre = np.median(cloud.points[:, :2], axis=0)
+    seen, camera = after.points, after.camera
+    above = np.isfinite(seen[..., 2]) & (seen[..., 2] > base_z + max(height, DEPTH_MARGIN_M))
+    others = ~np.isin(
+        after.observation.segmentation,
+        [
+            sid
+            for sid, name in after.labels.items()
+            if name == SUPPORT_LABEL or _kind(name) == _kind(label)
+        ],
+    )
+    candidates = above & others & (seen[..., 2] < camera[2])
+    rays = seen[candidates] - camera
+    # where each ray comes down to the object's base height, behind what it sees
+    reach = (base_z - camera[2]) / rays[:, 2]
+    behind = camera[:2] + reach[:, None] * rays[:, :2]
+    near = np.linalg.norm(behind - centre, axis=1) <= TRACK_GATE_M
+    shown = int(np.isin(before.observation.segmentation, before.segment_ids(label)).sum())
+    return int(near.sum()) >= shown
+
+
 def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud) -> dict[K, Track]:
     """Each object — keyed by the caller, seen in its own earlier view under a label — in
     ``after`` (see the module docstring); one assignment over all of them, so that two
@@ -203,7 +240,8 @@ def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud
             left_share=left,
             lost=other is None
             and left >= LOST_SHARE
-            and not any(_kind(c) == _kind(label) for c, at in candidates.items() if at is not None),
+            and not any(_kind(c) == _kind(label) for c, at in candidates.items() if at is not None)
+            and not room_to_hide(before, label, after),
             shift=seen - centre if seen is not None and centre is not None else None,
             motion=motion,
         )

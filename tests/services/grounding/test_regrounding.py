@@ -14,7 +14,7 @@ from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.skill_generator import generate
 from services.grounding.grounder import GroundingContext
-from services.grounding.tracking import track_objects
+from services.grounding.tracking import room_to_hide, track_objects
 from services.grounding.vision import VisionModule
 from services.sim_robot.disturbance import Disturber
 from services.sim_robot.scenes import parts
@@ -117,6 +117,28 @@ def test_an_object_taken_out_of_the_cell_is_a_clear_error(robot):
     after = observe_now(robot)
     with pytest.raises(GroundingError, match=r"basket is no longer in view.*place is empty"):
         reground(vision, skill, before, previous, after)
+
+
+def test_an_object_that_may_be_behind_another_is_not_taken_for_gone(robot):
+    """The ball rolled behind the basket, out of the detector's sight, its place empty: it
+    may be hidden there, so its values are kept; the basket taken away has nothing that
+    could hide it, so it is gone."""
+    robot.reset(ResetRequest(scene="ball_basket", seed=6))
+    camera = np.asarray(robot.observe().camera_pose.position)
+    basket = parts.body_pos(robot.data, "basket")
+    away = (basket - camera)[:2] / np.linalg.norm((basket - camera)[:2])
+    beside = np.array([-away[1], away[0]])
+    parts.teleport(robot.model, robot.data, "ball", [*(basket[:2] + 0.15 * beside), 0.04])
+    before = observe_now(robot).scene
+    parts.teleport(robot.model, robot.data, "ball", [*(basket[:2] + 0.12 * away), 0.04])
+    after = GroundingContext(relabelled(observe_now(robot).observation, {"ball": None})).scene
+    track = track_objects({"ball": (before, "ball")}, after)["ball"]
+    assert track.label is None and track.left_share > 0.8
+    assert room_to_hide(before, "ball", after) and not track.lost
+    disturb(robot, "basket_taken", 6)
+    gone = observe_now(robot).scene
+    assert not room_to_hide(before, "basket", gone)
+    assert track_objects({"basket": (before, "basket")}, gone)["basket"].lost
 
 
 def relabelled(observation, names: dict[str, str | None]):
