@@ -78,6 +78,10 @@ class Grounding(Model):
     kind: Literal["grounding"] = "grounding"
     keypoints: dict[str, GroundedKeypoint] = Field(default_factory=dict)
     axes: dict[str, GroundedAxis] = Field(default_factory=dict)
+    goals_met: list[str] = Field(
+        default_factory=list,
+        description="re-groundings: the remaining subtasks whose goal this view shows holds",
+    )
 
     _canonical_kp = field_validator("keypoints")(classmethod(lambda cls, v: _canonical_keys(v)))
     _canonical_ax = field_validator("axes")(classmethod(lambda cls, v: _canonical_keys(v)))

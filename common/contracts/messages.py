@@ -232,6 +232,11 @@ class RegroundRequest(Model):
     grounding: int = Field(ge=1, description="the grounding whose values are updated")
     features: list[str] = Field(min_length=1)
     keep_objects: list[str] = Field(default_factory=list)
+    subtasks: list[str] = Field(
+        default_factory=list,
+        description="the remaining subtasks, in order: those whose goal the view shows holds "
+        "are named in the grounding's goals_met",
+    )
     mark: RegroundMark
 
 

@@ -65,6 +65,9 @@ class Regrounding(Model):
         default_factory=dict, description="latency by part: observe, commit, ground, compile"
     )
     moved_m: dict[str, float] = Field(default_factory=dict)
+    goals_met: list[str] = Field(
+        default_factory=list, description="subtasks skipped: their goal already held"
+    )
     error: str = ""
 
 

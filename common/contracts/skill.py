@@ -20,11 +20,30 @@ from common.contracts.features import FeatureBase
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
+class Goal(Model):
+    """A state of the world a subtask works toward, as a view can show it: ``object`` (a
+    label of the scene) ``relation`` ``place``. ``inside``: all of the object within the
+    place's opening, below its rim, and not held."""
+
+    relation: Literal["inside"] = Field(description="how the object stands to the place")
+    object: str = Field(min_length=1, description="label of the object, e.g. 'ball'")
+    place: str = Field(min_length=1, description="label of the place, e.g. 'basket'")
+
+    def text(self) -> str:
+        return f"{self.relation}({self.object}, {self.place})"
+
+
 class Subtask(Model):
     """One semantic phase of the task, with no controller detail."""
 
     name: str = Field(description="short snake_case name, e.g. 'approach_ball'")
     description: str = Field(description="one sentence saying what this phase achieves")
+    goal: Goal | None = Field(
+        default=None,
+        description="the state this subtask works toward; when a re-observation while the "
+        "program runs shows it already holds, the subtask is skipped (e.g. a trash piece an "
+        "earlier stroke pushed into the dustpan). Leave out for subtasks that must run anyway",
+    )
 
     @field_validator("name")
     @classmethod

@@ -9,6 +9,9 @@ those of held objects keep their values, they move with the gripper — and the 
 stage's latest version, so nothing upstream recomputes and feedback still starts from the
 run's chain as it was.
 
+The Vision Module also says which of the remaining subtasks' goals the new view shows
+already hold (``goals_met`` of the point's record): the runner skips those subtasks.
+
 Failures: a feature the Vision Module cannot find is asked for once more from a fresh
 observation, then ends the run (an object that vanished or left the camera's view); a
 program the compiler rejects (a target that left the workspace) ends it too; a peer that
@@ -23,6 +26,7 @@ import uuid
 
 from common.contracts.artifact import ArtifactCommit, Provenance, RegroundMark
 from common.contracts.errors import GroundingError, PeerUnavailableError, RemoteError
+from common.contracts.grounding import Grounding
 from common.contracts.messages import ArtifactReply, CompileRequest, RegroundRequest
 from common.contracts.outcome import Regrounding
 from common.contracts.program import Program
@@ -82,8 +86,9 @@ class BusRegrounder:
         for attempt in range(1, GROUNDING_ATTEMPTS + 1):
             mark = self._mark(step)
             observation = self._observe(mark)
+            remaining = list(dict.fromkeys(s.name for s in program.steps[step:]))
             try:
-                grounding = self._ground(mark, observation, features, held)
+                grounding, met = self._ground(mark, observation, features, held, remaining)
             except PeerUnavailableError as exc:
                 return None, self._record(
                     step, state, started, observation=observation, error=exc.message
@@ -115,7 +120,7 @@ class BusRegrounder:
                 grounding=grounding,
                 program=compiled.artifact.version,
             )
-            return content, record
+            return content, record.model_copy(update={"goals_met": met})
         raise AssertionError("unreachable: the last attempt returns or raises")
 
     def _timed(self, part: str, since: float) -> float:
@@ -143,8 +148,14 @@ class BusRegrounder:
         return reply.header.version
 
     def _ground(
-        self, mark: RegroundMark, observation: int, features: list[str], held: tuple[str, ...]
-    ) -> int:
+        self,
+        mark: RegroundMark,
+        observation: int,
+        features: list[str],
+        held: tuple[str, ...],
+        subtasks: list[str],
+    ) -> tuple[int, list[str]]:
+        """The re-grounding's version and the remaining subtasks whose goal already holds."""
         request = RegroundRequest(
             run_id=self.run_id,
             lifted_skill=self.lifted_skill,
@@ -152,9 +163,12 @@ class BusRegrounder:
             grounding=self.grounding,
             features=features,
             keep_objects=list(held),
+            subtasks=subtasks,
             mark=mark,
         )
-        return self._ask("ground", "grounding", "reground", request).artifact.version
+        artifact = self._ask("ground", "grounding", "reground", request).artifact
+        assert isinstance(artifact.content, Grounding)
+        return artifact.version, artifact.content.goals_met
 
     def _compile(self, mark: RegroundMark, grounding: int) -> ArtifactReply:
         request = CompileRequest(

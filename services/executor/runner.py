@@ -207,10 +207,14 @@ class _Run:
         start_time = self.state.time_s
         self._start()
         try:
-            for index in range(len(self.program.steps)):
+            index = 0
+            while index < len(self.program.steps):
                 if self._at_subtask_boundary(index):
-                    self._reground(index)
+                    index = self._reground(index)
+                    if index == len(self.program.steps):
+                        break
                 self._run_step(index, self.program.steps[index])
+                index += 1
         except _StopRunError as stop:
             self._safe_stop()
             return self._execution(stop.status, stop.reason, start_time)
@@ -242,9 +246,10 @@ class _Run:
             and any(c.features() for s in steps[index:] for c in s.controllers)
         )
 
-    def _reground(self, index: int) -> None:
+    def _reground(self, index: int) -> int:
         """Re-ground the rest of the program from a new observation; the features of held
-        objects keep following the gripper."""
+        objects keep following the gripper. Returns the step to run next: the subtasks
+        from ``index`` on whose goal the re-observation shows already holds are skipped."""
         assert self.runner.regrounder is not None and self.state is not None
         held = tuple(sorted(self.features.attached))
         try:
@@ -265,7 +270,7 @@ class _Run:
                     error=f"{type(exc).__name__}: {exc}; the run goes on with the program it had",
                 )
             )
-            return
+            return index
         if program is not None and len(program.steps) != len(self.program.steps):
             record = record.model_copy(
                 update={
@@ -281,6 +286,21 @@ class _Run:
             self.program = program
         self.regroundings.append(record)
         logger.info("%s", record.model_dump(exclude_defaults=True))
+        return self._skip_met(index, set(record.goals_met) if program is not None else set())
+
+    def _skip_met(self, index: int, met: set[str]) -> int:
+        """Record the steps from ``index`` on whose subtask's goal holds as skipped; the
+        index of the first one that is not."""
+        steps = self.program.steps
+        while index < len(steps) and steps[index].name in met:
+            self._record(
+                index,
+                steps[index],
+                "skipped",
+                message="its subtask's goal already held at the re-observation",
+            )
+            index += 1
+        return index
 
     def _run_step(self, index: int, step: ProgramStep) -> None:
         assert self.state is not None and self.setpoint is not None

@@ -23,7 +23,7 @@ from common.contracts.messages import (
     RoleInfo,
     WorkItem,
 )
-from common.contracts.skill import LiftedSkill
+from common.contracts.skill import Decomposition, Goal, LiftedSkill
 from common.lib.providers.base import Provider
 from common.lib.providers.config import POINTING_ROLE
 from common.lib.providers.registry import make_provider
@@ -109,7 +109,8 @@ class GroundingService(StageService):
         found is an error record of the re-grounding (and the error reply)."""
         clock = ProducerClock(self.store)
         read = self.store.read
-        lifted = read(request.run_id, "lifted_skill", request.lifted_skill).content
+        lifted_artifact = read(request.run_id, "lifted_skill", request.lifted_skill)
+        lifted = lifted_artifact.content
         previous_artifact = read(request.run_id, "grounding", request.grounding)
         previous = previous_artifact.content
         assert isinstance(lifted, LiftedSkill) and isinstance(previous, Grounding)
@@ -125,6 +126,7 @@ class GroundingService(StageService):
                 made_from=previous_artifact.inputs["observation"],
                 view=lambda version: self.cache.context(request.run_id, version),
                 names=self.cache.context(request.run_id, self._names_view(previous_artifact)),
+                goals=self._goals(request, lifted_artifact),
             )
         except Gta2Error as exc:
             self.store.commit_error(
@@ -150,6 +152,17 @@ class GroundingService(StageService):
             provenance=clock.provenance(self.producer, result),
             content=result.content,
         )
+
+    def _goals(self, request: RegroundRequest, lifted: Artifact) -> dict[str, Goal]:
+        """The goals of the request's remaining subtasks, from the decomposition the lifted
+        skill was made from, in their order."""
+        if not request.subtasks:
+            return {}
+        version = lifted.inputs["decomposition"]
+        decomposition = self.store.read(request.run_id, "decomposition", version).content
+        assert isinstance(decomposition, Decomposition)
+        goals = {s.name: s.goal for s in decomposition.subtasks if s.goal is not None}
+        return {name: goals[name] for name in request.subtasks if name in goals}
 
     def _names_view(self, previous: Artifact) -> int:
         """The observation version the run's own grounding was made from: the skill's

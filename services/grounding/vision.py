@@ -10,23 +10,24 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from common.contracts.artifact import Feedback
 from common.contracts.errors import ConfigError, GroundingError
-from common.contracts.features import Along, CrossProd, Negated, parse_feature
+from common.contracts.features import Along, CrossProd, Negated, ObjectKeypoint, parse_feature
 from common.contracts.grounding import Evidence, GroundedKeypoint, Grounding
 from common.contracts.observation import Observation
-from common.contracts.skill import LiftedSkill
+from common.contracts.skill import Goal, LiftedSkill
 from common.lib.edits import apply_edit
 from common.lib.perception.keypoint_names import KeypointName
 from common.lib.perception.labels import other_label
 from common.lib.providers.base import Provider
 from common.runtime.settings import GroundingSettings
 from services.grounding.feedback import Shift, UseOther, parse_feedback, shifted
+from services.grounding.goals import goal_holds
 from services.grounding.grounder import (
     GeometricLocator,
     GroundingContext,
@@ -111,6 +112,7 @@ class VisionModule:
         made_from: int,
         view: Callable[[int], GroundingContext],
         names: GroundingContext,
+        goals: Mapping[str, Goal] | None = None,
     ) -> GroundingResult:
         """``previous`` (made from observation version ``made_from``; ``view`` gives the
         context of a version; ``names``: the view whose labels the skill's keypoint names
@@ -127,6 +129,10 @@ class VisionModule:
         previous one than the settings' deadband (the re-observation's own noise) keeps the
         previous one, so that a still object does not jitter between re-groundings. A kept
         value's evidence names the observation it was measured in.
+
+        ``goals`` (remaining subtask → its goal, objects named as in ``names``): those the
+        re-observation shows already hold are listed in the result's ``goals_met``
+        (:mod:`services.grounding.goals`).
         """
         renew = renewed_features(previous, features, set(keep_objects))
         owners = _owners(previous)
@@ -136,7 +142,15 @@ class VisionModule:
             for name in renew
             if (owner := owners.get(name))
         }
+        goal_keys = _goal_objects(goals or {}, previous, names, measured, set(keep_objects))
+        objects.update({key: (view(key[0]).scene, key[1]) for key in goal_keys.values()})
         tracks = track_objects(objects, context.scene)
+        now = {label: tracks[key].label for label, key in goal_keys.items()}
+        met = [
+            subtask
+            for subtask, goal in (goals or {}).items()
+            if goal_holds(context.scene, goal, now)
+        ]
         kept: dict[str, str] = {}
         seen: set[str] = set()
         for name in sorted(renew):
@@ -195,6 +209,7 @@ class VisionModule:
         updated = ground_features(
             lifted.features(), context, self.locator(), known=measured_now
         ).grounding
+        updated = updated.model_copy(update={"goals_met": met})
         return GroundingResult(
             _provenance_of_kept(updated, previous, measured),
             provider=result.provider,
@@ -253,6 +268,33 @@ def _consistent(
                 old_axis, f"re-observed on {support} points, {before} before: kept"
             )
     return Grounding(keypoints=keypoints, axes=axes)
+
+
+def _goal_objects(
+    goals: Mapping[str, Goal],
+    previous: Grounding,
+    names: GroundingContext,
+    measured: dict[str, int],
+    held: set[str],
+) -> dict[str, tuple[int, str]]:
+    """Each object a goal names (as ``names`` labels it) → the view it was last measured in
+    and its label there: that of its keypoints measured last. Held objects, and objects no
+    keypoint lies on, are left out (their goals do not hold)."""
+    wanted = {label for goal in goals.values() for label in (goal.object, goal.place)}
+    found: dict[str, tuple[int, str]] = {}
+    for name, keypoint in previous.keypoints.items():
+        feature = parse_feature(name)
+        if (
+            keypoint.object is None
+            or keypoint.object in held
+            or not isinstance(feature, ObjectKeypoint)
+        ):
+            continue
+        label = names.split(feature).label  # type: ignore[arg-type]
+        key = (measured[name], keypoint.object)
+        if label in wanted and key[0] >= found.get(label, (0, ""))[0]:
+            found[label] = key
+    return found
 
 
 def _measured_in(grounding: Grounding, made_from: int) -> dict[str, int]:

@@ -17,7 +17,7 @@ import numpy as np
 
 from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
-from common.contracts.skill import Decomposition, Subtask
+from common.contracts.skill import Decomposition, Goal, Subtask
 from common.lib.perception.bulk import fitted_bulk
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.words import slug, words_of
@@ -42,20 +42,22 @@ class Plan:
     def __init__(self) -> None:
         self.subtasks: list[Subtask] = []
 
-    def add(self, name: str, description: str) -> None:
+    def add(self, name: str, description: str, goal: Goal | None = None) -> None:
         """Append a subtask; a repeated name gets a numeric suffix."""
         base, names, n = slug(name), {s.name for s in self.subtasks}, 2
         unique = base
         while unique in names:
             unique, n = f"{base}_{n}", n + 1
-        self.subtasks.append(Subtask(name=unique, description=description))
+        self.subtasks.append(Subtask(name=unique, description=description, goal=goal))
 
-    def pick(self, label: str, lift: str | None = None) -> None:
-        """Approach, descend, grasp and lift ``label``."""
+    def pick(self, label: str, lift: str | None = None, into: str | None = None) -> None:
+        """Approach, descend, grasp and lift ``label``; ``into``: the container it is picked
+        for (the reach for it is the goal's, skipped when it is in there already)."""
         s = slug(label)
-        self.add(f"approach_{s}", f"Move the open gripper above the {label}.")
-        self.add(f"descend_to_{s}", f"Lower the open gripper around the {label}.")
-        self.add(f"grasp_{s}", f"Close the gripper on the {label}.")
+        goal = Goal(relation="inside", object=label, place=into) if into else None
+        self.add(f"approach_{s}", f"Move the open gripper above the {label}.", goal)
+        self.add(f"descend_to_{s}", f"Lower the open gripper around the {label}.", goal)
+        self.add(f"grasp_{s}", f"Close the gripper on the {label}.", goal)
         self.add(f"lift_{s}", lift or f"Lift the {label} off the table.")
 
     def place(self, label: str, target: str, obstacle: str | None = None) -> None:
@@ -86,7 +88,7 @@ def _place(b: Binding, plan: Plan) -> str:
     moved = b.moved_object()
     target = b.destination(moved)
     obstacle = b.obstacle()
-    plan.pick(moved)
+    plan.pick(moved, into=target)
     plan.place(moved, target, obstacle)
     wall = f", lifting it over the {obstacle}" if obstacle else ""
     return f"Pick the {moved} up, carry it over the {target}{wall} and let it go inside."
@@ -176,7 +178,7 @@ def _sort(b: Binding, plan: Plan) -> str:
         if reason is not None:
             left.append(f"the {item} ({reason})")
             continue
-        plan.pick(item)
+        plan.pick(item, into=target)
         plan.place(item, target)
     staying = f" Left where it is: {'; '.join(left)}." if left else ""
     return (
@@ -321,18 +323,23 @@ def _sweep(b: Binding, plan: Plan) -> str:
     pieces.sort(key=lambda o: (-b.measure.distance_xy(o, pan), o))
     for piece in pieces:
         s = slug(piece)
+        goal = Goal(relation="inside", object=piece, place=pan)
         plan.add(
             f"approach_behind_{s}",
             f"Hold the {tool} above the table behind {piece}, on its far side from the {pan}.",
+            goal,
         )
         plan.add(
-            f"lower_{slug(tool)}_behind_{s}", f"Lower the {tool} onto the table behind {piece}."
+            f"lower_{slug(tool)}_behind_{s}",
+            f"Lower the {tool} onto the table behind {piece}.",
+            goal,
         )
         plan.add(
             f"sweep_{s}_to_{slug(pan)}_lip",
             f"Sweep {piece} along the table up to the {pan}'s lip, in line with the {pan}.",
+            goal,
         )
-        plan.add(f"push_{s}_into_{slug(pan)}", f"Push {piece} straight into the {pan}.")
+        plan.add(f"push_{s}_into_{slug(pan)}", f"Push {piece} straight into the {pan}.", goal)
         plan.add(f"lift_{slug(tool)}_after_{s}", f"Lift the {tool} off the {pan}.")
     return (
         f"Sweep each piece up to the {pan}'s lip and then straight in (the brush enters square "
