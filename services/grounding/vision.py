@@ -209,9 +209,9 @@ class VisionModule:
         updated = ground_features(
             lifted.features(), context, self.locator(), known=measured_now
         ).grounding
-        updated = updated.model_copy(update={"goals_met": met})
+        updated = _provenance_of_kept(updated, previous, measured)
         return GroundingResult(
-            _provenance_of_kept(updated, previous, measured),
+            updated.model_copy(update={"goals_met": met}),
             provider=result.provider,
             model=result.model,
             calls=result.calls,
