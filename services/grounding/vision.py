@@ -146,10 +146,11 @@ class VisionModule:
         objects.update({key: (view(key[0]).scene, key[1]) for key in goal_keys.values()})
         tracks = track_objects(objects, context.scene)
         now = {label: tracks[key].label for label, key in goal_keys.items()}
+        earlier = {label: objects[key] for label, key in goal_keys.items()}
         met = [
             subtask
             for subtask, goal in (goals or {}).items()
-            if goal_holds(context.scene, goal, now)
+            if goal_holds(context.scene, goal, now, earlier)
         ]
         kept: dict[str, str] = {}
         seen: set[str] = set()
