@@ -142,8 +142,12 @@ class VisionModule:
             for name in renew
             if (owner := owners.get(name))
         }
-        goal_keys = _goal_objects(goals or {}, previous, names, measured, set(keep_objects))
-        objects.update({key: (view(key[0]).scene, key[1]) for key in goal_keys.values()})
+        # every object seen before takes part in the assignment, so that a goal's piece is
+        # not given the label of another of its kind that is done with (in the dustpan)
+        last_seen = _last_seen(previous, names, measured, set(keep_objects))
+        objects.update({key: (view(key[0]).scene, key[1]) for key in last_seen.values()})
+        wanted = {label for goal in (goals or {}).values() for label in (goal.object, goal.place)}
+        goal_keys = {label: key for label, key in last_seen.items() if label in wanted}
         tracks = track_objects(objects, context.scene)
         now = {label: tracks[key].label for label, key in goal_keys.items()}
         earlier = {label: objects[key] for label, key in goal_keys.items()}
@@ -271,17 +275,12 @@ def _consistent(
     return Grounding(keypoints=keypoints, axes=axes)
 
 
-def _goal_objects(
-    goals: Mapping[str, Goal],
-    previous: Grounding,
-    names: GroundingContext,
-    measured: dict[str, int],
-    held: set[str],
+def _last_seen(
+    previous: Grounding, names: GroundingContext, measured: dict[str, int], held: set[str]
 ) -> dict[str, tuple[int, str]]:
-    """Each object a goal names (as ``names`` labels it) → the view it was last measured in
-    and its label there: that of its keypoints measured last. Held objects, and objects no
-    keypoint lies on, are left out (their goals do not hold)."""
-    wanted = {label for goal in goals.values() for label in (goal.object, goal.place)}
+    """Each object a keypoint lies on (as ``names`` labels it) → the view it was last
+    measured in and its label there: that of its keypoints measured last. Held objects are
+    left out."""
     found: dict[str, tuple[int, str]] = {}
     for name, keypoint in previous.keypoints.items():
         feature = parse_feature(name)
@@ -293,7 +292,7 @@ def _goal_objects(
             continue
         label = names.split(feature).label  # type: ignore[arg-type]
         key = (measured[name], keypoint.object)
-        if label in wanted and key[0] >= found.get(label, (0, ""))[0]:
+        if key[0] >= found.get(label, (0, ""))[0]:
             found[label] = key
     return found
 
