@@ -66,7 +66,9 @@ class Regrounding(Model):
     )
     moved_m: dict[str, float] = Field(default_factory=dict)
     goals_met: list[str] = Field(
-        default_factory=list, description="subtasks skipped: their goal already held"
+        default_factory=list,
+        description="remaining subtasks whose goal the re-observation showed holding; those "
+        "next in line were skipped",
     )
     error: str = ""
 
@@ -109,10 +111,11 @@ def _regrounding_line(point: Regrounding) -> str:
     if point.error:
         return f"{head}: FAILED {point.error}"
     moved = ", ".join(f"{k} {v * 100:.1f} cm" for k, v in sorted(point.moved_m.items()))
+    met = f"; goal already holds: {', '.join(point.goals_met)}" if point.goals_met else ""
     return (
         f"{head}: observation v{point.observation} → grounding v{point.grounding} → "
         f"program v{point.program} in {point.latency_s * 1000:.0f} ms; "
-        f"moved: {moved or 'nothing'}"
+        f"moved: {moved or 'nothing'}{met}"
     )
 
 

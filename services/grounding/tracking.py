@@ -11,8 +11,9 @@ one (``after``), from the same camera:
 
 * **identity** — each object of ``before`` is matched to the label in ``after`` of its kind
   (same head noun: "trash 2" and "pink trash" are both trash) and of its colour (the
-  chromaticity of its pixels within :data:`HUE_TOLERANCE`: the scribble that lost its
-  adjective "red" is not the blue one) whose points lie nearest its own, within
+  detector's colour words where both labels carry one, else the chromaticity of its pixels
+  within :data:`HUE_TOLERANCE`: the scribble that lost its adjective "red" is not the blue
+  one) whose points lie nearest its own, within
   :data:`TRACK_GATE_M`; nearest pairs first, each label taken once;
 * **visibility** — over the object's pixels in ``before``, the share where ``after`` sees
   another object (the arm, the tool in hand, a neighbour) nearer the camera
@@ -44,7 +45,7 @@ import numpy as np
 from common.contracts.errors import GroundingError
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.registration import Motion, rigid_motion
-from common.lib.perception.words import head_noun
+from common.lib.perception.words import colours_of, head_noun
 
 K = TypeVar("K", bound=Hashable)
 
@@ -139,6 +140,13 @@ def _chromaticity(scene: SceneCloud, label: str) -> np.ndarray | None:
 
 
 def _same_colour(before: SceneCloud, label: str, after: SceneCloud, other: str) -> bool:
+    """Whether ``other`` of ``after`` may be ``label`` of ``before`` by colour: the
+    detector's colour words when both labels have them (it names colours only to tell
+    objects of one kind apart, and grey and blue lie closer in chromaticity than the
+    tolerance), else the pixels' chromaticity."""
+    words, other_words = colours_of(label), colours_of(other)
+    if words and other_words:
+        return bool(words & other_words)
     first, second = _chromaticity(before, label), _chromaticity(after, other)
     if first is None or second is None:
         return True
