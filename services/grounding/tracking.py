@@ -117,7 +117,8 @@ class Track:
         )
 
 
-def _kind(label: str) -> str:
+def object_kind(label: str) -> str:
+    """The kind of object a label names (its head noun: "grey trash 2" → "trash")."""
     return head_noun(label) or label
 
 
@@ -194,7 +195,7 @@ def room_to_hide(before: SceneCloud, label: str, after: SceneCloud) -> bool:
         [
             sid
             for sid, name in after.labels.items()
-            if name == SUPPORT_LABEL or _kind(name) == _kind(label)
+            if name == SUPPORT_LABEL or object_kind(name) == object_kind(label)
         ],
     )
     candidates = above & others & (seen[..., 2] < camera[2])
@@ -212,17 +213,17 @@ def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud
     ``after`` (see the module docstring); one assignment over all of them, so that two
     objects last seen in different views never take the same label."""
     centres = {key: _centre(before, label) for key, (before, label) in objects.items()}
-    kinds = {_kind(label) for _before, label in objects.values()}
+    kinds = {object_kind(label) for _before, label in objects.values()}
     candidates = {
         label: _centre(after, label)
         for label in set(after.labels.values())
-        if _kind(label) in kinds
+        if object_kind(label) in kinds
     }
     pairs = []
     for key, (before, label) in objects.items():
         centre = centres[key]
         for other, seen in candidates.items():
-            if centre is None or seen is None or _kind(other) != _kind(label):
+            if centre is None or seen is None or object_kind(other) != object_kind(label):
                 continue
             distance = float(np.linalg.norm(seen - centre))
             if distance <= TRACK_GATE_M and _same_colour(before, label, after, other):
@@ -248,7 +249,11 @@ def track_objects(objects: Mapping[K, tuple[SceneCloud, str]], after: SceneCloud
             left_share=left,
             lost=other is None
             and left >= LOST_SHARE
-            and not any(_kind(c) == _kind(label) for c, at in candidates.items() if at is not None)
+            and not any(
+                object_kind(c) == object_kind(label)
+                for c, at in candidates.items()
+                if at is not None
+            )
             and not room_to_hide(before, label, after),
             shift=seen - centre if seen is not None and centre is not None else None,
             motion=motion,

@@ -38,7 +38,7 @@ from services.grounding.grounder import (
     kept_value,
 )
 from services.grounding.pointing import PointingLocator
-from services.grounding.tracking import Track, track_objects
+from services.grounding.tracking import Track, object_kind, track_objects
 
 
 @dataclass
@@ -149,7 +149,10 @@ class VisionModule:
         wanted = {label for goal in (goals or {}).values() for label in (goal.object, goal.place)}
         goal_keys = {label: key for label, key in last_seen.items() if label in wanted}
         tracks = track_objects(objects, context.scene)
-        now = {label: tracks[key].label for label, key in goal_keys.items()}
+        now = {
+            label: tracks[key].label if _unambiguous(key, last_seen, tracks) else None
+            for label, key in goal_keys.items()
+        }
         earlier = {label: objects[key] for label, key in goal_keys.items()}
         met = [
             subtask
@@ -295,6 +298,20 @@ def _last_seen(
         if key[0] >= found.get(label, (0, ""))[0]:
             found[label] = key
     return found
+
+
+def _unambiguous(
+    key: tuple[int, str], last_seen: dict[str, tuple[int, str]], tracks: Mapping
+) -> bool:
+    """Whether the label ``key``'s object was given is surely its own: every other object of
+    its kind was found too. One of them not found (under the brush, say) may be the one
+    seen, where its last view, older, put it farther away."""
+    kind = object_kind(key[1])
+    return all(
+        tracks[other].label is not None
+        for other in last_seen.values()
+        if other != key and object_kind(other[1]) == kind
+    )
 
 
 def _measured_in(grounding: Grounding, made_from: int) -> dict[str, int]:
