@@ -115,6 +115,8 @@ class GroundingService(StageService):
         previous = previous_artifact.content
         assert isinstance(lifted, LiftedSkill) and isinstance(previous, Grounding)
         inputs = {"lifted_skill": request.lifted_skill, "observation": request.observation}
+        goals_all = self._goals(request.run_id, lifted_artifact)
+        goals = {name: goals_all[name] for name in request.subtasks if name in goals_all}
         try:
             context = self.cache.context(request.run_id, request.observation)
             result = self.vision.reground(
@@ -126,7 +128,8 @@ class GroundingService(StageService):
                 made_from=previous_artifact.inputs["observation"],
                 view=lambda version: self.cache.context(request.run_id, version),
                 names=self.cache.context(request.run_id, self._names_view(previous_artifact)),
-                goals=self._goals(request, lifted_artifact),
+                goals=goals,
+                watch={label for goal in goals_all.values() for label in (goal.object, goal.place)},
             )
         except Gta2Error as exc:
             self.store.commit_error(
@@ -153,16 +156,12 @@ class GroundingService(StageService):
             content=result.content,
         )
 
-    def _goals(self, request: RegroundRequest, lifted: Artifact) -> dict[str, Goal]:
-        """The goals of the request's remaining subtasks, from the decomposition the lifted
-        skill was made from, in their order."""
-        if not request.subtasks:
-            return {}
+    def _goals(self, run_id: str, lifted: Artifact) -> dict[str, Goal]:
+        """Subtask → goal, from the decomposition the lifted skill was made from."""
         version = lifted.inputs["decomposition"]
-        decomposition = self.store.read(request.run_id, "decomposition", version).content
+        decomposition = self.store.read(run_id, "decomposition", version).content
         assert isinstance(decomposition, Decomposition)
-        goals = {s.name: s.goal for s in decomposition.subtasks if s.goal is not None}
-        return {name: goals[name] for name in request.subtasks if name in goals}
+        return {s.name: s.goal for s in decomposition.subtasks if s.goal is not None}
 
     def _names_view(self, previous: Artifact) -> int:
         """The observation version the run's own grounding was made from: the skill's

@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,6 +113,7 @@ class VisionModule:
         view: Callable[[int], GroundingContext],
         names: GroundingContext,
         goals: Mapping[str, Goal] | None = None,
+        watch: Collection[str] = (),
     ) -> GroundingResult:
         """``previous`` (made from observation version ``made_from``; ``view`` gives the
         context of a version; ``names``: the view whose labels the skill's keypoint names
@@ -132,9 +133,21 @@ class VisionModule:
 
         ``goals`` (remaining subtask → its goal, objects named as in ``names``): those the
         re-observation shows already hold are listed in the result's ``goals_met``
-        (:mod:`services.grounding.goals`).
+        (:mod:`services.grounding.goals`). The keypoints of the objects in ``watch`` (every
+        goal's, labelled as in ``names``) are grounded anew too, so that each is last seen
+        recently: a view of one done with long ago would lend its label to another.
         """
-        renew = renewed_features(previous, features, set(keep_objects))
+        needed = renewed_features(previous, features, set(keep_objects))
+        # the objects goals name are followed even once their steps are done, so that the
+        # last view of each is recent (a piece swept in is seen in the dustpan, not where
+        # it lay before its stroke)
+        followed = [
+            name
+            for name in previous.keypoints
+            if isinstance(feature := parse_feature(name), ObjectKeypoint)
+            and names.split(feature).label in set(watch)
+        ]
+        renew = needed | renewed_features(previous, followed, set(keep_objects))
         owners = _owners(previous)
         measured = _measured_in(previous, made_from)
         objects = {
@@ -164,6 +177,9 @@ class VisionModule:
         for name in sorted(renew):
             track = tracks.get((measured.get(name, made_from), owners.get(name) or ""))
             if track is None:
+                continue
+            if track.lost and name not in needed:
+                kept[name] = "gone from view, and no remaining step needs it: kept"
                 continue
             if track.lost:
                 raise GroundingError(

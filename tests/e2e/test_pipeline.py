@@ -20,6 +20,7 @@ from common.contracts import codec
 from common.contracts.artifact import Feedback, TaskRequest
 from common.contracts.messages import Empty, ErrorReply, Health, SkillSave
 from common.contracts.stages import downstream
+from common.contracts.tasks import TASKS
 from common.runtime.client import Gta2Client
 from common.runtime.recordings import recording_path
 from services.viz.entities import regrounded_keypoint
@@ -237,6 +238,35 @@ def test_a_basket_moved_after_the_grasp_is_followed_by_regrounding(system):
     (chunk,) = read(path).temporal_chunks(entity)
     assert "robot_time_v1" in chunk.to_record_batch().schema.names
     assert f"⟲ re-grounding {grounding.reground.point} while program v1 ran" in shown.stdout
+
+
+def test_pieces_an_earlier_stroke_swept_in_are_not_swept_again(system):
+    """Realistic sweep, re-grounding at subtask boundaries: the first strokes push the other
+    pieces into the dustpan; the re-observation sees them there and their subtasks are
+    skipped, and the run completes with every piece in."""
+    with system.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(
+            instruction=TASKS["sweep"].instruction,
+            scene="sweep",
+            seed=31013,
+            condition="realistic",
+            regrounding="subtask",
+        )
+        run_id = client.submit(request)
+        detail = client.wait(run_id, timeout_s=900)
+        execution = client.store.read(run_id, "execution").content
+        evaluation = client.store.read(run_id, "evaluation").content
+        summary = execution.summary(detail=True)
+        assert detail.run.status == "completed" and evaluation.success, summary
+        skipped = [s for s in execution.steps if s.status == "skipped"]
+        assert skipped, summary
+        for step in skipped:
+            before = [p for p in execution.regroundings if p.step <= step.index]
+            assert step.name in before[-1].goals_met, summary
+        assert not any(s.name.startswith("lift") for s in skipped)
+    shown = gta2(system, "show", run_id, "--detail")
+    assert "goal already holds: " in shown.stdout
 
 
 def test_an_object_taken_away_ends_the_run_with_a_regrounding_error(system):

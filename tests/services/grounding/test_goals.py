@@ -88,6 +88,7 @@ def test_a_regrounding_names_the_subtasks_whose_piece_is_already_in(robot):
         view={1: before, 2: after}.__getitem__,
         names=before,
         goals=goals,
+        watch={*pieces, "dustpan"},
     ).grounding
     expected = [name for name, goal in goals.items() if goal.object == piece]
     assert result.goals_met == expected and len(expected) == 4
