@@ -319,12 +319,13 @@ def _last_seen(
 def _unambiguous(
     key: tuple[int, str], last_seen: dict[str, tuple[int, str]], tracks: Mapping
 ) -> bool:
-    """Whether the label ``key``'s object was given is surely its own: every other object of
-    its kind was found too. One of them not found (under the brush, say) may be the one
-    seen, where its last view, older, put it farther away."""
+    """Whether the label ``key``'s object was given is surely its own: no other object of
+    its kind, last seen in an older view, went unfound. Such a one (under the brush, say)
+    may be the one seen, where its older view put it farther away; one last seen as
+    recently lost out to this one in the assignment by distance."""
     kind = object_kind(key[1])
-    return all(
-        tracks[other].label is not None
+    return not any(
+        tracks[other].label is None and other[0] < key[0]
         for other in last_seen.values()
         if other != key and object_kind(other[1]) == kind
     )
