@@ -21,7 +21,8 @@ It interprets a typed program; it never evaluates code.
 * **Re-grounding.** With a :class:`Regrounder` set, each subtask boundary whose rest reads a
   feature asks it for the rest recompiled from a new observation; the features it moved are
   taken (held objects' keep following the gripper), and a re-grounding that says the rest
-  cannot run ends the run as ``aborted``.
+  cannot run ends the run as ``aborted``. The subtasks next in line whose goal the
+  re-observation shows already holds (``Regrounding.goals_met``) are ``skipped``.
 
 The result is an :class:`~common.contracts.outcome.Execution` with one outcome per step.
 """
@@ -79,7 +80,8 @@ class Regrounder(Protocol):
         self, step: int, state: RobotState, program: Program, held: tuple[str, ...]
     ) -> tuple[Program | None, Regrounding]:
         """Before ``step`` (0-based): the recompiled program (None: go on with ``program``,
-        e.g. a peer did not answer) and the point's record. ``held``: objects moving with
+        e.g. a peer did not answer) and the point's record, which names the remaining
+        subtasks whose goal already holds. ``held``: objects moving with
         the gripper. Raises a Gta2Error when the rest cannot run (a feature that is no
         longer found, a target that left the workspace)."""
         ...
