@@ -249,7 +249,7 @@ def test_pieces_an_earlier_stroke_swept_in_are_not_swept_again(system):
         request = TaskRequest(
             instruction=TASKS["sweep"].instruction,
             scene="sweep",
-            seed=31013,
+            seed=31015,
             condition="realistic",
             regrounding="subtask",
         )

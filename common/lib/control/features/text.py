@@ -9,6 +9,7 @@ white space are forgiven. The forms are tried in this order: a prefix (``-a``), 
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from typing import Annotated, Any
@@ -128,11 +129,22 @@ def _parse(text: str, original: str) -> FeatureBase:
     raise SchemaError(f"cannot parse feature {original!r}: expected {_expected()}")
 
 
+@functools.lru_cache(maxsize=4096)
+def _parse_normalised(text: str) -> FeatureBase:
+    """:func:`_parse` of a normalised text, kept: features are immutable, and a program's
+    compile and every re-grounding parse the same few hundred texts again."""
+    return _parse(text, text)
+
+
 def parse_feature(text: str) -> Feature:
     """Parse any feature's textual form (case and white space are forgiven)."""
     if not isinstance(text, str):
         raise SchemaError(f"a feature is written as text, got {type(text).__name__}")
-    return _parse(_normalise(text), text)  # type: ignore[return-value]
+    normalised = _normalise(text)
+    try:
+        return _parse_normalised(normalised)  # type: ignore[return-value]
+    except SchemaError:
+        return _parse(normalised, text)  # type: ignore[return-value]  # raises, naming `text`
 
 
 def parse_keypoint(text: str) -> KeypointFeature:
