@@ -141,11 +141,12 @@ class VisionModule:
         # the objects goals name are followed even once their steps are done, so that the
         # last view of each is recent (a piece swept in is seen in the dustpan, not where
         # it lay before its stroke)
+        watched = set(watch)
         followed = [
             name
             for name in previous.keypoints
             if isinstance(feature := parse_feature(name), ObjectKeypoint)
-            and names.split(feature).label in set(watch)
+            and names.split(feature).label in watched
         ]
         renew = needed | renewed_features(previous, followed, set(keep_objects))
         owners = _owners(previous)
@@ -159,19 +160,8 @@ class VisionModule:
         # not given the label of another of its kind that is done with (in the dustpan)
         last_seen = _last_seen(previous, names, measured, set(keep_objects))
         objects.update({key: (view(key[0]).scene, key[1]) for key in last_seen.values()})
-        wanted = {label for goal in (goals or {}).values() for label in (goal.object, goal.place)}
-        goal_keys = {label: key for label, key in last_seen.items() if label in wanted}
         tracks = track_objects(objects, context.scene)
-        now = {
-            label: tracks[key].label if _unambiguous(key, last_seen, tracks) else None
-            for label, key in goal_keys.items()
-        }
-        earlier = {label: objects[key] for label, key in goal_keys.items()}
-        met = [
-            subtask
-            for subtask, goal in (goals or {}).items()
-            if goal_holds(context.scene, goal, now, earlier)
-        ]
+        met = _goals_met(goals or {}, context, last_seen, tracks, objects)
         kept: dict[str, str] = {}
         seen: set[str] = set()
         for name in sorted(renew):
@@ -314,6 +304,28 @@ def _last_seen(
         if key[0] >= found.get(label, (0, ""))[0]:
             found[label] = key
     return found
+
+
+def _goals_met(
+    goals: Mapping[str, Goal],
+    context: GroundingContext,
+    last_seen: dict[str, tuple[int, str]],
+    tracks: Mapping,
+    objects: Mapping,
+) -> list[str]:
+    """The subtasks of ``goals`` whose goal holds in ``context``, each object found where
+    its track puts it (not at all when the match is ambiguous), the place's size as last
+    measured (:func:`services.grounding.goals.goal_holds`)."""
+    wanted = {label for goal in goals.values() for label in (goal.object, goal.place)}
+    keys = {label: key for label, key in last_seen.items() if label in wanted}
+    now = {
+        label: tracks[key].label if _unambiguous(key, last_seen, tracks) else None
+        for label, key in keys.items()
+    }
+    earlier = {label: objects[key] for label, key in keys.items()}
+    return [
+        subtask for subtask, goal in goals.items() if goal_holds(context.scene, goal, now, earlier)
+    ]
 
 
 def _unambiguous(
