@@ -26,6 +26,9 @@ one (``after``), from the same camera:
   tool in hand, a container's wall) standing in front of the surface the object stood on,
   within :data:`TRACK_GATE_M` of its place, over at least as many pixels as the object
   showed (:func:`room_to_hide`): a piece swept into the dustpan under the brush is not gone;
+* **support** — an object hidden where it was that lies on another (most of the pixels
+  around it are that object's, :func:`support_of`) moves with it: a scribble under the eraser
+  goes where its whiteboard's registered motion takes it;
 * **motion** — how the object moved: its points registered from the earlier view onto the
   new one (:func:`~common.lib.perception.registration.rigid_motion`, from the shift of their
   median); a re-grounded value farther than :data:`AGREE_M` (:data:`AGREE_DEG`) from where
@@ -36,7 +39,7 @@ one (``after``), from the same camera:
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping
+from collections.abc import Collection, Hashable, Mapping
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -172,6 +175,65 @@ def _shares(
     # lies within the depth margin of the table it stood on)
     left = (change > DEPTH_MARGIN_M) | np.isin(seen_now, after.segment_ids(SUPPORT_LABEL))
     return float(np.mean(hidden)), float(np.mean(left))
+
+
+SUPPORT_RING_PX = 4
+"""Width of the ring of pixels around an object whose labels say what it lies on (px)."""
+SUPPORT_MAJORITY = 0.5
+"""Share of that ring one label must hold to be the object's support."""
+NEVER_SUPPORT = frozenset({SUPPORT_LABEL, "robot"})
+"""The table does not move; the arm holds, it does not carry what lies on it."""
+
+
+def _dilated(mask: np.ndarray, pixels: int) -> np.ndarray:
+    """``mask`` grown by ``pixels`` in each of the four directions, step by step."""
+    grown = mask.copy()
+    for _ in range(pixels):
+        step = grown.copy()
+        step[1:] |= grown[:-1]
+        step[:-1] |= grown[1:]
+        step[:, 1:] |= grown[:, :-1]
+        step[:, :-1] |= grown[:, 1:]
+        grown = step
+    return grown
+
+
+def support_of(scene: SceneCloud, label: str, held: Collection[str] = ()) -> str | None:
+    """What ``label`` lies on or is drawn on, as its surroundings in the image show: the
+    label of most (:data:`SUPPORT_MAJORITY`) of a ring of pixels around it — not the table,
+    the arm, an object ``held`` by it or one of its own kind; None when no such label holds
+    most of the ring."""
+    segmentation = scene.observation.segmentation
+    mask = np.isin(segmentation, scene.segment_ids(label))
+    if not mask.any():
+        return None
+    ring = segmentation[_dilated(mask, SUPPORT_RING_PX) & ~mask]
+    ids, counts = np.unique(ring[ring >= 0], return_counts=True)
+    if not len(ids):
+        return None
+    best = int(np.argmax(counts))
+    name = scene.labels.get(int(ids[best]))
+    if (
+        name is None
+        or name in NEVER_SUPPORT
+        or name in held
+        or object_kind(name) == object_kind(label)
+    ):
+        return None
+    return name if counts[best] >= SUPPORT_MAJORITY * len(ring) else None
+
+
+def support_motion(
+    before: SceneCloud, label: str, after: SceneCloud, held: Collection[str] = ()
+) -> Motion | None:
+    """The registered motion between the two views of what ``label`` lies on
+    (:func:`support_of`), None when it has none or its motion is not seen: a scribble hidden
+    under the eraser moved with the whiteboard it is drawn on."""
+    support = support_of(before, label, held)
+    if support is None:
+        return None
+    track = track_objects({support: (before, support)}, after)[support]
+    return track.motion if track.label is not None and not track.hidden else None
 
 
 def room_to_hide(before: SceneCloud, label: str, after: SceneCloud) -> bool:

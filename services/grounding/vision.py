@@ -24,6 +24,7 @@ from common.contracts.skill import Goal, LiftedSkill
 from common.lib.edits import apply_edit
 from common.lib.perception.keypoint_names import KeypointName
 from common.lib.perception.labels import other_label
+from common.lib.perception.registration import Motion
 from common.lib.providers.base import Provider
 from common.runtime.settings import GroundingSettings
 from services.grounding.feedback import Shift, UseOther, parse_feedback, shifted
@@ -38,7 +39,7 @@ from services.grounding.grounder import (
     kept_value,
 )
 from services.grounding.pointing import PointingLocator
-from services.grounding.tracking import Track, object_kind, track_objects
+from services.grounding.tracking import Track, object_kind, support_motion, track_objects
 
 
 @dataclass
@@ -163,6 +164,8 @@ class VisionModule:
         tracks = track_objects(objects, context.scene)
         met = _goals_met(goals or {}, context, last_seen, tracks, objects)
         kept: dict[str, str] = {}
+        supports: dict[str, Motion | None] = {}  # owner → its support's motion
+        carried_along: dict[str, Motion] = {}  # hidden values that move with their support
         seen: set[str] = set()
         for name in sorted(renew):
             track = tracks.get((measured.get(name, made_from), owners.get(name) or ""))
@@ -178,7 +181,15 @@ class VisionModule:
                     hint="put it back in the cell and retry the execution",
                 )
             if track.hidden:
-                kept[name] = track.note()
+                owner = owners[name]
+                if owner not in supports:
+                    before = view(measured.get(name, made_from)).scene
+                    supports[owner] = support_motion(before, owner, context.scene, keep_objects)
+                if supports[owner] is not None:
+                    carried_along[name] = supports[owner]
+                kept[name] = track.note() + (
+                    ", moved with what it lies on" if supports[owner] else ""
+                )
             elif track.label is None:
                 kept[name] = "not found in the re-observation: kept"
             else:
@@ -192,7 +203,7 @@ class VisionModule:
 
         def carried(values: dict, wanted) -> dict:
             return {
-                k: kept_value(v, kept[k]) if k in kept else v
+                k: kept_value(_moved(v, carried_along.get(k)), kept[k]) if k in kept else v
                 for k, v in values.items()
                 if wanted(k)
             }
@@ -304,6 +315,17 @@ def _last_seen(
         if key[0] >= found.get(label, (0, ""))[0]:
             found[label] = key
     return found
+
+
+def _moved(value, motion: Motion | None):
+    """A keypoint or axis carried by ``motion`` (unchanged without one)."""
+    if motion is None:
+        return value
+    if isinstance(value, GroundedKeypoint):
+        position = motion.point(np.asarray(value.position))
+        return value.model_copy(update={"position": tuple(float(c) for c in position)})
+    vector = motion.direction(np.asarray(value.vector))
+    return value.model_copy(update={"vector": tuple(float(c) for c in vector)})
 
 
 def _goals_met(

@@ -14,7 +14,7 @@ from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.skill_generator import generate
 from services.grounding.grounder import GroundingContext
-from services.grounding.tracking import room_to_hide, track_objects
+from services.grounding.tracking import room_to_hide, support_motion, support_of, track_objects
 from services.grounding.vision import VisionModule
 from services.sim_robot.disturbance import Disturber
 from services.sim_robot.scenes import parts
@@ -177,3 +177,24 @@ def test_two_objects_last_seen_in_different_views_never_take_one_label(robot):
     later = GroundingContext(relabelled(first, {"ball": "red ball"})).scene
     tracks = track_objects({1: (earlier, "ball"), 2: (later, "red ball")}, earlier)
     assert sorted(str(t.label) for t in tracks.values()) == ["None", "ball"]
+
+
+def test_a_hidden_object_moves_with_what_it_lies_on(robot):
+    """The scribble is drawn on the whiteboard, the ball lies on the table (which never
+    moves); a moved whiteboard's registered motion is the scribble's."""
+    robot.reset(ResetRequest(scene="erase_scribble", seed=2))
+    before = GroundingContext(robot.observe()).scene
+    scribble = next(label for label in set(before.labels.values()) if "scribble" in label)
+    assert support_of(before, scribble) == "whiteboard"
+    assert support_of(before, scribble, held=["whiteboard"]) is None
+    board = parts.body_pos(robot.data, "whiteboard")
+    disturber = Disturber(perturbation("board_moved"), robot.model, robot.data, 2)
+    assert disturber.after_step(robot.state().model_copy(update={"tcp_pose": tcp_pose(board)}))
+    shift = parts.body_pos(robot.data, "whiteboard") - board
+    assert np.linalg.norm(shift[:2]) == pytest.approx(0.03, abs=0.002)
+    after = observe_now(robot).scene
+    motion = support_motion(before, scribble, after)
+    assert motion is not None
+    assert np.linalg.norm(motion.translation[:2] - shift[:2]) < 0.01
+    robot.reset(ResetRequest(scene="ball_basket", seed=2))
+    assert support_of(GroundingContext(robot.observe()).scene, "ball") is None
