@@ -34,7 +34,8 @@ one (``after``), from the same camera:
   median); a re-grounded value farther than :data:`AGREE_M` (:data:`AGREE_DEG`) from where
   that motion puts the old one was measured on a view the motion does not explain — a part
   hidden, another object's points joined — and the motion's value stands instead. Without a
-  registration, the shift of the median is the displacement its keypoints should share.
+  registration, the shift of the median is the displacement its keypoints should share, and
+  a keypoint whose object's points stayed (:data:`SHIFT_SHARE`) keeps its value.
 """
 
 from __future__ import annotations
@@ -77,6 +78,10 @@ AGREE_DEG = 10.0
 SHIFT_AGREE_M = 0.05
 """Without a registration: how far a keypoint's displacement may differ from the shift of
 its object's median (m), which a partly hidden object's moves by a few centimetres."""
+SHIFT_SHARE = 0.5
+"""Without a registration, a keypoint moves only with its object: its median must have
+shifted by at least this share of the keypoint's displacement (a nut under the hovering
+gripper, its median 1 cm off, had its top re-measured 4 cm away on a neighbour's axis)."""
 
 
 @dataclass(frozen=True)
@@ -100,8 +105,13 @@ class Track:
         if self.motion is not None:
             expected = self.motion.point(old)
             return expected if np.linalg.norm(new - expected) > AGREE_M else None
-        if self.shift is not None and np.linalg.norm(new - old - self.shift) > SHIFT_AGREE_M:
+        if self.shift is None:
+            return None
+        moved = new - old
+        if np.linalg.norm(moved - self.shift) > SHIFT_AGREE_M:
             return old
+        if np.linalg.norm(self.shift) < SHIFT_SHARE * np.linalg.norm(moved):
+            return old  # its points stayed: the value moved with what hides part of it
         return None
 
     def expected_axis(self, old: np.ndarray, new: np.ndarray) -> np.ndarray | None:

@@ -14,7 +14,13 @@ from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.skill_generator import generate
 from services.grounding.grounder import GroundingContext
-from services.grounding.tracking import room_to_hide, support_motion, support_of, track_objects
+from services.grounding.tracking import (
+    Track,
+    room_to_hide,
+    support_motion,
+    support_of,
+    track_objects,
+)
 from services.grounding.vision import VisionModule
 from services.sim_robot.disturbance import Disturber
 from services.sim_robot.scenes import parts
@@ -198,3 +204,15 @@ def test_a_hidden_object_moves_with_what_it_lies_on(robot):
     assert np.linalg.norm(motion.translation[:2] - shift[:2]) < 0.01
     robot.reset(ResetRequest(scene="ball_basket", seed=2))
     assert support_of(GroundingContext(robot.observe()).scene, "ball") is None
+
+
+def test_without_a_registration_a_keypoint_moves_only_with_its_objects_points():
+    """A nut under the hovering gripper: its median moved 1 cm (part of it hidden), its top
+    re-measured 4 cm away is not believed; a nut whose points all moved 4 cm is."""
+    old, new = np.array([0.50, -0.08, 0.03]), np.array([0.53, -0.05, 0.03])
+    still = Track(
+        "nut", hidden=False, hidden_share=0.0, left_share=0.0, shift=np.array([0.004, 0.01, 0.0])
+    )
+    assert np.array_equal(still.expected_point(old, new), old)
+    moved = Track("nut", hidden=False, hidden_share=0.0, left_share=0.0, shift=new - old)
+    assert moved.expected_point(old, new) is None
