@@ -29,9 +29,6 @@ class Goal(Model):
     object: str = Field(min_length=1, description="label of the object, e.g. 'ball'")
     place: str = Field(min_length=1, description="label of the place, e.g. 'basket'")
 
-    def text(self) -> str:
-        return f"{self.relation}({self.object}, {self.place})"
-
 
 class Subtask(Model):
     """One semantic phase of the task, with no controller detail."""
