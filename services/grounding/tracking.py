@@ -47,6 +47,7 @@ from typing import TypeVar
 import numpy as np
 
 from common.contracts.errors import GroundingError
+from common.lib.perception.masks import dilate
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.perception.registration import Motion, rigid_motion
 from common.lib.perception.words import colours_of, head_noun
@@ -195,19 +196,6 @@ NEVER_SUPPORT = frozenset({SUPPORT_LABEL, "robot"})
 """The table does not move; the arm holds, it does not carry what lies on it."""
 
 
-def _dilated(mask: np.ndarray, pixels: int) -> np.ndarray:
-    """``mask`` grown by ``pixels`` in each of the four directions, step by step."""
-    grown = mask.copy()
-    for _ in range(pixels):
-        step = grown.copy()
-        step[1:] |= grown[:-1]
-        step[:-1] |= grown[1:]
-        step[:, 1:] |= grown[:, :-1]
-        step[:, :-1] |= grown[:, 1:]
-        grown = step
-    return grown
-
-
 def support_of(scene: SceneCloud, label: str, held: Collection[str] = ()) -> str | None:
     """What ``label`` lies on or is drawn on, as its surroundings in the image show: the
     label of most (:data:`SUPPORT_MAJORITY`) of a ring of pixels around it — not the table,
@@ -217,7 +205,7 @@ def support_of(scene: SceneCloud, label: str, held: Collection[str] = ()) -> str
     mask = np.isin(segmentation, scene.segment_ids(label))
     if not mask.any():
         return None
-    ring = segmentation[_dilated(mask, SUPPORT_RING_PX) & ~mask]
+    ring = segmentation[dilate(mask, SUPPORT_RING_PX) & ~mask]
     ids, counts = np.unique(ring[ring >= 0], return_counts=True)
     if not len(ids):
         return None

@@ -142,13 +142,9 @@ class VisionModule:
         # the objects goals name are followed even once their steps are done, so that the
         # last view of each is recent (a piece swept in is seen in the dustpan, not where
         # it lay before its stroke)
+        origins = _origins(previous, names)
         watched = set(watch)
-        followed = [
-            name
-            for name in previous.keypoints
-            if isinstance(feature := parse_feature(name), ObjectKeypoint)
-            and names.split(feature).label in watched
-        ]
+        followed = [name for name, label in origins.items() if label in watched]
         renew = needed | renewed_features(previous, followed, set(keep_objects))
         owners = _owners(previous)
         measured = _measured_in(previous, made_from)
@@ -159,7 +155,7 @@ class VisionModule:
         }
         # every object seen before takes part in the assignment, so that a goal's piece is
         # not given the label of another of its kind that is done with (in the dustpan)
-        last_seen = _last_seen(previous, names, measured, set(keep_objects))
+        last_seen = _last_seen(previous, origins, measured, set(keep_objects))
         objects.update({key: (view(key[0]).scene, key[1]) for key in last_seen.values()})
         tracks = track_objects(objects, context.scene)
         met = _goals_met(goals or {}, context, last_seen, tracks, objects)
@@ -295,22 +291,28 @@ def _consistent(
     return Grounding(keypoints=keypoints, axes=axes)
 
 
+def _origins(previous: Grounding, names: GroundingContext) -> dict[str, str]:
+    """Each object keypoint of ``previous`` → the label of its object as ``names`` gives it
+    (the labels the decomposition and its goals use)."""
+    origins: dict[str, str] = {}
+    for name, keypoint in previous.keypoints.items():
+        feature = parse_feature(name)
+        if keypoint.object is not None and isinstance(feature, ObjectKeypoint):
+            origins[name] = names.split(feature).label
+    return origins
+
+
 def _last_seen(
-    previous: Grounding, names: GroundingContext, measured: dict[str, int], held: set[str]
+    previous: Grounding, origins: dict[str, str], measured: dict[str, int], held: set[str]
 ) -> dict[str, tuple[int, str]]:
-    """Each object a keypoint lies on (as ``names`` labels it) → the view it was last
+    """Each object a keypoint lies on (labelled as in ``origins``) → the view it was last
     measured in and its label there: that of its keypoints measured last. Held objects are
     left out."""
     found: dict[str, tuple[int, str]] = {}
-    for name, keypoint in previous.keypoints.items():
-        feature = parse_feature(name)
-        if (
-            keypoint.object is None
-            or keypoint.object in held
-            or not isinstance(feature, ObjectKeypoint)
-        ):
+    for name, label in origins.items():
+        keypoint = previous.keypoints[name]
+        if keypoint.object in held:
             continue
-        label = names.split(feature).label  # type: ignore[arg-type]
         key = (measured[name], keypoint.object)
         if key[0] >= found.get(label, (0, ""))[0]:
             found[label] = key

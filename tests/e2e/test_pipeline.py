@@ -194,23 +194,27 @@ def test_the_runs_recording_holds_every_stage(system):
             assert entity in paths, entity
 
 
+def regrounded_run(client: Gta2Client, **request):
+    """Submit a realistic run that re-grounds at subtask boundaries and wait for it: its
+    id, its detail and its execution."""
+    run_id = client.submit(TaskRequest(condition="realistic", regrounding="subtask", **request))
+    detail = client.wait(run_id, timeout_s=900)
+    return run_id, detail, client.store.read(run_id, "execution").content
+
+
 def test_a_basket_moved_after_the_grasp_is_followed_by_regrounding(system):
     """Realistic sensing, the basket moved 10 cm once the ball is grasped: the next subtask
     boundary's re-observation finds it moved, the rest of the program is recompiled, and the
     ball lands in the basket; the re-grounding is lineage in the store, not a new latest."""
     with system.bus() as bus:
         client = Gta2Client(bus)
-        request = TaskRequest(
+        run_id, detail, execution = regrounded_run(
+            client,
             instruction="Put the ball into the basket",
             scene="ball_basket",
             seed=23,
-            condition="realistic",
             perturbation="basket_moved",
-            regrounding="subtask",
         )
-        run_id = client.submit(request)
-        detail = client.wait(run_id, timeout_s=900)
-        execution = client.store.read(run_id, "execution").content
         evaluation = client.store.read(run_id, "evaluation").content
         assert evaluation.success, (execution.summary(detail=True), evaluation.message)
         moved = [p for p in execution.regroundings if "basket_rim_center" in p.moved_m]
@@ -246,16 +250,9 @@ def test_pieces_an_earlier_stroke_swept_in_are_not_swept_again(system):
     skipped, and the run completes with every piece in."""
     with system.bus() as bus:
         client = Gta2Client(bus)
-        request = TaskRequest(
-            instruction=TASKS["sweep"].instruction,
-            scene="sweep",
-            seed=31015,
-            condition="realistic",
-            regrounding="subtask",
+        run_id, detail, execution = regrounded_run(
+            client, instruction=TASKS["sweep"].instruction, scene="sweep", seed=31015
         )
-        run_id = client.submit(request)
-        detail = client.wait(run_id, timeout_s=900)
-        execution = client.store.read(run_id, "execution").content
         evaluation = client.store.read(run_id, "evaluation").content
         summary = execution.summary(detail=True)
         assert detail.run.status == "completed" and evaluation.success, summary
@@ -272,18 +269,13 @@ def test_pieces_an_earlier_stroke_swept_in_are_not_swept_again(system):
 def test_an_object_taken_away_ends_the_run_with_a_regrounding_error(system):
     with system.bus() as bus:
         client = Gta2Client(bus)
-        run_id = client.submit(
-            TaskRequest(
-                instruction="Put the ball into the basket",
-                scene="ball_basket",
-                seed=22,
-                condition="realistic",
-                perturbation="basket_taken",
-                regrounding="subtask",
-            )
+        run_id, detail, execution = regrounded_run(
+            client,
+            instruction="Put the ball into the basket",
+            scene="ball_basket",
+            seed=22,
+            perturbation="basket_taken",
         )
-        detail = client.wait(run_id, timeout_s=900)
-        execution = client.store.read(run_id, "execution").content
         assert execution.status == "aborted"
         assert execution.reason.startswith("re-grounding before step")
         assert "basket" in execution.reason
