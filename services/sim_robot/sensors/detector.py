@@ -10,7 +10,10 @@ Output: the detector's segment ids and labels, as ``Observation.segmentation``/`
 * labels are category words (``ball``, ``cube``, ``nut``, …), with a colour adjective only
   where two listed objects of one category differ in colour; never a letter, role or task
   word; two detections may share a label;
-* each mask is eroded or dilated by 1–3 px (4-neighbour steps), nearer objects painted last;
+* each mask is eroded or dilated by 1–3 px (4-neighbour steps); where a dilated mask spills
+  onto another detection's own pixels, those stay the other's (as a detector's overlapping
+  instance masks would leave a mark on a board its own), elsewhere nearer objects are painted
+  last;
 * touching objects of one category merge into one detection with probability ``merge_rate``;
 * detection ids after the stuff segments (``table`` 0, ``robot`` 1) come in a random order.
 """
@@ -104,10 +107,12 @@ class DetectorModel:
             mask = np.logical_or.reduce([masks[i] for i in groups[g]])
             steps = int(rng.integers(1, self.max_morph_px + 1)) * int(rng.choice([-1, 1]))
             distance = float(np.median(depth_m[mask])) if depth_m is not None else -mask.sum()
-            detections.append((distance, len(stuff) + rank, morph(mask, steps), labels[g]))
-        for _, new_id, mask, label in sorted(detections, key=lambda d: -d[0]):
+            detections.append((distance, len(stuff) + rank, morph(mask, steps), mask, labels[g]))
+        for _, new_id, mask, _own, label in sorted(detections, key=lambda d: -d[0]):
             out[mask] = new_id
             out_labels[new_id] = label
+        for _, new_id, mask, own, _label in detections:
+            out[mask & own] = new_id  # a neighbour's spilt rim never covers what this one shows
         present = set(np.unique(out).tolist())  # an eroded or covered mask may be gone
         kept = {i: v for i, v in out_labels.items() if i < len(stuff) or i in present}
         return out, dict(sorted(kept.items()))

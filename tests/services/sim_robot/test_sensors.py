@@ -138,6 +138,39 @@ def test_masks_are_eroded_or_dilated_by_one_to_three_pixels():
     assert any(k < 0 for k in changes) and any(k > 0 for k in changes)
 
 
+class _EveryMaskDilated:
+    """A detector's draws with every mask dilated by 2 px, in the listed order."""
+
+    def integers(self, low: int, high: int) -> int:
+        return 2
+
+    def choice(self, options: list[int]) -> int:
+        return 1
+
+    def permutation(self, n: int) -> np.ndarray:
+        return np.arange(n)
+
+    def random(self) -> float:
+        return 1.0
+
+
+def test_a_board_dilated_over_the_thin_mark_on_it_leaves_the_mark_its_own_pixels():
+    # a 7 px stroke on the far end of a board: the board is nearer by its median depth, so it
+    # is painted last, and its rim dilated 2 px would cover 4 of the stroke's 7 rows
+    seg = np.full((H, W), 0, np.int32)
+    _square(40, 40, 100, 3, seg)
+    seg[60:67, 50:130] = 4
+    depth = np.where(seg == 0, 1.0, 0.8).astype(np.float32)
+    depth[40:90] = 0.9  # the board's far half
+    cands = [Candidate(3, "whiteboard", (0.95, 0.95, 0.95)), Candidate(4, "scribble", (0.9, 0, 0))]
+    out, labels = DetectorModel().detect(seg, cands, STUFF, _EveryMaskDilated(), depth)
+    mark = next(i for i, v in labels.items() if v == "scribble")
+    board = next(i for i, v in labels.items() if v == "whiteboard")
+    stroke = seg == 4
+    assert np.array_equal((out == mark) & stroke, stroke)
+    assert np.array_equal(out == board, morph(seg == 3, 2) & ~stroke)  # its rim elsewhere stays
+
+
 def test_a_small_object_is_missed_in_some_frames_and_a_tiny_one_never_listed():
     seg = np.full((H, W), 0, np.int32)
     _square(50, 50, 15, 5, seg)  # 225 px: small
