@@ -1,6 +1,10 @@
 """Bus and store figures: request/reply latency through the project's helpers beside raw
 zenoh-python in the same run, and store commits per second.
 
+Two payloads: text (an ``Ack`` whose detail is the payload's size in characters) and arrays
+(an ``Observation`` whose RGB, depth and segment arrays add up to the size, the bus's large
+payload). Raw zenoh sends and echoes as many bytes, and both sides read what they receive.
+
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_bus.py [--rounds 2000]
 
 Starts a private router and store (separate processes) on a free loopback port.
@@ -22,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from common.contracts import codec
 from common.contracts.artifact import ArtifactCommit, Provenance
 from common.contracts.messages import Ack
+from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, Subtask
 from common.runtime.bus import Bus
 from common.runtime.store_client import StoreClient
@@ -45,13 +50,20 @@ def time_calls(call, rounds: int) -> list[float]:
     return out
 
 
-def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int) -> None:
-    blob = "x" * size
-    message = Ack(detail=blob)
-    helper_key = f"{server.keys.prefix}/bench/helper/{size}"
-    raw_key = f"{server.keys.prefix}/bench/raw/{size}"
-    server.serve(helper_key, Ack, lambda request, _key: request)
-    raw_payload = bytes(size)
+def observation_of(size: int) -> Observation:
+    """An observation whose arrays (11 bytes per pixel) add up to about ``size`` bytes."""
+    pixels = size // 11
+    width = 320
+    return samples.observation_sample(max(1, pixels // width), width)
+
+
+def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int, kind: str) -> None:
+    message: Ack | Observation = Ack(detail="x" * size) if kind == "text" else observation_of(size)
+    schema = type(message)
+    helper_key = f"{server.keys.prefix}/bench/helper/{kind}/{size}"
+    raw_key = f"{server.keys.prefix}/bench/raw/{kind}/{size}"
+    server.serve(helper_key, schema, lambda request, _key: request)
+    raw_payload = bytes(len(codec.encode(message)[0]))
 
     def raw_handler(query: zenoh.Query) -> None:
         query.reply(query.key_expr, query.payload.to_bytes())
@@ -60,26 +72,28 @@ def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int) -> Non
     wait = time.monotonic() + 10
     while time.monotonic() < wait:  # discovery of the two fresh queryables
         try:
-            client.request(helper_key, message, Ack, timeout_s=0.5)
+            client.request(helper_key, message, schema, timeout_s=0.5)
             if list(client.session.get(raw_key, payload=raw_payload, timeout=0.5)):
                 break
         except Exception:
             continue
 
     def helper_call() -> None:
-        client.request(helper_key, message, Ack)
+        client.request(helper_key, message, schema)
 
     def raw_call() -> None:
         replies = list(client.session.get(raw_key, payload=raw_payload, timeout=5))
         assert replies and replies[0].ok is not None
+        assert len(replies[0].ok.payload.to_bytes()) == len(raw_payload)
 
     helper = time_calls(helper_call, rounds)
     raw = time_calls(raw_call, rounds)
     raw_queryable.undeclare()
     (hm, hp), (rm, rp) = percentiles(helper), percentiles(raw)
     label = f"{size // 1024} KiB" if size < 1 << 20 else f"{size >> 20} MiB"
+    label += f" {kind}"
     print(
-        f"request/reply {label:>6}: helpers median {hm * 1e6:8.0f} µs  p99 {hp * 1e6:8.0f} µs"
+        f"request/reply {label:>12}: helpers median {hm * 1e6:8.0f} µs  p99 {hp * 1e6:8.0f} µs"
         f" | raw zenoh median {rm * 1e6:8.0f} µs  p99 {rp * 1e6:8.0f} µs"
         f" | ratio {hm / rm:5.2f}×"
     )
@@ -126,10 +140,10 @@ def main() -> None:
         try:
             with deployment.bus("bench-server") as server, deployment.bus("bench") as client:
                 wait_alive(client, "store")
-                for size in (1024, 1 << 20):
-                    bench_request_reply(
-                        server, client, size, args.rounds if size < 1 << 20 else args.rounds // 10
-                    )
+                cases = ((1024, "text"), (1 << 20, "text"), (1 << 20, "arrays"))
+                for size, kind in cases:
+                    rounds = args.rounds if size < 1 << 20 else args.rounds // 10
+                    bench_request_reply(server, client, size, rounds, kind)
                 bench_store(StoreClient(client), args.commits)
         finally:
             deployment.stop_all()

@@ -1,0 +1,43 @@
+"""glibc's malloc tuned for a process that moves megabyte payloads over the bus.
+
+With glibc's defaults a buffer over 128 KiB (msgpack's packing buffer of an observation,
+the bytes a reply is read into) is a fresh ``mmap`` each time, and so is the heap top that
+a free trims away: every page of every such buffer is then faulted in anew. Encoding a
+1 MiB observation took 1.5 ms that way on the project's machine, against 0.09 ms with the
+buffers kept, 15 times the copies themselves (``tests/benchmarks/bench_bus.py``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import logging
+
+log = logging.getLogger(__name__)
+
+MMAP_THRESHOLD_BYTES = 32 << 20
+"""Allocations up to this size come from the heap (glibc's largest allowed on 64-bit)."""
+TRIM_THRESHOLD_BYTES = 64 << 20
+"""Free memory at the heap top is given back to the system only beyond this much."""
+
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+
+
+@functools.cache
+def keep_large_buffers() -> bool:
+    """Keep large buffers in the heap for this process (applied once; it is the process's
+    allocator). True where it applied; False where the C library has no ``mallopt`` (not
+    glibc) or refused, which costs speed only."""
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    mallopt.restype = ctypes.c_int
+    applied = bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)) and bool(
+        mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES)
+    )
+    if not applied:
+        log.debug("mallopt refused the large-buffer settings; payloads copy onto fresh pages")
+    return applied
