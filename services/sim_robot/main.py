@@ -33,7 +33,7 @@ from common.contracts.robot import (
     SensingCondition,
     StepRequest,
 )
-from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.burst import fuse_burst, take_burst
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.service import Service, run_service
@@ -51,8 +51,9 @@ REALTIME_PERIOD_S = 0.01  # physics advanced and state published every 10 ms of 
 def camera_view(robot: SimRobot, condition: SensingCondition) -> Observation:
     """What the camera node hands over: the frame (ideal), or a short burst filtered and
     tracked into one view (realistic, :mod:`common.lib.perception.burst`)."""
-    frames = 1 if condition == "ideal" else BURST_FRAMES
-    return fuse_burst([robot.observe() for _ in range(frames)])
+    if condition == "ideal":
+        return robot.observe()
+    return fuse_burst(take_burst(robot.observe))
 
 
 class SimRobotService(Service):

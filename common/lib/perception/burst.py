@@ -14,6 +14,9 @@ The camera does not move during a burst, so pixels align.
 
 from __future__ import annotations
 
+from collections import Counter
+from collections.abc import Callable
+
 import numpy as np
 
 from common.contracts.observation import Observation
@@ -22,6 +25,10 @@ from common.lib.perception.words import head_noun
 
 BURST_FRAMES = 3
 """Frames per burst: 0.1 s at 30 Hz; a miss of probability p survives all of them as p³."""
+
+UNSETTLED_FRAMES = 3
+"""Frames a burst takes more when its frames disagree on how many objects of a kind they
+list: a detector that missed or merged an object in one frame may have done so in all."""
 
 MIN_RETURNS = 2
 """Frames (of a burst of at least this many) that must return a depth for a pixel to count."""
@@ -41,6 +48,22 @@ MERGED_SHARE = 0.25
 a merged detection (a neighbour's mask, dilated a few pixels, meets an object's only along
 an edge; two letter blocks merged in one frame lay half on the one listed beside it, dilated
 in its own frame)."""
+
+
+def take_burst(capture: Callable[[], Observation]) -> list[Observation]:
+    """The frames of one burst from a still camera: :data:`BURST_FRAMES`, and
+    :data:`UNSETTLED_FRAMES` more where those disagree on how many objects of a kind they
+    list (:func:`settled`)."""
+    frames = [capture() for _ in range(BURST_FRAMES)]
+    if not settled(frames):
+        frames += [capture() for _ in range(UNSETTLED_FRAMES)]
+    return frames
+
+
+def settled(frames: list[Observation]) -> bool:
+    """Whether every frame lists as many objects of each kind (head noun) as the others."""
+    counts = [Counter(head_noun(label) for label in frame.labels.values()) for frame in frames]
+    return all(count == counts[0] for count in counts[1:])
 
 
 def fuse_burst(frames: list[Observation]) -> Observation:

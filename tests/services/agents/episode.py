@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 from common.contracts.robot import ResetRequest, SensingCondition
-from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.burst import fuse_burst, take_burst
 from common.runtime.scene_views import as_seen
 from common.runtime.settings import load_settings
 from services.agents.heuristic.decomposer import decompose
@@ -40,8 +40,7 @@ def run_one(
     if condition == "ideal":
         observation = robot.observe()
     else:
-        frames = [robot.observe() for _ in range(BURST_FRAMES)]
-        observation = as_seen(fuse_burst(frames), settings.robot.table_z_m)
+        observation = as_seen(fuse_burst(take_burst(robot.observe)), settings.robot.table_z_m)
     text = robot.scene.instructions[instruction]
     started = time.perf_counter()
     decomposition = decompose(text, observation)

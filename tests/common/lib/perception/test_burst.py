@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
-from common.lib.perception.burst import BURST_FRAMES, fuse_burst
+from common.lib.perception.burst import (
+    BURST_FRAMES,
+    UNSETTLED_FRAMES,
+    fuse_burst,
+    settled,
+    take_burst,
+)
 from services.sim_robot.sim import SimRobot
 from tests.support.samples import observation_sample
 
@@ -33,6 +39,21 @@ def test_one_frame_is_returned_unchanged():
     assert fuse_burst([only]) is only
     with pytest.raises(ValueError, match="at least one frame"):
         fuse_burst([])
+
+
+def test_a_burst_takes_more_frames_only_where_its_frames_disagree_on_a_kind():
+    cup, ball = (slice(5, 15), slice(5, 15)), (slice(30, 40), slice(40, 50))
+    steady = [frame(1.0, {"cup": cup, "red ball": ball}) for _ in range(BURST_FRAMES)]
+    steady[1].labels[2] = "ball"  # another colour word: the same kind, the same count
+    assert settled(steady)
+    assert len(take_burst(iter(steady).__next__)) == BURST_FRAMES
+
+    both = frame(1.0, {"cup": cup, "ball": ball})
+    missed = frame(1.0, {"cup": cup})
+    taken = [missed, both, both, *[both] * UNSETTLED_FRAMES, missed]
+    assert not settled(taken[:BURST_FRAMES])
+    burst = take_burst(iter(taken).__next__)
+    assert len(burst) == BURST_FRAMES + UNSETTLED_FRAMES
 
 
 def test_an_object_one_frame_missed_is_listed_once():
