@@ -2,9 +2,13 @@
 
 The digests in ``ideal_digests.json`` were taken from the simulator at commit f4b4fdf
 (before the sensing conditions; a ``git archive`` of that tree, every scene × seeds 0–2)
-with ``MUJOCO_GL=egl`` (Mesa llvmpipe) on the project's test machine: same settled state
+with ``MUJOCO_GL=egl`` (Mesa llvmpipe) on the project's test machines: same settled state
 (qpos), same render, same segments, same labels, intrinsics and camera pose. A different GL
-driver may rasterise differently; the qpos, labels and camera digests do not depend on it.
+driver may rasterise differently. MuJoCo's arithmetic differs in its last bits between CPUs
+(its SIMD paths), and a long settle can end a few ulps apart: each case lists the digests
+f4b4fdf's simulator gave on each machine it was run on, and the simulator now must give one
+of them (an AMD EPYC with AVX-512 settles the three fix_typo scenes to another qpos than the
+machine the digests were first taken on; their renders are the same).
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ from services.sim_robot.scenes import SCENES
 from services.sim_robot.sim import SimRobot
 
 DIGESTS = Path(__file__).with_name("ideal_digests.json")
-"""``scene/seed`` → digests, for the 14 scenes × seeds 0, 1, 2, taken at commit f4b4fdf."""
+"""``scene/seed`` → the digests f4b4fdf's simulator gave (one per machine where they differ),
+for the 14 scenes × seeds 0, 1, 2."""
 PINNED = {
     (key.split("/")[0], int(key.split("/")[1])): value
     for key, value in json.loads(DIGESTS.read_text()).items()
@@ -51,7 +56,7 @@ def _check(cases, **request_kwargs) -> None:
         for scene, seed in cases:
             robot.reset(ResetRequest(scene=scene, seed=seed, **request_kwargs))
             got = digest(robot.observe(), robot.data.qpos)
-            assert got == PINNED[scene, seed], f"{scene}/{seed}"
+            assert got in PINNED[scene, seed], f"{scene}/{seed}"
 
 
 def test_every_scene_in_ideal_is_bit_identical_to_the_pinned_digests():
