@@ -3,8 +3,9 @@
 With glibc's defaults a buffer over 128 KiB (msgpack's packing buffer of an observation,
 the bytes a reply is read into) is a fresh ``mmap`` each time, and so is the heap top that
 a free trims away: every page of every such buffer is then faulted in anew. Encoding a
-1 MiB observation took 1.5 ms that way on the project's machine, against 0.09 ms with the
-buffers kept, 15 times the copies themselves (``tests/benchmarks/bench_bus.py``).
+640×480 observation (3.4 MB) with :func:`common.contracts.codec.encode` took 4.5 ms that way
+on the project's machine, against 0.43 ms with the buffers kept; ``bench_bus.py`` times a
+1 MiB one over the bus.
 """
 
 from __future__ import annotations
