@@ -1,4 +1,5 @@
-"""glibc's malloc tuned for a process that moves megabyte payloads over the bus.
+"""glibc's malloc tuned for a service process that moves megabyte payloads over the bus
+(:func:`common.runtime.service.run_service` applies it).
 
 With glibc's defaults a buffer over 128 KiB (msgpack's packing buffer of an observation,
 the bytes a reply is read into) is a fresh ``mmap`` each time, and so is the heap top that

@@ -39,7 +39,6 @@ from common.contracts.errors import (
 from common.contracts.keys import Keys
 from common.contracts.manifest import KEY_USES, KeyUse, ServiceManifest
 from common.contracts.messages import ErrorReply
-from common.runtime.allocator import keep_large_buffers
 from common.runtime.lru import LruCache
 from common.runtime.settings import REPO_ROOT, BusSettings
 
@@ -135,10 +134,8 @@ class Bus:
 
     # --- lifetime -----------------------------------------------------------------------
     def open(self) -> Bus:
-        """Open the session (idempotent); the process keeps large payload buffers in its
-        heap from then on (:mod:`common.runtime.allocator`)."""
+        """Open the session (idempotent)."""
         if self._session is None:
-            keep_large_buffers()
             self._session = zenoh.open(
                 zenoh_config(self.settings, mode=self._mode, listen=self._listen)
             )

@@ -33,6 +33,7 @@ from common.contracts.manifest import KeyDecl, ServiceManifest, with_common_keys
 from common.contracts.messages import ArtifactAnnouncement, Empty, Health, RoleInfo, WorkItem
 from common.contracts.registry import MODELS
 from common.contracts.stages import Stage
+from common.runtime.allocator import keep_large_buffers
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.settings import Settings, load_settings
@@ -276,7 +277,9 @@ class StageService(Service):
 
 
 def run_service(service_cls: type[Service], argv: list[str] | None = None) -> int:
-    """Entry point of a service process: options, settings, logging, signals, run."""
+    """Entry point of a service process: options, settings, logging, signals, run; the
+    process keeps large payload buffers in its heap (:mod:`common.runtime.allocator`)."""
+    keep_large_buffers()
     parser = argparse.ArgumentParser(
         prog=f"gta2-{service_cls.name}", description=(service_cls.__doc__ or "").strip()
     )

@@ -28,6 +28,7 @@ from common.contracts.artifact import ArtifactCommit, Provenance
 from common.contracts.messages import Ack
 from common.contracts.observation import Observation
 from common.contracts.skill import Decomposition, Subtask
+from common.runtime.allocator import keep_large_buffers
 from common.runtime.bus import Bus
 from common.runtime.store_client import StoreClient
 from tests.support import samples
@@ -133,6 +134,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=2000)
     parser.add_argument("--commits", type=int, default=1000)
     args = parser.parse_args()
+    keep_large_buffers()  # as every service process does
     with tempfile.TemporaryDirectory() as tmp:
         deployment = Deployment(data_dir=Path(tmp))
         deployment.start("router")
