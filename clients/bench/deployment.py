@@ -63,10 +63,13 @@ def deployment_settings(data_dir: Path, robots: int, overrides: dict[str, Any]) 
 def private_deployment(
     data_dir: Path, robots: int, overrides: dict[str, Any], timeout_s: float = 180.0
 ) -> Iterator[Settings]:
-    """Start every service for a benchmark; yields its settings; stops everything after."""
+    """Start every service for a benchmark; yields its settings; stops everything after.
+
+    The deployment is tethered to this process: if it dies without cleaning up (SIGKILL),
+    the kernel stops supervisord, and supervisord its services."""
     settings = deployment_settings(data_dir, robots, overrides)
     try:
-        supervisor.start(settings)
+        supervisor.start(settings, tethered=True)
         with Bus(settings.bus, name="bench-start") as bus:
             system.wait_all_alive(settings, bus, timeout_s)
         yield settings

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.contracts.errors import ConfigError, Gta2Error
+from common.runtime.lifetime import tethered_command
 from common.runtime.settings import REPO_ROOT, Settings, settings_environment
 
 CONF = REPO_ROOT / "deploy" / "supervisord.conf"
@@ -85,11 +86,19 @@ def is_running(settings: Settings) -> bool:
     return _pid(settings) is not None
 
 
-def start(settings: Settings) -> None:
-    """Start supervisord (daemonised) with every program; no-op if already running."""
+def start(settings: Settings, *, tethered: bool = False, timeout_s: float = 60.0) -> None:
+    """Start supervisord with every program; no-op if already running.
+
+    By default supervisord daemonises and outlives the caller (``gta2 up``). ``tethered``
+    keeps it a child that gets SIGTERM when this process exits, however it exits (a
+    benchmark's private deployment ends with its client, even one killed with SIGKILL).
+    """
     if is_running(settings):
         return
     (settings.data_dir / "logs").mkdir(parents=True, exist_ok=True)
+    if tethered:
+        _start_tethered(settings, timeout_s)
+        return
     result = subprocess.run(
         [_bin("supervisord"), "-c", str(CONF)],
         check=False,
@@ -103,6 +112,26 @@ def start(settings: Settings) -> None:
             f"supervisord did not start: {result.stderr.strip() or result.stdout}",
             hint=f"see {settings.data_dir / 'logs' / 'supervisord.log'}",
         )
+
+
+def _start_tethered(settings: Settings, timeout_s: float) -> None:
+    log_path = settings.data_dir / "logs" / "supervisord.log"
+    process = subprocess.Popen(
+        tethered_command([_bin("supervisord"), "--nodaemon", "-c", str(CONF)]),
+        env=supervisor_environment(settings),
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + timeout_s
+    while _pid(settings) != process.pid:
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            raise Gta2Error(
+                f"supervisord did not start (exit status {process.poll()})",
+                hint=f"see {log_path}",
+            )
+        time.sleep(0.05)  # supervisord writes its pid file once it serves
 
 
 def status(settings: Settings) -> list[ProgramState]:

@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -67,7 +68,14 @@ def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
     assert len((out / "trials.jsonl").read_text().splitlines()) == 4
 
 
-def test_a_terminated_bench_stops_its_private_deployment(tmp_path):
+@pytest.mark.parametrize(
+    ("sig", "status"),
+    [(signal.SIGTERM, 130), (signal.SIGKILL, -signal.SIGKILL)],
+    ids=["term", "kill"],
+)
+def test_a_bench_ended_by_a_signal_leaves_no_process_of_its_deployment(tmp_path, sig, status):
+    """SIGTERM runs the bench's clean-up; SIGKILL runs none, and the kernel's parent-death
+    signal ends supervisord, which ends its services."""
     out = tmp_path / "bench"
     pid_file = out / "deployment" / "supervisord.pid"
     process = subprocess.Popen(
@@ -94,12 +102,20 @@ def test_a_terminated_bench_stops_its_private_deployment(tmp_path):
             if "0/10 [" in line:
                 break
         supervisord = int(pid_file.read_text())
-        process.send_signal(signal.SIGTERM)
-        assert process.wait(timeout=120) == 130
+        services = _children(supervisord)
+        assert len(services) >= 8  # router, store, robot, agents, grounding, compiler, …
+        process.send_signal(sig)
+        assert process.wait(timeout=120) == status
     finally:
         process.kill()
+    for pid in [supervisord, *services]:
+        wait_for(lambda pid=pid: not _alive(pid), 60, f"process {pid} to exit")
     assert not pid_file.exists()
-    wait_for(lambda: not _alive(supervisord), 30, "supervisord to exit")
+
+
+def _children(pid: int) -> list[int]:
+    text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    return [int(p) for p in text.split()]
 
 
 def _alive(pid: int) -> bool:
