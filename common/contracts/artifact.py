@@ -16,11 +16,12 @@ from pydantic import Field, model_validator
 from common.contracts.base import Model
 from common.contracts.errors import ConfigError
 from common.contracts.grounding import Grounding
+from common.contracts.keys import KEY_CHUNK_PATTERN
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution
 from common.contracts.perturbations import perturbation
 from common.contracts.program import Program
-from common.contracts.robot import RegroundingMode, SensingCondition
+from common.contracts.robot import SEED_MAX, RegroundingMode, SensingCondition
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.contracts.stages import Stage
 
@@ -44,10 +45,10 @@ class TaskRequest(Model):
 
     kind: Literal["request"] = "request"
     instruction: str = Field(min_length=1, max_length=2000)
-    scene: str
-    seed: int = 0
+    scene: str = Field(min_length=1, max_length=100, pattern=KEY_CHUNK_PATTERN)
+    seed: int = Field(default=0, ge=0, le=SEED_MAX, description="world seed, 0 to 2**32 - 1")
     condition: SensingCondition = "ideal"
-    robot_id: str = "sim0"
+    robot_id: str = Field(default="sim0", max_length=100, pattern=KEY_CHUNK_PATTERN)
     skill: str | None = None
     perturbation: str | None = None
     regrounding: RegroundingMode | None = None

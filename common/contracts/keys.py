@@ -13,7 +13,9 @@ from common.contracts.errors import ConfigError, did_you_mean
 from common.contracts.manifest import check_template
 from common.contracts.stages import STAGES, Stage
 
-_CHUNK = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+KEY_CHUNK_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"
+"""An id or name that is one key chunk: no Zenoh wildcards, no '/'."""
+_CHUNK = re.compile(KEY_CHUNK_PATTERN)
 
 
 def check_chunk(value: str, what: str) -> str:

@@ -172,6 +172,11 @@ class RoleInfo(Model):
     model: str = ""
 
 
+SCENES_DETAIL = "scenes"
+"""The :class:`Health` detail in which a robot driver that simulates its world lists the
+scenes it can build (comma separated); a driver of a real arm lists none."""
+
+
 class Health(Model):
     """A service's answer on ``svc/<service>/health``."""
 

@@ -119,6 +119,10 @@ renderer segments; regression) or ``realistic`` (camera pose and calibration err
 noise and holes, a detector's segments and labels, clutter, wide placements)."""
 
 
+SEED_MAX = 2**32 - 1
+"""The largest world seed (seeds are unsigned 32-bit numbers, as MuJoCo's and NumPy's)."""
+
+
 class ResetRequest(Model):
     """Reset the robot's world to a task scene and seed (the simulator rebuilds it).
 
@@ -127,7 +131,7 @@ class ResetRequest(Model):
     """
 
     scene: str
-    seed: int = 0
+    seed: int = Field(default=0, ge=0, le=SEED_MAX)
     run_id: str | None = None
     condition: SensingCondition = "ideal"
     perturbation: str | None = None

@@ -199,6 +199,12 @@ class StoreSettings(BaseModel):
         gt=0,
         description="WAL checkpoints run on a thread of their own this often, not in a commit",
     )
+    robot_absent_deadline_s: float = Field(
+        default=30.0,
+        gt=0,
+        description="a run whose robot has had no liveliness token this long fails on the "
+        "stages the robot produces (observation, evaluation), with the reason stored",
+    )
 
 
 class Settings(BaseSettings):

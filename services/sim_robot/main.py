@@ -21,7 +21,13 @@ import numpy as np
 from common.contracts.artifact import ArtifactCommit, Feedback, Provenance
 from common.contracts.errors import ConflictError, Gta2Error, ValidationFailedError
 from common.contracts.grounding import Grounding
-from common.contracts.messages import ArtifactAnnouncement, Empty, RoleInfo, WorkItem
+from common.contracts.messages import (
+    SCENES_DETAIL,
+    ArtifactAnnouncement,
+    Empty,
+    RoleInfo,
+    WorkItem,
+)
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation
 from common.contracts.robot import (
@@ -41,7 +47,7 @@ from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.sim_robot.grounding_error import grounding_errors
-from services.sim_robot.scenes import scene_class
+from services.sim_robot.scenes import SCENES, scene_class
 from services.sim_robot.scenes.clutter import distractor_centers
 from services.sim_robot.sim import SimRobot, home_command
 
@@ -103,7 +109,7 @@ class SimRobotService(Service):
 
     def health_detail(self) -> dict[str, str]:
         scene = f"{self._episode[0]} seed {self._episode[1]}" if self._episode else "none"
-        return {"robot_id": self.robot_id, "scene": scene}
+        return {"robot_id": self.robot_id, "scene": scene, SCENES_DETAIL: ",".join(SCENES)}
 
     # --- wiring -------------------------------------------------------------------------
     def setup(self, bus: Bus) -> None:

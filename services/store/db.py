@@ -267,6 +267,12 @@ class StoreDB:
             created_at=datetime.fromisoformat(row[1]),
         )
 
+    def robot_ids(self) -> list[str]:
+        """Every robot id some run was submitted to, sorted."""
+        with self._lock:
+            rows = self._db.execute("SELECT DISTINCT robot_id FROM runs ORDER BY 1").fetchall()
+        return [r[0] for r in rows]
+
     def run_ids(
         self,
         *,

@@ -3,11 +3,17 @@
 Serves ``task/submit`` and ``store/**`` (commit, error, read, run, runs, pending, skills) and
 ``run/*/feedback``. A commit is acknowledged only after its SQLite transaction commits, and only
 then announced on ``run/<id>/<stage>``.
+
+A submission is admitted only for a robot that is alive and offers the scene
+(:mod:`services.store.roster`); a run whose robot has been gone for
+``store.robot_absent_deadline_s`` fails with a stored reason on the stages the robot would
+have produced, instead of waiting forever.
 """
 
 from __future__ import annotations
 
 import argparse
+import threading
 from pathlib import Path
 
 from common.contracts import codec
@@ -41,10 +47,16 @@ from common.contracts.messages import (
     SubmitReply,
     WorkItem,
 )
+from common.contracts.stages import STAGE_TABLE
+from common.runtime.bus import Bus
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from services.store.db import StoreDB
 from services.store.pending import RunRecords, pending_item, run_status
+from services.store.roster import ROBOT_DRIVER, RobotRoster
+
+ROBOT_STAGES = tuple(spec.stage for spec in STAGE_TABLE if spec.service == ROBOT_DRIVER)
+"""The stages a robot produces itself; nobody else can, so they fail when it is gone."""
 
 
 class StoreService(Service):
@@ -73,8 +85,55 @@ class StoreService(Service):
     def health_detail(self) -> dict[str, str]:
         return {"db": str(self.db.path)}
 
+    def setup(self, bus: Bus) -> None:
+        self.roster = RobotRoster(bus)
+        self.roster.watch()
+        self._absence_watch = threading.Thread(
+            target=self._watch_absent_robots, name="absent-robots", daemon=True
+        )
+        self._absence_watch.start()
+
     def teardown(self) -> None:
+        self._absence_watch.join(timeout=5.0)
         self.db.close()
+
+    # --- robots that vanished -----------------------------------------------------------
+    def _watch_absent_robots(self) -> None:
+        """Fail the robot stages of runs whose robot is gone past its deadline; again every
+        deadline while it stays gone (feedback may have asked for new robot work)."""
+        deadline_s = self.settings.store.robot_absent_deadline_s
+        last_sweep: dict[str, float] = {}
+        while not self._stop.wait(min(1.0, deadline_s / 4)):
+            for robot_id in self.db.robot_ids():
+                absent_s = self.roster.absent_for(robot_id)
+                if absent_s < deadline_s:
+                    last_sweep.pop(robot_id, None)
+                elif absent_s - last_sweep.get(robot_id, -deadline_s) >= deadline_s:
+                    last_sweep[robot_id] = absent_s
+                    self._fail_robot_stages(robot_id, absent_s)
+
+    def _fail_robot_stages(self, robot_id: str, absent_s: float) -> None:
+        deadline_s = self.settings.store.robot_absent_deadline_s
+        for run_id in self.db.run_ids(limit=1_000_000, robot_id=robot_id, newest_first=False):
+            records = RunRecords.load(self.db, run_id)
+            for stage in ROBOT_STAGES:
+                work = pending_item(records, stage)
+                if work is None:
+                    continue
+                record = ErrorRecord(
+                    run_id=run_id,
+                    stage=stage,
+                    inputs=work.inputs,
+                    feedback_id=work.feedback.id if work.feedback else None,
+                    code="unavailable",
+                    reason=f"robot {robot_id} has been gone for {absent_s:.0f} s "
+                    f"(store.robot_absent_deadline_s = {deadline_s:g})",
+                    retryable=True,
+                    hint=f"start robot {robot_id}, then 'gta2 retry {run_id} --stage {stage}'",
+                    producer=f"store/{self.instance}",
+                )
+                self.error(record, "")
+                self.log.warning("run %s: %s", run_id, record.summary())
 
     # --- announcements ------------------------------------------------------------------
     def _announce(self, artifact: Artifact) -> None:
@@ -88,6 +147,7 @@ class StoreService(Service):
 
     # --- handlers -----------------------------------------------------------------------
     def submit(self, request: TaskRequest, _key: str) -> SubmitReply:
+        self.roster.admit(request)
         skill = self.db.skill(request.skill) if request.skill else None
         run_id, artifact = self.db.create_run(request)
         self._announce(artifact)

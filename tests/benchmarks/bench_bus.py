@@ -32,7 +32,7 @@ from common.runtime.allocator import keep_large_buffers
 from common.runtime.bus import Bus
 from common.runtime.store_client import StoreClient
 from tests.support import samples
-from tests.support.deployment import Deployment, wait_alive
+from tests.support.deployment import Deployment, play_robot, wait_alive
 
 
 def percentiles(values: list[float]) -> tuple[float, float]:
@@ -142,6 +142,7 @@ def main() -> None:
         try:
             with deployment.bus("bench-server") as server, deployment.bus("bench") as client:
                 wait_alive(client, "store")
+                play_robot(client)  # the store admits runs only for an alive robot
                 cases = ((1024, "text"), (1 << 20, "text"), (1 << 20, "arrays"))
                 for size, kind in cases:
                     rounds = args.rounds if size < 1 << 20 else args.rounds // 10

@@ -175,6 +175,13 @@ def wait_alive(bus: Bus, service: str, timeout_s: float = 30.0, count: int = 1) 
     )
 
 
+def play_robot(bus: Bus, robot_id: str = "sim0") -> None:
+    """Declare robot ``robot_id``'s liveliness token on ``bus`` (until it closes): the test
+    plays that robot's driver, committing its observations itself, so the store admits
+    submissions for it. A played robot lists no scene catalogue, so any scene is taken."""
+    bus.declare_token(bus.keys.alive("sim_robot", robot_id))
+
+
 @contextmanager
 def remote_robot(robot_id: str = "bench0", timeout_s: float = 10.0) -> Iterator[RemoteRobot]:
     """A router, a store and one sim_robot in a temporary data dir; yields a client of the

@@ -11,6 +11,7 @@ from common.contracts.errors import RemoteError
 from common.runtime.scene_views import Once, SceneViews
 from common.runtime.store_client import StoreClient
 from tests.support import samples
+from tests.support.deployment import play_robot
 
 
 def test_once_builds_for_the_first_caller_and_shares_with_the_waiting_ones():
@@ -49,6 +50,7 @@ def test_once_does_not_keep_a_failure():
 
 def test_a_stored_observation_is_read_once_and_its_view_shared(deployment, store):
     with deployment.bus("views") as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         client.commit(

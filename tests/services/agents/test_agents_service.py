@@ -10,7 +10,7 @@ from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import render
 from tests.support import samples
-from tests.support.deployment import wait_alive, wait_for
+from tests.support.deployment import play_robot, wait_alive, wait_for
 
 INSTRUCTION = "Put the ball into the basket"
 
@@ -42,6 +42,7 @@ def test_roles_produce_their_stages_and_feedback_revises_only_its_stage(deployme
     deployment.start("store")
     agents = deployment.start("agents")
     with deployment.bus() as bus:
+        play_robot(bus)
         wait_alive(bus, "store")
         wait_alive(bus, "agents", timeout_s=60)
         client = StoreClient(bus)
@@ -93,6 +94,7 @@ def test_work_committed_while_down_is_caught_up_and_bad_instructions_are_errors(
 ):
     deployment.start("store")
     with deployment.bus() as bus:
+        play_robot(bus)
         wait_alive(bus, "store")
         client = StoreClient(bus)
         good = start_run(client, observation)  # committed before the agents run

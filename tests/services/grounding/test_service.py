@@ -11,7 +11,7 @@ from common.contracts.messages import Empty, Health
 from common.contracts.skill import Decomposition, Subtask
 from common.runtime.store_client import StoreClient
 from tests.services.grounding.helpers import skill_for
-from tests.support.deployment import wait_alive, wait_for
+from tests.support.deployment import play_robot, wait_alive, wait_for
 from tests.support.samples import artifact_commit
 
 FEATURES = ["ball_body_center", "basket_rim_center", "along(eef_tcp,ball_body_center)"]
@@ -44,6 +44,7 @@ def services(deployment):
     deployment.start("store")
     deployment.start("grounding")
     with deployment.bus() as bus:
+        play_robot(bus)
         wait_alive(bus, "store")
         wait_alive(bus, "grounding", timeout_s=60)
         yield bus

@@ -15,7 +15,7 @@ from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.runtime.robot_client import RemoteRobot
 from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
-from tests.support.deployment import wait_alive, wait_for
+from tests.support.deployment import play_robot, wait_alive, wait_for
 
 
 @pytest.fixture
@@ -95,6 +95,7 @@ def test_run_start_commits_the_observation_and_evaluate_commits_the_evaluation(
     with deployment.bus() as bus, SimRobot("local") as local:
         store = StoreClient(bus)
         run_id = submit_ball_basket(store, seed=2)
+        play_robot(bus, "simB")  # another robot, alive, whose work simA must leave alone
         other = store.submit(TaskRequest(instruction="x", scene="ball_basket", robot_id="simB"))
         observation = observation_of(store, run_id).content
         local.reset(ResetRequest(scene="ball_basket", seed=2))

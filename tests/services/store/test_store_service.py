@@ -17,11 +17,12 @@ from common.contracts.messages import ArtifactAnnouncement, Empty, Health, Skill
 from common.contracts.skill import Decomposition, Subtask
 from common.runtime.store_client import StoreClient
 from tests.support import samples
-from tests.support.deployment import wait_alive, wait_for
+from tests.support.deployment import play_robot, wait_alive, wait_for
 
 
 def test_submit_commit_announce_read_pending(deployment, store):
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         announced: list[ArtifactAnnouncement] = []
         bus.subscribe(
@@ -50,6 +51,7 @@ def test_submit_commit_announce_read_pending(deployment, store):
 
 def test_feedback_is_acknowledged_and_announced(deployment, store):
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         got: list[Feedback] = []
         bus.subscribe(bus.keys.run_feedback_announcements(), lambda m, _k: got.append(m), Feedback)
@@ -65,6 +67,7 @@ def test_feedback_is_acknowledged_and_announced(deployment, store):
 
 def test_skill_submission_skips_the_language_stages(deployment, store):
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         samples.committed(client, run_id, "observation", samples.observation_sample())
@@ -116,6 +119,7 @@ def test_bad_input_to_every_queryable_gets_an_error_reply(deployment):
     deployment.extra_env["GTA2_BUS__MAX_PAYLOAD_BYTES"] = str(1 << 20)
     deployment.start("store")
     with deployment.bus() as bus:
+        play_robot(bus)
         wait_alive(bus, "store")
         session = bus.session
         wrong, wrong_encoding = codec.encode(samples.robot_state())
@@ -144,6 +148,7 @@ def test_acknowledged_commits_survive_kill_9(deployment, store):
     total, kill_after = 1000, 300
     acked: dict[int, int] = {}
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus, patience_s=60)
         run_id = client.submit(samples.request())
         samples.committed(client, run_id, "observation", samples.observation_sample())

@@ -18,7 +18,7 @@ from services.viz import entities as ent
 from tests.services.viz.builders import ball_grounding, execution, rows_of, table_observation
 from tests.services.viz.readback import p, read
 from tests.support import samples
-from tests.support.deployment import free_port, listening, wait_alive, wait_for
+from tests.support.deployment import free_port, listening, play_robot, wait_alive, wait_for
 
 FAST = {"GTA2_VIZ__DEBOUNCE_S": "0.1", "GTA2_VIZ__MAX_DELAY_S": "0.5"}
 
@@ -39,6 +39,7 @@ def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store
     directory = deployment.settings().recordings_dir
     viz = start_viz(deployment)
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         path = recording_path(directory, run_id)
@@ -87,6 +88,7 @@ def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store
 
 def test_a_viz_started_before_the_store_catches_up_once_it_answers(deployment, store):
     with deployment.bus() as bus:
+        play_robot(bus)
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
         samples.committed(client, run_id, "observation", table_observation())
@@ -138,6 +140,7 @@ def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_
     viz = deployment.start("viz", env=FAST | {"GTA2_VIZ__STREAM_TO": url})
     n = 40
     with deployment.bus() as bus:
+        play_robot(bus)
         wait_alive(bus, "viz")
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
