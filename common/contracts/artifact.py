@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from common.contracts.base import Model
+from common.contracts.base import VERSION_MAX, Model, Version
 from common.contracts.errors import ConfigError
 from common.contracts.grounding import Grounding
 from common.contracts.keys import KEY_CHUNK_PATTERN
@@ -162,9 +162,9 @@ class RegroundMark(Model):
     """
 
     execution: str = Field(min_length=1, description="id of the execution attempt")
-    program: int = Field(ge=1, description="version of the program the attempt started with")
-    point: int = Field(ge=1, description="1-based re-observation point within the attempt")
-    step: int = Field(ge=0, description="0-based index of the first step left to run")
+    program: Version = Field(description="version of the program the attempt started with")
+    point: Version = Field(description="1-based re-observation point within the attempt")
+    step: int = Field(ge=0, le=VERSION_MAX, description="0-based index of the first step left")
 
     def dedupe_suffix(self) -> str:
         """What makes two re-groundings with the same inputs distinct versions."""
@@ -177,8 +177,8 @@ class ArtifactHeader(Model):
 
     run_id: str
     stage: Stage
-    version: int = Field(ge=1)
-    inputs: dict[Stage, int] = Field(default_factory=dict)
+    version: Version
+    inputs: dict[Stage, Version] = Field(default_factory=dict)
     feedback_id: str | None = None
     provenance: Provenance
     created_at: datetime
@@ -205,7 +205,7 @@ class _StageOfRun(Model):
 
     run_id: str
     stage: Stage
-    inputs: dict[Stage, int] = Field(default_factory=dict)
+    inputs: dict[Stage, Version] = Field(default_factory=dict)
     feedback_id: str | None = None
     reground: RegroundMark | None = None
 
@@ -230,7 +230,7 @@ class ErrorRecord(_StageOfRun):
     hint: str = ""
     producer: str = ""
     created_at: datetime = Field(default_factory=utc_now)
-    id: int | None = None
+    id: int | None = Field(default=None, ge=1, le=2**63 - 1)
 
     def summary(self, detail: bool = False) -> str:
         """``stage FAILED [code]: reason (hint: …)``."""

@@ -10,7 +10,14 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, PlainSerializer, PlainValidator, WithJsonSchema
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PlainSerializer,
+    PlainValidator,
+    WithJsonSchema,
+)
 
 from common.contracts.errors import SchemaError
 
@@ -41,6 +48,12 @@ Vec3 = tuple[float, float, float]
 """Three floats; a position in metres or a direction, in the frame the field name states."""
 
 Quat = tuple[float, float, float, float]
+
+VERSION_MAX = 2**31 - 1
+"""The largest artifact version (or attempt, or point) a message may name."""
+
+Version = Annotated[int, Field(ge=1, le=VERSION_MAX)]
+"""A 1-based artifact version (or attempt, or re-observation point)."""
 """Unit quaternion (w, x, y, z)."""
 
 

@@ -70,7 +70,13 @@ def parse_encoding(encoding: str) -> tuple[str, int]:
 
 def pack(message: Model) -> bytes:
     """Serialise any model to msgpack (no schema check; for storage of nested models)."""
-    return msgpack.packb(message.model_dump(mode="python"), default=_default, datetime=True)
+    return pack_value(message.model_dump(mode="python"))
+
+
+def pack_value(value: Any) -> bytes:
+    """Plain values (dicts, lists, numbers, text, numpy arrays, datetimes) as msgpack, the
+    inverse of :func:`unpack`."""
+    return msgpack.packb(value, default=_default, datetime=True)
 
 
 def encode(message: Model) -> tuple[bytes, str]:

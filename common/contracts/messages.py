@@ -15,7 +15,7 @@ from common.contracts.artifact import (
     RegroundMark,
     TaskRequest,
 )
-from common.contracts.base import Model
+from common.contracts.base import Model, Version
 from common.contracts.manifest import ServiceManifest
 from common.contracts.outcome import Trajectory
 from common.contracts.skill import Decomposition, LiftedSkill
@@ -66,7 +66,7 @@ class ArtifactQuery(Model):
 
     run_id: str
     stage: Stage
-    version: int | None = None
+    version: Version | None = None
 
 
 class RunQuery(Model):
@@ -114,7 +114,7 @@ class WorkItem(Model):
 
     run_id: str
     stage: Stage
-    inputs: dict[Stage, int]
+    inputs: dict[Stage, Version]
     request: TaskRequest
     feedback: Feedback | None = None
 
@@ -202,7 +202,7 @@ class TelemetryBatch(Model):
     """
 
     run_id: str
-    attempt: int = Field(default=1, description="execution version being produced")
+    attempt: Version = Field(default=1, description="execution version being produced")
     step_names: list[str]
     samples: Trajectory
 
@@ -232,9 +232,9 @@ class RegroundRequest(Model):
     """
 
     run_id: str
-    lifted_skill: int = Field(ge=1)
-    observation: int = Field(ge=1, description="version of the re-observation")
-    grounding: int = Field(ge=1, description="the grounding whose values are updated")
+    lifted_skill: Version
+    observation: Version = Field(description="version of the re-observation")
+    grounding: Version = Field(description="the grounding whose values are updated")
     features: list[str] = Field(min_length=1)
     keep_objects: list[str] = Field(default_factory=list)
     subtasks: list[str] = Field(
@@ -250,9 +250,9 @@ class CompileRequest(Model):
     the reply is the committed ``program`` (an :class:`ArtifactReply`)."""
 
     run_id: str
-    lifted_skill: int = Field(ge=1)
-    parameters: int = Field(ge=1)
-    grounding: int = Field(ge=1)
+    lifted_skill: Version
+    parameters: Version
+    grounding: Version
     mark: RegroundMark
 
 
