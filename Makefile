@@ -2,12 +2,13 @@
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
-APT_PACKAGES := libgl1 libegl1 libgl1-mesa-dri libosmesa6 libusb-1.0-0 libgomp1
+APT_PACKAGES := libgl1 libegl1 libgl1-mesa-dri libosmesa6 libusb-1.0-0 libgomp1 postgresql
 export MUJOCO_GL ?= egl
 
 .PHONY: setup system-packages demo test test-fast bench lint clean
 
-# Debian packages for offscreen GL (MuJoCo), open3d (libusb, libEGL/libGL) and pinocchio (libgomp)
+# Debian packages for offscreen GL (MuJoCo), open3d (libusb, libEGL/libGL), pinocchio (libgomp)
+# and the PostgreSQL server the store's tests start (the store's PostgreSQL backend)
 system-packages:
 	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \

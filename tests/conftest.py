@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -11,6 +14,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from tests.common.lib.providers.dialects import DIALECTS, Dialect
 from tests.common.lib.providers.fake_api import FakeApi
 from tests.support.deployment import Deployment, wait_alive
+from tests.support.postgres import PostgresServer
 
 LOG_TAIL_LINES = 40
 """Lines of each service log shown with a failed test."""
@@ -62,3 +66,15 @@ def api(dialect):
     """A local HTTP server that speaks ``dialect``'s API."""
     with FakeApi(dialect.path) as server:
         yield server
+
+
+@pytest.fixture(scope="session")
+def postgres():
+    """A PostgreSQL server of the session (a cluster in a temporary directory)."""
+    root = Path(tempfile.mkdtemp(prefix="gta2-postgres-"))  # not under pytest's 0700 tmp
+    server = PostgresServer(root).start()
+    try:
+        yield server
+    finally:
+        server.stop()
+        shutil.rmtree(root, ignore_errors=True)

@@ -187,8 +187,15 @@ class VizSettings(BaseModel):
 
 
 class StoreSettings(BaseModel):
-    """The SQLite store."""
+    """The store's database: a SQLite file in the data dir, or a PostgreSQL server that
+    several store instances (and hosts) share."""
 
+    backend: Literal["sqlite", "postgres"] = "sqlite"
+    postgres_dsn: str = Field(
+        default="",
+        description="libpq connection string of the PostgreSQL store, e.g. "
+        "postgresql://gta2@db-host:5432/gta2 (a password is best left to PGPASSWORD)",
+    )
     filename: str = "store.sqlite3"
     synchronous: Literal["FULL", "NORMAL"] = Field(
         default="FULL", description="SQLite synchronous mode: FULL survives power loss too"

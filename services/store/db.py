@@ -1,9 +1,10 @@
-"""The skill store's SQLite layer: runs, versioned artifacts with lineage, errors, feedback,
+"""The skill store's database layer: runs, versioned artifacts with lineage, errors, feedback,
 skills. No Zenoh here — :mod:`services.store.main` wires it to the bus.
 
-SQLite in WAL mode; every write is one transaction, and a method returns only after it has
-committed. Schema migrations run by ``PRAGMA user_version``. Payloads are stored as the bus's
-msgpack encoding of their model.
+The statements are written once; the engine (:mod:`services.store.engines`: a SQLite file or
+a PostgreSQL server) runs them. Every write is one transaction, and a method returns only
+after it has committed. Schema migrations run by the schema version the engine keeps.
+Payloads are stored as the bus's msgpack encoding of their model.
 """
 
 from __future__ import annotations
@@ -11,12 +12,8 @@ from __future__ import annotations
 import json
 import logging
 import secrets
-import sqlite3
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager
 from datetime import datetime
-from pathlib import Path
 from typing import Any
 
 from common.contracts import codec
@@ -40,64 +37,11 @@ from common.contracts.errors import (
 )
 from common.contracts.messages import RunInfo, Skill
 from common.contracts.stages import STAGES, Stage
+from services.store.engines import SCHEMA, Connection, Engine
 
 log = logging.getLogger(__name__)
 
-MIGRATIONS: tuple[str, ...] = (
-    # version 1
-    """
-    CREATE TABLE runs (
-        run_id TEXT PRIMARY KEY,
-        created_at TEXT NOT NULL,
-        robot_id TEXT NOT NULL,
-        request BLOB NOT NULL,
-        tags TEXT NOT NULL DEFAULT '{}'
-    );
-    CREATE TABLE artifacts (
-        run_id TEXT NOT NULL REFERENCES runs(run_id),
-        stage TEXT NOT NULL,
-        version INTEGER NOT NULL,
-        inputs TEXT NOT NULL,
-        feedback_id TEXT,
-        dedupe_key TEXT NOT NULL,
-        provenance BLOB NOT NULL,
-        content BLOB NOT NULL,
-        created_at TEXT NOT NULL,
-        PRIMARY KEY (run_id, stage, version),
-        UNIQUE (run_id, stage, dedupe_key)
-    );
-    CREATE TABLE errors (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        run_id TEXT NOT NULL REFERENCES runs(run_id),
-        stage TEXT NOT NULL,
-        inputs TEXT NOT NULL,
-        feedback_id TEXT,
-        body BLOB NOT NULL,
-        created_at TEXT NOT NULL
-    );
-    CREATE INDEX errors_by_run ON errors (run_id, stage);
-    CREATE TABLE feedback (
-        seq INTEGER PRIMARY KEY AUTOINCREMENT,
-        id TEXT NOT NULL UNIQUE,
-        run_id TEXT NOT NULL REFERENCES runs(run_id),
-        stage TEXT NOT NULL,
-        body BLOB NOT NULL,
-        created_at TEXT NOT NULL
-    );
-    CREATE INDEX feedback_by_run ON feedback (run_id, stage);
-    CREATE TABLE skills (
-        name TEXT PRIMARY KEY,
-        body BLOB NOT NULL,
-        created_at TEXT NOT NULL,
-        source_run TEXT
-    );
-    """,
-    # version 2: artifacts made while a program ran (RegroundMark as JSON; NULL otherwise)
-    """
-    ALTER TABLE artifacts ADD COLUMN reground TEXT;
-    """,
-)
-SCHEMA_VERSION = len(MIGRATIONS)
+SCHEMA_VERSION = len(SCHEMA)
 
 
 def canonical_inputs(inputs: dict[str, int]) -> str:
@@ -132,98 +76,42 @@ def new_run_id(now: datetime) -> str:
     return f"{now:%Y%m%d-%H%M%S}-{secrets.token_hex(3)}"
 
 
-WAL_BACKSTOP_PAGES = 16384
-"""Pages (4 KiB) the write-ahead log may grow to before a commit checkpoints it itself."""
-
-
 class StoreDB:
-    """All store operations on one SQLite file; thread-safe (one writer at a time).
+    """All store operations on one database (:mod:`services.store.engines`); thread-safe."""
 
-    The write-ahead log is copied into the database file by a thread of its own every
-    ``checkpoint_every_s`` (a passive checkpoint: it waits for no reader or writer), so a
-    commit only appends to the log; SQLite's own checkpoint, run inside the commit that
-    crosses :data:`WAL_BACKSTOP_PAGES`, stays as a backstop. A 3.4 MB observation commits in
-    ~15 ms instead of 28–55 ms (``/tmp`` on this machine, synchronous FULL). None: SQLite
-    checkpoints in commits as it does by default.
-    """
-
-    def __init__(
-        self, path: Path, *, synchronous: str = "FULL", checkpoint_every_s: float | None = None
-    ) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.path = path
-        self._lock = threading.RLock()
-        self._db = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute(f"PRAGMA synchronous={synchronous}")
-        self._db.execute("PRAGMA foreign_keys=ON")
-        self._db.execute("PRAGMA busy_timeout=5000")
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
         self._migrate()
-        self._closed = threading.Event()
-        self._checkpointer: threading.Thread | None = None
-        if checkpoint_every_s is not None:
-            self._db.execute(f"PRAGMA wal_autocheckpoint={WAL_BACKSTOP_PAGES}")
-            self._checkpointer = threading.Thread(
-                target=self._checkpoint_loop,
-                args=(checkpoint_every_s, synchronous),
-                name="store:checkpoint",
-                daemon=True,
-            )
-            self._checkpointer.start()
-
-    def _checkpoint_loop(self, every_s: float, synchronous: str) -> None:
-        connection = sqlite3.connect(self.path, isolation_level=None)
-        connection.execute(f"PRAGMA synchronous={synchronous}")
-        connection.execute("PRAGMA busy_timeout=5000")
-        try:
-            while not self._closed.wait(every_s):
-                try:
-                    connection.execute("PRAGMA wal_checkpoint(PASSIVE)")
-                except sqlite3.Error as exc:  # busy or full disk: the next round tries again
-                    log.warning("store checkpoint of %s failed: %s", self.path, exc)
-        finally:
-            connection.close()
 
     def close(self) -> None:
-        """Stop the checkpointer and close the connection."""
-        self._closed.set()
-        if self._checkpointer is not None:
-            self._checkpointer.join(timeout=10.0)
-        with self._lock:
-            self._db.close()
+        """Close the engine's connection."""
+        self.engine.close()
 
     def _migrate(self) -> None:
-        current = self._db.execute("PRAGMA user_version").fetchone()[0]
+        with self.engine.reading() as db:
+            current = self.engine.schema_version(db)
         if current > SCHEMA_VERSION:
             raise ValidationFailedError(
-                f"store file {self.path} has schema version {current}, newer than this "
-                f"release's {SCHEMA_VERSION}",
+                f"store {self.engine.describe()} has schema version {current}, newer than "
+                f"this release's {SCHEMA_VERSION}",
                 hint="upgrade gta2 or use another data dir",
             )
-        for version in range(current + 1, SCHEMA_VERSION + 1):
-            log.info("migrating store %s to schema version %d", self.path, version)
-            with self.transaction() as db:
-                for statement in MIGRATIONS[version - 1].split(";"):
+        if current == SCHEMA_VERSION:
+            return
+        with self.engine.transaction() as db:
+            self.engine.migration_lock(db)
+            current = self.engine.schema_version(db)  # another instance may have migrated
+            for version in range(current + 1, SCHEMA_VERSION + 1):
+                log.info("migrating store %s to schema version %d", self.engine.describe(), version)
+                for statement in self.engine.migrations[version - 1].split(";"):
                     if statement.strip():
                         db.execute(statement)
-                db.execute(f"PRAGMA user_version={version}")
+            self.engine.set_schema_version(db, SCHEMA_VERSION)
 
-    @contextmanager
-    def transaction(self) -> Iterator[sqlite3.Connection]:
-        """One IMMEDIATE transaction, committed when the block ends without error."""
-        with self._lock:
-            self._db.execute("BEGIN IMMEDIATE")
-            try:
-                yield self._db
-            except BaseException:
-                self._db.execute("ROLLBACK")
-                raise
-            self._db.execute("COMMIT")
-
-    def integrity_check(self) -> str:
-        """``PRAGMA integrity_check`` ("ok" when healthy)."""
-        with self._lock:
-            return self._db.execute("PRAGMA integrity_check").fetchone()[0]
+    def transaction(self, lock: str | None = None) -> AbstractContextManager[Connection]:
+        """One write transaction; with ``lock`` (a run id, a skill name), no other store
+        instance writes under the same name until it ends."""
+        return self.engine.transaction(lock)
 
     # --- runs ---------------------------------------------------------------------------
     def create_run(self, request: TaskRequest, producer: str = "store") -> tuple[str, Artifact]:
@@ -255,8 +143,8 @@ class StoreDB:
 
     def run_info(self, run_id: str) -> RunInfo:
         """The run's request and creation time (status is added by the caller)."""
-        with self._lock:
-            row = self._db.execute(
+        with self.engine.reading() as db:
+            row = db.execute(
                 "SELECT request, created_at FROM runs WHERE run_id=?", (run_id,)
             ).fetchone()
         if row is None:
@@ -269,8 +157,8 @@ class StoreDB:
 
     def robot_ids(self) -> list[str]:
         """Every robot id some run was submitted to, sorted."""
-        with self._lock:
-            rows = self._db.execute("SELECT DISTINCT robot_id FROM runs ORDER BY 1").fetchall()
+        with self.engine.reading() as db:
+            rows = db.execute("SELECT DISTINCT robot_id FROM runs ORDER BY 1").fetchall()
         return [r[0] for r in rows]
 
     def run_ids(
@@ -286,8 +174,8 @@ class StoreDB:
         if robot_id is not None:
             sql, args = sql + " WHERE robot_id=?", [robot_id]
         sql += " ORDER BY created_at " + ("DESC" if newest_first else "ASC") + ", run_id"
-        with self._lock:
-            rows = self._db.execute(sql, args).fetchall()
+        with self.engine.reading() as db:
+            rows = db.execute(sql, args).fetchall()
         wanted = tags or {}
         out = [r[0] for r in rows if all(json.loads(r[1]).get(k) == v for k, v in wanted.items())]
         return out[:limit]
@@ -300,7 +188,7 @@ class StoreDB:
         """
         if commit.stage == "request":
             raise ValidationFailedError("the request stage is created by task submission only")
-        with self.transaction() as db:
+        with self.transaction(commit.run_id) as db:
             self._check_commit(db, commit)
             key = _dedupe_key(commit)
             row = db.execute(
@@ -311,7 +199,7 @@ class StoreDB:
                 return self._read(db, commit.run_id, commit.stage, row[0]), False
             return self._insert_artifact(db, commit, utc_now()), True
 
-    def _check_commit(self, db: sqlite3.Connection, commit: ArtifactCommit) -> None:
+    def _check_commit(self, db: Connection, commit: ArtifactCommit) -> None:
         if db.execute("SELECT 1 FROM runs WHERE run_id=?", (commit.run_id,)).fetchone() is None:
             raise NotFoundError(f"unknown run {commit.run_id!r}")
         latest = self._latest_versions(db, commit.run_id)
@@ -322,9 +210,7 @@ class StoreDB:
                     f"(latest: {latest.get(stage, 'none')})"
                 )
 
-    def _insert_artifact(
-        self, db: sqlite3.Connection, commit: ArtifactCommit, now: datetime
-    ) -> Artifact:
+    def _insert_artifact(self, db: Connection, commit: ArtifactCommit, now: datetime) -> Artifact:
         row = db.execute(
             "SELECT COALESCE(MAX(version), 0) FROM artifacts WHERE run_id=? AND stage=?",
             (commit.run_id, commit.stage),
@@ -361,12 +247,10 @@ class StoreDB:
     def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
         """One artifact; the latest version when ``version`` is None (never one made while
         a program ran: see :class:`~common.contracts.artifact.RegroundMark`)."""
-        with self._lock:
-            return self._read(self._db, run_id, stage, version)
+        with self.engine.reading() as db:
+            return self._read(db, run_id, stage, version)
 
-    def _read(
-        self, db: sqlite3.Connection, run_id: str, stage: Stage, version: int | None
-    ) -> Artifact:
+    def _read(self, db: Connection, run_id: str, stage: Stage, version: int | None) -> Artifact:
         if version is None:
             row = db.execute(
                 "SELECT MAX(version) FROM artifacts WHERE run_id=? AND stage=? "
@@ -399,7 +283,7 @@ class StoreDB:
         )
 
     def _raise_missing(
-        self, db: sqlite3.Connection, run_id: str, stage: Stage, version: int | None = None
+        self, db: Connection, run_id: str, stage: Stage, version: int | None = None
     ) -> None:
         if db.execute("SELECT 1 FROM runs WHERE run_id=?", (run_id,)).fetchone() is None:
             raise NotFoundError(f"unknown run {run_id!r}", hint="list runs with 'gta2 runs'")
@@ -412,8 +296,8 @@ class StoreDB:
 
     def headers(self, run_id: str) -> list[ArtifactHeader]:
         """Every artifact header of a run, in pipeline then version order."""
-        with self._lock:
-            rows = self._db.execute(
+        with self.engine.reading() as db:
+            rows = db.execute(
                 "SELECT stage, version, inputs, feedback_id, provenance, created_at, reground "
                 "FROM artifacts WHERE run_id=?",
                 (run_id,),
@@ -435,11 +319,11 @@ class StoreDB:
 
     def latest_versions(self, run_id: str) -> dict[str, int]:
         """Stage → latest version for a run."""
-        with self._lock:
-            return self._latest_versions(self._db, run_id)
+        with self.engine.reading() as db:
+            return self._latest_versions(db, run_id)
 
     @staticmethod
-    def _latest_versions(db: sqlite3.Connection, run_id: str) -> dict[str, int]:
+    def _latest_versions(db: Connection, run_id: str) -> dict[str, int]:
         rows = db.execute(
             "SELECT stage, MAX(version) FROM artifacts WHERE run_id=? GROUP BY stage", (run_id,)
         ).fetchall()
@@ -448,12 +332,12 @@ class StoreDB:
     # --- errors and feedback ------------------------------------------------------------
     def add_error(self, record: ErrorRecord) -> ErrorRecord:
         """Store a stage failure; returns it with its id."""
-        with self.transaction() as db:
+        with self.transaction(record.run_id) as db:
             if db.execute("SELECT 1 FROM runs WHERE run_id=?", (record.run_id,)).fetchone() is None:
                 raise NotFoundError(f"unknown run {record.run_id!r}")
-            cursor = db.execute(
+            error_id = db.execute(
                 "INSERT INTO errors (run_id, stage, inputs, feedback_id, body, created_at) "
-                "VALUES (?,?,?,?,?,?)",
+                "VALUES (?,?,?,?,?,?) RETURNING id",
                 (
                     record.run_id,
                     record.stage,
@@ -462,20 +346,20 @@ class StoreDB:
                     _pack(record),
                     record.created_at.isoformat(),
                 ),
-            )
-        return record.model_copy(update={"id": cursor.lastrowid})
+            ).fetchone()[0]
+        return record.model_copy(update={"id": error_id})
 
     def errors(self, run_id: str) -> list[ErrorRecord]:
         """A run's error records, oldest first."""
-        with self._lock:
-            rows = self._db.execute(
+        with self.engine.reading() as db:
+            rows = db.execute(
                 "SELECT id, body FROM errors WHERE run_id=? ORDER BY id", (run_id,)
             ).fetchall()
         return [_unpack(body, ErrorRecord).model_copy(update={"id": rid}) for rid, body in rows]
 
     def add_feedback(self, feedback: Feedback) -> Feedback:
         """Store feedback with a new id; the stage must have an artifact or an error."""
-        with self.transaction() as db:
+        with self.transaction(feedback.run_id) as db:
             if (
                 db.execute("SELECT 1 FROM runs WHERE run_id=?", (feedback.run_id,)).fetchone()
                 is None
@@ -512,8 +396,8 @@ class StoreDB:
 
     def feedback(self, run_id: str) -> list[Feedback]:
         """A run's feedback, oldest first."""
-        with self._lock:
-            rows = self._db.execute(
+        with self.engine.reading() as db:
+            rows = db.execute(
                 "SELECT body FROM feedback WHERE run_id=? ORDER BY seq", (run_id,)
             ).fetchall()
         return [_unpack(r[0], Feedback) for r in rows]
@@ -522,7 +406,7 @@ class StoreDB:
     def save_skill(self, skill: Skill, *, overwrite: bool) -> Skill:
         """Store a named skill; an existing name is a conflict unless ``overwrite``."""
         stored = skill.model_copy(update={"created_at": utc_now()})
-        with self.transaction() as db:
+        with self.transaction(f"skill:{skill.name}") as db:
             exists = db.execute("SELECT 1 FROM skills WHERE name=?", (skill.name,)).fetchone()
             if exists and not overwrite:
                 raise ConflictError(
@@ -531,17 +415,18 @@ class StoreDB:
                     retryable=False,
                 )
             db.execute(
-                "INSERT OR REPLACE INTO skills (name, body, created_at, source_run) "
-                "VALUES (?,?,?,?)",
+                "INSERT INTO skills (name, body, created_at, source_run) VALUES (?,?,?,?) "
+                "ON CONFLICT (name) DO UPDATE SET body=excluded.body, "
+                "created_at=excluded.created_at, source_run=excluded.source_run",
                 (skill.name, _pack(stored), stored.created_at.isoformat(), skill.source_run),
             )
         return stored
 
     def skill(self, name: str) -> Skill:
         """A stored skill; an unknown name lists the stored ones."""
-        with self._lock:
-            row = self._db.execute("SELECT body FROM skills WHERE name=?", (name,)).fetchone()
-            names = [r[0] for r in self._db.execute("SELECT name FROM skills")] if not row else []
+        with self.engine.reading() as db:
+            row = db.execute("SELECT body FROM skills WHERE name=?", (name,)).fetchone()
+            names = [r[0] for r in db.execute("SELECT name FROM skills")] if not row else []
         if row is None:
             raise NotFoundError(
                 f"unknown skill {name!r}" + did_you_mean(name, names),
@@ -551,6 +436,6 @@ class StoreDB:
 
     def skills(self) -> list[Skill]:
         """Every stored skill, by name."""
-        with self._lock:
-            rows = self._db.execute("SELECT body FROM skills ORDER BY name").fetchall()
+        with self.engine.reading() as db:
+            rows = db.execute("SELECT body FROM skills ORDER BY name").fetchall()
         return [_unpack(r[0], Skill) for r in rows]

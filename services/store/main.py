@@ -1,8 +1,9 @@
 """Store service: the source of truth of gta2 (DESIGN §2–§4).
 
 Serves ``task/submit`` and ``store/**`` (commit, error, read, run, runs, pending, skills) and
-``run/*/feedback``. A commit is acknowledged only after its SQLite transaction commits, and only
-then announced on ``run/<id>/<stage>``.
+``run/*/feedback``. A commit is acknowledged only after its database transaction commits, and
+only then announced on ``run/<id>/<stage>``. On PostgreSQL several instances may serve at
+once; each query is answered by one of them.
 
 A submission is admitted only for a robot that is alive and offers the scene
 (:mod:`services.store.roster`); a run whose robot has been gone for
@@ -52,6 +53,7 @@ from common.runtime.bus import Bus
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from services.store.db import StoreDB
+from services.store.engines import Engine, PostgresEngine, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
 from services.store.roster import ROBOT_DRIVER, RobotRoster
 
@@ -59,8 +61,19 @@ ROBOT_STAGES = tuple(spec.stage for spec in STAGE_TABLE if spec.service == ROBOT
 """The stages a robot produces itself; nobody else can, so they fail when it is gone."""
 
 
+def store_engine(settings: Settings, path: Path | None = None) -> Engine:
+    """The database ``settings.store`` names (``path`` overrides the SQLite file)."""
+    if settings.store.backend == "postgres":
+        return PostgresEngine(settings.store.postgres_dsn)
+    return SqliteEngine(
+        path or settings.store_path,
+        synchronous=settings.store.synchronous,
+        checkpoint_every_s=settings.store.checkpoint_every_s,
+    )
+
+
 class StoreService(Service):
-    """SQLite skill store: runs, versioned artifacts with lineage, errors, feedback, skills."""
+    """Skill store: runs, versioned artifacts with lineage, errors, feedback, skills."""
 
     name = "store"
 
@@ -68,22 +81,20 @@ class StoreService(Service):
         self, settings: Settings, instance: str | None = None, path: Path | None = None
     ) -> None:
         super().__init__(settings, instance)
-        self.db = StoreDB(
-            path or settings.store_path,
-            synchronous=settings.store.synchronous,
-            checkpoint_every_s=settings.store.checkpoint_every_s,
-        )
+        self.db = StoreDB(store_engine(settings, path))
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
-        parser.add_argument("--db", type=Path, help="SQLite file (default: <data_dir>/store...)")
+        parser.add_argument(
+            "--db", type=Path, help="SQLite file (default: <data_dir>/store.sqlite3)"
+        )
 
     @classmethod
     def from_arguments(cls, settings: Settings, args: argparse.Namespace) -> StoreService:
         return cls(settings, instance=args.instance, path=args.db)
 
     def health_detail(self) -> dict[str, str]:
-        return {"db": str(self.db.path)}
+        return {"db": self.db.engine.describe(), "backend": self.db.engine.backend}
 
     def setup(self, bus: Bus) -> None:
         self.roster = RobotRoster(bus)

@@ -1,15 +1,17 @@
-"""The store's SQLite layer and pending-work rules, on real SQLite files."""
+"""The store's database layer and pending-work rules, on real SQLite files and PostgreSQL."""
 
 from __future__ import annotations
 
 import sqlite3
+import threading
 
 import pytest
 
 from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
 from common.runtime.store_client import wait_until
-from services.store.db import SCHEMA_VERSION, WAL_BACKSTOP_PAGES, StoreDB
+from services.store.db import SCHEMA_VERSION, StoreDB
+from services.store.engines import WAL_BACKSTOP_PAGES, PostgresEngine, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
 
@@ -33,8 +35,8 @@ def advance_to_lifted_skill(db):
     return run_id
 
 
-def test_schema_is_migrated_and_wal_is_on(db):
-    raw = sqlite3.connect(db.path)
+def test_schema_is_migrated_and_wal_is_on(sqlite_db):
+    raw = sqlite3.connect(sqlite_db.engine.path)
     assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
 
@@ -186,9 +188,10 @@ def test_the_log_is_checkpointed_by_a_thread_of_its_own_not_by_commits(tmp_path)
     """With the checkpointer the database file takes a large observation's pages within a
     few rounds; without it they stay in the write-ahead log (the backstop is 64 MB away)."""
     path = tmp_path / "checkpointed.sqlite3"
-    with_thread = StoreDB(path, checkpoint_every_s=0.05)
-    plain = StoreDB(tmp_path / "plain.sqlite3", checkpoint_every_s=None)
-    plain._db.execute(f"PRAGMA wal_autocheckpoint={WAL_BACKSTOP_PAGES}")  # as the other
+    with_thread = StoreDB(SqliteEngine(path, checkpoint_every_s=0.05))
+    plain = StoreDB(SqliteEngine(tmp_path / "plain.sqlite3", checkpoint_every_s=None))
+    with plain.engine.reading() as raw:
+        raw.execute(f"PRAGMA wal_autocheckpoint={WAL_BACKSTOP_PAGES}")  # as the other
     try:
         for store in (with_thread, plain):
             run_id, _ = store.create_run(samples.request())
@@ -200,4 +203,47 @@ def test_the_log_is_checkpointed_by_a_thread_of_its_own_not_by_commits(tmp_path)
     finally:
         with_thread.close()
         plain.close()
-    assert not with_thread._checkpointer.is_alive()
+    assert not with_thread.engine._checkpointer.is_alive()
+
+
+def test_two_stores_on_one_postgres_database_number_versions_without_gaps(postgres):
+    """Two store instances commit to the same run at once: the advisory lock per run keeps
+    every version unique and the numbering gapless, and each sees the other's commits."""
+    dsn = postgres.database()
+    first, second = StoreDB(PostgresEngine(dsn)), StoreDB(PostgresEngine(dsn))
+    try:
+        run_id, _ = first.create_run(samples.request())
+        commit(second, run_id, "observation", {"request": 1}, samples.observation_sample())
+        got: dict[str, list[int]] = {"first": [], "second": []}
+
+        def load(name: str, store: StoreDB) -> None:
+            for i in range(60):
+                content = samples.decomposition().model_copy(update={"rationale": f"{name} {i}"})
+                artifact = commit(
+                    store,
+                    run_id,
+                    "decomposition",
+                    {"request": 1, "observation": 1},
+                    content,
+                    feedback_id=f"{name}-{i}",
+                )
+                got[name].append(artifact.version)
+
+        workers = [
+            threading.Thread(target=load, args=(name, store))
+            for name, store in (("first", first), ("second", second))
+        ]
+        for worker in workers:
+            worker.start()
+        for worker in workers:
+            worker.join(timeout=120)
+        assert sorted(got["first"] + got["second"]) == list(range(1, 121))
+        assert [h.version for h in second.headers(run_id) if h.stage == "decomposition"] == list(
+            range(1, 121)
+        )
+        assert first.read(run_id, "decomposition", got["second"][-1]).content.rationale == (
+            "second 59"
+        )
+    finally:
+        first.close()
+        second.close()

@@ -6,7 +6,8 @@ from __future__ import annotations
 import sqlite3
 
 from common.contracts.artifact import Feedback, RegroundMark
-from services.store.db import MIGRATIONS, SCHEMA_VERSION, StoreDB
+from services.store.db import SCHEMA_VERSION, StoreDB
+from services.store.engines import SCHEMA, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
 
@@ -121,11 +122,11 @@ def test_two_points_with_the_same_inputs_are_two_versions_and_a_repeat_is_one(db
 def test_a_store_file_of_the_first_schema_is_migrated_and_keeps_its_artifacts(tmp_path):
     path = tmp_path / "old.sqlite3"
     raw = sqlite3.connect(path)
-    raw.executescript(MIGRATIONS[0])
+    raw.executescript(SCHEMA[0].format(**SqliteEngine.types))
     raw.execute("PRAGMA user_version=1")
     raw.commit()
     raw.close()
-    with_old_schema = StoreDB(path)
+    with_old_schema = StoreDB(SqliteEngine(path))
     try:
         run_id = executed_run(with_old_schema)
         reground(with_old_schema, run_id, 1)

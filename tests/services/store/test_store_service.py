@@ -182,3 +182,59 @@ def test_acknowledged_commits_survive_kill_9(deployment, store):
         restarted.stop()
     check = sqlite3.connect(deployment.data_dir / "store.sqlite3")
     assert check.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_two_instances_on_postgres_serve_at_once_and_one_killed_loses_nothing(deployment, postgres):
+    """Both instances answer; kill -9 of the one that answers mid-load: the other serves on,
+    and every acknowledged commit is there."""
+    deployment.extra_env |= {
+        "GTA2_STORE__BACKEND": "postgres",
+        "GTA2_STORE__POSTGRES_DSN": postgres.database(),
+    }
+    instances = {
+        name: deployment.start("store", "--instance", name, name=name)
+        for name in ("store-a", "store-b")
+    }
+    total, kill_after = 600, 200
+    acked: dict[int, int] = {}
+    with deployment.bus() as bus:
+        play_robot(bus)
+        wait_alive(bus, "store", count=2)
+        healths = bus.request_all(bus.keys.health("store"), Empty(), Health)
+        assert sorted((h.instance, h.detail["backend"]) for h in healths) == [
+            ("store-a", "postgres"),
+            ("store-b", "postgres"),
+        ]
+        client = StoreClient(bus, patience_s=60)
+        run_id = client.submit(samples.request())
+        samples.committed(client, run_id, "observation", samples.observation_sample())
+        errors: list[BaseException] = []
+
+        def load() -> None:
+            try:
+                for i in range(total):
+                    content = Decomposition(
+                        subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
+                    )
+                    reply = samples.committed(
+                        client, run_id, "decomposition", content, feedback_id=f"load-{i}"
+                    )
+                    acked[i] = reply.header.version
+            except BaseException as exc:  # surfaced by the assertion below
+                errors.append(exc)
+
+        worker = threading.Thread(target=load)
+        worker.start()
+        wait_for(lambda: len(acked) >= kill_after, 60, f"{kill_after} acknowledged commits")
+        [answering] = [n for n, p in instances.items() if f"run {run_id} submitted" in p.log()]
+        instances[answering].kill(signal.SIGKILL)
+        worker.join(timeout=180)
+        assert not errors and len(acked) == total
+        [survivor] = set(instances) - {answering}
+        assert [h.instance for h in bus.request_all(bus.keys.health("store"), Empty(), Health)] == [
+            survivor
+        ]
+        versions = [h.version for h in client.headers(run_id, "decomposition")]
+        assert sorted(acked.values()) == versions == list(range(1, total + 1))
+        for i in range(0, total, 37):
+            assert client.read(run_id, "decomposition", acked[i]).content.rationale == f"commit {i}"
