@@ -37,7 +37,7 @@ from common.runtime.allocator import keep_large_buffers
 from common.runtime.bus import Bus
 from common.runtime.lifetime import tie_to_parent
 from common.runtime.output import StageOutput
-from common.runtime.settings import Settings, load_settings
+from common.runtime.settings import Settings, load_settings, under_supervisor
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 
@@ -277,16 +277,12 @@ class StageService(Service):
         return self.worker.queue_depth()
 
 
-SUPERVISED = "SUPERVISOR_ENABLED"
-"""Set by supervisord in the environment of every program it starts."""
-
-
 def run_service(service_cls: type[Service], argv: list[str] | None = None) -> int:
     """Entry point of a service process: options, settings, logging, signals, run; the
     process keeps large payload buffers in its heap (:mod:`common.runtime.allocator`), and
     under supervisord it ends with supervisord (:mod:`common.runtime.lifetime`)."""
     keep_large_buffers()
-    if SUPERVISED in os.environ:
+    if under_supervisor():
         tie_to_parent()
     parser = argparse.ArgumentParser(
         prog=f"gta2-{service_cls.name}", description=(service_cls.__doc__ or "").strip()

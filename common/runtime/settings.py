@@ -307,3 +307,9 @@ def settings_environment(settings: Settings) -> dict[str, str]:
         text = value if isinstance(value, str) else json.dumps(value)
         env[f"{ENV_PREFIX}{name.upper()}"] = text
     return env
+
+
+def under_supervisor() -> bool:
+    """True in a process that supervisord started (it sets ``SUPERVISOR_ENABLED`` in every
+    program's environment)."""
+    return "SUPERVISOR_ENABLED" in os.environ
