@@ -21,7 +21,7 @@ from typing import get_args
 
 from clients import viewer
 from clients.bench import cli as bench_cli
-from clients.cli import runs, supervisor, system
+from clients.cli import runs, security, supervisor, system
 from common.contracts.errors import Gta2Error
 from common.contracts.perturbations import PERTURBATIONS
 from common.contracts.robot import RegroundingMode, SensingCondition
@@ -72,6 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     up = sub.add_parser("up", help="start every service under the supervisor")
     up.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for liveliness")
+    up.add_argument(
+        "--secure",
+        action="store_true",
+        help="mutual TLS and access control on the bus (makes certificates where missing)",
+    )
+    certs = sub.add_parser("certs", help="make the bus's certificates (authority, services, roles)")
+    certs.add_argument("--dir", help="where (default: bus.security.certs_dir)")
+    certs.add_argument(
+        "--hosts", help="comma-separated names/addresses routers are reached at (default: local)"
+    )
     sub.add_parser("down", help="stop every service")
     status = sub.add_parser("status", help="which services are alive, their providers")
     status.add_argument(
@@ -137,6 +147,12 @@ def _with_client(settings: Settings, handler: Callable, args: argparse.Namespace
 
 
 def _up(settings: Settings, args: argparse.Namespace) -> int:
+    if args.secure:
+        settings = security.secured(settings)
+        print(
+            "bus secured (mutual TLS, access control); clients need "
+            "GTA2_BUS__SECURITY__MODE=tls+acl"
+        )
     supervisor.start(settings)
     with Bus(settings.bus, name="cli") as bus:
         rows = system.wait_all_alive(settings, bus, args.timeout)
@@ -177,7 +193,18 @@ def _bench(_settings: Settings, args: argparse.Namespace) -> int:
     return bench_cli.run(args)
 
 
-SYSTEM_COMMANDS = {"up": _up, "down": _down, "status": _status, "view": _view, "bench": _bench}
+def _certs(settings: Settings, args: argparse.Namespace) -> int:
+    return security.cmd_certs(settings, args, print)
+
+
+SYSTEM_COMMANDS = {
+    "up": _up,
+    "down": _down,
+    "status": _status,
+    "view": _view,
+    "bench": _bench,
+    "certs": _certs,
+}
 
 
 def _terminated(_signum: int, _frame: object) -> None:

@@ -79,6 +79,12 @@ class PeerUnavailableError(Gta2Error):
     retryable = True
 
 
+class PermissionDeniedError(Gta2Error):
+    """The bus's access control does not let this identity use a key (``tls+acl`` mode)."""
+
+    code = "denied"
+
+
 class RemoteError(Gta2Error):
     """A peer answered a request with an error reply; ``code`` is the peer's error code."""
 
@@ -133,6 +139,7 @@ ERROR_TYPES: dict[str, type[Gta2Error]] = {
         NotFoundError,
         ConflictError,
         PeerUnavailableError,
+        PermissionDeniedError,
         ValidationFailedError,
         SafetyViolationError,
         GroundingError,

@@ -17,6 +17,7 @@ Example::
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import threading
 import time
@@ -32,6 +33,7 @@ from common.contracts.errors import (
     ConfigError,
     Gta2Error,
     PeerUnavailableError,
+    PermissionDeniedError,
     RemoteError,
     SchemaError,
     UnexpectedSchemaError,
@@ -39,6 +41,8 @@ from common.contracts.errors import (
 from common.contracts.keys import Keys
 from common.contracts.manifest import KEY_USES, KeyUse, ServiceManifest
 from common.contracts.messages import ErrorReply
+from common.runtime.acl import access_control, role_manifest
+from common.runtime.certs import CertificateDirectory
 from common.runtime.lru import LruCache
 from common.runtime.settings import REPO_ROOT, BusSettings
 
@@ -53,10 +57,46 @@ def _json5_list(values: list[str]) -> str:
     return "[" + ", ".join(f'"{v}"' for v in values) + "]"
 
 
+def _tls(endpoints: list[str]) -> list[str]:
+    return ["tls/" + e.removeprefix("tcp/") if e.startswith("tcp/") else e for e in endpoints]
+
+
+def _secure(config: zenoh.Config, bus: BusSettings, mode: str, identity: str) -> None:
+    """Mutual TLS on every link with ``identity``'s certificate; a router also enforces the
+    access control generated from the manifests (``tls+acl``)."""
+    assert bus.security.certs_dir is not None
+    certificates = CertificateDirectory(bus.security.certs_dir)
+    own = certificates.identity(identity)
+    tls = {
+        "root_ca_certificate": str(certificates.authority),
+        "connect_certificate": str(own.certificate),
+        "connect_private_key": str(own.private_key),
+        "enable_mtls": True,
+        "verify_name_on_connect": True,
+    }
+    if mode == "router":
+        tls |= {
+            "listen_certificate": str(own.certificate),
+            "listen_private_key": str(own.private_key),
+        }
+        if bus.security.mode == "tls+acl":
+            config.insert_json5("access_control", json.dumps(access_control(bus.prefix)))
+    config.insert_json5("transport/link/tls", json.dumps(tls))
+
+
 def zenoh_config(
-    bus: BusSettings, *, mode: str | None = None, listen: list[str] | None = None
+    bus: BusSettings,
+    *,
+    mode: str | None = None,
+    listen: list[str] | None = None,
+    identity: str = "operator",
 ) -> zenoh.Config:
-    """Build the Zenoh config: file (if any) first, then the settings' fields on top."""
+    """Build the Zenoh config: file (if any) first, then the settings' fields on top.
+
+    In the secure modes (``bus.security``) every ``tcp/`` endpoint is a ``tls/`` one, a
+    non-router session is a client of its router (every message passes a router that checks
+    it), and ``identity`` names the certificate the session presents.
+    """
     config = zenoh.Config()
     if bus.zenoh_config is not None:
         path = bus.zenoh_config if bus.zenoh_config.is_absolute() else REPO_ROOT / bus.zenoh_config
@@ -67,6 +107,9 @@ def zenoh_config(
             )
         config = zenoh.Config.from_file(str(path))
     chosen_mode = mode or bus.mode
+    secure = bus.security.mode != "off"
+    if secure and chosen_mode != "router":
+        chosen_mode = "client"
     config.insert_json5("mode", f'"{chosen_mode}"')
     config.insert_json5("scouting/multicast/enabled", "true" if bus.multicast_scouting else "false")
     listen_endpoints = (
@@ -74,10 +117,18 @@ def zenoh_config(
         if listen is not None
         else (bus.router_listen if chosen_mode == "router" else bus.listen)
     )
+    connect = bus.connect
+    if secure:
+        listen_endpoints, connect = _tls(listen_endpoints), _tls(connect)
+        _secure(config, bus, chosen_mode, identity)
     if chosen_mode != "client":
         config.insert_json5("listen/endpoints", _json5_list(listen_endpoints))
-    if chosen_mode != "router" and bus.connect:
-        config.insert_json5("connect/endpoints", _json5_list(bus.connect))
+    if chosen_mode != "router" and connect:
+        config.insert_json5("connect/endpoints", _json5_list(connect))
+    if chosen_mode == "client":
+        # a client has no link but its router's: wait for one at open (a router under the
+        # same supervisor may still be starting) instead of failing at once
+        config.insert_json5("connect/timeout_ms", str(int(bus.client_connect_timeout_s * 1000)))
     config.insert_json5("transport/link/tx/lease", str(bus.lease_ms))
     if chosen_mode == "router":
         # read-only admin space: which queryables and subscribers exist (gta2 status --keys,
@@ -85,6 +136,14 @@ def zenoh_config(
         config.insert_json5("adminspace/enabled", "true")
         config.insert_json5("adminspace/permissions", '{"read": true, "write": false}')
     return config
+
+
+_VERBS: dict[KeyUse, str] = {
+    "serves": "serve",
+    "subscribes": "subscribe to",
+    "publishes": "put on",
+    "queries": "query",
+}
 
 
 @dataclass
@@ -112,6 +171,12 @@ class Bus:
         self.settings = settings
         self.name = name
         self.keys = Keys(settings.prefix)
+        self.identity = settings.security.identity or (
+            manifest.service if manifest is not None else "operator"
+        )
+        self._role = manifest is None and settings.security.mode == "tls+acl"
+        if self._role:
+            manifest = role_manifest(self.identity)  # what the routers will let it do
         self.manifest = manifest
         self._allowed = (
             {
@@ -137,7 +202,9 @@ class Bus:
         """Open the session (idempotent)."""
         if self._session is None:
             self._session = zenoh.open(
-                zenoh_config(self.settings, mode=self._mode, listen=self._listen)
+                zenoh_config(
+                    self.settings, mode=self._mode, listen=self._listen, identity=self.identity
+                )
             )
             log.debug("bus %s open, zid %s", self.name, self._session.zid())
             self._await_first_link()
@@ -189,6 +256,13 @@ class Bus:
         if self._verdicts.get_or_create((use, key), lambda: self._declares(use, key)):
             return
         declared = ", ".join(d.key for d in self.manifest.uses(use)) or "none"
+        if self._role:
+            raise PermissionDeniedError(
+                f"{self.identity!r} may not {_VERBS[use]} {key!r} on this bus (its access "
+                f"control lets {self.identity} {_VERBS[use]}: {declared})",
+                hint="use a certificate of a role that may (bus.security.identity), e.g. "
+                "operator to submit; the roles are clients/roles/*.toml",
+            )
         raise ConfigError(
             f"service {self.manifest.service} {use} {key!r}, which its manifest does not "
             f"declare (declared {use}: {declared})",
@@ -272,7 +346,7 @@ class Bus:
         for index in range(threads):
             thread = threading.Thread(
                 target=self._answer_loop,
-                args=(queryable, expected, handler),
+                args=(queryable, expected, handler, key),
                 name=f"serve:{key}:{index}",
                 daemon=True,
             )
@@ -281,19 +355,22 @@ class Bus:
         self._served.append(served)
         return served
 
-    def _answer_loop(self, queryable: Any, expected: Any, handler: Handler) -> None:
+    def _answer_loop(self, queryable: Any, expected: Any, handler: Handler, served: str) -> None:
         while True:
             try:
                 query = queryable.recv()
             except zenoh.ZError:
                 return  # undeclared or session closed
             try:
-                self._answer(query, expected, handler)
+                self._answer(query, expected, handler, served)
             finally:
                 query.drop()
 
-    def _answer(self, query: zenoh.Query, expected: Any, handler: Handler) -> None:
+    def _answer(self, query: zenoh.Query, expected: Any, handler: Handler, served: str) -> None:
         key = str(query.key_expr)
+        # A reply names one concrete key: the query's, or where the query named many
+        # (svc/*/health) the key this queryable serves (what access control checks it by).
+        reply_key = served if "*" in key and "*" not in served else key
         try:
             if query.payload is None:
                 raise SchemaError(f"query on {key} carried no payload; send an encoded request")
@@ -302,7 +379,7 @@ class Bus:
             )
             reply = handler(request, key)
             payload, encoding = codec.encode(reply)
-            query.reply(query.key_expr, payload, encoding=zenoh.Encoding(encoding))
+            query.reply(reply_key, payload, encoding=zenoh.Encoding(encoding))
         except Gta2Error as exc:
             log.info("error reply on %s: %s", key, exc)
             self._reply_error(

@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError, model_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -32,6 +32,30 @@ SETTINGS_ENV = "GTA2_SETTINGS"
 ENV_PREFIX = "GTA2_"
 
 ProviderName = Literal["heuristic", "anthropic", "openai", "replay"]
+
+
+SecurityMode = Literal["off", "tls", "tls+acl"]
+"""``off``: plain TCP, anyone who reaches a router may do anything (a single host's default).
+``tls``: every link is mutual TLS, so only holders of the deployment's certificates connect.
+``tls+acl``: and the routers let each certificate do only what its manifest declares."""
+
+
+class SecuritySettings(BaseModel):
+    """Who may connect to the bus and what each may do there (:mod:`common.runtime.acl`).
+
+    In the secure modes every ``tcp/`` endpoint becomes ``tls/`` and services connect as
+    clients of their router, so that every message passes a router that checks it.
+    """
+
+    mode: SecurityMode = "off"
+    certs_dir: Path | None = Field(
+        default=None, description="certificates made by 'gta2 certs' (default <data_dir>/certs)"
+    )
+    identity: str | None = Field(
+        default=None,
+        description="whose certificate this process presents: a service's own name by "
+        "default, 'operator' for clients (or 'viewer', which may only read)",
+    )
 
 
 class BusSettings(BaseModel):
@@ -53,6 +77,10 @@ class BusSettings(BaseModel):
     max_payload_bytes: int = Field(default=64 * 1024 * 1024, gt=0)
     request_timeout_s: float = Field(default=10.0, gt=0)
     lease_ms: int = Field(default=3000, gt=0, description="transport lease (hung peer → gone)")
+    client_connect_timeout_s: float = Field(
+        default=15.0, gt=0, description="how long a client session waits for its router at open"
+    )
+    security: SecuritySettings = SecuritySettings()
 
 
 class RoleSettings(BaseModel):
@@ -246,6 +274,12 @@ class Settings(BaseSettings):
         if path is not None:
             sources.append(TomlConfigSettingsSource(settings_cls, toml_file=path))
         return tuple(sources)
+
+    @model_validator(mode="after")
+    def _certificates_in_the_data_dir(self) -> Settings:
+        if self.bus.security.certs_dir is None:
+            self.bus.security.certs_dir = self.data_dir / "certs"
+        return self
 
     @property
     def store_path(self) -> Path:
