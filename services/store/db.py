@@ -98,8 +98,7 @@ class StoreDB:
             )
         if current == SCHEMA_VERSION:
             return
-        with self.engine.transaction() as db:
-            self.engine.migration_lock(db)
+        with self.engine.migration_lock(), self.engine.transaction() as db:
             current = self.engine.schema_version(db)  # another instance may have migrated
             for version in range(current + 1, SCHEMA_VERSION + 1):
                 log.info("migrating store %s to schema version %d", self.engine.describe(), version)

@@ -127,8 +127,9 @@ class Engine(ABC):
         no other transaction (of any store instance) holding the same name runs meanwhile."""
 
     @abstractmethod
-    def migration_lock(self, db: Connection) -> None:
-        """Inside the migration's transaction: one instance migrates, the others wait."""
+    def migration_lock(self) -> AbstractContextManager[None]:
+        """Held around the migration's transaction: one instance migrates, the others wait
+        and then find the schema migrated."""
 
     @abstractmethod
     def schema_version(self, db: Connection) -> int:
@@ -226,8 +227,9 @@ class SqliteEngine(Engine):
                 raise
             self._db.execute("COMMIT")
 
-    def migration_lock(self, db: Connection) -> None:
-        del db  # the IMMEDIATE transaction holds the write lock already
+    @contextmanager
+    def migration_lock(self) -> Iterator[None]:
+        yield  # the IMMEDIATE transaction holds the whole file's write lock already
 
     def schema_version(self, db: Connection) -> int:
         return db.execute("PRAGMA user_version").fetchone()[0]
@@ -337,8 +339,18 @@ class PostgresEngine(Engine):
             except psycopg.OperationalError as exc:
                 raise self._unreachable(exc) from exc
 
-    def migration_lock(self, db: Connection) -> None:
-        db.execute("SELECT pg_advisory_xact_lock(hashtext('gta2 schema'))")
+    @contextmanager
+    def migration_lock(self) -> Iterator[None]:
+        """A session-level advisory lock, taken before the transaction begins: a transaction
+        that began before another instance's migration committed would still resolve the
+        schema's tables from its stale catalog cache."""
+        with self._lock:
+            db = self._connection()
+            db.execute("SELECT pg_advisory_lock(hashtext('gta2 schema'))")
+            try:
+                yield
+            finally:
+                db.execute("SELECT pg_advisory_unlock(hashtext('gta2 schema'))")
 
     def schema_version(self, db: Connection) -> int:
         if db.execute("SELECT to_regclass('gta2_schema')").fetchone()[0] is None:

@@ -247,3 +247,28 @@ def test_two_stores_on_one_postgres_database_number_versions_without_gaps(postgr
     finally:
         first.close()
         second.close()
+
+
+def test_instances_that_start_together_on_an_empty_postgres_database_migrate_it_once(postgres):
+    dsn = postgres.database()
+    stores: list[StoreDB] = []
+    errors: list[BaseException] = []
+
+    def start() -> None:
+        try:
+            stores.append(StoreDB(PostgresEngine(dsn)))
+        except BaseException as exc:  # surfaced by the assertion below
+            errors.append(exc)
+
+    starters = [threading.Thread(target=start) for _ in range(4)]
+    for starter in starters:
+        starter.start()
+    for starter in starters:
+        starter.join(timeout=60)
+    try:
+        assert not errors and len(stores) == 4
+        run_id, _ = stores[0].create_run(samples.request())
+        assert stores[3].run_info(run_id).request == samples.request()
+    finally:
+        for store in stores:
+            store.close()
