@@ -37,9 +37,23 @@ def _bin(name: str) -> str:
     return str(candidate) if candidate.exists() else name
 
 
+def started_programs(settings: Settings) -> list[str]:
+    """The programs this host runs (``host.services``; all when empty)."""
+    programs = program_names()
+    chosen = settings.host.services or programs
+    unknown = sorted(set(chosen) - set(programs))
+    if unknown:
+        raise ConfigError(
+            f"host.services names {', '.join(unknown)}; programs: {', '.join(programs)}"
+        )
+    return [p for p in programs if p in chosen]
+
+
 def supervisor_environment(settings: Settings) -> dict[str, str]:
     """Environment for supervisord and, through it, every service process."""
     env = settings_environment(settings)
+    started = started_programs(settings)
+    env.update({f"GTA2_START_{p.upper()}": str(p in started).lower() for p in program_names()})
     env.update(
         {
             "GTA2_DATA_DIR": str(settings.data_dir.resolve()),

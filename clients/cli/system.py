@@ -101,8 +101,8 @@ def format_manifests(manifests: dict[str, ServiceManifest], prefix: str) -> str:
 
 
 def wait_all_alive(settings: Settings, bus: Bus, timeout_s: float) -> list[ServiceRow]:
-    """Wait until every supervised program has a liveliness token."""
-    expected = set(supervisor.program_names())
+    """Wait until every program this host runs has a liveliness token."""
+    expected = set(supervisor.started_programs(settings))
     deadline = time.monotonic() + timeout_s
     while True:
         alive = alive_services(bus)

@@ -117,13 +117,13 @@ def zenoh_config(
         if listen is not None
         else (bus.router_listen if chosen_mode == "router" else bus.listen)
     )
-    connect = bus.connect
+    connect = bus.router_connect if chosen_mode == "router" else bus.connect
     if secure:
         listen_endpoints, connect = _tls(listen_endpoints), _tls(connect)
         _secure(config, bus, chosen_mode, identity)
     if chosen_mode != "client":
         config.insert_json5("listen/endpoints", _json5_list(listen_endpoints))
-    if chosen_mode != "router" and connect:
+    if connect:
         config.insert_json5("connect/endpoints", _json5_list(connect))
     if chosen_mode == "client":
         # a client has no link but its router's: wait for one at open (a router under the

@@ -70,6 +70,10 @@ class BusSettings(BaseModel):
     connect: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
     listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:0"])
     router_listen: list[str] = Field(default_factory=lambda: ["tcp/127.0.0.1:7447"])
+    router_connect: list[str] = Field(
+        default_factory=list,
+        description="the routers of the other hosts, which this host's router links to",
+    )
     multicast_scouting: bool = False
     zenoh_config: Path | None = Field(
         default=None, description="JSON5 Zenoh config applied before the fields above"
@@ -242,6 +246,16 @@ class StoreSettings(BaseModel):
     )
 
 
+class HostSettings(BaseModel):
+    """What this host runs when its services are spread over several hosts."""
+
+    services: list[str] = Field(
+        default_factory=list,
+        description="the programs 'gta2 up' starts on this host (router, store, agents, …); "
+        "empty: all of them",
+    )
+
+
 class Settings(BaseSettings):
     """Everything configurable, one model."""
 
@@ -252,6 +266,7 @@ class Settings(BaseSettings):
     data_dir: Path = REPO_ROOT / "data"
     log_level: str = "INFO"
     bus: BusSettings = BusSettings()
+    host: HostSettings = HostSettings()
     store: StoreSettings = StoreSettings()
     agents: AgentsSettings = AgentsSettings()
     grounding: GroundingSettings = GroundingSettings()

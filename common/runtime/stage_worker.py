@@ -153,6 +153,13 @@ class StageWorker:
         )
         dispatcher.start()
         self._threads.append(dispatcher)
+        # Announcements made while the store was out of reach (restarted, or a link between
+        # hosts cut) never arrive: whenever a store instance comes into view, catch up.
+        self.bus.watch_alive(self.bus.keys.alive_instances("store"), self._on_store_token)
+
+    def _on_store_token(self, _key: str, alive: bool) -> None:
+        if alive:
+            self.catch_up()
 
     def catch_up(self) -> None:
         """Queue every pending item of this stage (after a restart)."""

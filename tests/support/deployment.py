@@ -85,6 +85,8 @@ class Deployment:
     prefix: str = field(default_factory=lambda: f"t{secrets.token_hex(4)}")
     extra_env: dict[str, str] = field(default_factory=dict)
     processes: list[ServiceProcess] = field(default_factory=list)
+    launcher: list[str] = field(default_factory=list)
+    """Prefix of every command it runs (``ip netns exec HOST``: a host of a test network)."""
 
     def env(self) -> dict[str, str]:
         """Environment that points a process at this deployment."""
@@ -130,7 +132,7 @@ class Deployment:
         process_env = self.env() | (env or {})
         with open(log_path, "wb") as log:
             popen = subprocess.Popen(
-                [sys.executable, "-m", f"services.{module}", *args],
+                [*self.launcher, sys.executable, "-m", f"services.{module}", *args],
                 cwd=REPO_ROOT,
                 env=process_env,
                 stdout=log,
@@ -152,7 +154,7 @@ class Deployment:
     def cli(self, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
         """Run the ``gta2`` command line against this deployment (output captured)."""
         return subprocess.run(
-            [sys.executable, "-m", "clients.cli.main", *args],
+            [*self.launcher, sys.executable, "-m", "clients.cli.main", *args],
             env=self.env(),
             capture_output=True,
             text=True,
