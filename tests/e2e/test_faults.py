@@ -1,0 +1,98 @@
+"""Faults, scripted and bounded: kill -9 of each service in turn mid-run (the router
+included) under the supervisor, and a provider that hangs. Each run ends completed or
+failed with a stored reason, and every artifact acknowledged before the fault is still
+there, at the same version, afterwards. (Grounding and the executor are killed mid-run by
+``test_pipeline.py``.)"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+
+import pytest
+
+from common.contracts.artifact import TaskRequest
+from common.contracts.messages import Empty, Health
+from common.runtime.bus import Bus
+from common.runtime.client import Gta2Client
+from tests.e2e.conftest import gta2
+from tests.support import samples
+from tests.support.deployment import Deployment, play_robot, wait_alive, wait_for
+
+pytestmark = pytest.mark.slow
+
+KILLED = ("store", "agents", "compiler", "sim_robot", "viz", "router")
+
+
+@pytest.fixture(scope="module")
+def supervised(tmp_path_factory):
+    """``gta2 up`` on a private port, prefix and data dir."""
+    deployment = Deployment(data_dir=tmp_path_factory.mktemp("faults") / "data")
+    up = gta2(deployment, "up", "--timeout", "240", check=False)
+    try:
+        assert up.returncode == 0, up.stdout + up.stderr
+        yield deployment
+    finally:
+        gta2(deployment, "down", check=False)
+
+
+def _pid(bus: Bus, service: str) -> int:
+    def answered() -> int | None:
+        for health in bus.request_all(bus.keys.health(service), Empty(), Health, timeout_s=2):
+            if isinstance(health, Health):
+                return health.pid
+        return None
+
+    return wait_for(answered, 60, f"{service} to answer its health")
+
+
+@pytest.mark.parametrize("service", KILLED)
+def test_a_service_killed_mid_run_loses_nothing_acknowledged(supervised, service):
+    with supervised.bus() as bus:
+        client = Gta2Client(bus)
+        run_id = client.submit(
+            TaskRequest(instruction="Put the ball into the basket", scene="ball_basket", seed=21)
+        )
+        wait_for(lambda: "observation" in client.latest(run_id), 120, "the observation")
+        victim = _pid(bus, service)
+        acknowledged = {(h.stage, h.version) for h in client.store.run(run_id).artifacts}
+        os.kill(victim, signal.SIGKILL)
+        wait_for(lambda: _pid(bus, service) != victim, 120, f"{service} to be restarted")
+        detail = client.wait(run_id, timeout_s=600)
+        assert detail.run.status == "completed" or (
+            detail.run.status == "error" and all(e.reason for e in detail.errors)
+        ), detail
+        after = {(h.stage, h.version) for h in client.store.run(run_id).artifacts}
+        assert acknowledged <= after
+        for stage, version in acknowledged:
+            assert client.store.read(run_id, stage, version).version == version
+
+
+def test_a_provider_that_hangs_fails_its_stage_with_a_stored_reason(deployment, store):
+    with socket.socket() as silent:  # accepts connections (the kernel's backlog), never answers
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(16)
+        port = silent.getsockname()[1]
+        deployment.start(
+            "agents",
+            env={
+                "GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER": "anthropic",
+                "GTA2_AGENTS__TASK_DECOMPOSER__MODEL": "claude-test",
+                "GTA2_AGENTS__TASK_DECOMPOSER__BASE_URL": f"http://127.0.0.1:{port}",
+                "GTA2_AGENTS__TASK_DECOMPOSER__TIMEOUT_S": "1.5",
+                "GTA2_AGENTS__TASK_DECOMPOSER__MAX_RETRIES": "1",
+                "ANTHROPIC_API_KEY": "sk-test-key",
+            },
+        )
+        with deployment.bus() as bus:
+            play_robot(bus)
+            wait_alive(bus, "agents", timeout_s=60)
+            client = Gta2Client(bus)
+            run_id = client.submit(samples.request())
+            samples.committed(client.store, run_id, "observation", samples.observation_sample())
+            detail = client.wait(run_id, timeout_s=120)
+            assert detail.run.status == "error"
+            [error] = [e for e in detail.errors if e.stage == "decomposition"]
+            assert error.code == "provider" and "tim" in error.reason.lower(), error
+            assert _pid(bus, "agents")  # the agents service still answers
