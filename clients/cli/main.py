@@ -29,6 +29,7 @@ from common.contracts.stages import stage_choices
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
 from common.runtime.settings import Settings, load_settings
+from common.runtime.store_client import StoreClient
 
 
 def _add_wait(parser: argparse.ArgumentParser) -> None:
@@ -163,6 +164,10 @@ def _up(settings: Settings, args: argparse.Namespace) -> int:
 def _status(settings: Settings, args: argparse.Namespace) -> int:
     with Bus(settings.bus, name="cli") as bus:
         print(system.format_status(system.collect_status(settings, bus)))
+        try:
+            print("\n" + system.format_queues(StoreClient(bus, patience_s=2.0).queues()))
+        except Gta2Error as exc:
+            print(f"\nqueues: {exc}")
         if args.keys:
             print(system.format_manifests(system.collect_manifests(bus), settings.bus.prefix))
     return 0

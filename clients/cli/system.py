@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from clients.cli import supervisor
 from common.contracts.errors import Gta2Error
 from common.contracts.manifest import ServiceManifest
-from common.contracts.messages import Empty, Health
+from common.contracts.messages import Empty, Health, RobotQueues
 from common.runtime.bus import Bus
 from common.runtime.settings import Settings
 
@@ -79,6 +79,16 @@ def format_status(rows: list[ServiceRow]) -> str:
             f"{row.supervisor_state:<18} {','.join(row.instances) or '-':<28} "
             f"{row.roles}"
         )
+    return "\n".join(lines)
+
+
+def format_queues(queues: RobotQueues) -> str:
+    """Each robot's queue: open runs, how long the oldest has waited, the robot's pace."""
+    lines = [f"{'ROBOT':<12} {'QUEUED':<7} {'OLDEST WAIT':<12} PACE"]
+    for queue in queues.robots:
+        wait = f"{queue.oldest_wait_s:.0f} s" if queue.oldest_wait_s is not None else "-"
+        pace = f"{queue.pace_s:.1f} s/run" if queue.pace_s is not None else "-"
+        lines.append(f"{queue.robot_id:<12} {queue.open_runs:<7} {wait:<12} {pace}")
     return "\n".join(lines)
 
 

@@ -24,13 +24,23 @@ class Gta2Error(Exception):
 
     code: str = "error"
     retryable: bool = False
+    retry_after_s: float | None = None
+    """For a retryable error: how long the caller should wait before asking again (s)."""
 
-    def __init__(self, message: str, *, hint: str = "", retryable: bool | None = None) -> None:
+    def __init__(
+        self,
+        message: str,
+        *,
+        hint: str = "",
+        retryable: bool | None = None,
+        retry_after_s: float | None = None,
+    ) -> None:
         super().__init__(message)
         self.message = message
         self.hint = hint
         if retryable is not None:
             self.retryable = retryable
+        self.retry_after_s = retry_after_s
 
     def __str__(self) -> str:
         return f"{self.message} (hint: {self.hint})" if self.hint else self.message
@@ -72,6 +82,14 @@ class ConflictError(Gta2Error):
     retryable = True
 
 
+class BusyError(Gta2Error):
+    """The service is at its configured bound (a robot's queue is full); ask again after
+    ``retry_after_s``."""
+
+    code = "busy"
+    retryable = True
+
+
 class PeerUnavailableError(Gta2Error):
     """No service answered a request in time (it is down, starting, or the key is wrong)."""
 
@@ -88,8 +106,16 @@ class PermissionDeniedError(Gta2Error):
 class RemoteError(Gta2Error):
     """A peer answered a request with an error reply; ``code`` is the peer's error code."""
 
-    def __init__(self, code: str, message: str, *, hint: str = "", retryable: bool = False):
-        super().__init__(message, hint=hint, retryable=retryable)
+    def __init__(
+        self,
+        code: str,
+        message: str,
+        *,
+        hint: str = "",
+        retryable: bool = False,
+        retry_after_s: float | None = None,
+    ):
+        super().__init__(message, hint=hint, retryable=retryable, retry_after_s=retry_after_s)
         self.code = code
 
 
@@ -138,6 +164,7 @@ ERROR_TYPES: dict[str, type[Gta2Error]] = {
         PayloadTooLargeError,
         NotFoundError,
         ConflictError,
+        BusyError,
         PeerUnavailableError,
         PermissionDeniedError,
         ValidationFailedError,

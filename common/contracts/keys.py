@@ -208,6 +208,7 @@ STORE_OPERATIONS = (
     "skills/save",
     "skills/get",
     "skills/list",
+    "queues",
 )
 SERVICE_OPERATIONS: dict[str, tuple[str, ...]] = {
     "grounding": ("reground",),

@@ -29,6 +29,9 @@ class ErrorReply(Model):
     message: str
     hint: str = ""
     retryable: bool = False
+    retry_after_s: float | None = Field(
+        default=None, description="when retryable: how long to wait before asking again (s)"
+    )
 
 
 class Ack(Model):
@@ -163,6 +166,25 @@ class ArtifactAnnouncement(Model):
 
     header: ArtifactHeader
     artifact: Artifact | None = None
+
+
+class RobotQueue(Model):
+    """One robot's queue as the store sees it (``gta2 status``)."""
+
+    robot_id: str
+    open_runs: int = Field(description="runs neither evaluated nor stopped by an error")
+    oldest_wait_s: float | None = Field(
+        default=None, description="how long the oldest open run has waited since submission (s)"
+    )
+    pace_s: float | None = Field(
+        default=None, description="median time between the robot's latest evaluations (s)"
+    )
+
+
+class RobotQueues(Model):
+    """Every robot's queue (``store/queues``)."""
+
+    robots: list[RobotQueue] = Field(default_factory=list)
 
 
 class RoleInfo(Model):

@@ -59,6 +59,8 @@ _MODELS: tuple[type[Model], ...] = (
     messages.FeedbackReply,
     messages.RegroundRequest,
     messages.CompileRequest,
+    messages.RobotQueue,
+    messages.RobotQueues,
 )
 
 SCHEMA_VERSIONS: MappingProxyType[str, int] = MappingProxyType({m.__name__: 1 for m in _MODELS})

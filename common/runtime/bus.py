@@ -385,7 +385,11 @@ class Bus:
             self._reply_error(
                 query,
                 ErrorReply(
-                    code=exc.code, message=exc.message, hint=exc.hint, retryable=exc.retryable
+                    code=exc.code,
+                    message=exc.message,
+                    hint=exc.hint,
+                    retryable=exc.retryable,
+                    retry_after_s=exc.retry_after_s,
                 ),
             )
         except Exception as exc:
@@ -478,7 +482,11 @@ class Bus:
                 "unknown", error.payload.to_bytes().decode("utf-8", "replace")
             ) from None
         raise RemoteError(
-            decoded.code, decoded.message, hint=decoded.hint, retryable=decoded.retryable
+            decoded.code,
+            decoded.message,
+            hint=decoded.hint,
+            retryable=decoded.retryable,
+            retry_after_s=decoded.retry_after_s,
         )
 
     # --- liveliness ---------------------------------------------------------------------

@@ -238,6 +238,12 @@ class StoreSettings(BaseModel):
         gt=0,
         description="WAL checkpoints run on a thread of their own this often, not in a commit",
     )
+    max_open_runs_per_robot: int = Field(
+        default=100,
+        ge=1,
+        description="unfinished runs a robot may have queued; a submission beyond is refused "
+        "with a retry-after ('busy'), never dropped",
+    )
     robot_absent_deadline_s: float = Field(
         default=30.0,
         gt=0,

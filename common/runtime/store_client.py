@@ -32,6 +32,7 @@ from common.contracts.messages import (
     FeedbackReply,
     PendingQuery,
     PendingReply,
+    RobotQueues,
     RunDetail,
     RunList,
     RunListQuery,
@@ -126,6 +127,10 @@ class StoreClient:
     def run(self, run_id: str) -> RunDetail:
         """Everything recorded about a run (headers, errors, feedback)."""
         return self._call(self.keys.store("run"), RunQuery(run_id=run_id), RunDetail)
+
+    def queues(self) -> RobotQueues:
+        """Every robot's queue: open runs, the oldest one's wait, the robot's pace."""
+        return self._call(self.keys.store("queues"), Empty(), RobotQueues)
 
     def runs(self, limit: int = 50, tag: dict[str, str] | None = None) -> RunList:
         """Runs, newest first."""

@@ -154,6 +154,29 @@ class StoreDB:
             created_at=datetime.fromisoformat(row[1]),
         )
 
+    def open_runs(self, robot_id: str) -> tuple[int, datetime | None]:
+        """Runs of ``robot_id`` still to finish (neither evaluated nor stopped by an error):
+        how many, and when the oldest was submitted."""
+        with self.engine.reading() as db:
+            row = db.execute(
+                "SELECT COUNT(*), MIN(r.created_at) FROM runs r WHERE r.robot_id=? AND NOT "
+                "EXISTS (SELECT 1 FROM artifacts a WHERE a.run_id=r.run_id AND "
+                "a.stage='evaluation') AND NOT EXISTS (SELECT 1 FROM errors e WHERE "
+                "e.run_id=r.run_id)",
+                (robot_id,),
+            ).fetchone()
+        return int(row[0]), datetime.fromisoformat(row[1]) if row[1] else None
+
+    def evaluation_times(self, robot_id: str, limit: int = 10) -> list[datetime]:
+        """When the latest runs of ``robot_id`` were evaluated, oldest first."""
+        with self.engine.reading() as db:
+            rows = db.execute(
+                "SELECT a.created_at FROM artifacts a JOIN runs r ON a.run_id=r.run_id "
+                "WHERE r.robot_id=? AND a.stage='evaluation' ORDER BY a.created_at DESC LIMIT ?",
+                (robot_id, limit),
+            ).fetchall()
+        return sorted(datetime.fromisoformat(r[0]) for r in rows)
+
     def robot_ids(self) -> list[str]:
         """Every robot id some run was submitted to, sorted."""
         with self.engine.reading() as db:

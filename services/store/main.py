@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import threading
+from itertools import pairwise
 from pathlib import Path
 
 from common.contracts import codec
@@ -25,8 +26,14 @@ from common.contracts.artifact import (
     Feedback,
     Provenance,
     TaskRequest,
+    utc_now,
 )
-from common.contracts.errors import NotFoundError, SchemaError, ValidationFailedError
+from common.contracts.errors import (
+    BusyError,
+    NotFoundError,
+    SchemaError,
+    ValidationFailedError,
+)
 from common.contracts.messages import (
     ArtifactAnnouncement,
     ArtifactQuery,
@@ -36,6 +43,8 @@ from common.contracts.messages import (
     FeedbackReply,
     PendingQuery,
     PendingReply,
+    RobotQueue,
+    RobotQueues,
     RunDetail,
     RunInfo,
     RunList,
@@ -56,6 +65,9 @@ from services.store.db import StoreDB
 from services.store.engines import Engine, PostgresEngine, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
 from services.store.roster import ROBOT_DRIVER, RobotRoster
+
+DEFAULT_RUN_PACE_S = 10.0
+"""The pace assumed for a robot that has finished no run yet (s per run)."""
 
 ROBOT_STAGES = tuple(spec.stage for spec in STAGE_TABLE if spec.service == ROBOT_DRIVER)
 """The stages a robot produces itself; nobody else can, so they fail when it is gone."""
@@ -159,6 +171,7 @@ class StoreService(Service):
     # --- handlers -----------------------------------------------------------------------
     def submit(self, request: TaskRequest, _key: str) -> SubmitReply:
         self.roster.admit(request)
+        self._check_queue(request.robot_id)
         skill = self.db.skill(request.skill) if request.skill else None
         run_id, artifact = self.db.create_run(request)
         self._announce(artifact)
@@ -173,6 +186,45 @@ class StoreService(Service):
             request.seed,
         )
         return SubmitReply(run_id=run_id)
+
+    def _check_queue(self, robot_id: str) -> None:
+        """A robot's queue holds at most ``store.max_open_runs_per_robot`` unfinished runs;
+        beyond, a submission is refused (never dropped) with when to ask again: the robot's
+        recent pace (median time between its evaluations) times the runs over the bound."""
+        bound = self.settings.store.max_open_runs_per_robot
+        queued, _oldest = self.db.open_runs(robot_id)
+        if queued < bound:
+            return
+        pace_s = self._pace_s(robot_id) or DEFAULT_RUN_PACE_S
+        retry_after_s = round(max(pace_s, 0.5) * (queued - bound + 1), 1)
+        raise BusyError(
+            f"robot {robot_id} has {queued} runs queued (store.max_open_runs_per_robot = "
+            f"{bound}); ask again in {retry_after_s:g} s",
+            hint="wait for runs to finish, submit to another robot, or raise the bound",
+            retry_after_s=retry_after_s,
+        )
+
+    def _pace_s(self, robot_id: str) -> float | None:
+        """Median time between the robot's latest evaluations (s); None before two."""
+        times = self.db.evaluation_times(robot_id)
+        gaps = sorted((b - a).total_seconds() for a, b in pairwise(times))
+        return gaps[len(gaps) // 2] if gaps else None
+
+    def queues(self, _query: Empty, _key: str) -> RobotQueues:
+        """Every robot's queue: open runs, the oldest one's wait, the robot's pace."""
+        now = utc_now()
+        robots = []
+        for robot_id in sorted(set(self.db.robot_ids()) | set(self.roster.alive())):
+            count, oldest = self.db.open_runs(robot_id)
+            robots.append(
+                RobotQueue(
+                    robot_id=robot_id,
+                    open_runs=count,
+                    oldest_wait_s=(now - oldest).total_seconds() if oldest else None,
+                    pace_s=self._pace_s(robot_id),
+                )
+            )
+        return RobotQueues(robots=robots)
 
     def _commit_skill(self, run_id: str, skill: Skill) -> None:
         provenance = Provenance(

@@ -337,6 +337,10 @@ def _samples() -> dict[str, Model]:
         "SkillSave": messages.SkillSave(run_id="r1", name="ball-into-basket"),
         "SkillQuery": messages.SkillQuery(name="ball-into-basket"),
         "SkillList": messages.SkillList(skills=[skill_sample()]),
+        "RobotQueue": messages.RobotQueue(robot_id="sim0", open_runs=3, oldest_wait_s=12.5),
+        "RobotQueues": messages.RobotQueues(
+            robots=[messages.RobotQueue(robot_id="sim0", open_runs=3, pace_s=8.0)]
+        ),
         "ArtifactAnnouncement": messages.ArtifactAnnouncement(
             header=header(), artifact=full_artifact()
         ),

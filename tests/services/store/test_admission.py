@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from common.contracts.artifact import TaskRequest
+from common.contracts.artifact import ErrorRecord, TaskRequest
 from common.contracts.errors import RemoteError
 from common.contracts.messages import SubmitReply
 from common.runtime.store_client import StoreClient
@@ -56,3 +56,27 @@ def test_a_run_whose_robot_vanishes_fails_within_the_deadline(deployment):
         assert "robot sim1 has been gone for" in error.reason
         assert f"gta2 retry {lost} --stage observation" in error.hint
         assert client.run(kept).run.status == "running" and not client.run(kept).errors
+
+
+def test_a_full_robot_queue_refuses_with_when_to_ask_again_and_drops_nothing(deployment):
+    deployment.extra_env["GTA2_STORE__MAX_OPEN_RUNS_PER_ROBOT"] = "2"
+    deployment.start_alive("store")
+    with deployment.bus() as bus:
+        play_robot(bus, "sim0")
+        play_robot(bus, "sim1")
+        client = StoreClient(bus)
+        first, _second = (client.submit(samples.request()) for _ in range(2))
+        with pytest.raises(RemoteError, match="robot sim0 has 2 runs queued") as full:
+            client.submit(samples.request())
+        assert full.value.code == "busy" and full.value.retryable
+        assert full.value.retry_after_s is not None and full.value.retry_after_s > 0
+        assert len(client.runs().runs) == 2  # refused, not stored
+        [queue] = [q for q in client.queues().robots if q.robot_id == "sim0"]
+        assert queue.open_runs == 2 and queue.oldest_wait_s is not None
+        assert queue.oldest_wait_s >= 0 and queue.pace_s is None  # nothing evaluated yet
+        other = client.submit(samples.request().model_copy(update={"robot_id": "sim1"}))
+        client.commit_error(
+            ErrorRecord(run_id=first, stage="observation", code="robot", reason="test: stopped")
+        )  # a stopped run leaves the queue
+        third = client.submit(samples.request())
+        assert {r.run_id for r in client.runs().runs} >= {first, other, third}
