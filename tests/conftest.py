@@ -11,10 +11,10 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from clients.cli.local_postgres import PostgresServer
 from tests.common.lib.providers.dialects import DIALECTS, Dialect
 from tests.common.lib.providers.fake_api import FakeApi
-from tests.support.deployment import Deployment, wait_alive
-from tests.support.postgres import PostgresServer
+from tests.support.deployment import Deployment, free_port, wait_alive
 
 LOG_TAIL_LINES = 40
 """Lines of each service log shown with a failed test."""
@@ -72,9 +72,9 @@ def api(dialect):
 def postgres():
     """A PostgreSQL server of the session (a cluster in a temporary directory)."""
     root = Path(tempfile.mkdtemp(prefix="gta2-postgres-"))  # not under pytest's 0700 tmp
-    server = PostgresServer(root).start()
+    server = PostgresServer(root, free_port()).start()
     try:
         yield server
     finally:
-        server.stop()
+        server.stop("immediate")
         shutil.rmtree(root, ignore_errors=True)

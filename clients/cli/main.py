@@ -21,7 +21,7 @@ from typing import get_args
 
 from clients import viewer
 from clients.bench import cli as bench_cli
-from clients.cli import runs, security, supervisor, system
+from clients.cli import local_postgres, runs, security, supervisor, system
 from common.contracts.errors import Gta2Error
 from common.contracts.perturbations import PERTURBATIONS
 from common.contracts.robot import RegroundingMode, SensingCondition
@@ -77,6 +77,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--secure",
         action="store_true",
         help="mutual TLS and access control on the bus (makes certificates where missing)",
+    )
+    up.add_argument(
+        "--store",
+        choices=["sqlite", "postgres"],
+        help="postgres: run a local PostgreSQL server in <data_dir>/postgres for the store "
+        "(default: store.backend)",
     )
     certs = sub.add_parser("certs", help="make the bus's certificates (authority, services, roles)")
     certs.add_argument("--dir", help="where (default: bus.security.certs_dir)")
@@ -154,6 +160,13 @@ def _up(settings: Settings, args: argparse.Namespace) -> int:
             "bus secured (mutual TLS, access control); clients need "
             "GTA2_BUS__SECURITY__MODE=tls+acl"
         )
+    if args.store == "postgres":
+        server = local_postgres.for_deployment(settings).start()
+        store = settings.store.model_copy(
+            update={"backend": "postgres", "postgres_dsn": server.database("gta2")}
+        )
+        settings = settings.model_copy(update={"store": store})
+        print(f"store on PostgreSQL {server.dsn('gta2')} (cluster in {server.root})")
     supervisor.start(settings)
     with Bus(settings.bus, name="cli") as bus:
         rows = system.wait_all_alive(settings, bus, args.timeout)
@@ -175,6 +188,10 @@ def _status(settings: Settings, args: argparse.Namespace) -> int:
 
 def _down(settings: Settings, _args: argparse.Namespace) -> int:
     print("stopped" if supervisor.stop(settings) else "not running")
+    server = local_postgres.for_deployment(settings)
+    if server.running():
+        server.stop()
+        print(f"stopped the local PostgreSQL store ({server.root})")
     return 0
 
 

@@ -228,6 +228,11 @@ class StoreSettings(BaseModel):
         description="libpq connection string of the PostgreSQL store, e.g. "
         "postgresql://gta2@db-host:5432/gta2 (a password is best left to PGPASSWORD)",
     )
+    local_postgres_port: int = Field(
+        default=55432,
+        description="loopback port of the PostgreSQL server 'gta2 up --store postgres' runs "
+        "in <data_dir>/postgres",
+    )
     filename: str = "store.sqlite3"
     synchronous: Literal["FULL", "NORMAL"] = Field(
         default="FULL", description="SQLite synchronous mode: FULL survives power loss too"
