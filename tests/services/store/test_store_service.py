@@ -144,41 +144,58 @@ def test_bad_input_to_every_queryable_gets_an_error_reply(deployment):
         assert bus.request(bus.keys.health("store"), Empty(), Health).service == "store"
 
 
+class CommitLoad:
+    """Commits ``total`` versions of one run's decomposition on a thread of its own, keeping
+    each acknowledged version; :meth:`check` finds every one of them in the store."""
+
+    def __init__(self, client: StoreClient, run_id: str, total: int) -> None:
+        self.client, self.run_id, self.total = client, run_id, total
+        self.acked: dict[int, int] = {}
+        self.errors: list[BaseException] = []
+        self.thread = threading.Thread(target=self._commit)
+        self.thread.start()
+
+    def _commit(self) -> None:
+        try:
+            for i in range(self.total):
+                content = Decomposition(
+                    subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
+                )
+                reply = samples.committed(
+                    self.client, self.run_id, "decomposition", content, feedback_id=f"load-{i}"
+                )
+                self.acked[i] = reply.header.version
+        except BaseException as exc:  # surfaced by check()
+            self.errors.append(exc)
+
+    def wait_acked(self, count: int) -> None:
+        wait_for(lambda: len(self.acked) >= count, 60, f"{count} acknowledged commits")
+
+    def check(self) -> None:
+        self.thread.join(timeout=180)
+        assert not self.errors and len(self.acked) == self.total
+        versions = [h.version for h in self.client.headers(self.run_id, "decomposition")]
+        assert sorted(self.acked.values()) == versions == list(range(1, self.total + 1))
+        for i in range(0, self.total, 37):
+            artifact = self.client.read(self.run_id, "decomposition", self.acked[i])
+            assert artifact.content.rationale == f"commit {i}"
+
+
+def _loaded_run(client: StoreClient) -> str:
+    run_id = client.submit(samples.request())
+    samples.committed(client, run_id, "observation", samples.observation_sample())
+    return run_id
+
+
 def test_acknowledged_commits_survive_kill_9(deployment, store):
-    total, kill_after = 1000, 300
-    acked: dict[int, int] = {}
     with deployment.bus() as bus:
         play_robot(bus)
         client = StoreClient(bus, patience_s=60)
-        run_id = client.submit(samples.request())
-        samples.committed(client, run_id, "observation", samples.observation_sample())
-        errors: list[BaseException] = []
-
-        def load() -> None:
-            try:
-                for i in range(total):
-                    content = Decomposition(
-                        subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
-                    )
-                    reply = samples.committed(
-                        client, run_id, "decomposition", content, feedback_id=f"load-{i}"
-                    )
-                    acked[i] = reply.header.version
-            except BaseException as exc:  # surfaced by the assertion below
-                errors.append(exc)
-
-        worker = threading.Thread(target=load)
-        worker.start()
-        wait_for(lambda: len(acked) >= kill_after, 60, f"{kill_after} acknowledged commits")
+        load = CommitLoad(client, _loaded_run(client), total=1000)
+        load.wait_acked(300)
         store.kill(signal.SIGKILL)
         restarted = deployment.start("store")
-        worker.join(timeout=180)
-        assert not errors and len(acked) == total
-        for i in range(0, total, 37):
-            artifact = client.read(run_id, "decomposition", acked[i])
-            assert artifact.content.rationale == f"commit {i}"
-        versions = [h.version for h in client.headers(run_id, "decomposition")]
-        assert sorted(acked.values()) == versions == list(range(1, total + 1))
+        load.check()
         restarted.stop()
     check = sqlite3.connect(deployment.data_dir / "store.sqlite3")
     assert check.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
@@ -195,8 +212,6 @@ def test_two_instances_on_postgres_serve_at_once_and_one_killed_loses_nothing(de
         name: deployment.start("store", "--instance", name, name=name)
         for name in ("store-a", "store-b")
     }
-    total, kill_after = 600, 200
-    acked: dict[int, int] = {}
     with deployment.bus() as bus:
         play_robot(bus)
         wait_alive(bus, "store", count=2)
@@ -206,35 +221,13 @@ def test_two_instances_on_postgres_serve_at_once_and_one_killed_loses_nothing(de
             ("store-b", "postgres"),
         ]
         client = StoreClient(bus, patience_s=60)
-        run_id = client.submit(samples.request())
-        samples.committed(client, run_id, "observation", samples.observation_sample())
-        errors: list[BaseException] = []
-
-        def load() -> None:
-            try:
-                for i in range(total):
-                    content = Decomposition(
-                        subtasks=[Subtask(name=f"s{i}", description="d")], rationale=f"commit {i}"
-                    )
-                    reply = samples.committed(
-                        client, run_id, "decomposition", content, feedback_id=f"load-{i}"
-                    )
-                    acked[i] = reply.header.version
-            except BaseException as exc:  # surfaced by the assertion below
-                errors.append(exc)
-
-        worker = threading.Thread(target=load)
-        worker.start()
-        wait_for(lambda: len(acked) >= kill_after, 60, f"{kill_after} acknowledged commits")
+        run_id = _loaded_run(client)
+        load = CommitLoad(client, run_id, total=600)
+        load.wait_acked(200)
         [answering] = [n for n, p in instances.items() if f"run {run_id} submitted" in p.log()]
         instances[answering].kill(signal.SIGKILL)
-        worker.join(timeout=180)
-        assert not errors and len(acked) == total
+        load.check()
         [survivor] = set(instances) - {answering}
         assert [h.instance for h in bus.request_all(bus.keys.health("store"), Empty(), Health)] == [
             survivor
         ]
-        versions = [h.version for h in client.headers(run_id, "decomposition")]
-        assert sorted(acked.values()) == versions == list(range(1, total + 1))
-        for i in range(0, total, 37):
-            assert client.read(run_id, "decomposition", acked[i]).content.rationale == f"commit {i}"
