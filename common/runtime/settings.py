@@ -216,6 +216,12 @@ class VizSettings(BaseModel):
     point_cloud_max_points: int = Field(
         default=100_000, gt=0, description="depth pixels back-projected into scene/points"
     )
+    recordings_per_process: int = Field(
+        default=25,
+        ge=1,
+        description="recordings one writer process makes before it is replaced (rerun-sdk "
+        "0.41 leaks a blueprint stream per recording; services/viz/writer.py)",
+    )
 
 
 class StoreSettings(BaseModel):

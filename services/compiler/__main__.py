@@ -2,4 +2,5 @@ import sys
 
 from services.compiler.main import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not when a spawned child process imports it
+    sys.exit(main())

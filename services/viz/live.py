@@ -20,7 +20,12 @@ import rerun as rr
 
 from common.contracts.errors import ConfigError
 from common.contracts.messages import TelemetryBatch
-from services.viz.recording import APPLICATION_ID, RunLogger, RunRecord
+from services.viz.recording import (
+    APPLICATION_ID,
+    RunLogger,
+    RunRecord,
+    release_dropped_recordings,
+)
 
 log = logging.getLogger(__name__)
 
@@ -139,12 +144,16 @@ class LiveStreams:
         while len(self._streams) > self.max_runs:
             _, oldest = self._streams.popitem(last=False)
             _close(oldest.rec)
+            del oldest
+            release_dropped_recordings()
         return logger
 
     def _forget_all(self) -> None:
         while self._streams:
-            _, logger = self._streams.popitem()
-            _close(logger.rec)
+            _, dropped = self._streams.popitem()
+            _close(dropped.rec)
+            del dropped
+        release_dropped_recordings()
 
 
 def _close(rec: rr.RecordingStream) -> None:

@@ -23,9 +23,9 @@ from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from common.runtime.store_client import StoreClient
 from services.viz.live import LiveStreams, viewer_address
-from services.viz.recording import write_recording
 from services.viz.source import ArtifactCache, load_record
 from services.viz.worker import RunWorker
+from services.viz.writer import RecordingWriter
 
 CATCH_UP_LIMIT = 10_000
 """Most runs looked at on start (newest first)."""
@@ -44,6 +44,7 @@ class VizService(Service):
         viz = settings.viz
         self.directory = directory or settings.recordings_dir
         self.cache = ArtifactCache()
+        self.writer: RecordingWriter | None = None
         self.worker = RunWorker(self.rewrite, quiet_s=viz.debounce_s, max_delay_s=viz.max_delay_s)
         self.live: LiveStreams | None = None
         if viz.stream_to:
@@ -90,6 +91,7 @@ class VizService(Service):
             self.log.info("viz.enabled is false: no recordings are written")
             return
         self.directory.mkdir(parents=True, exist_ok=True)
+        self.writer = RecordingWriter(self.settings.viz.recordings_per_process)
         self.worker.start()
         if self.live is not None:
             self.live.start()
@@ -157,6 +159,8 @@ class VizService(Service):
         if self._catch_up_thread is not None:
             self._catch_up_thread.join(timeout=10.0)
         self.worker.stop()
+        if self.writer is not None:
+            self.writer.close()
         if self.live is not None:
             self.live.stop()
 
@@ -165,7 +169,8 @@ class VizService(Service):
         """Rebuild one run's recording from the store (and update the live viewer)."""
         assert self.store is not None
         record = load_record(self.store, run_id, self.cache)
-        path = write_recording(
+        assert self.writer is not None
+        path = self.writer.write(
             record, self.directory, max_points=self.settings.viz.point_cloud_max_points
         )
         self.log.info("wrote %s (%d artifacts)", path.name, len(record.artifacts))

@@ -13,6 +13,7 @@ plus the executor's telemetry as it arrives.
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import os
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+import rerun_bindings
 
 from common.contracts.artifact import Artifact
 from common.contracts.grounding import Grounding
@@ -263,6 +265,16 @@ def _finish(rec: rr.RecordingStream) -> None:
         pass
 
 
+def release_dropped_recordings() -> None:
+    """Free the native side of every recording stream no Python object refers to any more.
+
+    rerun-sdk 0.41 keeps a dropped stream's threads and buffered data until an orphan sweep
+    that flushes first, which its destructor does not run: two threads and 2–10 MB per
+    recording, which grew the viz service from 0.5 to 3.9 GB over 300 runs.
+    """
+    rerun_bindings.flush_and_cleanup_orphaned_recordings()
+
+
 def write_recording(record: RunRecord, directory: Path, *, max_points: int = 100_000) -> Path:
     """Write the run's recording from scratch and move it into place; returns its path."""
     directory = Path(directory)
@@ -283,4 +295,7 @@ def write_recording(record: RunRecord, directory: Path, *, max_points: int = 100
     finally:
         with contextlib.suppress(FileNotFoundError):
             partial.unlink()
+        del logger, rec
+        gc.collect()  # the logger and its stream refer to each other
+        release_dropped_recordings()
     return path
