@@ -21,9 +21,14 @@ MMAP_THRESHOLD_BYTES = 32 << 20
 """Allocations up to this size come from the heap (glibc's largest allowed on 64-bit)."""
 TRIM_THRESHOLD_BYTES = 64 << 20
 """Free memory at the heap top is given back to the system only beyond this much."""
+ARENAS = 2
+"""Heaps (arenas) the threads of a process share. glibc's default is 8 per core, each keeping
+up to :data:`TRIM_THRESHOLD_BYTES` free: the grounding service grew from 0.8 to 2.3 GB over
+260 runs that way, against 0.5 to 1.2 GB with two (``tests/benchmarks/bench_load.py``)."""
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
+_M_ARENA_MAX = -8
 
 
 @functools.cache
@@ -37,8 +42,13 @@ def keep_large_buffers() -> bool:
         return False
     mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
     mallopt.restype = ctypes.c_int
-    applied = bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)) and bool(
-        mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES)
+    applied = all(
+        mallopt(option, value)
+        for option, value in (
+            (_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES),
+            (_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES),
+            (_M_ARENA_MAX, ARENAS),
+        )
     )
     if not applied:
         log.debug("mallopt refused the large-buffer settings; payloads copy onto fresh pages")
