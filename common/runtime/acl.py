@@ -75,15 +75,21 @@ def _read(path: Path) -> ServiceManifest:
         raise ConfigError(f"cannot read the manifest {path}: {exc}") from exc
 
 
-def role_manifest(role: str) -> ServiceManifest:
-    """What a client role may do; an unknown role lists the known ones."""
-    path = ROLES_DIR / f"{role}.toml"
-    if not path.is_file():
-        raise ConfigError(
-            f"unknown client role {role!r}; roles: {', '.join(role_names())}",
-            hint="set bus.security.identity to a role or a service name",
-        )
-    return _read(path)
+def role_manifest(identity: str) -> ServiceManifest:
+    """What a certificate's holder may do: a client role's manifest, or a service's (a tool
+    that presents a service's certificate may do what that service may); an unknown name
+    lists the known ones."""
+    path = ROLES_DIR / f"{identity}.toml"
+    if path.is_file():
+        return _read(path)
+    services = {m.service: m for m in service_manifests()}
+    if identity in services:
+        return services[identity]
+    raise ConfigError(
+        f"unknown identity {identity!r}; roles: {', '.join(role_names())}; services: "
+        + ", ".join(sorted(services)),
+        hint="set bus.security.identity to a role or a service name",
+    )
 
 
 def service_manifests() -> list[ServiceManifest]:
