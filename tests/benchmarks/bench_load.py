@@ -36,7 +36,7 @@ SCENES = (("ball_basket", "Put the ball into the basket"), ("close_drawer", "Clo
 def footprint(bus: Bus) -> dict[str, tuple[int, int]]:
     """Service instance → (resident memory in KiB, open file descriptors)."""
     out = {}
-    for health in bus.request_all(bus.keys.health_all(), Empty(), Health, timeout_s=3):
+    for health in bus.request_all(bus.keys.health_all(), Empty(), Health, timeout_s=10):
         if not isinstance(health, Health):
             continue
         status = Path(f"/proc/{health.pid}/status").read_text()
