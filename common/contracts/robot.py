@@ -10,7 +10,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from common.contracts.base import Model, Pose, Vec3
+from common.contracts.base import Model, Pose, Vec3, Version
 
 
 class SafetyEnvelope(Model):
@@ -149,4 +149,4 @@ class EvaluateRequest(Model):
     """Ask a robot that can measure success (the simulator) to evaluate the run's task now."""
 
     run_id: str
-    execution_version: int
+    execution_version: Version

@@ -13,7 +13,7 @@ from common.contracts.artifact import TaskRequest
 from common.contracts.messages import Empty, Health
 from common.runtime.client import Gta2Client
 from tests.e2e.conftest import gta2
-from tests.support.deployment import Deployment, free_port
+from tests.support.deployment import Deployment, free_port, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -30,7 +30,11 @@ def test_up_with_a_local_postgres_store_runs_a_task_and_down_stops_the_server():
         assert up.returncode == 0, up.stdout + up.stderr
         assert "store on PostgreSQL" in up.stdout and (cluster / "postmaster.pid").exists()
         with deployment.bus() as bus:
-            [health] = bus.request_all(bus.keys.health("store"), Empty(), Health)
+            health = wait_for(
+                lambda: bus.request_all(bus.keys.health("store"), Empty(), Health),
+                30,
+                "the store's health",
+            )[0]
             assert health.detail["backend"] == "postgres"
             client = Gta2Client(bus)
             run_id = client.submit(
