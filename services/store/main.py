@@ -30,6 +30,7 @@ from common.contracts.artifact import (
 )
 from common.contracts.errors import (
     BusyError,
+    Gta2Error,
     NotFoundError,
     SchemaError,
     ValidationFailedError,
@@ -127,13 +128,16 @@ class StoreService(Service):
         deadline_s = self.settings.store.robot_absent_deadline_s
         last_sweep: dict[str, float] = {}
         while not self._stop.wait(min(1.0, deadline_s / 4)):
-            for robot_id in self.db.robot_ids():
-                absent_s = self.roster.absent_for(robot_id)
-                if absent_s < deadline_s:
-                    last_sweep.pop(robot_id, None)
-                elif absent_s - last_sweep.get(robot_id, -deadline_s) >= deadline_s:
-                    last_sweep[robot_id] = absent_s
-                    self._fail_robot_stages(robot_id, absent_s)
+            try:
+                for robot_id in self.db.robot_ids():
+                    absent_s = self.roster.absent_for(robot_id)
+                    if absent_s < deadline_s:
+                        last_sweep.pop(robot_id, None)
+                    elif absent_s - last_sweep.get(robot_id, -deadline_s) >= deadline_s:
+                        last_sweep[robot_id] = absent_s
+                        self._fail_robot_stages(robot_id, absent_s)
+            except Gta2Error as exc:  # the database out of reach: the next round tries again
+                self.log.warning("absent-robot sweep failed: %s", exc)
 
     def _fail_robot_stages(self, robot_id: str, absent_s: float) -> None:
         deadline_s = self.settings.store.robot_absent_deadline_s
