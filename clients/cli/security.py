@@ -7,15 +7,15 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from common.runtime.acl import ROUTER_SUBJECT, SERVICES_DIR, role_names
+from common.runtime.acl import subject_manifests
 from common.runtime.certs import CertificateDirectory, make_certificates
 from common.runtime.settings import Settings
 
 
 def holders() -> list[str]:
-    """Everyone who gets a certificate: every service, the router, every client role."""
-    services = sorted(p.parent.name for p in SERVICES_DIR.glob("*/manifest.toml"))
-    return sorted({*services, ROUTER_SUBJECT, *role_names()})
+    """Everyone who gets a certificate: every subject of the access control (each service,
+    the router among them, and each client role)."""
+    return sorted(m.service for m in subject_manifests())
 
 
 def ensure_certificates(settings: Settings, hosts: list[str] | None = None) -> Path:

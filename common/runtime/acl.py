@@ -97,6 +97,12 @@ def service_manifests() -> list[ServiceManifest]:
     return [with_common_keys(_read(path)) for path in sorted(SERVICES_DIR.glob("*/manifest.toml"))]
 
 
+def subject_manifests() -> list[ServiceManifest]:
+    """Every subject of the access control: each service (the router among them) and each
+    client role; their names are the common names of the deployment's certificates."""
+    return [*service_manifests(), *(role_manifest(r) for r in role_names())]
+
+
 def _rule(rule_id: str, flow: str, messages: tuple[str, ...], keys: list[str]) -> dict[str, Any]:
     return {
         "id": rule_id,
@@ -113,7 +119,7 @@ def access_control(prefix: str, manifests: list[ServiceManifest] | None = None) 
     ``manifests``: the subjects (default: every service and every client role).
     """
     keys = Keys(prefix)
-    subjects = manifests or [*service_manifests(), *(role_manifest(r) for r in role_names())]
+    subjects = manifests or subject_manifests()
     rules: list[dict[str, Any]] = []
     policies: list[dict[str, Any]] = []
     watch = []
