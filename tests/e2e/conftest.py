@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
 
@@ -21,15 +23,22 @@ def gta2(
     return result
 
 
+@contextmanager
+def supervised(deployment: Deployment, *up_options: str) -> Iterator[str]:
+    """``gta2 up [up_options]`` for ``deployment``; yields what it printed; ``gta2 down``
+    afterwards (also when ``up`` fails, which fails the caller)."""
+    up = gta2(deployment, "up", *up_options, "--timeout", "240", check=False)
+    try:
+        if up.returncode != 0:
+            raise AssertionError(f"gta2 up failed:\n{up.stdout}\n{up.stderr}")
+        yield up.stdout
+    finally:
+        gta2(deployment, "down", check=False)
+
+
 @pytest.fixture(scope="module")
 def system(tmp_path_factory):
     """``gta2 up`` on a private port, prefix and data dir; ``gta2 down`` afterwards."""
     deployment = Deployment(data_dir=tmp_path_factory.mktemp("e2e") / "data")
-    up = gta2(deployment, "up", "--timeout", "240", check=False)
-    if up.returncode != 0:
-        gta2(deployment, "down", check=False)
-        raise AssertionError(f"gta2 up failed:\n{up.stdout}\n{up.stderr}")
-    try:
+    with supervised(deployment):
         yield deployment
-    finally:
-        gta2(deployment, "down", check=False)

@@ -13,12 +13,10 @@ import socket
 import pytest
 
 from common.contracts.artifact import TaskRequest
-from common.contracts.messages import Empty, Health
-from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
-from tests.e2e.conftest import gta2
+from tests.e2e.conftest import supervised
 from tests.support import samples
-from tests.support.deployment import Deployment, play_robot, wait_alive, wait_for
+from tests.support.deployment import Deployment, play_robot, service_pid, wait_alive, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -26,39 +24,25 @@ KILLED = ("store", "agents", "compiler", "sim_robot", "viz", "router")
 
 
 @pytest.fixture(scope="module")
-def supervised(tmp_path_factory):
+def deployed(tmp_path_factory):
     """``gta2 up`` on a private port, prefix and data dir."""
     deployment = Deployment(data_dir=tmp_path_factory.mktemp("faults") / "data")
-    up = gta2(deployment, "up", "--timeout", "240", check=False)
-    try:
-        assert up.returncode == 0, up.stdout + up.stderr
+    with supervised(deployment):
         yield deployment
-    finally:
-        gta2(deployment, "down", check=False)
-
-
-def _pid(bus: Bus, service: str) -> int:
-    def answered() -> int | None:
-        for health in bus.request_all(bus.keys.health(service), Empty(), Health, timeout_s=2):
-            if isinstance(health, Health):
-                return health.pid
-        return None
-
-    return wait_for(answered, 60, f"{service} to answer its health")
 
 
 @pytest.mark.parametrize("service", KILLED)
-def test_a_service_killed_mid_run_loses_nothing_acknowledged(supervised, service):
-    with supervised.bus() as bus:
+def test_a_service_killed_mid_run_loses_nothing_acknowledged(deployed, service):
+    with deployed.bus() as bus:
         client = Gta2Client(bus)
         run_id = client.submit(
             TaskRequest(instruction="Put the ball into the basket", scene="ball_basket", seed=21)
         )
         wait_for(lambda: "observation" in client.latest(run_id), 120, "the observation")
-        victim = _pid(bus, service)
+        victim = service_pid(bus, service)
         acknowledged = {(h.stage, h.version) for h in client.store.run(run_id).artifacts}
         os.kill(victim, signal.SIGKILL)
-        wait_for(lambda: _pid(bus, service) != victim, 120, f"{service} to be restarted")
+        wait_for(lambda: service_pid(bus, service) != victim, 120, f"{service} to be restarted")
         detail = client.wait(run_id, timeout_s=600)
         assert detail.run.status == "completed" or (
             detail.run.status == "error" and all(e.reason for e in detail.errors)
@@ -95,4 +79,4 @@ def test_a_provider_that_hangs_fails_its_stage_with_a_stored_reason(deployment, 
             assert detail.run.status == "error"
             [error] = [e for e in detail.errors if e.stage == "decomposition"]
             assert error.code == "provider" and "tim" in error.reason.lower(), error
-            assert _pid(bus, "agents")  # the agents service still answers
+            assert service_pid(bus, "agents")  # the agents service still answers

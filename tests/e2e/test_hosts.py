@@ -12,13 +12,14 @@ import os
 import subprocess
 import sys
 import time
+from contextlib import ExitStack
 
 import pytest
 
 from clients.cli.security import holders
 from common.runtime.certs import make_certificates
 from common.runtime.settings import REPO_ROOT
-from tests.e2e.conftest import gta2
+from tests.e2e.conftest import supervised
 from tests.support.deployment import Deployment, wait_for
 from tests.support.hosts import Lan, lan
 
@@ -66,13 +67,10 @@ def lab(tmp_path_factory):
                 },
             )
             hosts[name].extra_env["GTA2_HOST__SERVICES"] = json.dumps(SERVICES[name])
-        try:
+        with ExitStack() as running:
             for deployment in hosts.values():
-                gta2(deployment, "up", "--timeout", "240")
+                running.enter_context(supervised(deployment))
             yield network, hosts
-        finally:
-            for deployment in hosts.values():
-                gta2(deployment, "down", check=False)
 
 
 def _submit(control: Deployment, seed: int) -> subprocess.Popen:

@@ -26,7 +26,7 @@ from common.runtime.recordings import recording_path
 from services.viz.entities import regrounded_keypoint
 from tests.e2e.conftest import gta2
 from tests.services.viz.readback import read
-from tests.support.deployment import wait_for
+from tests.support.deployment import service_pid, wait_for
 
 pytestmark = pytest.mark.slow
 CLIENT = Path(__file__).with_name("minimal_client.py")
@@ -129,8 +129,7 @@ def agent_calls(bus) -> dict[str, int]:
 
 def _pid(system, service: str) -> int:
     with system.bus() as bus:
-        keys = wait_for(lambda: bus.alive(bus.keys.alive_instances(service)), 30, service)
-    return int(keys[0].rsplit("-", 1)[1])
+        return service_pid(bus, service)
 
 
 def test_services_killed_mid_run_are_restarted_and_the_run_completes(system):

@@ -20,7 +20,7 @@ from common.contracts.robot import RobotCommand, StepRequest
 from common.runtime.bus import Bus, zenoh_config
 from common.runtime.client import Gta2Client
 from common.runtime.store_client import StoreClient
-from tests.e2e.conftest import gta2
+from tests.e2e.conftest import supervised
 from tests.support import samples
 from tests.support.deployment import Deployment, wait_for
 
@@ -33,14 +33,10 @@ SECURE = {"GTA2_BUS__SECURITY__MODE": "tls+acl"}
 def secure(tmp_path_factory):
     """``gta2 up --secure`` on a private port, prefix and data dir."""
     deployment = Deployment(data_dir=tmp_path_factory.mktemp("secure") / "data")
-    up = gta2(deployment, "up", "--secure", "--timeout", "240", check=False)
-    deployment.extra_env |= SECURE  # clients of this deployment speak its secured bus
-    try:
-        assert up.returncode == 0, up.stdout + up.stderr
-        assert "bus secured" in up.stdout
+    with supervised(deployment, "--secure") as printed:
+        deployment.extra_env |= SECURE  # clients of this deployment speak its secured bus
+        assert "bus secured" in printed
         yield deployment
-    finally:
-        gta2(deployment, "down", check=False)
 
 
 def _raw(deployment: Deployment, identity: str | None) -> zenoh.Session:

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from common.contracts.messages import Empty, Health
 from common.runtime.bus import Bus
 from common.runtime.robot_client import RemoteRobot
 from common.runtime.settings import REPO_ROOT, Settings, load_settings
@@ -175,6 +176,18 @@ def wait_alive(bus: Bus, service: str, timeout_s: float = 30.0, count: int = 1) 
         timeout_s,
         f"{count} live instance(s) of {service}",
     )
+
+
+def service_pid(bus: Bus, service: str, timeout_s: float = 60.0) -> int:
+    """The process id of a live instance of ``service``, as its health reply gives it."""
+
+    def answered() -> int | None:
+        for health in bus.request_all(bus.keys.health(service), Empty(), Health, timeout_s=2):
+            if isinstance(health, Health):
+                return health.pid
+        return None
+
+    return wait_for(answered, timeout_s, f"{service} to answer its health")
 
 
 def play_robot(bus: Bus, robot_id: str = "sim0") -> None:
