@@ -7,6 +7,11 @@ a free trims away: every page of every such buffer is then faulted in anew. Enco
 640×480 observation (3.4 MB) with :func:`common.contracts.codec.encode` took 4.5 ms that way
 on the project's machine, against 0.43 ms with the buffers kept; ``bench_bus.py`` times a
 1 MiB one over the bus.
+
+Kept buffers fragment the heap: a service that builds many large arrays (the grounding
+service's point clouds) keeps the freed pages between live ones resident.
+:func:`release_free_memory`, which :class:`~common.runtime.service.Service` calls every
+``memory_release_every_s``, hands those pages back.
 """
 
 from __future__ import annotations
@@ -53,3 +58,17 @@ def keep_large_buffers() -> bool:
     if not applied:
         log.debug("mallopt refused the large-buffer settings; payloads copy onto fresh pages")
     return applied
+
+
+def release_free_memory() -> bool:
+    """Give the free pages of every heap of this process back to the system (glibc's
+    ``malloc_trim(0)``, which also releases whole free pages inside a heap, not only at its
+    top). True where pages were released; False where none were or the C library has no
+    ``malloc_trim``."""
+    try:
+        malloc_trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return False
+    malloc_trim.argtypes = (ctypes.c_size_t,)
+    malloc_trim.restype = ctypes.c_int
+    return bool(malloc_trim(0))

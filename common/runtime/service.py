@@ -33,7 +33,7 @@ from common.contracts.manifest import KeyDecl, ServiceManifest, with_common_keys
 from common.contracts.messages import ArtifactAnnouncement, Empty, Health, RoleInfo, WorkItem
 from common.contracts.registry import MODELS
 from common.contracts.stages import Stage
-from common.runtime.allocator import keep_large_buffers
+from common.runtime.allocator import keep_large_buffers, release_free_memory
 from common.runtime.bus import Bus
 from common.runtime.lifetime import tie_to_parent
 from common.runtime.output import StageOutput
@@ -191,6 +191,13 @@ class Service:
         """True once a stop was requested."""
         return self._stop.is_set()
 
+    def _serve_until_stopped(self) -> None:
+        """Wait for a stop, handing freed heap pages back every ``memory_release_every_s``
+        (the bus and the worker threads serve meanwhile)."""
+        period = self.settings.memory_release_every_s or None
+        while not self._stop.wait(period):
+            release_free_memory()
+
     def run(self) -> None:
         """Open the bus, set up, become alive, catch up, and serve until stopped."""
         bus = Bus(
@@ -210,7 +217,7 @@ class Service:
                 self.catch_up()
             except Gta2Error as exc:
                 self.log.warning("catch-up incomplete: %s", exc)
-            self._stop.wait()
+            self._serve_until_stopped()
             self.log.info("%s %s stopping", self.name, self.instance)
             self.teardown()
         self.bus = None

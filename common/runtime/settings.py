@@ -282,6 +282,11 @@ class Settings(BaseSettings):
 
     data_dir: Path = REPO_ROOT / "data"
     log_level: str = "INFO"
+    memory_release_every_s: float = Field(
+        default=10.0,
+        ge=0,
+        description="period of a service's hand-back of freed heap pages to the system (0: never)",
+    )
     bus: BusSettings = BusSettings()
     host: HostSettings = HostSettings()
     store: StoreSettings = StoreSettings()
