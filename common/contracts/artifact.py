@@ -173,7 +173,9 @@ class RegroundMark(Model):
 
 class ArtifactHeader(Model):
     """Identity and lineage of an artifact, without its content (``reground``: made while a
-    program ran, see :class:`RegroundMark`)."""
+    program ran, see :class:`RegroundMark`; ``content_digest``: the SHA-256, hex, of the
+    content's encoding where the store keeps it once as a content-addressed blob — an
+    observation — else None)."""
 
     run_id: str
     stage: Stage
@@ -183,6 +185,7 @@ class ArtifactHeader(Model):
     provenance: Provenance
     created_at: datetime
     reground: RegroundMark | None = None
+    content_digest: str | None = Field(default=None, pattern=r"^[0-9a-f]{64}$")
 
 
 class Artifact(ArtifactHeader, _ContentOfItsStage):

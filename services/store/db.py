@@ -4,11 +4,14 @@ skills. No Zenoh here — :mod:`services.store.main` wires it to the bus.
 The statements are written once; the engine (:mod:`services.store.engines`: a SQLite file or
 a PostgreSQL server) runs them. Every write is one transaction, and a method returns only
 after it has committed. Schema migrations run by the schema version the engine keeps.
-Payloads are stored as the bus's msgpack encoding of their model.
+Payloads are stored as the bus's msgpack encoding of their model; a content of
+:data:`BLOB_MIN_BYTES` or more (an observation) is kept once, content-addressed by the SHA-256
+of that encoding, however many artifacts carry it.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import secrets
@@ -42,6 +45,9 @@ from services.store.engines import SCHEMA, Connection, Engine
 log = logging.getLogger(__name__)
 
 SCHEMA_VERSION = len(SCHEMA)
+BLOB_MIN_BYTES = 64 * 1024
+"""Encoded contents this large or larger are content-addressed blobs (an observation is
+3.4 MB; a program, a few KiB, stays in its row)."""
 
 
 def canonical_inputs(inputs: dict[str, int]) -> str:
@@ -167,6 +173,22 @@ class StoreDB:
             ).fetchone()
         return int(row[0]), datetime.fromisoformat(row[1]) if row[1] else None
 
+    def run_ahead(self, run_id: str) -> str | None:
+        """The earliest run submitted to the same robot before ``run_id`` that has neither
+        executed nor stopped with an error, or None: a robot works its runs in submission
+        order (:data:`~services.store.pending.QUEUED_STAGES`)."""
+        with self.engine.reading() as db:
+            row = db.execute(
+                "SELECT e.run_id FROM runs r JOIN runs e ON e.robot_id=r.robot_id "
+                "WHERE r.run_id=? AND (e.created_at < r.created_at OR "
+                "(e.created_at = r.created_at AND e.run_id < r.run_id)) AND NOT EXISTS "
+                "(SELECT 1 FROM artifacts a WHERE a.run_id=e.run_id AND a.stage='execution') "
+                "AND NOT EXISTS (SELECT 1 FROM errors x WHERE x.run_id=e.run_id) "
+                "ORDER BY e.created_at, e.run_id LIMIT 1",
+                (run_id,),
+            ).fetchone()
+        return None if row is None else row[0]
+
     def evaluation_times(self, robot_id: str, limit: int = 10) -> list[datetime]:
         """When the latest runs of ``robot_id`` were evaluated, oldest first."""
         with self.engine.reading() as db:
@@ -238,9 +260,11 @@ class StoreDB:
             (commit.run_id, commit.stage),
         ).fetchone()
         version = row[0] + 1
+        content, digest = self._content_row(db, codec.pack(commit.content), now)
         db.execute(
             "INSERT INTO artifacts (run_id, stage, version, inputs, feedback_id, dedupe_key, "
-            "provenance, content, created_at, reground) VALUES (?,?,?,?,?,?,?,?,?,?)",
+            "provenance, content, created_at, reground, content_digest) "
+            "VALUES (?,?,?,?,?,?,?,?,?,?,?)",
             (
                 commit.run_id,
                 commit.stage,
@@ -249,9 +273,10 @@ class StoreDB:
                 commit.feedback_id,
                 _dedupe_key(commit),
                 _pack(commit.provenance),
-                codec.pack(commit.content),
+                content,
                 now.isoformat(),
                 _mark_text(commit.reground),
+                digest,
             ),
         )
         return Artifact(
@@ -264,7 +289,22 @@ class StoreDB:
             created_at=now,
             content=commit.content,
             reground=commit.reground,
+            content_digest=digest,
         )
+
+    @staticmethod
+    def _content_row(db: Connection, packed: bytes, now: datetime) -> tuple[bytes, str | None]:
+        """(the artifact row's content, its blob's digest): a large content is written to
+        ``blobs`` once (a blob already there is kept) and the row's own content is empty."""
+        if len(packed) < BLOB_MIN_BYTES:
+            return packed, None
+        digest = hashlib.sha256(packed).hexdigest()
+        db.execute(
+            "INSERT INTO blobs (digest, body, created_at) VALUES (?,?,?) "
+            "ON CONFLICT (digest) DO NOTHING",
+            (digest, packed, now.isoformat()),
+        )
+        return b"", digest
 
     def read(self, run_id: str, stage: Stage, version: int | None = None) -> Artifact:
         """One artifact; the latest version when ``version`` is None (never one made while
@@ -283,8 +323,10 @@ class StoreDB:
             if version is None:
                 self._raise_missing(db, run_id, stage)
         row = db.execute(
-            "SELECT inputs, feedback_id, provenance, content, created_at, reground FROM "
-            "artifacts WHERE run_id=? AND stage=? AND version=?",
+            "SELECT a.inputs, a.feedback_id, a.provenance, COALESCE(b.body, a.content), "
+            "a.created_at, a.reground, a.content_digest FROM artifacts a "
+            "LEFT JOIN blobs b ON b.digest = a.content_digest "
+            "WHERE a.run_id=? AND a.stage=? AND a.version=?",
             (run_id, stage, version),
         ).fetchone()
         if row is None:
@@ -301,6 +343,7 @@ class StoreDB:
                 "created_at": datetime.fromisoformat(row[4]),
                 "content": content,
                 "reground": _mark(row[5]),
+                "content_digest": row[6],
             }
         )
 
@@ -320,8 +363,8 @@ class StoreDB:
         """Every artifact header of a run, in pipeline then version order."""
         with self.engine.reading() as db:
             rows = db.execute(
-                "SELECT stage, version, inputs, feedback_id, provenance, created_at, reground "
-                "FROM artifacts WHERE run_id=?",
+                "SELECT stage, version, inputs, feedback_id, provenance, created_at, reground, "
+                "content_digest FROM artifacts WHERE run_id=?",
                 (run_id,),
             ).fetchall()
         headers = [
@@ -334,6 +377,7 @@ class StoreDB:
                 provenance=_unpack(r[4], Provenance),
                 created_at=datetime.fromisoformat(r[5]),
                 reground=_mark(r[6]),
+                content_digest=r[7],
             )
             for r in rows
         ]

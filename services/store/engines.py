@@ -78,6 +78,16 @@ SCHEMA: tuple[str, ...] = (
     """
     ALTER TABLE artifacts ADD COLUMN reground TEXT;
     """,
+    # version 3: large contents (observations) kept once by the SHA-256 of their encoding;
+    # such an artifact's own content is empty and content_digest names its blob
+    """
+    CREATE TABLE blobs (
+        digest TEXT PRIMARY KEY,
+        body {blob} NOT NULL,
+        created_at TEXT NOT NULL
+    );
+    ALTER TABLE artifacts ADD COLUMN content_digest TEXT REFERENCES blobs(digest);
+    """,
 )
 """The schema's migrations, one per version, with the dialect's types as ``{blob}`` (binary
 payloads) and ``{serial}`` (an auto-numbered integer key)."""

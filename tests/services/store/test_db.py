@@ -10,7 +10,7 @@ import pytest
 from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
 from common.runtime.store_client import wait_until
-from services.store.db import SCHEMA_VERSION, StoreDB
+from services.store.db import BLOB_MIN_BYTES, SCHEMA_VERSION, StoreDB
 from services.store.engines import WAL_BACKSTOP_PAGES, PostgresEngine, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
 from tests.support import samples
@@ -272,3 +272,24 @@ def test_instances_that_start_together_on_an_empty_postgres_database_migrate_it_
     finally:
         for store in stores:
             store.close()
+
+
+def test_a_large_content_is_kept_once_by_its_digest_and_reads_back_whole(db):
+    big = samples.observation_sample(h=120, w=160)  # 134 KiB encoded
+    small = samples.decomposition()
+    runs = [db.create_run(samples.request())[0] for _ in range(2)]
+    first, second = (commit(db, run_id, "observation", {"request": 1}, big) for run_id in runs)
+    assert first.content_digest == second.content_digest is not None
+    for run_id in runs:
+        assert db.read(run_id, "observation").content == big
+        header = next(h for h in db.headers(run_id) if h.stage == "observation")
+        assert header.content_digest == first.content_digest
+    kept = commit(db, runs[0], "decomposition", {"request": 1, "observation": 1}, small)
+    assert kept.content_digest is None
+    with db.engine.reading() as conn:
+        blobs = conn.execute("SELECT digest, length(body) FROM blobs").fetchall()
+        inline = conn.execute(
+            "SELECT length(content) FROM artifacts WHERE stage='observation'"
+        ).fetchall()
+    assert [b[0] for b in blobs] == [first.content_digest] and blobs[0][1] >= BLOB_MIN_BYTES
+    assert [r[0] for r in inline] == [0, 0]

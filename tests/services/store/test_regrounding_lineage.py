@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import sqlite3
 
-from common.contracts.artifact import Feedback, RegroundMark
+from common.contracts import codec
+from common.contracts.artifact import Feedback, Provenance, RegroundMark, utc_now
 from services.store.db import SCHEMA_VERSION, StoreDB
 from services.store.engines import SCHEMA, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
@@ -124,6 +125,17 @@ def test_a_store_file_of_the_first_schema_is_migrated_and_keeps_its_artifacts(tm
     raw = sqlite3.connect(path)
     raw.executescript(SCHEMA[0].format(**SqliteEngine.types))
     raw.execute("PRAGMA user_version=1")
+    # an observation written inline, as the first schema kept every content
+    large = samples.observation_sample(h=120, w=160)
+    raw.execute(
+        "INSERT INTO runs (run_id, created_at, robot_id, request) VALUES ('old', ?, 'sim0', ?)",
+        (utc_now().isoformat(), codec.pack(samples.request())),
+    )
+    raw.execute(
+        "INSERT INTO artifacts (run_id, stage, version, inputs, dedupe_key, provenance, "
+        "content, created_at) VALUES ('old', 'observation', 1, '{}', '|', ?, ?, ?)",
+        (codec.pack(Provenance(producer="sim")), codec.pack(large), utc_now().isoformat()),
+    )
     raw.commit()
     raw.close()
     with_old_schema = StoreDB(SqliteEngine(path))
@@ -132,6 +144,8 @@ def test_a_store_file_of_the_first_schema_is_migrated_and_keeps_its_artifacts(tm
         reground(with_old_schema, run_id, 1)
         assert with_old_schema.read(run_id, "program").version == 1
         version = sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0]
-        assert version == SCHEMA_VERSION == 2
+        assert version == SCHEMA_VERSION == 3
+        kept = with_old_schema.read("old", "observation")
+        assert kept.content == large and kept.content_digest is None
     finally:
         with_old_schema.close()
