@@ -123,9 +123,11 @@ class WorkItem(Model):
 
 
 class PendingReply(Model):
-    """Work items, oldest run first."""
+    """Work items, oldest run first; ``waiting``: runs whose work waits for an earlier run of
+    the same robot (run id → that run's id; a robot works its runs in submission order)."""
 
     items: list[WorkItem]
+    waiting: dict[str, str] = Field(default_factory=dict)
 
 
 class Skill(Model):

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from common import __version__
-from common.contracts.artifact import Feedback
+from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConfigError, Gta2Error
 from common.contracts.manifest import KeyDecl, ServiceManifest, with_common_keys
 from common.contracts.messages import ArtifactAnnouncement, Empty, Health, RoleInfo, WorkItem
@@ -272,6 +272,11 @@ class StageService(Service):
     def on_feedback(self, feedback: Feedback, key: str) -> None:
         """Handler of ``run/*/feedback/*``: feedback was committed (manifest ``subscribes``)."""
         self.worker.on_feedback(feedback, key)
+
+    def on_error(self, record: ErrorRecord, key: str) -> None:
+        """Handler of ``run/*/error/*``: a stage failed (manifest ``subscribes``, where the
+        stage's work waits for earlier runs)."""
+        self.worker.on_error(record, key)
 
     def catch_up(self) -> None:
         self.worker.catch_up()

@@ -8,7 +8,8 @@ feedback), runs the service's ``process`` function, and commits the result — o
 (stage, input versions, feedback id): the store returns the existing version for a repeat.
 
 Work is partitioned (e.g. by robot id): each partition has its own thread, so one slow robot
-never blocks another.
+never blocks another. Work the store holds back for an earlier run (a robot's runs execute in
+submission order) is looked for again once that run has produced the stage or failed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import logging
 import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -46,6 +48,9 @@ from common.runtime.store_client import StoreClient
 
 log = logging.getLogger(__name__)
 
+
+SETTLED_MEMORY = 1024
+"""How many recently settled runs a worker remembers."""
 
 Process = Callable[[WorkItem], StageOutput]
 Partition = Callable[[WorkItem], str]
@@ -140,6 +145,11 @@ class StageWorker:
     _in_flight: set[tuple] = field(default_factory=set, init=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, init=False)
     _stopped: threading.Event = field(default_factory=threading.Event, init=False)
+    _waiters: dict[str, set[str]] = field(default_factory=dict, init=False)
+    """Run id → the runs whose work waits for it."""
+    _settled: deque[str] = field(default_factory=lambda: deque(maxlen=SETTLED_MEMORY), init=False)
+    """Runs seen producing this stage or failing lately (a wait the store reports for one of
+    them was answered before it ended)."""
 
     # --- lifetime -----------------------------------------------------------------------
     def start(self) -> None:
@@ -183,6 +193,30 @@ class StageWorker:
         header: ArtifactHeader = announcement.header
         if header.stage in STAGE_INPUTS[self.stage]:
             self._triggers.put(header.run_id)
+        elif header.stage == self.stage:
+            self._settle(header.run_id)
+
+    def on_error(self, record: ErrorRecord, _key: str) -> None:
+        """Wake up the runs waiting for a run that stopped with an error."""
+        self._settle(record.run_id)
+
+    def _settle(self, run_id: str) -> None:
+        with self._lock:
+            self._settled.append(run_id)
+            waiters = self._waiters.pop(run_id, set())
+        for waiter in sorted(waiters):
+            self._triggers.put(waiter)
+
+    def _wait_for(self, waiting: dict[str, str]) -> None:
+        released = []
+        with self._lock:
+            for run_id, ahead in waiting.items():
+                if ahead in self._settled:
+                    released.append(run_id)
+                else:
+                    self._waiters.setdefault(ahead, set()).add(run_id)
+        for run_id in released:
+            self._triggers.put(run_id)
 
     def on_feedback(self, feedback: Feedback, _key: str) -> None:
         """Wake up for a run when feedback addressed to this stage was committed."""
@@ -199,7 +233,7 @@ class StageWorker:
             if run_id is None:
                 return
             try:
-                items = self.store.pending(
+                work = self.store.pending_work(
                     self.stage,
                     robot_id=self.robot_id,
                     run_id=None if run_id == "*" else run_id,
@@ -208,7 +242,8 @@ class StageWorker:
                 log.warning("%s: pending query failed (%s); retrying later", self.stage, exc)
                 self._retry_trigger_later(run_id)
                 continue
-            for item in items:
+            self._wait_for(work.waiting)
+            for item in work.items:
                 self._enqueue(item)
 
     def _retry_trigger_later(self, run_id: str) -> None:

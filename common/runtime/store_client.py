@@ -141,8 +141,14 @@ class StoreClient:
         self, stage: Stage, *, robot_id: str | None = None, run_id: str | None = None
     ) -> list[WorkItem]:
         """Work whose inputs exist and whose ``stage`` output is missing or stale."""
+        return self.pending_work(stage, robot_id=robot_id, run_id=run_id).items
+
+    def pending_work(
+        self, stage: Stage, *, robot_id: str | None = None, run_id: str | None = None
+    ) -> PendingReply:
+        """:meth:`pending`'s items, and the runs whose work waits for an earlier run."""
         query = PendingQuery(stage=stage, robot_id=robot_id, run_id=run_id)
-        return self._call(self.keys.store("pending"), query, PendingReply).items
+        return self._call(self.keys.store("pending"), query, PendingReply)
 
     def feedback(self, feedback: Feedback) -> Feedback:
         """Send targeted feedback; returns it with its id."""

@@ -64,7 +64,7 @@ from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from services.store.db import StoreDB
 from services.store.engines import Engine, PostgresEngine, SqliteEngine
-from services.store.pending import RunRecords, pending_item, run_status
+from services.store.pending import QUEUED_STAGES, RunRecords, pending_item, run_status
 from services.store.roster import ROBOT_DRIVER, RobotRoster
 
 DEFAULT_RUN_PACE_S = 10.0
@@ -300,10 +300,17 @@ class StoreService(Service):
         else:
             ids = self.db.run_ids(limit=1_000_000, robot_id=query.robot_id, newest_first=False)
         items: list[WorkItem] = []
+        waiting: dict[str, str] = {}
         for run_id in ids:
-            work = pending_item(RunRecords.load(self.db, run_id), query.stage)
+            records = RunRecords.load(self.db, run_id)
+            work = pending_item(records, query.stage)
             if work is None:
                 continue
+            if query.stage in QUEUED_STAGES and query.stage not in records.latest():
+                ahead = self.db.run_ahead(run_id)
+                if ahead is not None:
+                    waiting[run_id] = ahead
+                    continue
             items.append(
                 WorkItem(
                     run_id=run_id,
@@ -315,7 +322,7 @@ class StoreService(Service):
             )
             if len(items) >= query.limit:
                 break
-        return PendingReply(items=items)
+        return PendingReply(items=items, waiting=waiting)
 
     def feedback(self, feedback: Feedback, key: str) -> FeedbackReply:
         run_key = self.bus.keys.parse_run(key) if self.bus else None

@@ -12,6 +12,11 @@ input of S is itself out of date: computed from a version older than the latest,
 to be recomputed, and S waits for it instead of mixing versions (a new parameter assignment
 with the grounding of the old skill).
 
+A robot works its queue in submission order: the first version of a stage in
+:data:`QUEUED_STAGES` (the execution) waits until every run submitted earlier to the same robot
+has executed or stopped with an error (:meth:`~services.store.db.StoreDB.run_ahead`); the
+store's pending reply names the run it waits for, so the worker is woken when that one is done.
+
 Artifacts made while a program ran (re-observations, their groundings and programs: a
 :class:`~common.contracts.artifact.RegroundMark`) are lineage, not work: they are never a
 stage's latest version, so they make nothing pending.
@@ -25,6 +30,9 @@ from common.contracts.artifact import ArtifactHeader, ErrorRecord, Feedback
 from common.contracts.messages import RunStatus
 from common.contracts.stages import STAGE_INPUTS, STAGES, Stage
 from services.store.db import StoreDB
+
+QUEUED_STAGES: tuple[Stage, ...] = ("execution",)
+"""Stages a robot produces for its runs in the order they were submitted."""
 
 
 @dataclass(frozen=True)
