@@ -158,25 +158,24 @@ class GeometricLocator:
 def feature_closure(features: Iterable[FeatureBase]) -> list[FeatureBase]:
     """The features and every feature they are computed from, inputs first, unique."""
     ordered: dict[str, FeatureBase] = {}
-
-    def visit(feature: FeatureBase) -> None:
-        if isinstance(feature, Along):
-            visit(feature.start)
-            visit(feature.end)
-        elif isinstance(feature, CrossProd):
-            visit(feature.first)
-            visit(feature.second)
-        elif isinstance(feature, Negated):
-            visit(feature.axis)
-        else:
-            for keypoint in feature.keypoints():
-                if keypoint is not feature:
-                    visit(keypoint)
-        ordered.setdefault(str(feature), feature)
-
     for feature in features:
-        visit(feature)
+        _visit_inputs_first(feature, ordered)
     return list(ordered.values())
+
+
+def _visit_inputs_first(feature: FeatureBase, ordered: dict[str, FeatureBase]) -> None:
+    # a module function, not a closure calling itself: that closure is a reference cycle
+    if isinstance(feature, Along):
+        inputs: Iterable[FeatureBase] = (feature.start, feature.end)
+    elif isinstance(feature, CrossProd):
+        inputs = (feature.first, feature.second)
+    elif isinstance(feature, Negated):
+        inputs = (feature.axis,)
+    else:
+        inputs = (keypoint for keypoint in feature.keypoints() if keypoint is not feature)
+    for source in inputs:
+        _visit_inputs_first(source, ordered)
+    ordered.setdefault(str(feature), feature)
 
 
 Grounded = TypeVar("Grounded", GroundedKeypoint, GroundedAxis)

@@ -8,6 +8,7 @@ hand and its frame from :mod:`common.lib.perception.held`.
 
 from __future__ import annotations
 
+import weakref
 from functools import cached_property
 
 import numpy as np
@@ -18,12 +19,25 @@ from common.lib.perception.pointcloud import ObjectCloud, SceneCloud
 
 
 class ObjectView:
-    """Lazily computed geometry of the object labelled ``label`` in ``scene``."""
+    """Lazily computed geometry of the object labelled ``label`` in ``scene``.
+
+    A view refers to its scene weakly: the scene's memo keeps what is computed from a view
+    (a container's geometry), and a strong reference back would make a cycle that keeps the
+    scene's point cloud (megabytes) alive until Python's cyclic collector happens to run.
+    """
 
     def __init__(self, scene: SceneCloud, label: str) -> None:
-        self.scene = scene
+        self._scene = weakref.ref(scene)
         self.label = label
         self.cloud: ObjectCloud = scene.object(label)
+
+    @property
+    def scene(self) -> SceneCloud:
+        """The scene this view was made in (whoever uses the view holds it)."""
+        scene = self._scene()
+        if scene is None:
+            raise ReferenceError(f"the scene of the view of {self.label!r} was dropped")
+        return scene
 
     @property
     def points(self) -> np.ndarray:
