@@ -244,6 +244,9 @@ class StoreSettings(BaseModel):
         default="FULL", description="SQLite synchronous mode: FULL survives power loss too"
     )
     announce_content_max_bytes: int = 256 * 1024
+    cache_artifacts: int = Field(
+        default=16, ge=1, description="recently committed or read versions answered from memory"
+    )
     checkpoint_every_s: float = Field(
         default=0.5,
         gt=0,

@@ -192,6 +192,8 @@ class StageWorker:
         """Wake up for a run when one of this stage's inputs was committed."""
         header: ArtifactHeader = announcement.header
         if header.stage in STAGE_INPUTS[self.stage]:
+            if announcement.artifact is not None:
+                self.store.remember(announcement.artifact)  # read without a round trip
             self._triggers.put(header.run_id)
         elif header.stage == self.stage:
             self._settle(header.run_id)

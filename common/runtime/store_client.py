@@ -111,6 +111,11 @@ class StoreClient:
         finally:
             self._reading.seconds = self.reading_s() + time.perf_counter() - started
 
+    def remember(self, artifact: Artifact) -> None:
+        """Keep an artifact the store announced whole: a later :meth:`read` of its version
+        is answered without asking the store."""
+        self._versions.put((artifact.run_id, artifact.stage, artifact.version), artifact)
+
     def reading_s(self) -> float:
         """Seconds the calling thread has spent in :meth:`read` so far (a stage worker
         reports the difference over one work item as its ``read_s``)."""

@@ -60,6 +60,7 @@ from common.contracts.messages import (
 )
 from common.contracts.stages import STAGE_TABLE
 from common.runtime.bus import Bus
+from common.runtime.lru import LruCache
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from services.store.db import StoreDB
@@ -95,6 +96,11 @@ class StoreService(Service):
     ) -> None:
         super().__init__(settings, instance)
         self.db = StoreDB(store_engine(settings, path))
+        # A committed version never changes, on any instance: the recent ones answer reads
+        # from memory (every stage of a run reads its observation, megabytes, from here).
+        self._recent: LruCache[tuple[str, str, int], Artifact] = LruCache(
+            settings.store.cache_artifacts
+        )
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -257,6 +263,7 @@ class StoreService(Service):
 
     def commit(self, commit: ArtifactCommit, _key: str) -> CommitReply:
         artifact, created = self.db.commit(commit)
+        self._recent.put((artifact.run_id, artifact.stage, artifact.version), artifact)
         if created:
             self._announce(artifact)
         return CommitReply(header=artifact.header(), created=created)
@@ -268,7 +275,13 @@ class StoreService(Service):
         return stored
 
     def read(self, query: ArtifactQuery, _key: str) -> ArtifactReply:
-        return ArtifactReply(artifact=self.db.read(query.run_id, query.stage, query.version))
+        if query.version is None:
+            return ArtifactReply(artifact=self.db.read(query.run_id, query.stage))
+        artifact = self._recent.get_or_create(
+            (query.run_id, query.stage, query.version),
+            lambda: self.db.read(query.run_id, query.stage, query.version),
+        )
+        return ArtifactReply(artifact=artifact)
 
     def _run_info(self, run_id: str, records: RunRecords) -> RunInfo:
         info = self.db.run_info(run_id)
