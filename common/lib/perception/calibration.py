@@ -67,7 +67,7 @@ def level_to_table(observation: Observation, table_z_m: float = 0.0) -> Observat
     table's fitted plane lies level at ``table_z_m`` (m); unchanged when too little of the
     table is seen, the correction is negligible, or too large to be a calibration error."""
     ids = [sid for sid, name in observation.labels.items() if name == "table"]
-    points = backproject(observation)[::SUBSAMPLE_PX, ::SUBSAMPLE_PX]
+    points = backproject(observation, SUBSAMPLE_PX)
     on_table = np.isin(observation.segmentation[::SUBSAMPLE_PX, ::SUBSAMPLE_PX], ids)
     table = points[on_table & np.isfinite(points[..., 2])]
     table = table[np.abs(table[:, 2] - table_z_m) <= TABLE_BAND_M]

@@ -26,7 +26,7 @@ from common.contracts.base import Pose
 from common.contracts.errors import GroundingError
 from common.contracts.observation import CameraIntrinsics, Observation
 from common.lib.perception.masks import dilate
-from common.lib.perception.pointcloud import pixel_rays, project
+from common.lib.perception.pointcloud import camera_rays, project
 from common.lib.perception.shapes import min_area_rect
 
 LETTERS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
@@ -106,7 +106,7 @@ class Face:
 
 @dataclass(frozen=True)
 class _View:
-    """The camera part of an observation: what ``pixel_rays`` and ``project`` read."""
+    """The camera part of an observation: what ``project`` reads."""
 
     intrinsics: CameraIntrinsics
     camera_pose: Pose | None
@@ -160,25 +160,13 @@ def templates(size: int = GRID) -> np.ndarray:
     return _normalise(out)
 
 
-def _rays(intrinsics: CameraIntrinsics) -> np.ndarray:
-    """(H, W, 3) camera-frame pixel rays with unit z, computed once per camera."""
-    return _rays_for(intrinsics.model_dump_json())
-
-
-@lru_cache(maxsize=4)
-def _rays_for(intrinsics_json: str) -> np.ndarray:
-    intrinsics = CameraIntrinsics.model_validate_json(intrinsics_json)
-    view = cast(Observation, _View(intrinsics, None))  # pixel_rays reads intrinsics only
-    return pixel_rays(view)
-
-
 def _face_points(
     depth_m: np.ndarray, mask: np.ndarray, intrinsics: CameraIntrinsics, camera_pose: Pose
 ) -> np.ndarray:
     """(N, 3) base-frame points of the masked pixels with a depth return."""
     valid = np.asarray(mask, dtype=bool) & (depth_m > 0) & np.isfinite(depth_m)
     vv, uu = np.nonzero(valid)
-    rays = _rays(intrinsics)[vv, uu] * depth_m[vv, uu, None].astype(np.float64)
+    rays = camera_rays(intrinsics)[vv, uu] * depth_m[vv, uu, None].astype(np.float64)
     transform = camera_pose.matrix()
     return rays @ transform[:3, :3].T + transform[:3, 3]
 

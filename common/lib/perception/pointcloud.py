@@ -15,12 +15,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import TypeVar
 
 import numpy as np
 
 from common.contracts.errors import GroundingError, did_you_mean
-from common.contracts.observation import Observation
+from common.contracts.observation import CameraIntrinsics, Observation
 from common.lib.perception.masks import dilate
 
 T = TypeVar("T")
@@ -32,19 +33,35 @@ MIN_INCIDENCE_COS = 0.2
 """Area weights treat surfaces seen more obliquely than ~78° as seen at this angle."""
 
 
-def pixel_rays(observation: Observation) -> np.ndarray:
-    """(H, W, 3) camera-frame ray directions with unit z (so ``point = ray · depth``)."""
-    k = observation.intrinsics
-    u = np.arange(k.width, dtype=np.float64)
-    v = np.arange(k.height, dtype=np.float64)
+def pixel_rays(observation: Observation, stride: int = 1) -> np.ndarray:
+    """(H, W, 3) camera-frame ray directions with unit z (so ``point = ray · depth``) of every
+    ``stride``-th pixel across and down (:func:`camera_rays`; read-only, shared)."""
+    return camera_rays(observation.intrinsics, stride)
+
+
+def camera_rays(intrinsics: CameraIntrinsics, stride: int = 1) -> np.ndarray:
+    """:func:`pixel_rays` of a camera, computed once per camera and stride (read-only)."""
+    k = intrinsics
+    return _rays((k.width, k.height, k.fx, k.fy, k.cx, k.cy), stride)
+
+
+@lru_cache(maxsize=8)
+def _rays(camera: tuple[int, int, float, float, float, float], stride: int) -> np.ndarray:
+    width, height, fx, fy, cx, cy = camera
+    u = np.arange(0, width, stride, dtype=np.float64)
+    v = np.arange(0, height, stride, dtype=np.float64)
     uu, vv = np.meshgrid(u, v)
-    return np.stack([(uu - k.cx) / k.fx, (vv - k.cy) / k.fy, np.ones_like(uu)], axis=-1)
+    rays = np.stack([(uu - cx) / fx, (vv - cy) / fy, np.ones_like(uu)], axis=-1)
+    rays.flags.writeable = False
+    return rays
 
 
-def backproject(observation: Observation) -> np.ndarray:
-    """(H, W, 3) base-frame points of every pixel; NaN where there is no depth return."""
-    depth = observation.depth_m.astype(np.float64)
-    points = to_base(observation, pixel_rays(observation) * depth[..., None])
+def backproject(observation: Observation, stride: int = 1) -> np.ndarray:
+    """(H, W, 3) base-frame points of every pixel — of every ``stride``-th one across and
+    down, the same values as ``backproject(observation)[::stride, ::stride]`` — NaN where
+    there is no depth return."""
+    depth = observation.depth_m[::stride, ::stride].astype(np.float64)
+    points = to_base(observation, pixel_rays(observation, stride) * depth[..., None])
     points[depth <= 0] = np.nan
     return points
 

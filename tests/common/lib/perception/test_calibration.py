@@ -9,7 +9,7 @@ from common.contracts.robot import ResetRequest
 from common.lib.geometry import arrays_to_pose, pose_to_arrays, rotation_about
 from common.lib.perception.burst import BURST_FRAMES, fuse_burst
 from common.lib.perception.calibration import level_to_table
-from common.lib.perception.pointcloud import backproject
+from common.lib.perception.pointcloud import backproject, pixel_rays
 from services.sim_robot.sim import SimRobot
 
 
@@ -71,3 +71,14 @@ def test_a_view_showing_too_little_table_is_left_as_it_is(views):
         update={"labels": {i: n for i, n in ideal.labels.items() if n != "table"}}
     )
     assert level_to_table(blind, 0.0) is blind
+
+
+def test_the_subsampled_back_projection_is_the_full_one_subsampled(views):
+    """The levelling fits every third pixel; back-projecting only those gives the same values
+    bit for bit, and the pixel rays are shared, read-only."""
+    realistic, _ = views
+    full = backproject(realistic)
+    assert np.array_equal(backproject(realistic, 3), full[::3, ::3], equal_nan=True)
+    rays = pixel_rays(realistic)
+    assert pixel_rays(realistic) is rays and not rays.flags.writeable
+    assert np.array_equal(pixel_rays(realistic, 3), rays[::3, ::3])
