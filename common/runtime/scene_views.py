@@ -22,6 +22,7 @@ from common.contracts.base import Pose
 from common.contracts.errors import Gta2Error
 from common.contracts.observation import Observation
 from common.lib.perception.calibration import level_to_table
+from common.lib.perception.glyphs import templates
 from common.lib.perception.instances import name_instances
 from common.lib.perception.pointcloud import SceneCloud
 from common.runtime.lru import LruCache
@@ -80,6 +81,11 @@ class SceneViews:
         self.table_z_m = table_z_m
         self._views: LruCache[tuple[str, int], Once[SceneView]] = LruCache(size)
         self._levelled: LruCache[tuple[str, tuple, tuple], Pose] = LruCache(size)
+
+    def warm(self) -> None:
+        """Build, on a background thread, what every view needs once per process (the letter
+        templates that read the blocks' faces, ~150 ms), so the first run does not wait."""
+        threading.Thread(target=templates, name="warm-views", daemon=True).start()
 
     def get(self, run_id: str, version: int) -> SceneView:
         """The view of one stored observation version (read and built on first use)."""

@@ -153,6 +153,7 @@ class AgentsService(Service):
         self.views = SceneViews(
             self.store, self.settings.agents.cache_observations, self.settings.robot.table_z_m
         )
+        self.views.warm()
         self.build_providers(calls=self.store)
         for role in self.role_names:
             spec = ROLES[role]

@@ -74,6 +74,7 @@ class GroundingService(StageService):
         self.cache = ObservationContexts(
             self.store, config.cache_observations, self.settings.robot.table_z_m
         )
+        self.cache.views.warm()
 
     def release(self) -> None:
         if self.vision.provider is not None:

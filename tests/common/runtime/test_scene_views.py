@@ -8,10 +8,11 @@ import threading
 import pytest
 
 from common.contracts.errors import RemoteError
+from common.lib.perception.glyphs import templates
 from common.runtime.scene_views import Once, SceneViews
 from common.runtime.store_client import StoreClient
 from tests.support import samples
-from tests.support.deployment import play_robot
+from tests.support.deployment import play_robot, wait_for
 
 
 def test_once_builds_for_the_first_caller_and_shares_with_the_waiting_ones():
@@ -66,3 +67,10 @@ def test_a_stored_observation_is_read_once_and_its_view_shared(deployment, store
         assert first.cloud.points.shape == (*first.observation.depth_m.shape, 3)
         with pytest.raises(RemoteError, match="no observation v2"):
             views.get(run_id, 2)  # a version that does not exist is an error, not a hang
+
+
+def test_warming_builds_the_letter_templates_before_any_view(deployment, store):
+    templates.cache_clear()
+    with deployment.bus("views") as bus:
+        SceneViews(StoreClient(bus), size=1).warm()
+        wait_for(lambda: templates.cache_info().currsize == 1, 30, "the letter templates")
