@@ -45,7 +45,7 @@ def camera_rays(intrinsics: CameraIntrinsics, stride: int = 1) -> np.ndarray:
     return _rays((k.width, k.height, k.fx, k.fy, k.cx, k.cy), stride)
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=6)  # a full and a subsampled set for each of a few cameras (7 MB each)
 def _rays(camera: tuple[int, int, float, float, float, float], stride: int) -> np.ndarray:
     width, height, fx, fy, cx, cy = camera
     u = np.arange(0, width, stride, dtype=np.float64)
