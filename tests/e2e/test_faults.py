@@ -2,7 +2,8 @@
 included) under the supervisor, and a provider that hangs. Each run ends completed or
 failed with a stored reason, and every artifact acknowledged before the fault is still
 there, at the same version, afterwards. (Grounding and the executor are killed mid-run by
-``test_pipeline.py``.)"""
+``test_pipeline.py``.) The store killed between a commit and its announcement is made
+exactly: the row written to its database while it is down."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ import pytest
 
 from common.contracts.artifact import TaskRequest
 from common.runtime.client import Gta2Client
+from services.store.db import StoreDB
+from services.store.engines import SqliteEngine
 from tests.e2e.conftest import supervised
 from tests.support import samples
 from tests.support.deployment import Deployment, play_robot, service_pid, wait_alive, wait_for
@@ -80,3 +83,54 @@ def test_a_provider_that_hangs_fails_its_stage_with_a_stored_reason(deployment, 
             [error] = [e for e in detail.errors if e.stage == "decomposition"]
             assert error.code == "provider" and "tim" in error.reason.lower(), error
             assert service_pid(bus, "agents")  # the agents service still answers
+
+
+def test_an_artifact_committed_but_never_announced_is_taken_up_when_the_store_returns(
+    deployment,
+):
+    """The store killed between a commit and its announcement: the row is in the database
+    and nobody was told. Made here exactly — the store stopped, the row written to its file —
+    and the compiler, which never heard of the grounding, compiles when the store is back
+    (its workers catch up whenever a store comes into view)."""
+    store = deployment.start_alive("store")
+    deployment.start_alive("compiler")
+    with deployment.bus() as bus:
+        play_robot(bus)
+        client = Gta2Client(bus)
+        unannounced, announced = (client.submit(samples.request()) for _ in range(2))
+        for run_id, stages in ((unannounced, COMPILER_INPUTS[:-1]), (announced, COMPILER_INPUTS)):
+            for stage, content in stages:
+                samples.committed(client.store, run_id, stage, content)
+        # the compiler takes its wake-ups in order: once the second run is compiled, the
+        # first run's are answered, and nothing is left to tell it of a grounding
+        wait_for(lambda: compiled(client, announced), 60, "the second run's program")
+        store.stop()
+        stage, content = COMPILER_INPUTS[-1]
+        database = StoreDB(SqliteEngine(deployment.data_dir / "store.sqlite3"))
+        try:
+            database.commit(
+                samples.artifact_commit(
+                    unannounced, stage, {"lifted_skill": 1, "observation": 1}, content
+                )
+            )
+        finally:
+            database.close()
+        deployment.start_alive("store")
+        wait_for(lambda: compiled(client, unannounced), 60, "the unannounced grounding taken up")
+
+
+COMPILER_INPUTS = (
+    ("observation", samples.observation_sample()),
+    ("decomposition", samples.decomposition()),
+    ("lifted_skill", samples.lifted_skill()),
+    ("parameters", samples.all_samples()["ParameterAssignment"]),
+    ("grounding", samples.grounding_sample()),
+)
+
+
+def compiled(client: Gta2Client, run_id: str) -> bool:
+    """Whether the compiler has answered the run: a program or a stored error."""
+    detail = client.store.run(run_id)
+    return any(h.stage == "program" for h in detail.artifacts) or any(
+        e.stage == "program" for e in detail.errors
+    )
