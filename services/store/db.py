@@ -78,7 +78,8 @@ def _unpack(blob: bytes, model: type[Model]) -> Any:
 
 
 def new_run_id(now: datetime) -> str:
-    """Sortable, unique run id: ``YYYYmmdd-HHMMSS-xxxxxx``."""
+    """Sortable run id: ``YYYYmmdd-HHMMSS-xxxxxx`` (24 random bits; :meth:`StoreDB.create_run`
+    draws again where the id is taken)."""
     return f"{now:%Y%m%d-%H%M%S}-{secrets.token_hex(3)}"
 
 
@@ -122,8 +123,10 @@ class StoreDB:
     def create_run(self, request: TaskRequest, producer: str = "store") -> tuple[str, Artifact]:
         """Create a run and its ``request`` artifact (version 1)."""
         now = utc_now()
-        run_id = new_run_id(now)
         with self.transaction() as db:
+            run_id = new_run_id(now)
+            while db.execute("SELECT 1 FROM runs WHERE run_id=?", (run_id,)).fetchone():
+                run_id = new_run_id(now)  # the same second and the same 24 random bits
             db.execute(
                 "INSERT INTO runs (run_id, created_at, robot_id, request, tags) VALUES (?,?,?,?,?)",
                 (

@@ -293,3 +293,14 @@ def test_a_large_content_is_kept_once_by_its_digest_and_reads_back_whole(db):
         ).fetchall()
     assert [b[0] for b in blobs] == [first.content_digest] and blobs[0][1] >= BLOB_MIN_BYTES
     assert [r[0] for r in inline] == [0, 0]
+
+
+def test_a_run_id_drawn_twice_in_one_second_is_drawn_again(db, monkeypatch):
+    draws = iter(["aaaaaa", "aaaaaa", "bbbbbb"])
+    monkeypatch.setattr("services.store.db.secrets.token_hex", lambda _n: next(draws))
+    first, _ = db.create_run(samples.request())
+    second, _ = db.create_run(samples.request())
+    same_second = first[:15] == second[:15]  # YYYYmmdd-HHMMSS
+    assert first.endswith("-aaaaaa") and second != first
+    assert second.endswith("-bbbbbb") or not same_second
+    assert db.run_info(second).request == samples.request()
