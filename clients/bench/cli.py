@@ -104,6 +104,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--name", help="benchmark name (default: from the options)")
     bench.add_argument("--timeout", type=float, default=900.0, help="seconds per run")
     bench.add_argument(
+        "--secure",
+        action="store_true",
+        help="run the private deployment on the secured bus (mutual TLS, access control); "
+        "the bench takes part as an operator",
+    )
+    bench.add_argument(
         "--use-running",
         action="store_true",
         help="use the deployment started by 'gta2 up' instead of a private one",
@@ -127,7 +133,9 @@ def _deployment(args: argparse.Namespace, out: Path) -> Iterator[Settings]:
         yield load_settings()
         return
     overrides = role_overrides(args.model, "model", role_overrides(args.provider, "provider"))
-    with private_deployment(out / "deployment", args.parallel, overrides) as settings:
+    with private_deployment(
+        out / "deployment", args.parallel, overrides, secure=args.secure
+    ) as settings:
         yield settings
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from clients.cli import supervisor, system
+from clients.cli.security import secured
 from common.contracts.errors import ConfigError
 from common.contracts.stages import PROVIDER_ROLES
 from common.runtime.bus import Bus
@@ -61,13 +62,22 @@ def deployment_settings(data_dir: Path, robots: int, overrides: dict[str, Any]) 
 
 @contextmanager
 def private_deployment(
-    data_dir: Path, robots: int, overrides: dict[str, Any], timeout_s: float = 180.0
+    data_dir: Path,
+    robots: int,
+    overrides: dict[str, Any],
+    timeout_s: float = 180.0,
+    *,
+    secure: bool = False,
 ) -> Iterator[Settings]:
     """Start every service for a benchmark; yields its settings; stops everything after.
 
-    The deployment is tethered to this process: if it dies without cleaning up (SIGKILL),
-    the kernel stops supervisord, and supervisord its services."""
+    ``secure``: on the secured bus (mutual TLS and access control, certificates made in
+    ``<data_dir>/certs``); the benchmark is a client of role ``operator``. The deployment is
+    tethered to this process: if it dies without cleaning up (SIGKILL), the kernel stops
+    supervisord, and supervisord its services."""
     settings = deployment_settings(data_dir, robots, overrides)
+    if secure:
+        settings = secured(settings)
     try:
         supervisor.start(settings, tethered=True)
         with Bus(settings.bus, name="bench-start") as bus:

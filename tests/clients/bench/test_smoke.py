@@ -68,6 +68,18 @@ def test_smoke_benchmark_runs_reports_and_resumes(tmp_path):
     assert len((out / "trials.jsonl").read_text().splitlines()) == 4
 
 
+def test_a_bench_on_the_secured_bus_takes_part_as_an_operator(tmp_path):
+    out = tmp_path / "secure"
+    done = bench(out, "--secure", "--tasks", "ball_basket", "--seeds", "92", "--parallel", "1")
+    assert done.returncode == 0, done.stdout + done.stderr
+    [result] = ResultLog(out / "trials.jsonl").load().values()
+    assert result.rounds[0].status in ("completed", "error")
+    certs = out / "deployment" / "certs"
+    assert (certs / "ca.pem").exists() and (certs / "operator.pem").exists()
+    router_log = (out / "deployment" / "logs" / "router.log").read_text()
+    assert "access_control" in router_log  # the router enforced the generated ACL
+
+
 @pytest.mark.parametrize(
     ("sig", "status"),
     [(signal.SIGTERM, 130), (signal.SIGKILL, -signal.SIGKILL)],
