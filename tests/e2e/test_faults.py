@@ -98,14 +98,15 @@ def test_an_artifact_committed_but_never_announced_is_taken_up_when_the_store_re
         play_robot(bus)
         client = Gta2Client(bus)
         unannounced, announced = (client.submit(samples.request()) for _ in range(2))
-        for run_id, stages in ((unannounced, COMPILER_INPUTS[:-1]), (announced, COMPILER_INPUTS)):
+        inputs = samples.chain("grounding")
+        for run_id, stages in ((unannounced, inputs[:-1]), (announced, inputs)):
             for stage, content in stages:
                 samples.committed(client.store, run_id, stage, content)
         # the compiler takes its wake-ups in order: once the second run is compiled, the
         # first run's are answered, and nothing is left to tell it of a grounding
         wait_for(lambda: compiled(client, announced), 60, "the second run's program")
         store.stop()
-        stage, content = COMPILER_INPUTS[-1]
+        stage, content = inputs[-1]
         database = StoreDB(SqliteEngine(deployment.data_dir / "store.sqlite3"))
         try:
             database.commit(
@@ -117,15 +118,6 @@ def test_an_artifact_committed_but_never_announced_is_taken_up_when_the_store_re
             database.close()
         deployment.start_alive("store")
         wait_for(lambda: compiled(client, unannounced), 60, "the unannounced grounding taken up")
-
-
-COMPILER_INPUTS = (
-    ("observation", samples.observation_sample()),
-    ("decomposition", samples.decomposition()),
-    ("lifted_skill", samples.lifted_skill()),
-    ("parameters", samples.all_samples()["ParameterAssignment"]),
-    ("grounding", samples.grounding_sample()),
-)
 
 
 def compiled(client: Gta2Client, run_id: str) -> bool:

@@ -379,3 +379,18 @@ def all_samples() -> dict[str, Model]:
     missing = set(MODELS) - set(samples)
     assert not missing, f"add samples for {sorted(missing)}"
     return samples
+
+
+def chain(until: str) -> list[tuple[str, Model]]:
+    """(stage, sample content) of each stage from the observation through ``until``, in
+    pipeline order (commit them with :func:`committed` to bring a run up to that stage)."""
+    contents = {
+        "observation": observation_sample(),
+        "decomposition": decomposition(),
+        "lifted_skill": lifted_skill(),
+        "parameters": all_samples()["ParameterAssignment"],
+        "grounding": grounding_sample(),
+        "program": program_sample(),
+    }
+    stages = list(contents)
+    return [(stage, contents[stage]) for stage in stages[: stages.index(until) + 1]]

@@ -15,18 +15,9 @@ from common.runtime.store_client import StoreClient
 from tests.support import samples
 from tests.support.deployment import play_robot, wait_for
 
-CHAIN = (
-    ("observation", samples.observation_sample()),
-    ("decomposition", samples.decomposition()),
-    ("lifted_skill", samples.lifted_skill()),
-    ("parameters", samples.all_samples()["ParameterAssignment"]),
-    ("grounding", samples.grounding_sample()),
-    ("program", samples.program_sample()),
-)
-
 
 def ready_to_execute(client: StoreClient, run_id: str) -> None:
-    for stage, content in CHAIN:
+    for stage, content in samples.chain("program"):
         samples.committed(client, run_id, stage, content)
 
 
