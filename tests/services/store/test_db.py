@@ -9,6 +9,7 @@ import pytest
 
 from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
+from common.contracts.stages import STAGE_INPUTS
 from common.runtime.store_client import wait_until
 from services.store.db import BLOB_MIN_BYTES, SCHEMA_VERSION, StoreDB
 from services.store.engines import WAL_BACKSTOP_PAGES, PostgresEngine, SqliteEngine
@@ -27,11 +28,8 @@ def pending(db, run_id, stage):
 
 def advance_to_lifted_skill(db):
     run_id, _ = db.create_run(samples.request())
-    commit(db, run_id, "observation", {"request": 1}, samples.observation_sample())
-    commit(db, run_id, "decomposition", {"request": 1, "observation": 1}, samples.decomposition())
-    commit(
-        db, run_id, "lifted_skill", {"decomposition": 1, "observation": 1}, samples.lifted_skill()
-    )
+    for stage, content in samples.chain("lifted_skill"):
+        commit(db, run_id, stage, dict.fromkeys(STAGE_INPUTS[stage], 1), content)
     return run_id
 
 

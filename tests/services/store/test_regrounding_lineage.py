@@ -7,6 +7,7 @@ import sqlite3
 
 from common.contracts import codec
 from common.contracts.artifact import Feedback, Provenance, RegroundMark, utc_now
+from common.contracts.stages import STAGE_INPUTS
 from services.store.db import SCHEMA_VERSION, StoreDB
 from services.store.engines import SCHEMA, SqliteEngine
 from services.store.pending import RunRecords, pending_item, run_status
@@ -20,23 +21,10 @@ def commit(db, run_id, stage, inputs, content, mark=None):
 
 
 def executed_run(db) -> str:
-    """A run whose program v1 ran: every stage up to evaluation v1."""
+    """A run with version 1 of every stage through the program (its execution is "e1")."""
     run_id, _ = db.create_run(samples.request())
-    all_samples = samples.all_samples()
-    chain = [
-        ("observation", {"request": 1}, samples.observation_sample()),
-        ("decomposition", {"request": 1, "observation": 1}, samples.decomposition()),
-        ("lifted_skill", {"decomposition": 1, "observation": 1}, samples.lifted_skill()),
-        ("parameters", {"lifted_skill": 1, "observation": 1}, all_samples["ParameterAssignment"]),
-        ("grounding", {"lifted_skill": 1, "observation": 1}, samples.grounding_sample()),
-        (
-            "program",
-            {"lifted_skill": 1, "parameters": 1, "grounding": 1},
-            samples.program_sample(),
-        ),
-    ]
-    for stage, inputs, content in chain:
-        commit(db, run_id, stage, inputs, content)
+    for stage, content in samples.chain("program"):
+        commit(db, run_id, stage, dict.fromkeys(STAGE_INPUTS[stage], 1), content)
     return run_id
 
 
