@@ -51,6 +51,20 @@ def time_calls(call, rounds: int) -> list[float]:
     return out
 
 
+def time_side_by_side(first, second, rounds: int) -> tuple[list[float], list[float]]:
+    """Time two calls in alternation, so that the machine's drift weighs on both alike."""
+    for _ in range(min(50, rounds)):
+        first()
+        second()
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(rounds):
+        for call, out in ((first, times[0]), (second, times[1])):
+            start = time.perf_counter()
+            call()
+            out.append(time.perf_counter() - start)
+    return times
+
+
 def observation_of(size: int) -> Observation:
     """An observation whose arrays (11 bytes per pixel) add up to about ``size`` bytes."""
     pixels = size // 11
@@ -87,8 +101,7 @@ def bench_request_reply(server: Bus, client: Bus, size: int, rounds: int, kind: 
         assert replies and replies[0].ok is not None
         assert len(replies[0].ok.payload.to_bytes()) == len(raw_payload)
 
-    helper = time_calls(helper_call, rounds)
-    raw = time_calls(raw_call, rounds)
+    helper, raw = time_side_by_side(helper_call, raw_call, rounds)
     raw_queryable.undeclare()
     (hm, hp), (rm, rp) = percentiles(helper), percentiles(raw)
     label = f"{size // 1024} KiB" if size < 1 << 20 else f"{size >> 20} MiB"
