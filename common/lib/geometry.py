@@ -10,6 +10,8 @@ The controllers' rule that turns an axis into a full frame lives with them:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from common.contracts.base import Pose
@@ -17,6 +19,22 @@ from common.contracts.errors import ValidationFailedError
 
 EPS = 1e-9
 """Below this norm a vector has no direction."""
+_FLOAT64 = np.dtype(np.float64)
+
+
+def vector_norm(vector: object) -> float:
+    """Euclidean norm of a vector of floats: ``np.linalg.norm``'s value (the square root of
+    ``v · v`` in float64) without its per-call overhead of a few µs, which the 50 Hz control
+    tick pays thousands of times a second."""
+    if (
+        type(vector) is np.ndarray
+        and vector.dtype is _FLOAT64
+        and vector.ndim == 1
+        and vector.flags.c_contiguous
+    ):
+        return math.sqrt(vector.dot(vector))
+    array = np.asarray(vector, dtype=float).ravel(order="K")  # np.linalg.norm's order
+    return math.sqrt(array.dot(array))
 
 
 def as_vec3(value: object, what: str = "vector") -> np.ndarray:
@@ -30,7 +48,7 @@ def as_vec3(value: object, what: str = "vector") -> np.ndarray:
 def normalize(vector: np.ndarray, what: str = "vector") -> np.ndarray:
     """``vector / |vector|``; a zero vector is a ValidationFailedError naming ``what``."""
     v = np.asarray(vector, dtype=float)
-    norm = float(np.linalg.norm(v))
+    norm = vector_norm(v)
     if not np.isfinite(norm) or norm < EPS:
         raise ValidationFailedError(f"{what} has no direction (norm {norm:.3g})")
     return v / norm
@@ -59,7 +77,7 @@ def rotation_about(axis: np.ndarray, angle_rad: float) -> np.ndarray:
 def rotvec_to_matrix(rotvec: np.ndarray) -> np.ndarray:
     """Rotation matrix of a rotation vector (axis · angle, rad); zero → identity."""
     rv = np.asarray(rotvec, dtype=float)
-    angle = float(np.linalg.norm(rv))
+    angle = vector_norm(rv)
     if angle < EPS:
         return np.eye(3) + skew(rv)
     return rotation_about(rv / angle, angle)
@@ -69,7 +87,7 @@ def matrix_to_rotvec(rotation: np.ndarray) -> np.ndarray:
     """Rotation vector (axis · angle, angle in [0, π]) of a rotation matrix."""
     quat = matrix_to_quat(rotation)
     w, xyz = quat[0], quat[1:]
-    s = float(np.linalg.norm(xyz))
+    s = vector_norm(xyz)
     if s < EPS:
         return 2.0 * xyz  # small-angle limit, w ≈ 1
     return xyz / s * (2.0 * np.arctan2(s, w))
@@ -124,7 +142,7 @@ def signed_angle_about(a: np.ndarray, b: np.ndarray, about: np.ndarray) -> float
     k = normalize(about, "rotation axis")
     pa = a - (a @ k) * k
     pb = b - (b @ k) * k
-    if np.linalg.norm(pa) < EPS or np.linalg.norm(pb) < EPS:
+    if vector_norm(pa) < EPS or vector_norm(pb) < EPS:
         return 0.0
     return float(np.arctan2(cross(pa, pb) @ k, pa @ pb))
 
@@ -137,10 +155,10 @@ def wrap_angle(angle_rad: float) -> float:
 
 def clip_norm(vector: np.ndarray, limit: float) -> np.ndarray:
     """``vector`` scaled down (direction kept) so that its norm is at most ``limit``."""
-    norm = float(np.linalg.norm(vector))
+    norm = vector_norm(vector)
     return vector * (limit / norm) if norm > limit > 0.0 else np.asarray(vector, dtype=float)
 
 
 def rotation_angle(rotation: np.ndarray) -> float:
     """The angle (rad, in [0, π]) of a rotation matrix."""
-    return float(np.linalg.norm(matrix_to_rotvec(rotation)))
+    return vector_norm(matrix_to_rotvec(rotation))

@@ -45,6 +45,7 @@ from common.contracts.robot import RobotState, SafetyEnvelope, StepRequest
 from common.lib.control.features import FeatureState
 from common.lib.control.objective import GripperAction
 from common.lib.control.step import StepRun, StepTick
+from common.lib.geometry import vector_norm
 from common.runtime.robot_interface import Robot
 from common.runtime.settings import ExecutorSettings
 from services.executor.setpoint import SetPoint, hold_command
@@ -108,7 +109,7 @@ def envelope_violation(
                 f"set-point {axis} = {value:.3f} m leaves the workspace "
                 f"[{low[i]:.3f}, {high[i]:.3f}] m"
             )
-    force = float(np.linalg.norm(state.wrench[:3]))
+    force = vector_norm(state.wrench[:3])
     if force > envelope.max_force_n:
         return f"measured force {force:.1f} N > max_force_n {envelope.max_force_n:.1f} N"
     if state.violations:
@@ -348,7 +349,7 @@ class _Run:
                     )
                     raise _StopRunError("failed", f"step {index + 1} {step.name} timed out")
                 self._advance(tick)
-                max_force = max(max_force, float(np.linalg.norm(self.state.wrench[:3])))
+                max_force = max(max_force, vector_norm(self.state.wrench[:3]))
                 violation = envelope_violation(self.state, self.setpoint, self.envelope)
                 if violation is not None:
                     self._record(

@@ -28,6 +28,7 @@ from common.lib.geometry import (
     matrix_to_rotvec,
     pose_to_arrays,
     rotvec_to_matrix,
+    vector_norm,
 )
 from common.runtime.settings import ExecutorSettings
 
@@ -125,7 +126,7 @@ class SetPoint:
         """The robot command for this set-point, force subspace and gripper action (an
         opening stops with the fingers ``width_m`` apart, m)."""
         forces = task.force_n
-        total = float(np.linalg.norm(forces))
+        total = vector_norm(forces)
         if total > envelope.max_force_n:
             forces = forces * (envelope.max_force_n / total)
         return RobotCommand(

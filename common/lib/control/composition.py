@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from common.lib.control.objective import GripperAction, Objective
-from common.lib.geometry import clip_norm, cross
+from common.lib.geometry import clip_norm, cross, vector_norm
 
 logger = logging.getLogger(__name__)
 
@@ -114,7 +114,7 @@ def force_subspace(objectives: list[Objective]) -> tuple[np.ndarray, np.ndarray]
     for objective in objectives:
         for row, force in zip(objective.rows, objective.force_n, strict=True):
             residual = row - sum((row @ d) * d for d in directions) if directions else row
-            norm = float(np.linalg.norm(residual))
+            norm = vector_norm(residual)
             if norm < FORCE_INDEPENDENCE or len(directions) == 3:
                 logger.debug("%s: force row dropped (inside higher force rows)", objective.label)
                 continue

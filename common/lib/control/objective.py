@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from common.lib.geometry import vector_norm
+
 if TYPE_CHECKING:
     from common.lib.control.features import FeatureState
     from common.runtime.settings import ExecutorSettings
@@ -61,7 +63,7 @@ class Objective:
     @property
     def error(self) -> float:
         """The size of the error: norm of ``errors`` (m, rad or N)."""
-        return float(np.linalg.norm(self.errors)) if self.errors.size else 0.0
+        return vector_norm(self.errors) if self.errors.size else 0.0
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ def tracking(
         rows=rows,
         rates=rates,
         errors=errors,
-        done=complete and bool(np.linalg.norm(errors) <= tolerance),
+        done=complete and bool(vector_norm(errors) <= tolerance),
         complete=complete,
         lever_arm=np.zeros(3) if lever_arm is None else lever_arm,
     )

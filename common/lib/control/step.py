@@ -38,6 +38,7 @@ from common.lib.control.library import (
     evaluated_last,
 )
 from common.lib.control.objective import GripperAction, Objective, TickContext
+from common.lib.geometry import vector_norm
 from common.runtime.settings import ExecutorSettings
 
 logger = logging.getLogger(__name__)
@@ -149,7 +150,7 @@ class StepRun:
             return False
         error = objective.rows.T @ objective.errors  # rows are orthonormal
         free = error - force_directions.T @ (force_directions @ error)
-        return float(np.linalg.norm(free)) <= self.settings.position_tolerance_m
+        return vector_norm(free) <= self.settings.position_tolerance_m
 
     def _gripper_events(
         self, action: GripperAction | None, width_m: float | None, holding: bool

@@ -24,6 +24,7 @@ from common.lib.geometry import (
     rotvec_to_matrix,
     signed_angle_about,
     skew,
+    vector_norm,
     wrap_angle,
 )
 from tests.support.strategies import unit_vectors
@@ -84,3 +85,16 @@ def test_wrap_angle_and_clip_norm():
     assert wrap_angle(-math.pi) == pytest.approx(math.pi)
     np.testing.assert_allclose(clip_norm(np.array([3.0, 4.0]), 1.0), [0.6, 0.8])
     np.testing.assert_allclose(clip_norm(np.array([0.3, 0.4]), 1.0), [0.3, 0.4])
+
+
+def test_vector_norm_is_numpys_norm_to_the_bit():
+    # the control tick uses it in place of np.linalg.norm: any difference would move robots
+    rng = np.random.default_rng(7)
+    for size in range(8):
+        for _ in range(500):
+            v = rng.normal(size=size) * 10.0 ** rng.integers(-9, 5)
+            for value in (v, v[::-1], tuple(v), v.astype(np.float32)):
+                assert vector_norm(value) == float(np.linalg.norm(np.asarray(value, float)))
+    matrix = rng.normal(size=(4, 3))
+    assert vector_norm(matrix) == float(np.linalg.norm(matrix))
+    assert vector_norm(np.zeros(0)) == 0.0

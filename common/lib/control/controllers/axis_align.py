@@ -37,13 +37,13 @@ from common.lib.control.features import AxisText, FeatureState
 from common.lib.control.frames import plane_basis, task_frame
 from common.lib.control.notation import degrees
 from common.lib.control.objective import Objective, TickContext, saturate, tracking
-from common.lib.geometry import clip_norm, cross, rotation_about, signed_angle_about
+from common.lib.geometry import clip_norm, cross, rotation_about, signed_angle_about, vector_norm
 
 
 def alignment_rotvec(control: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Rotation vector (rad) of the shortest rotation that turns ``control`` onto ``reference``."""
     axis = cross(control, reference)
-    sine, cosine = float(np.linalg.norm(axis)), float(control @ reference)
+    sine, cosine = vector_norm(axis), float(control @ reference)
     angle = float(np.arctan2(sine, cosine))
     if sine < 1e-9:
         if cosine > 0.0:

@@ -8,6 +8,7 @@ import numpy as np
 
 from common.contracts.errors import ValidationFailedError
 from common.lib.control.features.base import AxisFeature, Function, KeypointArg, PromptRow
+from common.lib.geometry import vector_norm
 
 if TYPE_CHECKING:
     from common.lib.control.features.state import FeatureState
@@ -37,9 +38,9 @@ class Along(AxisFeature):
     def derive(self, *inputs: np.ndarray) -> np.ndarray:
         start, end = inputs
         vector = end - start
-        if float(np.linalg.norm(vector)) < MIN_ALONG_M:
+        if vector_norm(vector) < MIN_ALONG_M:
             raise ValidationFailedError(
-                f"{self} is degenerate: its keypoints are {np.linalg.norm(vector) * 1e3:.2f} "
+                f"{self} is degenerate: its keypoints are {vector_norm(vector) * 1e3:.2f} "
                 f"mm apart (need ≥ {MIN_ALONG_M * 1e3:.0f} mm)"
             )
-        return vector / np.linalg.norm(vector)
+        return vector / vector_norm(vector)

@@ -8,7 +8,7 @@ import numpy as np
 
 from common.contracts.errors import ValidationFailedError
 from common.lib.control.features.base import AxisArg, AxisFeature, Function, PromptRow
-from common.lib.geometry import cross
+from common.lib.geometry import cross, vector_norm
 
 if TYPE_CHECKING:
     from common.lib.control.features.state import FeatureState
@@ -38,6 +38,6 @@ class CrossProd(AxisFeature):
     def derive(self, *inputs: np.ndarray) -> np.ndarray:
         first, second = inputs
         vector = np.cross(first, second)
-        if float(np.linalg.norm(vector)) < MIN_CROSS_NORM:
+        if vector_norm(vector) < MIN_CROSS_NORM:
             raise ValidationFailedError(f"{self} is degenerate: its two axes are parallel")
-        return vector / np.linalg.norm(vector)
+        return vector / vector_norm(vector)

@@ -32,7 +32,7 @@ import numpy as np
 from common.contracts.base import Pose
 from common.contracts.errors import ValidationFailedError, did_you_mean
 from common.lib.control.features.base import FeatureBase, KeypointFeature
-from common.lib.geometry import EPS, pose_to_arrays
+from common.lib.geometry import EPS, pose_to_arrays, vector_norm
 
 if TYPE_CHECKING:
     from common.contracts.program import ProgramFeature
@@ -124,7 +124,7 @@ class FeatureState:
         value of ``feature`` is returned; without one it is a ValidationFailedError.
         """
         text = str(feature)
-        norm = float(np.linalg.norm(vector))
+        norm = vector_norm(vector)
         if norm > 1e-6:
             self._last_direction[text] = vector / norm
         elif text not in self._last_direction:
@@ -181,7 +181,7 @@ class FeatureState:
             owner = self._object.get(text)
             if owner is None:
                 continue
-            distance = float(np.linalg.norm(position - self._tcp_position))
+            distance = vector_norm(position - self._tcp_position)
             if distance <= radius_m and (best is None or distance < best[0] - EPS):
                 best = (distance, owner)
         return None if best is None else best[1]
@@ -246,7 +246,7 @@ class FeatureState:
                 self._axes[text] = value
                 continue
             if text in self._points:
-                moved[text] = float(np.linalg.norm(value - self._points[text]))
+                moved[text] = vector_norm(value - self._points[text])
             self._points[text] = value
         return moved
 
