@@ -10,7 +10,8 @@ lockstep real-time factor on the simulated robot, in process and over Zenoh.
   pipeline's program for ``--scene`` (default close_drawer, seed 1000), each run by
   :class:`services.executor.runner.ProgramRunner` on ``SimRobot`` in process, then through
   :class:`common.runtime.robot_client.RemoteRobot` against the ``sim_robot`` service running as a
-  separate process behind a private router (lockstep: one ``step`` query per tick).
+  separate process behind a private router (lockstep: one ``step`` query per tick). The two
+  alternate for ``--rounds`` rounds; each line gives the median, best and worst of its rounds.
 """
 
 from __future__ import annotations
@@ -115,12 +116,19 @@ def bench_ticks(ticks: int) -> None:
         )
 
 
-def _report(where: str, execution: Execution) -> None:
+def _factor(execution: Execution) -> float:
+    """Simulated seconds per wall second of one run."""
+    return execution.sim_time_s / execution.wall_time_s
+
+
+def _report(where: str, executions: list[Execution]) -> None:
+    factors = sorted(_factor(e) for e in executions)
+    last = executions[-1]
     print(
-        f"runner {where}: {execution.status}, {execution.ticks} ticks, sim "
-        f"{execution.sim_time_s:.2f} s in wall {execution.wall_time_s:.2f} s → real-time factor "
-        f"{execution.sim_time_s / execution.wall_time_s:5.1f}× "
-        f"({execution.wall_time_s / execution.ticks * 1e3:.2f} ms per tick)"
+        f"runner {where}: {last.status}, {last.ticks} ticks, sim {last.sim_time_s:.2f} s; "
+        f"real-time factor median {statistics.median(factors):5.1f}× "
+        f"(best {factors[-1]:.1f}×, worst {factors[0]:.1f}×, {len(factors)} rounds; "
+        f"{last.sim_time_s / statistics.median(factors) / last.ticks * 1e3:.2f} ms per tick)"
     )
 
 
@@ -137,22 +145,31 @@ def heuristic_program(sim: SimRobot, scene: str, seed: int) -> Program:
     return compile_program(skill, parameters, grounding.grounding, settings.safety)
 
 
-def bench_runner(scene: str, seed: int) -> None:
+def bench_runner(scene: str, seed: int, rounds: int) -> None:
     """The force + spiral program and the heuristic ``scene`` program, each in process and
-    over Zenoh in one run (the same seed's world reset before each)."""
+    over Zenoh, alternating for ``rounds`` rounds (the same seed's world reset before each
+    run), so that the machine's drift weighs on both alike."""
     settings = ExecutorSettings()
-    with SimRobot() as sim:
+    with SimRobot() as sim, remote_robot() as remote:
         programs = {
             ("ball_basket", 0, "force + spiral"): hybrid_program(),
             (scene, seed, f"{scene} seed {seed}"): heuristic_program(sim, scene, seed),
         }
-        for (world, world_seed, name), program in programs.items():
-            state = sim.reset(ResetRequest(scene=world, seed=world_seed)).robot_state
-            _report(f"{name}, in process", ProgramRunner(sim, settings).run(program, state))
-    with remote_robot() as remote:
-        for (world, world_seed, name), program in programs.items():
-            state = remote.reset(ResetRequest(scene=world, seed=world_seed)).robot_state
-            _report(f"{name}, over Zenoh", ProgramRunner(remote, settings).run(program, state))
+        robots = {"in process": sim, "over Zenoh": remote}
+        runs: dict[tuple[str, str], list[Execution]] = {}
+        for _ in range(rounds):
+            for (world, world_seed, name), program in programs.items():
+                for where, robot in robots.items():
+                    state = robot.reset(ResetRequest(scene=world, seed=world_seed)).robot_state
+                    execution = ProgramRunner(robot, settings).run(program, state)
+                    runs.setdefault((name, where), []).append(execution)
+        for (name, where), executions in runs.items():
+            _report(f"{name}, {where}", executions)
+        for _world, _seed, name in programs:
+            ratio = statistics.median(_factor(e) for e in runs[(name, "over Zenoh")]) / (
+                statistics.median(_factor(e) for e in runs[(name, "in process")])
+            )
+            print(f"{name}: over Zenoh / in process = {ratio:.2f} (medians)")
 
 
 def main() -> None:
@@ -161,10 +178,11 @@ def main() -> None:
     parser.add_argument("--no-sim", action="store_true", help="only the composition figures")
     parser.add_argument("--scene", default="close_drawer", help="the heuristic program's task")
     parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--rounds", type=int, default=5, help="alternating runs per mode")
     args = parser.parse_args()
     bench_ticks(args.ticks)
     if not args.no_sim:
-        bench_runner(args.scene, args.seed)
+        bench_runner(args.scene, args.seed, args.rounds)
 
 
 if __name__ == "__main__":
