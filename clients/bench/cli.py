@@ -139,6 +139,12 @@ def _deployment(args: argparse.Namespace, out: Path) -> Iterator[Settings]:
         yield settings
 
 
+def reuse_skill_name(bench: str, condition: str, task: str) -> str:
+    """The name a bench saves a task's first success under: one per bench, condition and
+    task (a bench's reuse trials must each re-ground their own task's skill)."""
+    return f"{bench}-{condition}-{task}".replace("+", "-")
+
+
 def _reuse_trials(
     client: Gta2Client, results: list[TrialResult], bench: str, offset: int = 500
 ) -> list[tuple[Trial, str]]:
@@ -149,7 +155,7 @@ def _reuse_trials(
         if result.kind != "task" or not first_of_its_task or not result.zero_shot_success:
             continue
         seen.add((result.condition, result.task))
-        name = f"{bench}-{result.condition}-{result.task}"[:60].replace("+", "-")
+        name = reuse_skill_name(bench, result.condition, result.task)
         with contextlib.suppress(Gta2Error):
             client.store.save_skill(SkillSave(run_id=result.run_id, name=name, overwrite=True))
         trial = Trial(result.task, result.seed + offset, 0, result.instruction, result.condition)

@@ -66,6 +66,10 @@ def run_bench(tree: Path, args: argparse.Namespace, out: Path) -> tuple[dict, st
     return performance, report[report.index("## Performance") :]
 
 
+def _verdict(success: bool) -> str:
+    return "success" if success else "failure"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tasks", default="ball_basket,close_drawer,microwave,erase_scribble")
@@ -114,7 +118,12 @@ def main() -> None:
         print(
             f"- verdicts: {len(base.keys() & ours.keys()) - len(differ)} of "
             f"{len(base.keys() & ours.keys())} identical"
-            + (f"; different: {', '.join(differ)}" if differ else "")
+            + (
+                "; different (baseline → this tree): "
+                + ", ".join(f"{k} {_verdict(base[k])} → {_verdict(ours[k])}" for k in differ)
+                if differ
+                else ""
+            )
         )
 
 
