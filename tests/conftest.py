@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import tempfile
 from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    # A suite started in the background of a non-interactive shell inherits SIGINT ignored,
+    # and so would every process it starts: the servers the tests stop with SIGINT (the rerun
+    # viewer) would never stop. Python's own handler is reset to the default across exec.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from clients.cli.local_postgres import PostgresServer
 from tests.common.lib.providers.dialects import DIALECTS, Dialect
