@@ -46,14 +46,44 @@ def camera_pose(data: mujoco.MjData, camera_id: int) -> Pose:
     return Pose.from_matrix(matrix)
 
 
+def render_context_key(model: mujoco.MjModel) -> tuple | None:
+    """Everything MuJoCo's render context (``mjr_makeContext``) takes from a model without
+    meshes, textures, materials, height fields, skins or flexes: two such models with equal
+    keys are rendered alike by one context. None for a model with any of them (its context is
+    made anew)."""
+    if model.nmesh or model.ntex or model.nmat or model.nhfield or model.nskin or model.nflex:
+        return None
+    vis = model.vis
+    planes = model.geom_size[model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE]
+    return (
+        float(model.stat.extent),
+        float(vis.map.shadowclip),
+        float(vis.map.shadowscale),
+        float(vis.map.fogstart),
+        float(vis.map.fogend),
+        tuple(float(c) for c in vis.rgba.fog),
+        int(vis.global_.offwidth),
+        int(vis.global_.offheight),
+        float(vis.global_.linewidth),
+        int(vis.quality.offsamples),
+        int(vis.quality.shadowsize),
+        int(vis.quality.numslices),
+        int(vis.quality.numstacks),
+        int(vis.quality.numquads),
+        planes.tobytes(),
+    )
+
+
 class Offscreen:
     """An offscreen GL context (``MUJOCO_GL``) with MuJoCo's render context for one model at
     a time; close it (or use ``with``) when done.
 
     The GL context lives as long as this object: a fresh one costs ~100 ms with its first
-    frames on a software rasteriser (~300 ms for a process's first), while :meth:`load` of the
-    next model's render context costs ~12 ms. Use it from one thread at a time (the context is
-    made current on the calling thread for every render).
+    frames on a software rasteriser (~300 ms for a process's first), while :meth:`load` makes
+    the next model's render context (a reset and its observation take 4–7 ms longer that way)
+    unless the loaded one is the context the next model would make
+    (:func:`render_context_key`). Use it from one thread at a time (the context is made current
+    on the calling thread for every render).
     """
 
     def __init__(self, width: int, height: int, max_geom: int = 10000) -> None:
@@ -63,6 +93,7 @@ class Offscreen:
         self._gl.make_current()
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._context: mujoco.MjrContext | None = None
+        self._context_key: tuple | None = None
         self._scene: mujoco.MjvScene | None = None
         self.model: mujoco.MjModel | None = None
 
@@ -83,11 +114,14 @@ class Offscreen:
                 "offwidth/offheight> in the world",
             )
         self._gl.make_current()
-        self._free_context()
         self._scene = mujoco.MjvScene(model=model, maxgeom=self.max_geom)
-        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
-        self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        key = render_context_key(model)
+        if self._context is None or key is None or key != self._context_key:
+            self._free_context()
+            self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
+            self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+            self._context_key = key
         self.model = model
 
     def render(
@@ -161,6 +195,7 @@ class Offscreen:
         if self._context is not None:
             self._context.free()
             self._context = None
+            self._context_key = None
 
     def close(self) -> None:
         """Free the render context and the GL context."""

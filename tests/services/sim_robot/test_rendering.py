@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
-from services.sim_robot.camera import VISIBLE_GEOM_GROUPS
+from services.sim_robot.camera import VISIBLE_GEOM_GROUPS, render_context_key
 from services.sim_robot.robot_model import HOME_TCP_POSITION_M
 from services.sim_robot.sim import SimRobot
 from tests.services.sim_robot.conftest import move
@@ -76,3 +76,25 @@ def test_the_two_pass_render_is_mujocos_renderer_bit_for_bit(robot, condition):
     ours = robot._camera.offscreen.render(robot.data, robot._camera.camera_id, option)
     for theirs, mine in zip((rgb, depth, objects), ours, strict=True):
         assert mine.dtype == theirs.dtype and np.array_equal(mine, theirs)
+
+
+def test_a_render_context_is_kept_across_models_that_make_the_same_one(robot):
+    """Worlds without meshes or textures that need the same context keep it; they still
+    render as MuJoCo's Renderer does, and a world with textures gets a context of its own."""
+    robot.reset(ResetRequest(scene="ball_basket", seed=4, condition="realistic"))
+    robot.observe()
+    offscreen = robot._camera.offscreen
+    kept = offscreen._context
+    for scene, seed in (("sweep", 5), ("close_drawer", 6), ("ball_basket", 7)):
+        robot.reset(ResetRequest(scene=scene, seed=seed, condition="realistic"))
+        robot.observe()
+        assert render_context_key(robot.model) is not None
+        assert offscreen._context is kept, scene
+        rgb, depth, objects, option = _mujoco_renderer_arrays(robot)
+        ours = offscreen.render(robot.data, robot._camera.camera_id, option)
+        for theirs, mine in zip((rgb, depth, objects), ours, strict=True):
+            assert np.array_equal(mine, theirs), scene
+    robot.reset(ResetRequest(scene="fix_typo", seed=4, condition="realistic"))
+    robot.observe()
+    assert render_context_key(robot.model) is None  # the letters are textures
+    assert offscreen._context is not kept
