@@ -175,7 +175,8 @@ class ArtifactHeader(Model):
     """Identity and lineage of an artifact, without its content (``reground``: made while a
     program ran, see :class:`RegroundMark`; ``content_digest``: the SHA-256, hex, of the
     content's encoding where the store keeps it once as a content-addressed blob — an
-    observation — else None)."""
+    observation — else None; ``content_bytes``: the size of that encoding, bytes, where the
+    store has said it)."""
 
     run_id: str
     stage: Stage
@@ -186,6 +187,7 @@ class ArtifactHeader(Model):
     created_at: datetime
     reground: RegroundMark | None = None
     content_digest: str | None = Field(default=None, pattern=r"^[0-9a-f]{64}$")
+    content_bytes: int | None = Field(default=None, ge=0)
 
 
 class Artifact(ArtifactHeader, _ContentOfItsStage):

@@ -263,7 +263,8 @@ class StoreDB:
             (commit.run_id, commit.stage),
         ).fetchone()
         version = row[0] + 1
-        content, digest = self._content_row(db, codec.pack(commit.content), now)
+        packed = codec.pack(commit.content)
+        content, digest = self._content_row(db, packed, now)
         db.execute(
             "INSERT INTO artifacts (run_id, stage, version, inputs, feedback_id, dedupe_key, "
             "provenance, content, created_at, reground, content_digest) "
@@ -293,6 +294,7 @@ class StoreDB:
             content=commit.content,
             reground=commit.reground,
             content_digest=digest,
+            content_bytes=len(packed),
         )
 
     @staticmethod
@@ -347,6 +349,7 @@ class StoreDB:
                 "content": content,
                 "reground": _mark(row[5]),
                 "content_digest": row[6],
+                "content_bytes": len(row[3]),
             }
         )
 
@@ -366,8 +369,10 @@ class StoreDB:
         """Every artifact header of a run, in pipeline then version order."""
         with self.engine.reading() as db:
             rows = db.execute(
-                "SELECT stage, version, inputs, feedback_id, provenance, created_at, reground, "
-                "content_digest FROM artifacts WHERE run_id=?",
+                "SELECT a.stage, a.version, a.inputs, a.feedback_id, a.provenance, a.created_at, "
+                "a.reground, a.content_digest, COALESCE(LENGTH(b.body), LENGTH(a.content)) "
+                "FROM artifacts a LEFT JOIN blobs b ON b.digest = a.content_digest "
+                "WHERE a.run_id=?",
                 (run_id,),
             ).fetchall()
         headers = [
@@ -381,6 +386,7 @@ class StoreDB:
                 created_at=datetime.fromisoformat(r[5]),
                 reground=_mark(r[6]),
                 content_digest=r[7],
+                content_bytes=r[8],
             )
             for r in rows
         ]

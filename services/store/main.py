@@ -171,7 +171,9 @@ class StoreService(Service):
     # --- announcements ------------------------------------------------------------------
     def _announce(self, artifact: Artifact) -> None:
         assert self.bus is not None
-        size = len(codec.pack(artifact.content))
+        size = artifact.content_bytes
+        if size is None:
+            size = len(codec.pack(artifact.content))
         small = size <= self.settings.store.announce_content_max_bytes
         announcement = ArtifactAnnouncement(
             header=artifact.header(), artifact=artifact if small else None

@@ -7,6 +7,7 @@ import threading
 
 import pytest
 
+from common.contracts import codec
 from common.contracts.artifact import ErrorRecord, Feedback
 from common.contracts.errors import ConflictError, NotFoundError, ValidationFailedError
 from common.contracts.stages import STAGE_INPUTS
@@ -291,6 +292,23 @@ def test_a_large_content_is_kept_once_by_its_digest_and_reads_back_whole(db):
         ).fetchall()
     assert [b[0] for b in blobs] == [first.content_digest] and blobs[0][1] >= BLOB_MIN_BYTES
     assert [r[0] for r in inline] == [0, 0]
+
+
+def test_every_header_says_how_large_its_content_is_encoded(db):
+    run_id = db.create_run(samples.request())[0]
+    large = commit(
+        db, run_id, "observation", {"request": 1}, samples.observation_sample(h=120, w=160)
+    )
+    small = commit(
+        db, run_id, "decomposition", {"request": 1, "observation": 1}, samples.decomposition()
+    )
+    assert large.content_digest is not None and small.content_digest is None
+    for artifact in (large, small):
+        size = len(codec.pack(artifact.content))
+        assert artifact.content_bytes == size
+        assert db.read(run_id, artifact.stage).content_bytes == size
+        header = next(h for h in db.headers(run_id) if h.stage == artifact.stage)
+        assert header.content_bytes == size
 
 
 def test_a_run_id_drawn_twice_in_one_second_is_drawn_again(db, monkeypatch):
