@@ -341,10 +341,43 @@ def _sweep(b: Binding, plan: Plan) -> str:
         )
         plan.add(f"push_{s}_into_{slug(pan)}", f"Push {piece} straight into the {pan}.", goal)
         plan.add(f"lift_{slug(tool)}_after_{s}", f"Lift the {tool} off the {pan}.")
+    _gather_at_lip(plan, tool, pan)
     return (
         f"Sweep each piece up to the {pan}'s lip and then straight in (the brush enters square "
-        "and centred, clear of the side walls), the one furthest out first."
+        "and centred, clear of the side walls), the one furthest out first; then gather what "
+        f"a slanting stroke pushed aside to the corners of the {pan}'s lip toward its middle, "
+        "from each side, and push it in."
     )
+
+
+def _gather_at_lip(plan: Plan, tool: str, pan: str) -> None:
+    """The finishing strokes of a sweep: from outside each corner of the dustpan's lip along
+    the lip to its middle, the brush's length along the dustpan's axis (what lies in front of
+    the lip beside the straight push in), then one more push straight in."""
+    p, t = slug(pan), slug(tool)
+    for side in ("left", "right"):
+        plan.add(
+            f"approach_{p}_{side}_corner",
+            f"Hold the {tool} above the table just outside the {pan}'s {side} corner (seen "
+            f"facing its opening), its length along the {pan}'s axis.",
+        )
+        plan.add(
+            f"lower_{t}_outside_{p}_{side}_corner",
+            f"Lower the {tool} onto the table outside the {pan}'s {side} corner.",
+        )
+        plan.add(
+            f"gather_{side}_along_{p}_lip",
+            f"Sweep along the front of the {pan}'s lip from outside its {side} corner to its "
+            "middle.",
+        )
+        plan.add(f"lift_{t}_after_{side}_corner", f"Lift the {tool} off the table.")
+    plan.add(
+        f"approach_{p}_lip",
+        f"Hold the {tool} above the table in front of the {pan}'s lip, on its axis.",
+    )
+    plan.add(f"lower_{t}_before_{p}_lip", f"Lower the {tool} onto the table before the lip.")
+    plan.add(f"push_gathered_into_{p}", f"Push what lies before the lip straight into the {pan}.")
+    plan.add(f"lift_{t}_off_{p}", f"Lift the {tool} off the {pan}.")
 
 
 def _unscrew(b: Binding, plan: Plan) -> str:

@@ -539,7 +539,7 @@ def _clear_behind(facts: SceneFacts, piece: str, base: float, half_brush: float)
     is then swept along in front of the brush; something taller than the piece, or nothing
     clear in reach, gives None. The stroke runs from the dustpan's centre out through the
     piece (the lip is not measured here; it lies on the dustpan's side toward the pieces)."""
-    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    pans = _dustpans(facts)
     piece_size = facts.size(piece)
     pan_size = facts.size(pans[0]) if pans else None
     half_length = _brush_half_length(facts) if facts.tool else None
@@ -580,9 +580,8 @@ def behind_distance(facts: SceneFacts, name: str) -> Rule:
 def _behind_default(facts: SceneFacts, piece: str | None) -> tuple[float, str]:
     """The brush's distance behind ``piece`` on the line from the lip, and why."""
     piece_size = facts.size(piece) if piece else None
-    tool_size = facts.size(facts.tool) if facts.tool else None
     half_piece = piece_size.length_m / 2 if piece_size else 0.015
-    half_brush = tool_size.width_m / 2 if tool_size else 0.02
+    half_brush = _half_brush(facts)
     distance = half_piece + half_brush + 0.015
     clear = _clear_behind(facts, piece, distance, half_brush) if piece else None
     if clear is not None and clear > distance:
@@ -640,9 +639,7 @@ def _lip_estimate(facts: SceneFacts, pan: str) -> tuple[np.ndarray, np.ndarray] 
         points = np.zeros((0, 3))
     walls = points[points[:, 2] > size.support_z + WALL_FRACTION * size.height_m, :2]
     centre = np.asarray(rect.center, dtype=float)
-    pieces = [
-        facts.object_in(p.name) for p in facts.skill.parameters if p.name.startswith("behind_")
-    ]
+    pieces = [facts.object_in(p.name) for p in _behind_params(facts)]
     sizes = [facts.size(p) for p in pieces if p]
     spots = [np.asarray(s.footprint_center, dtype=float) - centre for s in sizes if s]
     if not spots:
@@ -666,18 +663,20 @@ def _held_ceiling(facts: SceneFacts) -> float:
 
 
 def _tall_in_way(
-    facts: SceneFacts, piece: str, centre: np.ndarray, yaw: float, offsets, *, pad, limit: float
+    facts: SceneFacts,
+    excluded: str | tuple[str, ...],
+    centre: np.ndarray,
+    yaw: float,
+    offsets,
+    *,
+    pad,
+    limit: float,
 ) -> bool:
-    """Whether anything but the piece, the tool and the dustpan stands higher than ``limit``
-    under the brush's footprint ``pad`` at ``offsets`` along ``yaw`` from ``centre``."""
-    measure = facts.measure
-    pans = tuple(label for label in measure.labels if "dustpan" in label.split())
-    names = tuple(x for x in (piece, facts.tool, *pans, "table") if x)
-    points, segments = measure._surfaces
-    ids = [sid for name in names for sid in measure.cloud.segment_ids(name)]
-    z = points[:, 2]
-    ceiling = _held_ceiling(facts)
-    high = points[~np.isin(segments, ids) & ~measure._rim(piece) & (z > limit) & (z < ceiling)]
+    """Whether anything but ``excluded`` (a piece, or several labels), the tool and the
+    dustpan stands higher than ``limit`` under the brush's footprint ``pad`` at ``offsets``
+    along ``yaw`` from ``centre``."""
+    labels = (excluded,) if isinstance(excluded, str) else excluded
+    high = facts.remembered(("high", labels, limit), lambda: _high_points(facts, labels, limit))
     if len(high) < TALL_MIN_POINTS:
         return False
     along = np.array([math.cos(yaw), math.sin(yaw)])
@@ -689,17 +688,47 @@ def _tall_in_way(
     return int(under.sum()) >= TALL_MIN_POINTS
 
 
+def _high_points(facts: SceneFacts, labels: tuple[str, ...], limit: float) -> np.ndarray:
+    """The surface points (N×3, m) higher than ``limit`` of anything but ``labels`` (and
+    their rims), the tool in hand, the dustpan and the table, under the held tool."""
+    measure = facts.measure
+    names = tuple(x for x in (*labels, facts.tool, *_dustpans(facts), "table") if x)
+    points, segments = measure._surfaces
+    ids = [sid for name in names for sid in measure.cloud.segment_ids(name)]
+    z = points[:, 2]
+    keep = ~np.isin(segments, ids) & (z > limit) & (z < _held_ceiling(facts))
+    for label in labels:
+        keep &= ~measure._rim(label)
+    return points[keep]
+
+
+def _dustpans(facts: SceneFacts) -> list[str]:
+    """The visible labels that name a dustpan."""
+    return [label for label in facts.measure.labels if "dustpan" in label.split()]
+
+
+def _half_brush(facts: SceneFacts) -> float:
+    """Half the held brush's width along its stroke (m; 2 cm when it is not measured)."""
+    tool_size = facts.size(facts.tool) if facts.tool else None
+    return tool_size.width_m / 2 if tool_size else 0.02
+
+
 def _stroke(facts: SceneFacts, piece: str) -> _Stroke:
+    """:func:`_find_stroke`, once per piece."""
+    return facts.remembered(("stroke", piece), lambda: _find_stroke(facts, piece))
+
+
+def _find_stroke(facts: SceneFacts, piece: str) -> _Stroke:
     """The brush behind ``piece`` on the line from the dustpan's lip (the default), or, where
     something taller than the piece stands where the brush comes down or along its way to
-    the lip, turned around the piece by the least of :data:`STROKE_TURNS_DEG` whose spot and
-    straight way to the stop before the lip are clear and whose face keeps the piece
-    :data:`FACE_MARGIN_M` inside its ends."""
+    the lip, the nearest other spot around the piece (:func:`_stroke_spots`: turned about it
+    by :data:`STROKE_TURNS_DEG`, shifted along its face by :data:`STROKE_SHIFTS_M`) where the
+    brush comes down on bare table, whose straight way to the stop before the lip is clear
+    and whose face keeps the piece :data:`FACE_MARGIN_M` inside its ends."""
     distance = round(_behind_default(facts, piece)[0], 4)
     default = _Stroke(distance, 0.0, 0.0, "brush behind the piece on the line from the lip")
-    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    pans = _dustpans(facts)
     piece_size = facts.size(piece)
-    tool_size = facts.size(facts.tool) if facts.tool else None
     half_length = _brush_half_length(facts) if facts.tool else None
     lip = _lip_estimate(facts, pans[0]) if pans else None
     if piece_size is None or half_length is None or lip is None:
@@ -712,44 +741,69 @@ def _stroke(facts: SceneFacts, piece: str) -> _Stroke:
     away /= np.linalg.norm(away)
     aside = np.array([-away[1], away[0]])
     stop = lip_xy + out * float(lip_stop(facts, "lip_stop")[0])
-    half_brush = tool_size.width_m / 2 if tool_size else 0.02
+    half_brush = _half_brush(facts)
     pad = (half_brush + HAND_MARGIN_M, half_length + FACE_END_MARGIN_M)
+    landing = (half_brush + BEHIND_MARGIN_M, half_length + FACE_END_MARGIN_M)
     limit = piece_size.top_z + TALL_ABOVE_M
+    low = piece_size.support_z + LOW_FRACTION * piece_size.height_m
 
-    def blocked(spot: np.ndarray) -> tuple[bool, float]:
+    def way(spot: np.ndarray) -> tuple[float, np.ndarray]:
+        """The stroke's yaw from ``spot`` (pointing back from the stop) and its path."""
         back = spot - stop
         length = float(np.linalg.norm(back))
-        yaw = math.atan2(back[1], back[0])
-        path = np.arange(0.0, max(length - half_brush, 0.0), BEHIND_STEP_M)
-        return _tall_in_way(facts, piece, spot, yaw, -path, pad=pad, limit=limit), yaw
+        return math.atan2(back[1], back[0]), -np.arange(
+            0.0, max(length - half_brush, 0.0), BEHIND_STEP_M
+        )
 
-    if not blocked(centre + distance * away)[0]:
+    yaw, path = way(centre + distance * away)
+    if not _tall_in_way(facts, piece, centre + distance * away, yaw, path, pad=pad, limit=limit):
         return default
-    for degrees in STROKE_TURNS_DEG:
-        turn = math.radians(degrees)
-        direction = math.cos(turn) * away + math.sin(turn) * aside
-        spot = centre + distance * direction
-        hit, yaw = blocked(spot)
-        line = stop - spot
-        line /= max(float(np.linalg.norm(line)), 1e-6)
-        off = abs(float(line[0] * (centre - spot)[1] - line[1] * (centre - spot)[0]))
-        ahead = float(line @ (centre - spot))
-        if hit or off > half_length - FACE_MARGIN_M or ahead < half_brush:
-            continue
-        brush_turn = math.atan2(
-            math.sin(yaw - math.atan2(away[1], away[0])),
-            math.cos(yaw - math.atan2(away[1], away[0])),
-        )
-        return _Stroke(
-            round(distance * math.cos(turn), 4),
-            round(distance * math.sin(turn), 4),
-            round(brush_turn, 4),
-            f"something tall stands behind the piece: the brush comes down {degrees}° around "
-            "it and strokes straight to the dustpan's axis",
-        )
+    # with the margins for the hand and a short-measured face, then with none: a way that
+    # brushes past something tall is better than bringing the brush down on it
+    for margins, pads in (("", pad), (" (no margin to spare)", (half_brush, half_length))):
+        for degrees, shift in _stroke_spots():
+            turn = math.radians(degrees)
+            direction = math.cos(turn) * away + math.sin(turn) * aside
+            spot = centre + distance * direction + shift * np.array([-direction[1], direction[0]])
+            line = stop - spot
+            line /= max(float(np.linalg.norm(line)), 1e-6)
+            off = abs(float(line[0] * (centre - spot)[1] - line[1] * (centre - spot)[0]))
+            ahead = float(line @ (centre - spot))
+            if off > half_length - FACE_MARGIN_M or ahead < half_brush:
+                continue
+            yaw, path = way(spot)
+            if _tall_in_way(facts, piece, spot, yaw, (0.0,), pad=landing, limit=low):
+                continue  # the brush would come down on something (a neighbouring piece, a book)
+            if _tall_in_way(facts, piece, spot, yaw, path, pad=pads, limit=limit):
+                continue
+            brush_turn = math.atan2(
+                math.sin(yaw - math.atan2(away[1], away[0])),
+                math.cos(yaw - math.atan2(away[1], away[0])),
+            )
+            return _Stroke(
+                round(float((spot - centre) @ away), 4),
+                round(float((spot - centre) @ aside), 4),
+                round(brush_turn, 4),
+                f"something tall stands behind the piece: the brush comes down {degrees}° "
+                f"around it, {shift * 100:+.0f} cm along its face, on bare table, and strokes "
+                f"straight to the dustpan's axis{margins}",
+            )
     return _Stroke(
         distance, 0.0, 0.0, "nothing clearer around the piece than the line from the lip"
     )
+
+
+STROKE_SHIFTS_M = (0.0, 0.01, -0.01, 0.02, -0.02, 0.03, -0.03, 0.04, -0.04)
+"""Where the brush cannot come down behind a piece on the line from the lip, it may also come
+down this far along its own face from the spot turned around the piece (m): the piece still
+meets the face, off its middle."""
+
+
+def _stroke_spots() -> list[tuple[int, float]]:
+    """The turned and shifted spots :func:`_stroke` tries, nearest first: a 15° turn counts
+    as much as a 1 cm shift."""
+    spots = [(d, s) for d in (0, *STROKE_TURNS_DEG) for s in STROKE_SHIFTS_M if (d, s) != (0, 0)]
+    return sorted(spots, key=lambda ds: abs(ds[0]) / 15 + abs(ds[1]) / 0.01)
 
 
 def stroke_aside(facts: SceneFacts, name: str) -> Rule:
@@ -787,7 +841,7 @@ def sweep_hover(facts: SceneFacts, name: str) -> Rule:
     where each stroke ends): :data:`HOVER_CLEAR_M` over the tallest of those."""
     piece = _object(facts, name)
     size = facts.size(piece) if piece else None
-    pans = [label for label in facts.measure.labels if "dustpan" in label.split()]
+    pans = _dustpans(facts)
     pan = facts.size(pans[0]) if pans else None
     half_length = _brush_half_length(facts) if facts.tool else None
     if size is None or pan is None or half_length is None:
@@ -803,32 +857,56 @@ def sweep_hover(facts: SceneFacts, name: str) -> Rule:
         default=None,
     )
     tool = facts.size(facts.tool) if facts.tool else None
-    ceiling = _held_ceiling(facts)
     if own and own[0].step_index == first and tool is not None:
         start = np.asarray(tool.footprint_center, dtype=float)
     else:
         start = np.asarray(pan.footprint_center, dtype=float)
     end = np.asarray(size.footprint_center, dtype=float)
     piece_z = facts.keypoint_z(facts.reference_of(name) or "") or size.mid_z
+    return _hover_over_way(
+        facts,
+        start,
+        end,
+        floor_z=size.top_z + TALL_ABOVE_M,
+        reference_z=piece_z,
+        excluded=(piece, *pans),
+        half_length=half_length,
+    )
+
+
+def _hover_over_way(
+    facts: SceneFacts,
+    start: np.ndarray,
+    end: np.ndarray,
+    *,
+    floor_z: float,
+    reference_z: float,
+    excluded: tuple[str | None, ...],
+    half_length: float,
+) -> Rule:
+    """The brush's face over ``reference_z`` on arriving at ``end`` from ``start`` (base
+    frame xy): :data:`SWEEP_HOVER_M`, or :data:`HOVER_CLEAR_M` over the tallest thing
+    higher than ``floor_z`` near the straight way (anything but ``excluded``, the tool in
+    hand and the table)."""
     measure = facts.measure
-    names = tuple(x for x in (piece, facts.tool, *pans, "table") if x)
+    names = tuple(x for x in (*excluded, facts.tool, "table") if x)
     points, segments = measure._surfaces
     ids = [sid for label in names for sid in measure.cloud.segment_ids(label)]
     z = points[:, 2]
-    high = points[~np.isin(segments, ids) & (z > size.top_z + TALL_ABOVE_M) & (z < ceiling)]
+    high = points[~np.isin(segments, ids) & (z > floor_z) & (z < _held_ceiling(facts))]
     way = end - start
     length = float(np.linalg.norm(way))
     if len(high) < TALL_MIN_POINTS or length < 1e-6:
-        return SWEEP_HOVER_M, "m", "5 cm over the piece: nothing tall on the way"
+        return SWEEP_HOVER_M, "m", "5 cm over it: nothing tall on the way"
     unit = way / length
     relative = high[:, :2] - start
     t = np.clip(relative @ unit, 0.0, length)
     off = np.linalg.norm(relative - t[:, None] * unit, axis=1)
     near = high[off <= half_length + CORRIDOR_MARGIN_M]
     if len(near) < TALL_MIN_POINTS:
-        return SWEEP_HOVER_M, "m", "5 cm over the piece: nothing tall on the way"
+        return SWEEP_HOVER_M, "m", "5 cm over it: nothing tall on the way"
     top = float(np.sort(near[:, 2])[-TALL_MIN_POINTS])
-    hover = max(SWEEP_HOVER_M, top + HOVER_CLEAR_M - piece_z)
+    hover = max(SWEEP_HOVER_M, top + HOVER_CLEAR_M - reference_z)
     return round(hover, 4), "m", f"over something {top * 100:.0f} cm tall on the way"
 
 
@@ -843,13 +921,189 @@ def lip_stop(facts: SceneFacts, name: str) -> Rule:
     straight in brings the piece the rest of the way. The length is the working face's
     across the tool (:func:`common.lib.perception.held.working_end`, whose ends the gripper's
     axis completes where the view loses one), at least its half width plus 3 cm."""
-    tool_size = facts.size(facts.tool) if facts.tool else None
-    half_brush = tool_size.width_m / 2 if tool_size else 0.02
+    half_brush = _half_brush(facts)
     stop = half_brush + 0.03
     face = facts.measure.working_face(facts.tool) if facts.tool else None
     if face is not None:
         stop = max(stop, float(face.max()) / 2 + LIP_CLEAR_M)
     return round(stop, 4), "m", "the brush's ends clear of the dustpan's walls, on its axis"
+
+
+GATHER_OUTSIDE_M = 0.03
+"""A gathering stroke starts with the brush this far outside the dustpan's side wall."""
+GATHER_END_M = 0.02
+"""A gathering stroke ends with the brush's face this far from the dustpan's axis: what it
+brought along lies in front of the lip's middle, where the push straight in takes it."""
+
+
+def _lip_and_width(facts: SceneFacts) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """(lip point, outward axis, half width across the axis) of the dustpan, measured."""
+    pans = _dustpans(facts)
+    lip = _lip_estimate(facts, pans[0]) if pans else None
+    size = facts.size(pans[0]) if pans else None
+    if lip is None or size is None:
+        return None
+    axes = np.asarray(size.footprint.axes, dtype=float)
+    across_index = int(np.argmin(np.abs(axes @ lip[1])))
+    return lip[0], lip[1], float(size.footprint.half[across_index])
+
+
+def gather_out(facts: SceneFacts, name: str) -> Rule:
+    """The brush's middle in front of the lip while gathering along it: half its face's
+    length plus :data:`LIP_CLEAR_M`, so its near end passes clear of the side walls' ends."""
+    del name
+    half_length = _brush_half_length(facts) if facts.tool else None
+    if half_length is None:
+        return 0.08, "m", "8 cm in front of the lip: the brush's face was not measured"
+    return (
+        round(half_length + LIP_CLEAR_M, 4),
+        "m",
+        "the brush's near end 2 cm in front of the lip, clear of the side walls' ends",
+    )
+
+
+def _gather_way(facts: SceneFacts, name: str) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(the brush's middle on the dustpan's axis in front of the lip while gathering, the
+    unit direction from the axis toward the corner that ``name`` ends with — the right one,
+    seen facing the dustpan's opening, lies along world z × the axis out —, the widest start
+    beside the axis, half the brush's width), measured (base frame xy, m)."""
+    measured = _lip_and_width(facts)
+    assert measured is not None
+    lip, out, half_width = measured
+    right = np.array([-out[1], out[0]])
+    toward = right if name.endswith("_right") else -right
+    half_brush = _half_brush(facts)
+    spot = lip + out * float(gather_out(facts, "gather_out")[0])
+    return spot, toward, half_width + half_brush + GATHER_OUTSIDE_M, half_brush
+
+
+def gather_start(facts: SceneFacts, name: str) -> Rule:
+    """Where a gathering stroke starts, from the dustpan's axis: its measured half width, the
+    brush's half width and :data:`GATHER_OUTSIDE_M` (beside the corner, not on what a stroke
+    pushed there), or nearer the axis, down to just outside the side wall's line, where the
+    brush would come down on something there or meet something taller than the pieces on its
+    way (the pieces themselves will have moved); where nothing is clear, at its end (no
+    gathering on that side)."""
+    half_length = _brush_half_length(facts) if facts.tool else None
+    end = float(gather_end(facts, "gather_end")[0])
+    if _lip_and_width(facts) is None or half_length is None:
+        return 0.14, "m", "14 cm beside the axis: the dustpan or the brush was not measured"
+    spot, toward, widest, half_brush = _gather_way(facts, name)
+    low, tall = _piece_heights(facts)
+    swept = _swept(facts)
+    footprint = (half_brush + BEHIND_MARGIN_M, half_length + FACE_END_MARGIN_M)
+    yaw = math.atan2(-toward[1], -toward[0])  # the way the stroke goes, toward the axis
+    lateral = widest
+    # never inside the side wall's line: in front of the lip lies what the strokes left there
+    while lateral >= widest - GATHER_OUTSIDE_M + BEHIND_MARGIN_M:
+        at = spot + lateral * toward
+        path = np.arange(0.0, lateral - end, BEHIND_STEP_M)
+        if not _tall_in_way(
+            facts, swept, at, yaw, (0.0,), pad=footprint, limit=low
+        ) and not _tall_in_way(facts, swept, at, yaw, path, pad=footprint, limit=tall):
+            why = "the brush 3 cm outside the dustpan's side wall"
+            if lateral < widest:
+                why = "the brush as far outside the side wall as it comes down on bare table"
+            return round(lateral, 4), "m", why
+        lateral -= BEHIND_STEP_M
+    return round(end, 4), "m", "something stands beside the lip's corner: no gathering there"
+
+
+def _swept(facts: SceneFacts) -> tuple[str, ...]:
+    """The dustpan and the pieces the strokes sweep: where the finishing strokes come down,
+    the pieces have left the places the view shows them at."""
+    pieces = (facts.object_in(p.name) for p in _behind_params(facts))
+    return tuple(dict.fromkeys(x for x in (*_dustpans(facts)[:1], *pieces) if x))
+
+
+def _piece_heights(facts: SceneFacts) -> tuple[float, float]:
+    """(the lowest, the tallest) height over which something counts as in the brush's way
+    where it comes down (:data:`LOW_FRACTION` of the smallest piece) and along a stroke
+    (:data:`TALL_ABOVE_M` over the tallest piece's top), m."""
+    pieces = [facts.size(facts.object_in(p.name) or "") for p in _behind_params(facts)]
+    sizes = [p for p in pieces if p is not None]
+    low = min((p.support_z + LOW_FRACTION * p.height_m for p in sizes), default=0.006)
+    tall = max((p.top_z for p in sizes), default=0.02) + TALL_ABOVE_M
+    return low, tall
+
+
+def _behind_params(facts: SceneFacts) -> list:
+    """The skill's ``behind_<piece>`` placeholders: one per piece the sweep strokes."""
+    return [p for p in facts.skill.parameters if p.name.startswith("behind_")]
+
+
+def gather_hover(facts: SceneFacts, name: str) -> Rule:
+    """The brush's face over the lip on arriving where a gathering stroke starts (from over
+    the dustpan, where the last stroke ended): over anything tall on the way."""
+    half_length = _brush_half_length(facts) if facts.tool else None
+    pans = _dustpans(facts)
+    if _lip_and_width(facts) is None or half_length is None or not pans:
+        return SWEEP_HOVER_M, "m", "5 cm over the lip"
+    spot, toward, _, _ = _gather_way(facts, name)
+    side = name.removeprefix("gather_hover")
+    lateral = float(gather_start(facts, "gather_start" + side)[0])
+    pan = facts.size(pans[0])
+    assert pan is not None
+    start = np.asarray(pan.footprint_center, dtype=float)
+    lip_z = pan.support_z
+    return _hover_over_way(
+        facts,
+        start,
+        spot + lateral * toward,
+        floor_z=lip_z + 0.01,
+        reference_z=lip_z,
+        excluded=tuple(pans),
+        half_length=half_length,
+    )
+
+
+PUSH_START_REACH_M = 0.1
+"""The last push in may start this much further out than behind the gathered band, where
+something stands there."""
+
+
+def gather_push_start(facts: SceneFacts, name: str) -> Rule:
+    """Where the push straight in after gathering starts, before the lip on the dustpan's
+    axis: behind the band the gathering swept (its face's far end, :func:`gather_out` plus
+    half its length), by the brush's half width and 1 cm, so that it comes down behind what
+    it gathered — or further out, up to :data:`PUSH_START_REACH_M`, where the brush would
+    come down on something there; else at the nearest spot from the first strokes' stop on
+    where it comes down on bare table."""
+    del name
+    half_length = _brush_half_length(facts) or 0.06
+    half_brush = _half_brush(facts)
+    behind = float(gather_out(facts, "gather_out")[0]) + half_length + half_brush + 0.01
+    measured = _lip_and_width(facts)
+    pans = _dustpans(facts)
+    if measured is None or not pans:
+        return round(behind, 4), "m", "behind the band the gathering swept"
+    lip, out, _ = measured
+    low, tall = _piece_heights(facts)
+    swept = _swept(facts)
+    footprint = (half_brush + BEHIND_MARGIN_M, half_length + FACE_END_MARGIN_M)
+    hand = (half_brush + HAND_MARGIN_M, half_length + FACE_END_MARGIN_M)
+    yaw = math.atan2(out[1], out[0])
+    nearest = float(lip_stop(facts, "lip_stop")[0])
+    far = np.arange(behind, behind + PUSH_START_REACH_M, BEHIND_STEP_M)
+    near = np.arange(nearest, behind, BEHIND_STEP_M)
+    for distances, why in (
+        (far, "the brush behind the band the gathering swept, on bare table"),
+        (near, "the brush before the lip where it comes down on bare table"),
+    ):
+        for distance in distances:
+            at = lip + float(distance) * out
+            if not _tall_in_way(
+                facts, swept, at, yaw, (0.0,), pad=footprint, limit=low
+            ) and not _tall_in_way(facts, swept, at, yaw, (0.0,), pad=hand, limit=tall):
+                return round(float(distance), 4), "m", why
+    return round(behind, 4), "m", "behind the band the gathering swept (nothing clearer)"
+
+
+def gather_end(facts: SceneFacts, name: str) -> Rule:
+    """Where a gathering stroke ends: the brush's face :data:`GATHER_END_M` from the axis."""
+    del name
+    half_brush = _half_brush(facts)
+    return round(half_brush + GATHER_END_M, 4), "m", "the brush's face 2 cm from the axis"
 
 
 # --- turning and pouring ----------------------------------------------------------------------
@@ -924,6 +1178,11 @@ CONTACT_RULES: dict[str, RuleFn] = {
         0.01, "m", "the brush stops just short of the dustpan's centre, the piece beyond it"
     ),
     "lip_stop": lip_stop,
+    "gather_out": gather_out,
+    "gather_start": gather_start,
+    "gather_hover": gather_hover,
+    "gather_push_start": gather_push_start,
+    "gather_end": gather_end,
     "sweep_speed": fixed(0.06, "m/s", "slow enough that the pieces are pushed, not thrown"),
     "turn_angles": turn_angles,
     "turn_back_angles": turn_back_angles,

@@ -12,9 +12,10 @@ and what the held object is at that step.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TypeVar
 
 from common.contracts.controllers import ControllerBase, GripperControl, is_placeholder
 from common.contracts.errors import GroundingError
@@ -78,6 +79,9 @@ class Usage:
     field: str
 
 
+_T = TypeVar("_T")
+
+
 @dataclass
 class SceneFacts:
     """Measurements and skill structure shared by every parameter rule."""
@@ -87,6 +91,14 @@ class SceneFacts:
     family: str
     gentle: bool = False
     tool: str | None = None
+    _memo: dict[Hashable, object] = field(default_factory=dict, repr=False)
+
+    def remembered(self, key: Hashable, compute: Callable[[], _T]) -> _T:
+        """``compute()``, once per key for these facts (several placeholders' rules ask for
+        one result: a stroke's spot gives its distance, its offset and its turn)."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]  # type: ignore[return-value]
 
     @cached_property
     def slugs(self) -> dict[str, str]:

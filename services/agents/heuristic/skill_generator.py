@@ -108,6 +108,7 @@ FAMILY_STEPS: MappingProxyType[str, dict[str, StepTemplate]] = MappingProxyType(
             "contact": tools.sweep_lower,
             "descend": tools.sweep_lower,
             "sweep": tools.sweep_stroke,
+            "gather": tools.sweep_gather,
             "push": tools.sweep_push_in,
             **_TOOL_LIFT,
         },

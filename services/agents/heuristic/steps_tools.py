@@ -201,8 +201,94 @@ def _behind_piece(ctx: SkillContext, sub: ReadSubtask, piece: str) -> tuple[list
     return [align(tool, piece, away, behind), align(tool, piece, sideways, aside)], square
 
 
+def _lip_frame(ctx: SkillContext, sub: ReadSubtask) -> tuple[str, str, str]:
+    """The dustpan's lip keypoint, its axis out of the lip and the axis across it."""
+    pan = _pan(ctx, sub)
+    lip = keypoint(pan, "lip_center")
+    out = f"along({keypoint(pan, 'inside_center')},{lip})"
+    return lip, out, across(out)
+
+
+def _at_lip(ctx: SkillContext, sub: ReadSubtask) -> tuple[list, object] | None:
+    """Where a finishing stroke (one that names no piece) puts the brush in front of the lip,
+    and the brush's turn: outside a corner of the lip, its length along the dustpan's axis
+    (a subtask naming a corner), or on the axis before the lip, square to it. None for a
+    subtask that names a piece."""
+    pan = _pan(ctx, sub)
+    if any(o not in (ctx.tool, pan) for o in sub.objects):
+        return None
+    lip, out, side = _lip_frame(ctx, sub)
+    tool, d = ctx.tool_point(), ctx.draft
+    if sub.mentions("corner"):
+        start = d.param(
+            f"gather_start_{_corner_word(sub)}",
+            "length",
+            "brush outside the lip's corner, from the dustpan's axis, at the gathering's start",
+        )
+        spot = [
+            align(tool, lip, out, d.param("gather_out", "length", _GATHER_OUT)),
+            align(tool, lip, _corner_side(sub, side), start),
+        ]
+        return spot, pinch_along(side)
+    start = d.param(
+        "gather_push_start", "length", "brush before the lip where the last push in starts"
+    )
+    return [align(tool, lip, out, start), align(tool, lip, side, 0.0)], pinch_along(out)
+
+
+def _corner_word(sub: ReadSubtask) -> str:
+    """The corner a finishing stroke names: ``right`` or ``left`` (seen facing the opening)."""
+    return "right" if sub.mentions("right") else "left"
+
+
+def _corner_side(sub: ReadSubtask, side: str) -> str:
+    """The axis across the dustpan toward the corner the subtask names: the right one (seen
+    facing the dustpan's opening) lies along world z × the axis out of the lip."""
+    return side if sub.mentions("right") else f"-{side}"
+
+
+_GATHER_OUT = "brush's middle in front of the dustpan's lip while gathering along it"
+
+
+def sweep_gather(ctx: SkillContext, sub: ReadSubtask) -> None:
+    """Sweep along the front of the dustpan's lip from outside a corner to near its axis,
+    the brush's length along the axis, its face just over the dustpan's floor height: what a
+    slanting stroke pushed aside to the corner comes in front of the lip's middle."""
+    lip, out, side = _lip_frame(ctx, sub)
+    tool, d = ctx.tool_point(), ctx.draft
+    end = d.param("gather_end", "length", "brush beside the dustpan's axis where gathering ends")
+    speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
+    inside = keypoint(_pan(ctx, sub), "inside_center")
+    d.add(
+        sub.name,
+        [
+            _sweep_height(ctx, inside),  # by position: over the edge of the ramp's side
+            align(tool, lip, out, d.param("gather_out", "length", _GATHER_OUT)),
+            align(tool, lip, _corner_side(sub, side), end),
+            point_down(),
+            pinch_along(side),
+        ],
+        speed=speed,
+    )
+
+
 def sweep_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Brush above the table behind the piece (on its far side from the dustpan)."""
+    """Brush above the table behind the piece (on its far side from the dustpan), or where
+    a finishing stroke starts (:func:`_at_lip`)."""
+    finishing = _at_lip(ctx, sub)
+    if finishing is not None:
+        spot, turn = finishing
+        tool, lip = ctx.tool_point(), _lip_frame(ctx, sub)[0]
+        if sub.mentions("corner"):
+            hover = ctx.draft.param(
+                f"gather_hover_{_corner_word(sub)}",
+                "length",
+                "brush face over the lip on arrival: over anything tall on the way there",
+            )
+        else:
+            hover = ctx.draft.param("hover_height", "length", "brush face over the table")
+        ctx.draft.add(sub.name, [*spot, align(tool, lip, "world_z", hover), point_down(), turn])
+        return
     piece, _ = _sweep_objects(ctx, sub)
     behind, square = _behind_piece(ctx, sub, piece)
     tool, d = ctx.tool_point(), ctx.draft
@@ -239,11 +325,18 @@ def _sweep_press(ctx: SkillContext) -> object:
 
 
 def sweep_lower(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Brush down behind the piece until the bristles touch the table (a light push that
-    converges on contact)."""
+    """Brush down behind the piece, or where a finishing stroke starts (:func:`_at_lip`),
+    until the bristles touch the table (a light push that converges on contact)."""
+    speed = ctx.slow_speed()
+    finishing = _at_lip(ctx, sub)
+    if finishing is not None:
+        spot, turn = finishing
+        ctx.draft.add(
+            sub.name, [push("-world_z", contact_force(ctx)), *spot, point_down(), turn], speed=speed
+        )
+        return
     piece, _ = _sweep_objects(ctx, sub)
     behind, square = _behind_piece(ctx, sub, piece)
-    speed = ctx.slow_speed()
     ctx.draft.add(
         sub.name,
         [push("-world_z", contact_force(ctx)), *behind, point_down(), square],
@@ -260,11 +353,9 @@ def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
     speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
     if sub.mentions("lip"):
         # the stroke ends on the dustpan's axis, so that the push in enters centred
-        pan = _pan(ctx, sub)
-        lip = keypoint(pan, "lip_center")
-        out = f"along({keypoint(pan, 'inside_center')},{lip})"
+        lip, out, side = _lip_frame(ctx, sub)
         end = d.param("lip_stop", "length", "where the brush stops before the dustpan's lip")
-        goal = [align(tool, lip, out, end), align(tool, lip, across(out), 0.0)]
+        goal = [align(tool, lip, out, end), align(tool, lip, side, 0.0)]
         square = _stroke_square(ctx, sub, piece)
         hold = _sweep_press(ctx)  # on the table all the way: no edge before the lip
     else:
@@ -280,9 +371,8 @@ def sweep_stroke(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 def sweep_push_in(ctx: SkillContext, sub: ReadSubtask) -> None:
     """Push straight into the dustpan along its axis (lip to inside), brush square to it."""
-    pan = _pan(ctx, sub)
-    inside, lip = keypoint(pan, "inside_center"), keypoint(pan, "lip_center")
-    axis = f"along({inside},{lip})"
+    inside = keypoint(_pan(ctx, sub), "inside_center")
+    _, axis, side = _lip_frame(ctx, sub)
     tool, d = ctx.tool_point(), ctx.draft
     end = d.param("sweep_end", "length", "where the brush stops, from the dustpan's inside centre")
     speed = d.param("sweep_speed", "speed", "speed of the sweeping stroke")
@@ -291,7 +381,7 @@ def sweep_push_in(ctx: SkillContext, sub: ReadSubtask) -> None:
         [
             _sweep_height(ctx, inside),
             align(tool, inside, axis, end),
-            align(tool, inside, across(axis), 0.0),
+            align(tool, inside, side, 0.0),
             point_down(),
             pinch_along(axis),
         ],

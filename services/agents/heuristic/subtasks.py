@@ -36,6 +36,7 @@ ACTIONS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
         "wipe": ("erase", "wipe", "rub", "scrub", "clean", "spiral"),
         "iron": ("iron", "smooth", "run along", "slide along"),
         "cut": ("cut", "slice", "chop"),
+        "gather": ("gather",),
         "sweep": ("sweep", "brush"),
         "turn": ("turn", "rotate", "unscrew", "twist", "loosen"),
         "pour": ("pour", "tilt", "tip", "empty"),

@@ -17,7 +17,7 @@ from services.agents.heuristic.decomposer import decompose
 from services.agents.heuristic.parameter_setter import assign
 from services.agents.heuristic.skill_generator import generate
 from services.compiler.compile import compile_program
-from services.executor.runner import ProgramRunner
+from services.executor.runner import ProgramRunner, Regrounder
 from services.grounding.grounder import GroundingContext
 from services.grounding.vision import VisionModule
 from services.sim_robot.sim import SimRobot
@@ -31,10 +31,11 @@ def run_one(
     instruction: int,
     truth: bool,
     condition: SensingCondition = "ideal",
+    regrounder: Regrounder | None = None,
 ) -> dict:
     """One episode; returns what happened. The view is what the pipeline grounds on: one
     frame in the ideal condition, a fused burst with its instances named in the realistic
-    one."""
+    one. ``regrounder``: asked at every subtask boundary (the executor's re-grounding)."""
     settings = load_settings()
     reply = robot.reset(ResetRequest(scene=task, seed=seed, condition=condition))
     if condition == "ideal":
@@ -54,7 +55,9 @@ def run_one(
         grounding = grounding.grounding
     program = compile_program(skill, parameters, grounding, settings.safety)
     started = time.perf_counter()
-    execution = ProgramRunner(robot, settings.executor).run(program, reply.robot_state)
+    runner = ProgramRunner(robot, settings.executor)
+    runner.regrounder = regrounder
+    execution = runner.run(program, reply.robot_state)
     evaluation = robot.evaluate()
     return {
         "success": evaluation.success,

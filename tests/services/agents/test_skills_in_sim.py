@@ -12,7 +12,11 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from services.sim_robot.scenes import SCENES
+from common.contracts.outcome import Regrounding
+from common.contracts.program import Program
+from common.contracts.robot import RobotState
+from services.sim_robot.scenes import SCENES, parts
+from services.sim_robot.scenes.sweep import DUSTPAN_HALF, RAMP_OUTER_X
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.episode import run_one
 
@@ -85,4 +89,40 @@ def test_a_can_standing_in_front_of_the_button_is_moved_aside_before_the_press(r
     result = run_one(robot, "microwave", 17009, 0, truth=False, condition="realistic")
     subtasks = result["subtasks"]
     assert subtasks.index("move_can_aside") < subtasks.index("approach_button"), subtasks
+    assert result["success"], (result["status"], result["reason"], result["metrics"])
+
+
+class _PieceAtTheLipCorner:
+    """A re-observation point that, where the finishing strokes begin, puts a trash piece in
+    front of a corner of the dustpan's lip, where a slanting stroke can leave one (realistic
+    dev seeds 40000 and 40019 left pieces 2–4 cm out, 7.5–8.8 cm beside the axis), and goes
+    on with the program as it was."""
+
+    def __init__(self, robot: SimRobot, lateral_m: float) -> None:
+        self.robot, self.lateral_m = robot, lateral_m
+        self.placed = False
+
+    def reground(
+        self, step: int, state: RobotState, program: Program, held: tuple[str, ...]
+    ) -> tuple[Program | None, Regrounding]:
+        del held
+        if not self.placed and program.steps[step].name.endswith("_left_corner"):
+            scene = self.robot.scene
+            half = float(scene.model.geom("trash_1_geom").size[0])
+            local = [RAMP_OUTER_X - 0.005, self.lateral_m, half + 0.002]
+            spot = parts.local_to_world(scene.data, "dustpan", local)
+            parts.teleport(scene.model, scene.data, "trash_1", spot)
+            self.placed = True
+        return None, Regrounding(step=step, time_s=state.time_s)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_piece_left_at_a_corner_of_the_lip_is_gathered_and_pushed_in(robot, side):
+    """After the strokes, the brush sweeps along the front of the lip from outside each
+    corner to its middle and pushes what it gathered in: a piece beside the straight push in,
+    in front of the side wall's end, ends inside."""
+    corner = _PieceAtTheLipCorner(robot, side * (DUSTPAN_HALF[1] - 0.01))
+    result = run_one(robot, "sweep", 0, 0, truth=False, regrounder=corner)
+    assert corner.placed, result["subtasks"]
+    assert result["metrics"]["trash_1_inside"], (result["status"], result["reason"])
     assert result["success"], (result["status"], result["reason"], result["metrics"])

@@ -12,8 +12,11 @@ import numpy as np
 import pytest
 
 from common.contracts.robot import ResetRequest
+from common.lib.perception.burst import fuse_burst, take_burst
 from common.lib.perception.instances import name_instances
 from common.lib.perception.words import slug
+from common.runtime.scene_views import as_seen
+from common.runtime.settings import load_settings
 from services.agents.heuristic.measure import SceneMeasure
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import RenderedScene
@@ -93,3 +96,23 @@ def test_the_first_approach_passes_over_a_tall_bottle_on_its_way():
     hover = [c for c in first.controllers if str(getattr(c, "offset", "")).startswith("$sweep")]
     assert hover
     assert values[str(hover[0].offset)[1:]] > 0.15
+
+
+def test_no_gathering_starts_where_a_bottle_lies_outside_the_lip_corner():
+    """Realistic dev seed 40019, seen as the pipeline sees it (a fused burst): a bottle lies
+    on its side outside the dustpan's right corner (the brush came down on it and stalled the
+    approach). The right-hand gathering starts where it ends (none there: the brush cannot
+    come down outside that side wall, and inside its line lies what the strokes left in front
+    of the lip), and the brush arrives there over the bottle; the left-hand one starts
+    outside the side wall as planned."""
+    robot = SimRobot()
+    reply = robot.reset(ResetRequest(scene="sweep", seed=40019, condition="realistic"))
+    view = as_seen(fuse_burst(take_burst(robot.observe)), load_settings().robot.table_z_m)
+    scene = RenderedScene("sweep", 40019, view, reply.robot_state, (INSTRUCTION,), None)
+    _, _, parameters = run_roles(INSTRUCTION, scene)
+    values = {name: value.value for name, value in parameters.values.items()}
+    assert values["gather_start_right"] == values["gather_end"]
+    assert "no gathering" in parameters.values["gather_start_right"].rationale
+    assert values["gather_start_left"] > values["gather_end"] + 0.08
+    assert values["gather_hover_right"] > 0.1  # the bottle lies about 6 cm high
+    assert values["gather_hover_left"] == pytest.approx(0.05, abs=0.02)
