@@ -950,15 +950,16 @@ def _lip_and_width(facts: SceneFacts) -> tuple[np.ndarray, np.ndarray, float] | 
 
 def gather_out(facts: SceneFacts, name: str) -> Rule:
     """The brush's middle in front of the lip while gathering along it: half its face's
-    length plus :data:`LIP_CLEAR_M`, so its near end passes clear of the side walls' ends."""
+    length, :data:`LIP_CLEAR_M` and half :data:`FACE_END_MARGIN_M` (the face may be measured
+    short at this end), so its near end passes clear of the side walls' ends."""
     del name
     half_length = _brush_half_length(facts) if facts.tool else None
     if half_length is None:
-        return 0.08, "m", "8 cm in front of the lip: the brush's face was not measured"
+        return 0.09, "m", "9 cm in front of the lip: the brush's face was not measured"
     return (
-        round(half_length + LIP_CLEAR_M, 4),
+        round(half_length + LIP_CLEAR_M + FACE_END_MARGIN_M / 2, 4),
         "m",
-        "the brush's near end 2 cm in front of the lip, clear of the side walls' ends",
+        "the brush's near end 3 cm in front of the lip, clear of the side walls' ends",
     )
 
 
