@@ -6,7 +6,7 @@ simulator's ground truth with ``--truth``), compile, run with the executor's
 ``ProgramRunner`` and evaluate. Prints one line per run and a success table.
 
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_heuristic_tasks.py \
-        --tasks all --seeds 0-9 [--truth] [--instruction 0]
+        --tasks all --seeds 0-9 [--truth] [--instruction 0] [--condition realistic]
 """
 
 from __future__ import annotations
@@ -38,6 +38,9 @@ def main() -> None:
     parser.add_argument("--seeds", default="0-9")
     parser.add_argument("--instruction", type=int, default=0, help="index into the scene's list")
     parser.add_argument("--truth", action="store_true", help="ground from simulator truth")
+    parser.add_argument(
+        "--condition", default="ideal", choices=("ideal", "realistic"), help="simulator sensing"
+    )
     args = parser.parse_args()
     logging.basicConfig(level=logging.ERROR)
     tasks = list(SCENES) if args.tasks == "all" else args.tasks.split(",")
@@ -47,7 +50,9 @@ def main() -> None:
         for task in tasks:
             for seed in seeds:
                 try:
-                    result = run_one(robot, task, seed, args.instruction, args.truth)
+                    result = run_one(
+                        robot, task, seed, args.instruction, args.truth, args.condition
+                    )
                 except Exception as exc:  # a failing stage is a failed episode here
                     result = {
                         "success": False,
