@@ -1164,6 +1164,9 @@ CONTACT_RULES: dict[str, RuleFn] = {
     ),
     "iron_speed": gentle(0.05, 0.04, "m/s", "a steady stroke"),
     "cut_depth": cut_depth,
+    "cut_force": fixed(
+        8.0, "N", "firm: through soft food at a slow cut; converges when the board stops the blade"
+    ),
     "cut_speed": fixed(0.04, "m/s", "a slow, even cut"),
     "behind": behind_distance,
     "stroke_aside": stroke_aside,

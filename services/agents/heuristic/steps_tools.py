@@ -121,17 +121,18 @@ def cut_approach(ctx: SkillContext, sub: ReadSubtask) -> None:
 
 
 def cut_through(ctx: SkillContext, sub: ReadSubtask) -> None:
-    """Move the blade's edge down through the object to just below its bottom: the board
-    stops the blade, and the small remaining error is inside the position tolerance."""
+    """Push the blade down through the object until the board under it stops the blade (a
+    push that converges on that contact): how far down the edge goes does not rest on where
+    the view puts the held blade's edge, which a thin edge leaves uncertain by a centimetre."""
     target = _cut_target(ctx, sub)
     tool, top = ctx.tool_point(), keypoint(target, "top_center")
-    depth = ctx.draft.param(
-        "cut_depth", "length", f"blade edge relative to the {target}'s top at the end of the cut"
+    force = ctx.draft.param(
+        "cut_force", "force", f"push through the {target} that the board under it stops"
     )
     speed = ctx.draft.param("cut_speed", "speed", "speed of the blade through the object")
     ctx.draft.add(
         sub.name,
-        [align(tool, top, "world_z", depth), *over(tool, top), point_down(), _blade(tool, target)],
+        [push("-world_z", force), *over(tool, top), point_down(), _blade(tool, target)],
         speed=speed,
     )
 
