@@ -126,3 +126,14 @@ def test_a_piece_left_at_a_corner_of_the_lip_is_gathered_and_pushed_in(robot, si
     assert corner.placed, result["subtasks"]
     assert result["metrics"]["trash_1_inside"], (result["status"], result["reason"])
     assert result["success"], (result["status"], result["reason"], result["metrics"])
+
+
+@pytest.mark.parametrize("seed", [44007, 44009])
+def test_a_cut_reaches_the_board_where_the_knife_edge_is_measured_low(robot, seed):
+    """Realistic seeds 44007 and 44009: the held knife's edge is measured about a centimetre
+    off. Driving that edge to 4 mm under the dough stopped the real blade above the board
+    (cut fraction 0); pushing down until the board stops the blade cuts through, and the
+    step converges instead of timing out against the board."""
+    result = run_one(robot, "cut", seed, 0, truth=False, condition="realistic")
+    assert result["status"] == "completed", result["reason"]
+    assert result["metrics"]["cut_fraction"] >= 0.8, result["metrics"]
