@@ -626,6 +626,11 @@ class _Stroke:
 
 
 def _lip_estimate(facts: SceneFacts, pan: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_measure_lip`, once per dustpan (every stroke and finishing rule reads it)."""
+    return facts.remembered(("lip", pan), lambda: _measure_lip(facts, pan))
+
+
+def _measure_lip(facts: SceneFacts, pan: str) -> tuple[np.ndarray, np.ndarray] | None:
     """(lip point, outward unit axis) of the dustpan, horizontal, from its footprint: the
     open side is the footprint side the pieces to sweep lie beyond (the placeholders
     ``behind_<piece>`` name them); its middle is the lip."""
@@ -758,22 +763,24 @@ def _find_stroke(facts: SceneFacts, piece: str) -> _Stroke:
     yaw, path = way(centre + distance * away)
     if not _tall_in_way(facts, piece, centre + distance * away, yaw, path, pad=pad, limit=limit):
         return default
+    landings = []  # the spots whose face meets the piece and that come down on bare table
+    for degrees, shift in _stroke_spots():
+        turn = math.radians(degrees)
+        direction = math.cos(turn) * away + math.sin(turn) * aside
+        spot = centre + distance * direction + shift * np.array([-direction[1], direction[0]])
+        line = stop - spot
+        line /= max(float(np.linalg.norm(line)), 1e-6)
+        off = abs(float(line[0] * (centre - spot)[1] - line[1] * (centre - spot)[0]))
+        ahead = float(line @ (centre - spot))
+        if off > half_length - FACE_MARGIN_M or ahead < half_brush:
+            continue
+        yaw, path = way(spot)
+        if not _tall_in_way(facts, piece, spot, yaw, (0.0,), pad=landing, limit=low):
+            landings.append((degrees, shift, spot, yaw, path))
     # with the margins for the hand and a short-measured face, then with none: a way that
     # brushes past something tall is better than bringing the brush down on it
     for margins, pads in (("", pad), (" (no margin to spare)", (half_brush, half_length))):
-        for degrees, shift in _stroke_spots():
-            turn = math.radians(degrees)
-            direction = math.cos(turn) * away + math.sin(turn) * aside
-            spot = centre + distance * direction + shift * np.array([-direction[1], direction[0]])
-            line = stop - spot
-            line /= max(float(np.linalg.norm(line)), 1e-6)
-            off = abs(float(line[0] * (centre - spot)[1] - line[1] * (centre - spot)[0]))
-            ahead = float(line @ (centre - spot))
-            if off > half_length - FACE_MARGIN_M or ahead < half_brush:
-                continue
-            yaw, path = way(spot)
-            if _tall_in_way(facts, piece, spot, yaw, (0.0,), pad=landing, limit=low):
-                continue  # the brush would come down on something (a neighbouring piece, a book)
+        for degrees, shift, spot, yaw, path in landings:
             if _tall_in_way(facts, piece, spot, yaw, path, pad=pads, limit=limit):
                 continue
             brush_turn = math.atan2(
@@ -1037,14 +1044,14 @@ def gather_hover(facts: SceneFacts, name: str) -> Rule:
     """The brush's face over the lip on arriving where a gathering stroke starts (from over
     the dustpan, where the last stroke ended): over anything tall on the way."""
     half_length = _brush_half_length(facts) if facts.tool else None
-    pans = _dustpans(facts)
-    if _lip_and_width(facts) is None or half_length is None or not pans:
+    if _lip_and_width(facts) is None or half_length is None:
         return SWEEP_HOVER_M, "m", "5 cm over the lip"
     spot, toward, _, _ = _gather_way(facts, name)
     side = name.removeprefix("gather_hover")
     lateral = float(gather_start(facts, "gather_start" + side)[0])
+    pans = _dustpans(facts)
     pan = facts.size(pans[0])
-    assert pan is not None
+    assert pan is not None  # _lip_and_width measured it
     start = np.asarray(pan.footprint_center, dtype=float)
     lip_z = pan.support_z
     return _hover_over_way(
@@ -1075,8 +1082,7 @@ def gather_push_start(facts: SceneFacts, name: str) -> Rule:
     half_brush = _half_brush(facts)
     behind = float(gather_out(facts, "gather_out")[0]) + half_length + half_brush + 0.01
     measured = _lip_and_width(facts)
-    pans = _dustpans(facts)
-    if measured is None or not pans:
+    if measured is None:
         return round(behind, 4), "m", "behind the band the gathering swept"
     lip, out, _ = measured
     low, tall = _piece_heights(facts)
