@@ -1075,8 +1075,9 @@ def gather_push_start(facts: SceneFacts, name: str) -> Rule:
     axis: behind the band the gathering swept (its face's far end, :func:`gather_out` plus
     half its length), by the brush's half width and 1 cm, so that it comes down behind what
     it gathered — or further out, up to :data:`PUSH_START_REACH_M`, where the brush would
-    come down on something there; else at the nearest spot from the first strokes' stop on
-    where it comes down on bare table."""
+    come down on something there; else at the farthest spot short of the band, down to the
+    first strokes' stop, where it comes down on bare table (the more of the band lies in
+    front of it, the more of what was gathered it pushes in)."""
     del name
     half_length = _brush_half_length(facts) or 0.06
     half_brush = _half_brush(facts)
@@ -1092,10 +1093,10 @@ def gather_push_start(facts: SceneFacts, name: str) -> Rule:
     yaw = math.atan2(out[1], out[0])
     nearest = float(lip_stop(facts, "lip_stop")[0])
     far = np.arange(behind, behind + PUSH_START_REACH_M, BEHIND_STEP_M)
-    near = np.arange(nearest, behind, BEHIND_STEP_M)
+    near = np.arange(nearest, behind, BEHIND_STEP_M)[::-1]
     for distances, why in (
         (far, "the brush behind the band the gathering swept, on bare table"),
-        (near, "the brush before the lip where it comes down on bare table"),
+        (near, "the brush as far behind the band as it comes down on bare table"),
     ):
         for distance in distances:
             at = lip + float(distance) * out
