@@ -33,7 +33,9 @@ class Trajectory(Model):
     environment exerts on the tool; commanded: what the robot is asked to push with);
     ``step_index`` (N,) the active program step; ``gripper_width_m`` (N,);
     ``errors``: controller label (``"<step>/<index>:<type>"``) → (N,) error, NaN where the
-    controller is not active.
+    controller is not active; ``joint_positions`` (N, J) rad (m for a prismatic joint), the
+    arm's joints in the robot's order, when the robot reports them (None in executions
+    recorded before they were kept).
     """
 
     time_s: NDArray
@@ -44,6 +46,7 @@ class Trajectory(Model):
     force_commanded: NDArray
     gripper_width_m: NDArray
     errors: dict[str, NDArray] = Field(default_factory=dict)
+    joint_positions: NDArray | None = None
 
 
 class Regrounding(Model):

@@ -216,6 +216,11 @@ class VizSettings(BaseModel):
     point_cloud_max_points: int = Field(
         default=100_000, gt=0, description="depth pixels back-projected into scene/points"
     )
+    robot_description: Path | None = Field(
+        default=None,
+        description="the arm's URDF or MJCF file, drawn in the 3D view posed from the joint "
+        "states (unset: the simulated UR5e's, services/sim_robot/assets/ur5e_gripper.xml)",
+    )
     recordings_per_process: int = Field(
         default=25,
         ge=1,

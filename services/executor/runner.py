@@ -69,6 +69,8 @@ class TelemetrySample:
     force_commanded: tuple[float, float, float]
     gripper_width_m: float
     errors: dict[str, float] = field(default_factory=dict)
+    joint_positions: tuple[float, ...] = ()
+    """The arm's joints (rad), in the robot's order."""
 
 
 TelemetryCallback = Callable[[TelemetrySample], None]
@@ -416,6 +418,7 @@ class _Run:
             force_measured=tuple(float(f) for f in self.state.wrench[:3]),  # type: ignore[arg-type]
             force_commanded=tuple(float(f) for f in force),  # type: ignore[arg-type]
             gripper_width_m=self.state.gripper_width_m,
+            joint_positions=tuple(self.state.joint_positions),
             errors={
                 f"{self.program.steps[index].name}/{o.label}": o.error
                 for o in tick.objectives

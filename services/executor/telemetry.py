@@ -58,7 +58,8 @@ class TrajectoryRecorder:
 
 
 def to_trajectory(samples: list[TelemetrySample]) -> Trajectory:
-    """Stack samples into arrays; controllers absent from a sample get NaN there."""
+    """Stack samples into arrays; controllers absent from a sample get NaN there, joints
+    are kept when every sample reports the same number."""
     labels = list(dict.fromkeys(label for s in samples for label in s.errors))
     errors = {
         label: np.array([s.errors.get(label, np.nan) for s in samples], dtype=np.float64)
@@ -79,4 +80,13 @@ def to_trajectory(samples: list[TelemetrySample]) -> Trajectory:
         ),
         gripper_width_m=np.array([s.gripper_width_m for s in samples], dtype=np.float64),
         errors=errors,
+        joint_positions=_joint_positions(samples),
     )
+
+
+def _joint_positions(samples: list[TelemetrySample]) -> np.ndarray | None:
+    """(N, J) joints of the samples; None unless every sample has the same J > 0."""
+    counts = {len(s.joint_positions) for s in samples}
+    if len(counts) != 1 or 0 in counts:
+        return None
+    return np.array([s.joint_positions for s in samples], dtype=np.float64)

@@ -11,6 +11,7 @@
     robot/capture_tcp            TCP pose when the observation was taken
     robot/tcp                    TCP pose over robot time (Transform3D)
     robot/tcp_trajectory         TCP path of an execution (line strip)
+    robot/arm/<piece>            the arm's visual geometry, posed from the joint states
     execution/force/{measured,commanded}/{x,y,z}   N, base frame
     execution/step               active step index; execution/step_events names the steps
     execution/gripper_width      m
@@ -42,6 +43,7 @@ AXES = "grounding/axes"
 CAPTURE_TCP = "robot/capture_tcp"
 TCP = "robot/tcp"
 TCP_TRAJECTORY = "robot/tcp_trajectory"
+ARM = "robot/arm"
 FORCE_MEASURED = "execution/force/measured"
 FORCE_COMMANDED = "execution/force/commanded"
 STEP = "execution/step"

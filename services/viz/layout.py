@@ -1,6 +1,6 @@
 """The blueprint that lays a run's recording out in the viewer.
 
-Left: the 3D scene (point cloud, camera, keypoints, axes, TCP and its path) over the camera
+Left: the 3D scene (point cloud, camera, keypoints, axes, the arm, TCP and its path) over the camera
 image with the keypoints, the depth and the segmentation. Right: a tab per text document
 (the run, then every version of every stage), the time series (forces, controller errors,
 step/gripper/success, step log), and the evaluation.

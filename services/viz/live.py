@@ -20,6 +20,7 @@ import rerun as rr
 
 from common.contracts.errors import ConfigError
 from common.contracts.messages import TelemetryBatch
+from services.viz.arm import ArmModel
 from services.viz.recording import (
     APPLICATION_ID,
     RunLogger,
@@ -52,12 +53,14 @@ class LiveStreams:
         url: str,
         *,
         max_points: int = 100_000,
+        arm: ArmModel | None = None,
         max_runs: int = 4,
         probe_timeout_s: float = 0.5,
     ) -> None:
         self.url = url
         self.address = viewer_address(url)
         self.max_points = max_points
+        self.arm = arm
         self.max_runs = max_runs
         self.probe_timeout_s = probe_timeout_s
         self.sent = 0
@@ -138,7 +141,7 @@ class LiveStreams:
         if logger is None:
             rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
             rec.set_sinks(rr.GrpcSink(self.url))
-            logger = RunLogger(rec, max_points=self.max_points)
+            logger = RunLogger(rec, max_points=self.max_points, arm=self.arm)
             log.info("live stream of run %s to %s", run_id, self.url)
         self._streams[run_id] = logger
         while len(self._streams) > self.max_runs:

@@ -22,6 +22,7 @@ from common.runtime.recordings import is_stale, remove_partials
 from common.runtime.service import Service, run_service
 from common.runtime.settings import Settings
 from common.runtime.store_client import StoreClient
+from services.viz.arm import load_arm
 from services.viz.live import LiveStreams, viewer_address
 from services.viz.source import ArtifactCache, load_record
 from services.viz.worker import RunWorker
@@ -47,9 +48,10 @@ class VizService(Service):
         self.writer: RecordingWriter | None = None
         self.worker = RunWorker(self.rewrite, quiet_s=viz.debounce_s, max_delay_s=viz.max_delay_s)
         self.live: LiveStreams | None = None
+        arm = load_arm(viz.robot_description)  # a bad description stops the service, by name
         if viz.stream_to:
             viewer_address(viz.stream_to)  # a bad URL stops the service at start, by name
-            self.live = LiveStreams(viz.stream_to, max_points=viz.point_cloud_max_points)
+            self.live = LiveStreams(viz.stream_to, max_points=viz.point_cloud_max_points, arm=arm)
         self._live_runs: set[str] = set()
         self._catch_up_thread: threading.Thread | None = None
         self.store: StoreClient | None = None
@@ -171,7 +173,10 @@ class VizService(Service):
         record = load_record(self.store, run_id, self.cache)
         assert self.writer is not None
         path = self.writer.write(
-            record, self.directory, max_points=self.settings.viz.point_cloud_max_points
+            record,
+            self.directory,
+            max_points=self.settings.viz.point_cloud_max_points,
+            robot_description=self.settings.viz.robot_description,
         )
         self.log.info("wrote %s (%d artifacts)", path.name, len(record.artifacts))
         if self.live is not None:

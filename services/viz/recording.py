@@ -33,6 +33,7 @@ from common.contracts.stages import STAGES, Stage
 from common.runtime.recordings import newest_record_ns, partial_path, recording_path, to_ns
 from services.viz import documents, layout, scene, trajectory
 from services.viz import entities as ent
+from services.viz.arm import ArmModel, load_arm
 
 log = logging.getLogger(__name__)
 
@@ -71,9 +72,13 @@ class RunRecord:
 class RunLogger:
     """Logs one run into one recording stream; a second :meth:`update` logs only what is new."""
 
-    def __init__(self, rec: rr.RecordingStream, *, max_points: int = 100_000) -> None:
+    def __init__(
+        self, rec: rr.RecordingStream, *, max_points: int = 100_000, arm: ArmModel | None = None
+    ) -> None:
         self.rec = rec
         self.max_points = max_points
+        self.arm = arm
+        self._arm_shown: set[int] = set()
         self._logged: set[tuple[Stage, int]] = set()
         self._errors_logged: dict[Stage, int] = {}
         self._canonical: dict[Stage, int] = {}
@@ -157,6 +162,7 @@ class RunLogger:
         trajectory.series_styles(self.rec, list(samples.errors))
         if version not in self._spans:
             trajectory.log_samples(self.rec, samples, timeline, names)
+            self._log_arm(version, samples)
         else:  # the live stream showed [low, high] already: send what came before and after
             low, high = self._spans[version]
             time_s = np.asarray(samples.time_s, dtype=np.float64)
@@ -169,8 +175,16 @@ class RunLogger:
                 keep=time_s > high,
                 previous_step=self._last_step.get(version),
             )
+            self._log_arm(version, samples, keep=(time_s < low) | (time_s > high))
         trajectory.log_path(self.rec, samples, timeline)
         self._log_regroundings(timeline, execution, record)
+
+    def _log_arm(self, version: int, samples, keep: np.ndarray | None = None) -> None:
+        if self.arm is None:
+            return
+        first = version not in self._arm_shown
+        self.arm.log(self.rec, samples, ent.timeline(version), first=first, keep=keep)
+        self._arm_shown.add(version)
 
     def _log_regroundings(self, timeline: str, execution: Execution, record: RunRecord) -> None:
         """Each keypoint a re-grounding moved, where it was found, at the robot time of its
@@ -249,6 +263,7 @@ class RunLogger:
             batch.step_names,
             previous_step=self._last_step.get(version),
         )
+        self._log_arm(version, samples)
 
 
 def _step_names(record: RunRecord, execution: Execution) -> list[str]:
@@ -275,14 +290,21 @@ def release_dropped_recordings() -> None:
     rerun_bindings.flush_and_cleanup_orphaned_recordings()
 
 
-def write_recording(record: RunRecord, directory: Path, *, max_points: int = 100_000) -> Path:
-    """Write the run's recording from scratch and move it into place; returns its path."""
+def write_recording(
+    record: RunRecord,
+    directory: Path,
+    *,
+    max_points: int = 100_000,
+    robot_description: Path | None = None,
+) -> Path:
+    """Write the run's recording from scratch and move it into place; returns its path.
+    ``robot_description``: the arm's file (None: the simulated arm's)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     path = recording_path(directory, record.run_id)
     partial = partial_path(directory, record.run_id)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=record.run_id, send_properties=False)
-    logger = RunLogger(rec, max_points=max_points)
+    logger = RunLogger(rec, max_points=max_points, arm=load_arm(robot_description))
     try:
         rec.set_sinks(rr.FileSink(partial), default_blueprint=logger.blueprint(record))
         rec.send_recording_name(f"{record.run_id}: {record.detail.run.request.instruction}")

@@ -28,9 +28,22 @@ class RecordingWriter:
             initializer=tie_to_parent,
         )
 
-    def write(self, record: RunRecord, directory: Path, *, max_points: int) -> Path:
+    def write(
+        self,
+        record: RunRecord,
+        directory: Path,
+        *,
+        max_points: int,
+        robot_description: Path | None = None,
+    ) -> Path:
         """:func:`~services.viz.recording.write_recording` in the writer process."""
-        return self._pool.submit(write_recording, record, directory, max_points=max_points).result()
+        return self._pool.submit(
+            write_recording,
+            record,
+            directory,
+            max_points=max_points,
+            robot_description=robot_description,
+        ).result()
 
     def close(self) -> None:
         """Wait for the recording being written, then end the writer process."""

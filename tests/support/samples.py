@@ -245,6 +245,10 @@ def trajectory(n: int = 7) -> outcome.Trajectory:
         force_commanded=np.column_stack([0 * t, 0 * t, 5 + 0 * t]),
         gripper_width_m=np.full(n, 0.085),
         errors={"approach/0:PosAlign": np.exp(-t)},
+        # near the UR5e's home pose (elbow up, gripper down), the shoulder turning a little
+        joint_positions=np.column_stack(
+            [-0.39 + 0.1 * t, *np.tile([-1.96, 1.76, -1.37, -1.57, 1.18], (n, 1)).T]
+        ),
     )
 
 

@@ -108,7 +108,12 @@ def rows_of(trajectory: outcome.Trajectory, start: int, stop: int) -> outcome.Tr
             "gripper_width_m",
         )
     }
-    return outcome.Trajectory(**fields, errors={k: v[cut] for k, v in trajectory.errors.items()})
+    joints = trajectory.joint_positions
+    return outcome.Trajectory(
+        **fields,
+        errors={k: v[cut] for k, v in trajectory.errors.items()},
+        joint_positions=None if joints is None else joints[cut],
+    )
 
 
 class RunBuilder:

@@ -137,7 +137,10 @@ def test_trajectory_log_calls_do_not_grow_with_the_samples(tmp_path):
         assert back.rows(p(ent.TCP), static=False) == 2 * n
         assert back.rows(p(ent.controller_error(LABEL)), static=False) == 2 * n
     assert counts[10] == counts[4000]
-    assert max(counts[4000].values()) == 2  # one bulk send per execution version
+    arm = {e: n for e, n in counts[4000].items() if e.startswith(p(ent.ARM))}
+    assert arm and set(arm.values()) == {4}  # per execution version: its shape, its poses
+    others = {e: n for e, n in counts[4000].items() if e not in arm}
+    assert max(others.values()) == 2  # one bulk send per execution version
 
 
 def test_log_calls_do_not_depend_on_the_number_of_samples(tmp_path):
