@@ -80,9 +80,15 @@ RULES: tuple[Rule, ...] = (
         lambda i: _is(i.module, "services.sim_robot", "mujoco", "pinocchio"),
     ),
     Rule(
-        "only services/sim_robot touches MuJoCo and pinocchio",
+        "only services/sim_robot touches MuJoCo",
         lambda path: not _under("services/sim_robot")(path),
-        lambda i: _is(i.module, "mujoco", "pinocchio"),
+        lambda i: _is(i.module, "mujoco"),
+    ),
+    Rule(
+        "pinocchio only in services/sim_robot (the controller's model) and services/viz (the "
+        "arm drawn from its description file)",
+        lambda path: not _under("services/sim_robot", "services/viz")(path),
+        lambda i: _is(i.module, "pinocchio"),
     ),
     Rule(
         "the wire contracts import no runtime (a client needs only common.contracts)",
