@@ -28,7 +28,7 @@ from common.contracts.artifact import Artifact
 from common.contracts.grounding import Grounding
 from common.contracts.messages import RunDetail, TelemetryBatch
 from common.contracts.observation import Observation
-from common.contracts.outcome import Evaluation, Execution
+from common.contracts.outcome import Evaluation, Execution, Trajectory
 from common.contracts.stages import STAGES, Stage
 from common.runtime.recordings import newest_record_ns, partial_path, recording_path, to_ns
 from services.viz import documents, layout, scene, trajectory
@@ -179,7 +179,8 @@ class RunLogger:
         trajectory.log_path(self.rec, samples, timeline)
         self._log_regroundings(timeline, execution, record)
 
-    def _log_arm(self, version: int, samples, keep: np.ndarray | None = None) -> None:
+    def _log_arm(self, version: int, samples: Trajectory, keep: np.ndarray | None = None) -> None:
+        """The arm's poses of ``samples`` on execution ``version``'s timeline."""
         if self.arm is None:
             return
         first = version not in self._arm_shown
