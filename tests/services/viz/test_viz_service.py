@@ -183,3 +183,5 @@ def test_live_stream_carries_records_and_telemetry_once(deployment, store, live_
     for entity in (ent.RGB, ent.POINTS, ent.stage_document("execution", 1), ent.TCP):
         assert p(entity) in back.entities, entity
     assert back.rows(p(f"{ent.FORCE_MEASURED}/x"), static=False) == n  # telemetry + rest, once
+    # the arm too: its poses once each, and its shape once, at the first live slice
+    assert back.rows(p(f"{ent.ARM}/wrist_3_geom"), static=False) == n + 1
