@@ -23,6 +23,8 @@ def test_no_import_crosses_a_wall():
         ("services/compiler/x.py", "import services.executor.runner\n", "no other service"),
         ("services/agents/x.py", "from services import grounding\n", "no other service"),
         ("services/grounding/x.py", "import mujoco\n", "never import the simulator"),
+        ("services/compiler/x.py", "import pinocchio\n", "pinocchio only in"),
+        ("services/viz/x.py", "import mujoco\n", "only services/sim_robot touches MuJoCo"),
         ("services/executor/x.py", "from services.sim_robot import sim\n", "robot interface"),
         ("clients/cli/x.py", "from services.viz.recording import Recorder\n", "import no service"),
         ("common/contracts/x.py", "from ..runtime import bus\n", "import no runtime"),
