@@ -137,9 +137,9 @@ def test_trajectory_log_calls_do_not_grow_with_the_samples(tmp_path):
         assert back.rows(p(ent.TCP), static=False) == 2 * n
         assert back.rows(p(ent.controller_error(LABEL)), static=False) == 2 * n
     assert counts[10] == counts[4000]
-    arm = {e: n for e, n in counts[4000].items() if e.startswith(p(ent.ARM))}
+    arm = {e: chunks for e, chunks in counts[4000].items() if e.startswith(p(ent.ARM))}
     assert arm and set(arm.values()) == {4}  # per execution version: its shape, its poses
-    others = {e: n for e, n in counts[4000].items() if e not in arm}
+    others = {e: chunks for e, chunks in counts[4000].items() if e not in arm}
     assert max(others.values()) == 2  # one bulk send per execution version
 
 
