@@ -62,7 +62,7 @@ def store(deployment):
 
 @pytest.fixture(params=DIALECTS, ids=lambda d: d.name)
 def dialect(request, monkeypatch) -> Dialect:
-    """Each chat API dialect (Anthropic, OpenAI-compatible), with a test API key set."""
+    """Each chat API dialect (Anthropic, OpenAI-compatible, Gemini), with a test API key set."""
     monkeypatch.setenv(request.param.key_variable, "sk-test-key")
     return request.param
 

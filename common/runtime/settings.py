@@ -31,7 +31,7 @@ DEFAULT_SETTINGS_FILE = REPO_ROOT / "deploy" / "settings.toml"
 SETTINGS_ENV = "GTA2_SETTINGS"
 ENV_PREFIX = "GTA2_"
 
-ProviderName = Literal["heuristic", "anthropic", "openai", "replay"]
+ProviderName = Literal["heuristic", "anthropic", "openai", "gemini", "replay"]
 
 
 SecurityMode = Literal["off", "tls", "tls+acl"]

@@ -2,7 +2,7 @@
 
 Each hosted role is a :class:`~common.runtime.stage_worker.StageWorker` producing its stage from its
 input artifacts with its own provider (``settings.agents.<role>``: heuristic, anthropic,
-openai or replay), so one process can host every role or one role only (``--roles``). Per
+openai, gemini or replay), so one process can host every role or one role only (``--roles``). Per
 work item:
 
 * no feedback, or ``retry`` → the role's provider computes the output from scratch;

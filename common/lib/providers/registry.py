@@ -16,13 +16,14 @@ from common.contracts.errors import ConfigError, did_you_mean
 from common.lib.providers.anthropic_provider import AnthropicProvider
 from common.lib.providers.base import Provider
 from common.lib.providers.config import setting_variable
+from common.lib.providers.gemini_provider import GeminiProvider
 from common.lib.providers.heuristic import HeuristicFn, HeuristicProvider
 from common.lib.providers.openai_provider import OpenAIProvider
 from common.lib.providers.replay import CallSource, ReplayProvider
 from common.lib.providers.retry import RetryPolicy
 from common.runtime.settings import ProviderName, RoleSettings
 
-PROVIDERS: tuple[ProviderName, ...] = ("heuristic", "anthropic", "openai", "replay")
+PROVIDERS: tuple[ProviderName, ...] = ("heuristic", "anthropic", "openai", "gemini", "replay")
 
 
 def make_provider(
@@ -43,11 +44,13 @@ def make_provider(
         return AnthropicProvider(role, config, policy=policy)
     if config.provider == "openai":
         return OpenAIProvider(role, config, policy=policy)
+    if config.provider == "gemini":
+        return GeminiProvider(role, config, policy=policy)
     if config.provider == "heuristic":
         if heuristic is None:
             raise ConfigError(
                 f"role {role!r} is set to the heuristic provider, but it has no rules",
-                hint=f"set {setting_variable(role, 'provider')} to anthropic or openai, or "
+                hint=f"set {setting_variable(role, 'provider')} to anthropic, openai or gemini, or "
                 "register the role's heuristic when building its provider",
             )
         return HeuristicProvider(role, heuristic, model=config.model)

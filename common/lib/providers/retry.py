@@ -2,7 +2,7 @@
 
 Who retries: this module, for every network provider alike. The SDKs' own retries are
 switched off (``max_retries=0``) so that a 429, a 529, a 5xx or a timeout is handled the same
-way for Anthropic and OpenAI-compatible servers, and every attempt is recorded.
+way for Anthropic, OpenAI-compatible and Gemini servers, and every attempt is recorded.
 
 Per *ask*, a transient failure (HTTP 408/409/429/5xx/529, timeout, connection refused) is
 retried up to ``max_retries`` times, sleeping ``backoff_s · 2^n`` (jittered, capped at

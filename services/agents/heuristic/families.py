@@ -209,7 +209,7 @@ LLM_HINT = (
     "GTA2_AGENTS__{ROLE}__PROVIDER=anthropic and ANTHROPIC_API_KEY (and "
     "GTA2_AGENTS__{ROLE}__MODEL), or GTA2_AGENTS__{ROLE}__PROVIDER=openai with OPENAI_API_KEY "
     "and GTA2_AGENTS__{ROLE}__MODEL (GTA2_AGENTS__{ROLE}__BASE_URL for a local server such "
-    "as vLLM or Ollama)."
+    "as vLLM or Ollama), or GTA2_AGENTS__{ROLE}__PROVIDER=gemini with GEMINI_API_KEY."
 )
 
 

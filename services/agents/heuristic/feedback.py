@@ -216,7 +216,7 @@ def refine_parameters(
         raise AgentError(
             f"the heuristic parameter setter does not understand the feedback {feedback!r}; "
             f"it understands {PARAMETER_PHRASES}",
-            hint="or set GTA2_AGENTS__PARAMETER_SETTER__PROVIDER to anthropic/openai, or "
+            hint="or set GTA2_AGENTS__PARAMETER_SETTER__PROVIDER to anthropic/openai/gemini, or "
             "edit a value directly with 'gta2 edit RUN --stage parameters name=value'",
         )
     targets = _targets(change, skill, feedback, labels or [])
@@ -302,7 +302,7 @@ OBJECT_PHRASES = '"use the other <object>", "use the <label> instead"'
 UNDERSTOOD_HINTS = {
     "skill generator": "numbers (heights, forces, speeds) are the Parameter Setter's: send "
     "'higher', 'more force', … to --stage parameters",
-    "task decomposer": "or set GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER to anthropic/openai",
+    "task decomposer": "or set GTA2_AGENTS__TASK_DECOMPOSER__PROVIDER to anthropic/openai/gemini",
 }
 
 

@@ -196,3 +196,43 @@ def openai_error(status: int, kind: str, message: str, **headers: str) -> Script
     """A Chat Completions error response."""
     body = {"error": {"type": kind, "message": message, "code": None, "param": None}}
     return Scripted(status, body, {k.replace("_", "-"): v for k, v in headers.items()})
+
+
+GEMINI_STATUS = {400: "INVALID_ARGUMENT", 401: "UNAUTHENTICATED", 403: "PERMISSION_DENIED"}
+"""Google's status names of a few HTTP codes (others are sent as ``UNAVAILABLE``)."""
+
+
+def gemini_reply(
+    text: str, *, tokens: tuple[int, int] = (160, 50), finish: str = "STOP"
+) -> Scripted:
+    """A ``generateContent`` answer whose one candidate says ``text``."""
+    return Scripted(
+        body={
+            "candidates": [
+                {
+                    "content": {"role": "model", "parts": [{"text": text}]},
+                    "finishReason": finish,
+                    "index": 0,
+                }
+            ],
+            "usageMetadata": {
+                "promptTokenCount": tokens[0],
+                "candidatesTokenCount": tokens[1],
+                "totalTokenCount": sum(tokens),
+            },
+            "modelVersion": "gemini-fake",
+        }
+    )
+
+
+def gemini_error(status: int, kind: str, message: str, **headers: str) -> Scripted:
+    """A Gemini API error response (``kind`` is carried in the message: Google's errors name
+    a status, not a type)."""
+    body = {
+        "error": {
+            "code": status,
+            "message": f"{kind}: {message}",
+            "status": GEMINI_STATUS.get(status, "UNAVAILABLE"),
+        }
+    }
+    return Scripted(status, body, {k.replace("_", "-"): v for k, v in headers.items()})

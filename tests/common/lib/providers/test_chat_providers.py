@@ -1,4 +1,4 @@
-"""The Anthropic and OpenAI providers through their real SDKs against local HTTP servers.
+"""The Anthropic, OpenAI and Gemini providers through their real SDKs against local HTTP servers.
 
 Each test runs once per wire API (see ``dialects.py``): the server is a real
 ``http.server`` on loopback and every assertion is on what it received or on what the
@@ -54,11 +54,9 @@ def test_sdk_sends_image_schema_and_prompt(dialect, api):
     assert completion.value == Decomposition.model_validate(GOOD)
     (received,) = api.received
     assert received.path == dialect.path
-    assert "sk-test-key" in (
-        received.headers.get("x-api-key", "") + received.headers.get("authorization", "")
-    )
+    assert dialect.sent_key(received) == "sk-test-key"
     body = received.body
-    assert body["model"] == f"{dialect.name}-test-model"
+    assert dialect.sent_model(received) == dialect.model
     assert dialect.system_text(body) == SYSTEM
     (user,) = dialect.turns(body)
     assert dialect.images(user) == [png]
@@ -233,8 +231,7 @@ def test_missing_api_key_is_a_config_error_naming_the_variable(dialect, api, mon
     api.enqueue(dialect.answer(GOOD, "Decomposition"))
     with dialect.provider(ROLE, config) as provider:
         provider.complete(request(scene_png()))
-    headers = api.received[0].headers
-    assert "sk-other" in headers.get("x-api-key", "") + headers.get("authorization", "")
+    assert dialect.sent_key(api.received[0]) == "sk-other"
 
 
 def test_missing_model_is_a_config_error_naming_the_variable(dialect, api):

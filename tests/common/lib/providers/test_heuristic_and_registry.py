@@ -10,9 +10,10 @@ from common.contracts.skill import Decomposition
 from common.lib.providers.anthropic_provider import AnthropicProvider
 from common.lib.providers.base import CompletionRequest, Message, TextPart
 from common.lib.providers.config import role_settings, role_table, setting_variable
+from common.lib.providers.gemini_provider import GeminiProvider
 from common.lib.providers.heuristic import HeuristicProvider
 from common.lib.providers.openai_provider import OpenAIProvider
-from common.lib.providers.registry import make_provider
+from common.lib.providers.registry import PROVIDERS, make_provider
 from common.lib.providers.replay import ArtifactCallSource, ReplayProvider
 from common.runtime.settings import RoleSettings, Settings
 from tests.support.samples import NOW, observation_sample
@@ -98,6 +99,7 @@ def test_heuristic_runs_replay():
 def test_make_provider_selects_by_name(monkeypatch):
     monkeypatch.setenv("ANTHROPIC_API_KEY", "a")
     monkeypatch.setenv("OPENAI_API_KEY", "o")
+    monkeypatch.setenv("GEMINI_API_KEY", "g")
     built = {
         name: make_provider(
             RoleSettings(provider=name, model="m", replay_run="r1"),
@@ -105,11 +107,12 @@ def test_make_provider_selects_by_name(monkeypatch):
             heuristic=two_steps,
             calls=ArtifactCallSource([]),
         )
-        for name in ("heuristic", "anthropic", "openai", "replay")
+        for name in PROVIDERS
     }
     assert isinstance(built["heuristic"], HeuristicProvider)
     assert isinstance(built["anthropic"], AnthropicProvider)
     assert isinstance(built["openai"], OpenAIProvider)
+    assert isinstance(built["gemini"], GeminiProvider)
     assert isinstance(built["replay"], ReplayProvider)
     assert {name: p.info().provider for name, p in built.items()} == {n: n for n in built}
     for provider in built.values():
