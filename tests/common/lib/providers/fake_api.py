@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import threading
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -37,11 +38,17 @@ class Received:
     body: Any
 
 
-class FakeApi:
-    """A threaded HTTP server on 127.0.0.1 answering POSTs from a script."""
+Responder = Callable[[Received], Scripted]
+"""Answers one request (the alternative to a fixed script: a reply chosen by its content)."""
 
-    def __init__(self, path: str) -> None:
+
+class FakeApi:
+    """A threaded HTTP server on 127.0.0.1 answering POSTs from a script, or from a
+    ``responder`` that chooses each reply from the request."""
+
+    def __init__(self, path: str, responder: Responder | None = None) -> None:
         self.path = path
+        self.responder = responder
         self.script: deque[Scripted] = deque()
         self.received: list[Received] = []
         self.released = threading.Event()
@@ -87,6 +94,8 @@ class FakeApi:
             self.received.append(received)
             if received.path != self.path:
                 return Scripted(404, {"error": {"type": "not_found", "message": received.path}})
+            if self.responder is not None:
+                return self.responder(received)
             if not self.script:
                 return Scripted(418, {"error": {"type": "fake", "message": "script exhausted"}})
             return self.script.popleft()

@@ -1,0 +1,112 @@
+"""Conformance: a model-written skill through the whole pipeline, over each provider's real SDK.
+
+For each task of the suite, a skill written as a capable model would write it from the
+prompts alone (``tests/support/conformance/<scene>.json``) is served by a local HTTP server
+speaking one wire API (Anthropic Messages, OpenAI Chat Completions, Gemini
+``generateContent``); the agents service asks it through the official SDK, and the skill
+goes through grounding, compilation and execution in simulation, as separate processes on
+the bus. The suite runs each task once, rotating the SDKs (the full tasks × SDKs grid is
+``tests/benchmarks/bench_conformance.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+
+from common.contracts.artifact import TaskRequest
+from common.runtime.client import Gta2Client
+from services.agents.roles import ROLES
+from tests.common.lib.providers.dialects import DIALECTS, Dialect
+from tests.support.deployment import Deployment, ServiceProcess, wait_alive
+from tests.support.scripted_model import ScriptedModel, conformance_scenes, conformance_skill
+
+pytestmark = pytest.mark.slow
+
+SEED = 3
+"""The scene seed of every conformance run (the skills are written for what it shows)."""
+CONDITION = "ideal"
+RUN_TIMEOUT_S = 600.0
+CELL = ("store", "grounding", "compiler", "executor")
+
+CASES = sorted(
+    ((scene, DIALECTS[i % len(DIALECTS)]) for i, scene in enumerate(conformance_scenes())),
+    key=lambda case: DIALECTS.index(case[1]),
+)
+"""(scene, dialect): each scene once, the dialects in turn (grouped, so the agents service
+restarts once per dialect)."""
+
+
+class Cell:
+    """Every service of a deployment but the agents, which start per dialect."""
+
+    def __init__(self, deployment: Deployment) -> None:
+        self.deployment = deployment
+        self.agents: ServiceProcess | None = None
+        self.model: ScriptedModel | None = None
+
+    def serve(self, dialect: Dialect) -> ScriptedModel:
+        """The scripted model for ``dialect``, with an agents service using it for every role."""
+        if self.model is not None and self.model.dialect == dialect:
+            return self.model
+        self.close_agents()
+        self.model = ScriptedModel(dialect).__enter__()
+        self.agents = self.deployment.start("agents", env=self.model.environment())
+        with self.deployment.bus() as bus:
+            wait_alive(bus, "agents", timeout_s=60)
+        return self.model
+
+    def close_agents(self) -> None:
+        if self.agents is not None:
+            self.agents.stop()
+            self.agents = None
+        if self.model is not None:
+            self.model.__exit__()
+            self.model = None
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory) -> Iterator[Cell]:
+    deployment = Deployment(data_dir=tmp_path_factory.mktemp("conformance") / "data")
+    cell = Cell(deployment)
+    try:
+        deployment.start_alive("router")
+        deployment.start("sim_robot", "--robot-id", "sim0")
+        for service in CELL:
+            deployment.start(service)
+        with deployment.bus() as bus:
+            for service in ("sim_robot", *CELL):
+                wait_alive(bus, service, timeout_s=120)
+        yield cell
+    finally:
+        cell.close_agents()
+        deployment.stop_all()
+
+
+@pytest.mark.parametrize(
+    "scene, dialect", CASES, ids=[f"{scene}-{dialect.name}" for scene, dialect in CASES]
+)
+def test_conformance_task_succeeds_through_the_sdk(cell, scene, dialect):
+    skill = conformance_skill(scene)
+    model = cell.serve(dialect)
+    model.queue_skill(skill)
+    with cell.deployment.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(
+            instruction=skill["instruction"], scene=scene, seed=SEED, condition=CONDITION
+        )
+        run_id = client.submit(request)
+        detail = client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
+        errors = [e.summary() for e in detail.errors]
+        assert detail.run.status == "completed", errors
+        outcome = client.store.read(run_id, "evaluation").content
+        assert outcome.success, outcome.summary()
+        for spec in ROLES.values():
+            provenance = client.store.read(run_id, spec.stage).provenance
+            assert (provenance.provider, provenance.model) == (dialect.name, dialect.model)
+            assert provenance.calls, spec.stage
+            for call in provenance.calls:
+                assert call.tokens_in > 0 and call.tokens_out > 0, spec.stage
+                assert call.latency_s > 0 and call.error is None, spec.stage
+    assert model.pending() == {}

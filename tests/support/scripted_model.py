@@ -1,0 +1,101 @@
+"""A language model that answers from a script, behind a real HTTP server speaking one wire API.
+
+The agents service talks to it through the official SDK exactly as to a hosted model: its
+``base_url`` points at a :class:`~tests.common.lib.providers.fake_api.FakeApi` whose reply to
+each request is chosen by the output schema the request asks for (``Decomposition``,
+``LiftedSkill``, ``ParameterAssignment``). Answers are queued per schema; a queued
+:class:`~tests.common.lib.providers.fake_api.Scripted` is sent as it is (a fault: malformed
+JSON, an error status), anything else as a valid answer carrying that JSON.
+
+The conformance skills (``tests/support/conformance/<scene>.json``) are what a capable model
+would write for each task from the prompts alone: decomposition, lifted skill and parameter
+values, in the prompts' vocabulary.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections import defaultdict, deque
+from pathlib import Path
+from typing import Any
+
+from services.agents.roles import ROLES
+from tests.common.lib.providers.dialects import Dialect
+from tests.common.lib.providers.fake_api import FakeApi, Received, Scripted
+
+CONFORMANCE_DIR = Path(__file__).with_name("conformance")
+SCHEMA_OF_STAGE = {spec.stage: spec.schema.__name__ for spec in ROLES.values()}
+"""``decomposition`` → ``Decomposition``, … (the schema each agent stage answers with)."""
+
+
+def conformance_scenes() -> list[str]:
+    """The scenes that have a conformance skill, sorted."""
+    return sorted(path.stem for path in CONFORMANCE_DIR.glob("*.json"))
+
+
+def conformance_skill(scene: str) -> dict[str, Any]:
+    """The conformance skill of ``scene``: instruction, and one answer per agent stage."""
+    path = CONFORMANCE_DIR / f"{scene}.json"
+    if not path.exists():
+        raise FileNotFoundError(
+            f"no conformance skill for scene {scene!r}; have: {', '.join(conformance_scenes())}"
+        )
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+class ScriptedModel:
+    """One wire API's server answering every agent role from per-schema queues."""
+
+    def __init__(self, dialect: Dialect) -> None:
+        self.dialect = dialect
+        self.api = FakeApi(dialect.path, responder=self._respond)
+        self.queues: dict[str, deque[Any]] = defaultdict(deque)
+        self.asked: list[str] = []
+        """The schema of every request received, in order."""
+        self._lock = threading.Lock()
+
+    def __enter__(self) -> ScriptedModel:
+        self.api.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.api.close()
+
+    def queue(self, stage: str, *answers: Any) -> None:
+        """Queue the answers to the next requests for ``stage``'s schema, in order."""
+        with self._lock:
+            self.queues[SCHEMA_OF_STAGE[stage]].extend(answers)
+
+    def queue_skill(self, skill: dict[str, Any]) -> None:
+        """Queue a conformance skill's three answers."""
+        for stage in SCHEMA_OF_STAGE:
+            self.queue(stage, skill[stage])
+
+    def pending(self) -> dict[str, int]:
+        """Answers queued and not yet asked for, per schema (empty ones left out)."""
+        with self._lock:
+            return {name: len(q) for name, q in self.queues.items() if q}
+
+    def _respond(self, received: Received) -> Scripted:
+        schema = self.dialect.schema(received.body).get("title", "")
+        with self._lock:
+            self.asked.append(schema)
+            queue = self.queues.get(schema)
+            answer = queue.popleft() if queue else None
+        if answer is None:
+            message = f"no scripted answer for {schema!r}"
+            return self.dialect.error(400, "invalid_request_error", message)
+        if isinstance(answer, Scripted):
+            return answer
+        return self.dialect.answer(answer, schema)
+
+    def environment(self, *, timeout_s: float = 30.0) -> dict[str, str]:
+        """The variables that point every agent role of a service at this server."""
+        env = {self.dialect.key_variable: "sk-conformance"}
+        settings = self.dialect.settings(self.api, timeout_s=timeout_s, max_retries=1)
+        for role in ROLES:
+            prefix = f"GTA2_AGENTS__{role.upper()}__"
+            for field in ("provider", "model", "base_url", "timeout_s", "max_retries"):
+                env[prefix + field.upper()] = str(getattr(settings, field))
+        return env
