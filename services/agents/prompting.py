@@ -7,7 +7,8 @@ section is where the scene image goes. ``prompts/library.md`` supplies the share
 ``{{controller_library}}`` (Table II) and ``{{feature_vocabulary}}`` (Table I); their tables
 (``{{controller_table}}``, ``{{feature_table}}``) are built here from the rows each controller
 and feature kind declares (:mod:`common.lib.control.controllers`,
-:mod:`common.lib.control.features`).
+:mod:`common.lib.control.features`), and ``{{part_vocabulary}}`` from the Vision Module's
+keypoint words (:mod:`common.lib.perception.keypoint_names`).
 
 On refinement (``previous`` and ``feedback`` given) the refinement section is appended to the
 user message, carrying the role's previous output and the user's text feedback.
@@ -33,6 +34,15 @@ from common.contracts.skill import Decomposition, LiftedSkill
 from common.contracts.units import UNIT_FACTORS
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
+from common.lib.perception.keypoint_names import (
+    CENTER_WORDS,
+    FILLER_WORDS,
+    PART_MEANINGS,
+    PART_WORDS,
+    SIDE_WORDS,
+    TOOL_EXAMPLES,
+    TOOL_WORDS,
+)
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
@@ -112,9 +122,48 @@ def controller_table() -> str:
     return "\n".join(["| controller (fields) | objective |", "|---|---|", *rows])
 
 
+def _words(words: list[str]) -> str:
+    return ", ".join(f"`{w}`" for w in words)
+
+
+def _also(side: str) -> str:
+    synonyms = sorted(w for w, s in SIDE_WORDS.items() if s == side and w != side)
+    return f" (also {_words(synonyms)})" if synonyms else ""
+
+
+def part_vocabulary() -> str:
+    """The words a keypoint may use after its object's label, from the Vision Module's
+    vocabulary (:mod:`common.lib.perception.keypoint_names`), with what each names."""
+    lines = [
+        "Part and location words — the Vision Module's whole vocabulary: a keypoint whose words "
+        "after the object's label are not listed here is rejected.",
+        "",
+    ]
+    for part, meaning in PART_MEANINGS.items():
+        synonyms = sorted(w for w, p in PART_WORDS.items() if p == part and w != part)
+        also = f" (also {_words(synonyms)})" if synonyms else ""
+        lines.append(f"- `{part}`{also}: {meaning}")
+    lines += [
+        f"- the working end of a tool held in the gripper: any of {_words(sorted(TOOL_WORDS))},"
+        f" or `face` alone, e.g. {_words(list(TOOL_EXAMPLES))}",
+        f"- sides: `left` and `right` are the robot's (world +y and −y); `front`{_also('front')}"
+        f" is the side facing the camera, `back`{_also('back')} the side away from it. With a "
+        "part, a side moves the point to that side of the part (`white_bowl_rim_front`); alone, "
+        "it names that side's face of the object (`drawer_front_center`); two sides join with "
+        "`-` (`front-left`)",
+        f"- {_words(sorted(CENTER_WORDS))} add nothing, and {_words(sorted(FILLER_WORDS))} are "
+        "ignored: with no part word a keypoint names the object's body (`ball_center`)",
+    ]
+    return "\n".join(lines)
+
+
 def library_sections() -> dict[str, str]:
     """The shared sections of ``prompts/library.md`` with their tables filled in."""
-    tables = {"feature_table": feature_table(), "controller_table": controller_table()}
+    tables = {
+        "feature_table": feature_table(),
+        "controller_table": controller_table(),
+        "part_vocabulary": part_vocabulary(),
+    }
     return {
         name: fill(text, tables, where=str(LIBRARY_FILE))
         for name, text in read_sections(LIBRARY_FILE).items()

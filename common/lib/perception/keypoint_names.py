@@ -47,9 +47,24 @@ PART_WORDS: dict[str, Part] = {
 }
 """Word → part. ``center`` alone (or with ``middle``) means the body."""
 
+PART_MEANINGS: dict[Part, str] = {
+    "body": "the centre of the object's bulk",
+    "top": "its top surface (the highest region seen from above)",
+    "bottom": "its underside, where it rests",
+    "surface": "the middle of its visible surface (a flat mark, a board, a cloth)",
+    "rim": "the centre of a container's opening, at rim height",
+    "inside": "a container's inside floor",
+    "lip": "the open edge of a flat container such as a dustpan",
+    "handle": "the middle of its handle",
+    "end": "one end of a long object: name exactly one side, e.g. `tie_left_end`",
+}
+"""What each part names on an object (the prompts render this table with :data:`PART_WORDS`)."""
+
 TOOL_WORDS = frozenset(
     {"sole", "edge", "blade", "tip", "bristle", "felt", "working", "head", "pad"}
 )
+TOOL_EXAMPLES = ("iron_sole_center", "knife_edge_center", "brush_bristles_bottom")
+"""Keypoints naming the working end of a held tool, as the prompts show them."""
 """The working end of a tool held in the gripper (the far end along the approach axis).
 ``face`` alone also names it; with a side (``front_face``) it names that vertical face."""
 
