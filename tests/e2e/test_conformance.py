@@ -11,6 +11,8 @@ the bus. The suite runs each task once, rotating the SDKs (the full tasks × SDK
 
 from __future__ import annotations
 
+import copy
+import json
 from collections.abc import Iterator
 
 import pytest
@@ -109,4 +111,34 @@ def test_conformance_task_succeeds_through_the_sdk(cell, scene, dialect):
             for call in provenance.calls:
                 assert call.tokens_in > 0 and call.tokens_out > 0, spec.stage
                 assert call.latency_s > 0 and call.error is None, spec.stage
+    assert model.pending() == {}
+
+
+def test_conformance_schema_faults_are_reasked_and_the_run_succeeds(cell):
+    """The first Skill Generator answer is cut-off JSON and the first Parameter Setter
+    answer misses a placeholder's unit: each is re-asked with the problem, and the run ends
+    as if the model had answered well at once."""
+    skill = conformance_skill("close_drawer")
+    model = cell.serve(CASES[-1][1])
+    truncated = model.dialect.raw_text(json.dumps(skill["lifted_skill"])[:200])
+    parameters = copy.deepcopy(skill["parameters"])
+    del parameters["values"]["push_force"]["unit"]
+    model.queue("decomposition", skill["decomposition"])
+    model.queue("lifted_skill", truncated, skill["lifted_skill"])
+    model.queue("parameters", parameters, skill["parameters"])
+    with cell.deployment.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(
+            instruction=skill["instruction"], scene="close_drawer", seed=SEED, condition=CONDITION
+        )
+        run_id = client.submit(request)
+        detail = client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
+        assert detail.run.status == "completed", [e.summary() for e in detail.errors]
+        assert client.store.read(run_id, "evaluation").content.success
+        lifted_calls = client.store.read(run_id, "lifted_skill").provenance.calls
+        parameter_calls = client.store.read(run_id, "parameters").provenance.calls
+    assert [c.error is None for c in lifted_calls] == [False, True]
+    assert "malformed JSON" in lifted_calls[0].error
+    assert [c.error is None for c in parameter_calls] == [False, True]
+    assert "push_force.unit" in parameter_calls[0].error
     assert model.pending() == {}
