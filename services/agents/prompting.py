@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -237,6 +238,34 @@ def render_limits(safety: SafetyEnvelope) -> str:
 # --- the request ------------------------------------------------------------------------------
 
 
+def steps_against_subtasks(decomposition: Decomposition) -> Callable[[LiftedSkill], str | None]:
+    """The check of a Skill Generator answer: one step per subtask, same names, same order
+    (the problem in words, or None)."""
+    wanted = [s.name for s in decomposition.subtasks]
+
+    def check(skill: LiftedSkill) -> str | None:
+        written = [step.subtask for step in skill.steps]
+        if written == wanted:
+            return None
+        unknown = [name for name in written if name not in wanted]
+        missing = [name for name in wanted if name not in written]
+        details = []
+        if unknown:
+            details.append("steps that match no subtask: " + ", ".join(unknown))
+        if missing:
+            details.append("subtasks with no step: " + ", ".join(missing))
+        if not details:
+            details.append("the steps are out of order: " + ", ".join(written))
+        return (
+            "the steps must be the subtasks, one step each, in order ("
+            + ", ".join(wanted)
+            + "); "
+            + "; ".join(details)
+        )
+
+    return check
+
+
 def _role_slots(spec: RoleSpec, inputs: AgentInputs) -> dict[str, str]:
     if spec.name == "skill_generator":
         if inputs.decomposition is None:
@@ -306,6 +335,9 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "feedback": inputs.feedback,
         "scene": inputs.scene,
     }
+    check = None
+    if spec.name == "skill_generator" and inputs.decomposition is not None:
+        check = steps_against_subtasks(inputs.decomposition)
     return CompletionRequest(
         role=spec.name,
         system=system,
@@ -314,4 +346,5 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         ),
         schema=spec.schema,
         context=context,
+        check=check,
     )

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import TracebackType
@@ -102,7 +103,10 @@ class CompletionRequest(Generic[T]):
 
     ``role`` names the asking role (``task_decomposer``, ``pointing``…); ``schema`` is the
     pydantic model the answer must validate against; ``context`` holds the structured inputs
-    a non-LLM provider works from (LLM providers ignore it; it is never recorded verbatim).
+    a non-LLM provider works from (LLM providers ignore it; it is never recorded verbatim);
+    ``check`` finds what is wrong with an answer that fits the schema but not the request (a
+    skill whose steps are not the subtasks asked for): its text is re-asked like a schema
+    violation.
     """
 
     role: str
@@ -110,6 +114,7 @@ class CompletionRequest(Generic[T]):
     messages: tuple[Message, ...]
     schema: type[T]
     context: dict[str, Any] = field(default_factory=dict)
+    check: Callable[[T], str | None] | None = None
 
     def __post_init__(self) -> None:
         if not self.messages or self.messages[0].role != "user":

@@ -247,7 +247,7 @@ class ChatProvider(Provider, Generic[C]):
         problem = ""
         for ask in range(self.policy.max_reasks + 1):
             reply, body, latency_s = self._send_with_retries(conversation, recorder)
-            value, problem = _judge(reply, request.schema)
+            value, problem = _judge(reply, request)
             recorder.add(body, reply, latency_s, problem, output=reply.candidate)
             if value is not None:
                 return recorder.completion(value)
@@ -313,10 +313,14 @@ class ChatProvider(Provider, Generic[C]):
         raise AssertionError("unreachable: the loop returns or raises")  # pragma: no cover
 
 
-def _judge(reply: Reply, schema: type[T]) -> tuple[T | None, str]:
+def _judge(reply: Reply, request: CompletionRequest[T]) -> tuple[T | None, str]:
     if reply.problem is not None:
         return None, reply.problem
-    value, problem = validate_candidate(reply.candidate, schema)
+    value, problem = validate_candidate(reply.candidate, request.schema)
+    if value is not None and request.check is not None:
+        problem = request.check(value)
+        if problem:
+            return None, problem
     return value, problem or ""
 
 

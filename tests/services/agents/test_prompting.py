@@ -178,3 +178,26 @@ def test_the_image_is_the_observation_rgb_exactly():
     request = build_request("task_decomposer", AgentInputs(INSTRUCTION, observation))
     assert request.images()[0].png == observation_png(observation)
     assert prompting.scene_labels(observation) == ["ball", "basket", "table"]
+
+
+def test_skill_generator_answers_are_checked_against_the_subtasks():
+    request = build_request("skill_generator", inputs())
+    wanted = [s.name for s in decomposition().subtasks]
+    steps = [
+        step.model_copy(update={"subtask": name})
+        for step, name in zip(lifted_skill().steps, wanted, strict=False)
+    ]
+    skill = lifted_skill().model_copy(update={"steps": steps})
+    assert len(steps) == len(wanted) >= 2
+    assert request.check is not None and request.check(skill) is None
+
+    renamed = skill.model_copy(deep=True)
+    renamed.steps[0].subtask = "reach_ball"
+    problem = request.check(renamed)
+    assert "steps that match no subtask: reach_ball" in problem
+    assert f"subtasks with no step: {wanted[0]}" in problem
+
+    swapped = skill.model_copy(deep=True)
+    swapped.steps[0], swapped.steps[1] = swapped.steps[1], swapped.steps[0]
+    assert "out of order" in request.check(swapped)
+    assert build_request("parameter_setter", inputs()).check is None
