@@ -233,6 +233,11 @@ class ErrorRecord(_StageOfRun):
     reason: str
     retryable: bool = False
     hint: str = ""
+    cause: Stage | None = Field(
+        default=None,
+        description="the input stage whose content caused the failure (its agent is asked to "
+        "repair it, see Feedback.origin)",
+    )
     producer: str = ""
     created_at: datetime = Field(default_factory=utc_now)
     id: int | None = Field(default=None, ge=1, le=2**63 - 1)
@@ -257,6 +262,11 @@ class Feedback(Model):
     text: str | None = None
     edit: dict[str, str] | None = None
     retry: bool = False
+    origin: Literal["user", "repair"] = Field(
+        default="user",
+        description="user: a person's; repair: a later stage's error sent back to the agent "
+        "whose output caused it (at most agents.max_repairs rounds per stage and run)",
+    )
     id: str | None = None
     created_at: datetime | None = None
 

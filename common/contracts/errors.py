@@ -19,7 +19,10 @@ class Gta2Error(Exception):
     """Root of every deliberate gta2 error.
 
     ``retryable`` tells a caller whether the same request may succeed later (a peer that was
-    down, a provider that was overloaded); ``hint`` says how a person can fix it.
+    down, a provider that was overloaded); ``hint`` says how a person can fix it; ``cause``
+    names the input stage whose content is at fault (``lifted_skill`` for a feature the
+    Vision Module cannot ground, ``parameters`` for a force over the envelope), so that the
+    agent that wrote it can be asked to repair it.
     """
 
     code: str = "error"
@@ -34,10 +37,12 @@ class Gta2Error(Exception):
         hint: str = "",
         retryable: bool | None = None,
         retry_after_s: float | None = None,
+        cause: str | None = None,
     ) -> None:
         super().__init__(message)
         self.message = message
         self.hint = hint
+        self.cause = cause
         if retryable is not None:
             self.retryable = retryable
         self.retry_after_s = retry_after_s

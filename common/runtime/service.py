@@ -261,6 +261,7 @@ class StageService(Service):
             store=self.store,
             process=self.process,
             producer=self.producer,
+            max_repairs=self.settings.agents.max_repairs,
             **self.worker_options(),
         )
         self.worker.start()

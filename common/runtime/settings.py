@@ -112,6 +112,12 @@ class AgentsSettings(BaseModel):
     task_decomposer: RoleSettings = RoleSettings()
     skill_generator: RoleSettings = RoleSettings()
     parameter_setter: RoleSettings = RoleSettings()
+    max_repairs: int = Field(
+        default=2,
+        ge=0,
+        description="rounds of repair a language model's output gets when a later stage "
+        "rejects it (the error goes back to that agent as feedback); then the run fails",
+    )
     cache_observations: int = Field(
         default=8, ge=1, description="observations (per run and version) kept in memory"
     )

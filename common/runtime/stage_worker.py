@@ -52,6 +52,9 @@ log = logging.getLogger(__name__)
 SETTLED_MEMORY = 1024
 """How many recently settled runs a worker remembers."""
 
+LANGUAGE_MODEL_PROVIDERS = frozenset({"anthropic", "openai", "gemini"})
+"""Providers whose output can be repaired from an error's text (rules and edits cannot)."""
+
 Process = Callable[[WorkItem], StageOutput]
 Partition = Callable[[WorkItem], str]
 
@@ -139,6 +142,9 @@ class StageWorker:
     on_committed: Callable[[WorkItem, CommitReply], None] | None = None
     attempts: int = 3
     retry_delay_s: float = 1.0
+    max_repairs: int = 0
+    """Rounds of repair feedback an input written by a language model gets when this stage
+    fails because of it (the error names it as its ``cause``); 0: none."""
     _triggers: queue.Queue[str | None] = field(default_factory=queue.Queue, init=False)
     _partitions: dict[str, queue.Queue[WorkItem | None]] = field(default_factory=dict, init=False)
     _threads: list[threading.Thread] = field(default_factory=list, init=False)
@@ -312,7 +318,10 @@ class StageWorker:
         try:
             output = self._process_with_retries(item)
         except Gta2Error as exc:
-            return self._commit_error(item, exc.code, exc.message, exc.retryable, exc.hint)
+            self.request_repair(item, exc)
+            return self._commit_error(
+                item, exc.code, exc.message, exc.retryable, exc.hint, cause=exc.cause
+            )
         except Exception as exc:
             log.exception("%s: processing %s failed", self.stage, item.run_id)
             return self._commit_error(
@@ -348,8 +357,69 @@ class StageWorker:
             self.on_committed(item, reply)
         return reply
 
+    def request_repair(self, item: WorkItem, exc: Gta2Error) -> Feedback | None:
+        """Send ``exc`` back, as repair feedback, to the agent whose output caused it.
+
+        Only an input named as the error's ``cause`` and written by a language model is
+        repaired, at most :attr:`max_repairs` times per stage and run. The feedback is stored
+        before the error record, so the run stays running while the agent revises its output
+        and the stages after it recompute."""
+        cause = exc.cause
+        if cause is None or self.max_repairs <= 0 or cause not in item.inputs:
+            return None
+        try:
+            detail = self.store.run(item.run_id)
+        except Gta2Error as failure:
+            log.warning("%s: no repair for %s: %s", self.stage, item.run_id, failure)
+            return None
+        header = next(
+            (h for h in detail.artifacts if h.stage == cause and h.version == item.inputs[cause]),
+            None,
+        )
+        if header is None or header.provenance.provider not in LANGUAGE_MODEL_PROVIDERS:
+            return None
+        rounds = sum(1 for f in detail.feedback if f.stage == cause and f.origin == "repair")
+        if rounds >= self.max_repairs:
+            log.warning(
+                "%s of %s: %s still rejected after %d repair(s); the run fails",
+                self.stage,
+                item.run_id,
+                cause,
+                rounds,
+            )
+            return None
+        text = (
+            f"The {self.stage} stage could not use your output: {exc.message}. Revise your "
+            "output so that this does not happen again; keep everything the error does not "
+            "concern."
+        )
+        try:
+            feedback = self.store.feedback(
+                Feedback(run_id=item.run_id, stage=cause, text=text, origin="repair")
+            )
+        except Gta2Error as failure:
+            log.warning("%s: repair feedback for %s failed: %s", self.stage, item.run_id, failure)
+            return None
+        log.info(
+            "%s of %s failed because of %s v%d: repair %d/%d asked",
+            self.stage,
+            item.run_id,
+            cause,
+            header.version,
+            rounds + 1,
+            self.max_repairs,
+        )
+        return feedback
+
     def _commit_error(
-        self, item: WorkItem, code: str, reason: str, retryable: bool, hint: str
+        self,
+        item: WorkItem,
+        code: str,
+        reason: str,
+        retryable: bool,
+        hint: str,
+        *,
+        cause: Stage | None = None,
     ) -> ErrorRecord | None:
         log.warning("%s failed for %s: [%s] %s", self.stage, item.run_id, code, reason)
         record = ErrorRecord(
@@ -361,6 +431,7 @@ class StageWorker:
             reason=reason,
             retryable=retryable,
             hint=hint,
+            cause=cause,
             producer=self.producer,
         )
         try:

@@ -62,7 +62,7 @@ def _axis_text(point: np.ndarray) -> str:
 def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> None:
     problem = spec.check()
     if problem is not None:
-        raise ValidationFailedError(f"{where}: {problem}")
+        raise ValidationFailedError(f"{where}: {problem}", cause="lifted_skill")
     control = getattr(spec, "control", None)
     world_fixed = (
         control is not None
@@ -73,7 +73,8 @@ def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> 
     if world_fixed:
         raise ValidationFailedError(
             f"{where}: control axis {control} is fixed in the world; the robot can only "
-            "turn an eef axis (eef_x, eef_y, eef_z) or an axis of an object it holds"
+            "turn an eef axis (eef_x, eef_y, eef_z) or an axis of an object it holds",
+            cause="lifted_skill",
         )
 
 
@@ -82,7 +83,8 @@ def _check_safety(plan: StepPlan, where: str, envelope: SafetyEnvelope) -> None:
         if force > envelope.max_force_n:
             raise SafetyViolationError(
                 f"{where} [{label}]: force {force:.1f} N exceeds max_force_n "
-                f"{envelope.max_force_n:.1f} N"
+                f"{envelope.max_force_n:.1f} N",
+                cause="parameters",
             )
     low, high = envelope.workspace_min_m, envelope.workspace_max_m
     for label, point in plan.targets:
@@ -91,7 +93,8 @@ def _check_safety(plan: StepPlan, where: str, envelope: SafetyEnvelope) -> None:
                 bound = f"< {low[i]:.3f}" if point[i] < low[i] else f"> {high[i]:.3f}"
                 raise SafetyViolationError(
                     f"{where} [{label}]: target {_axis_text(point)} m is outside the workspace: "
-                    f"{axis} {point[i]:.3f} {bound} m"
+                    f"{axis} {point[i]:.3f} {bound} m",
+                    cause="parameters",
                 )
 
 
@@ -99,10 +102,13 @@ def _speed(value: float | None, where: str, envelope: SafetyEnvelope) -> float:
     if value is None:
         return min(DEFAULT_SPEED_MPS, envelope.max_speed_mps)
     if value <= 0.0:
-        raise ValidationFailedError(f"{where}: speed must be > 0 m/s, got {value}")
+        raise ValidationFailedError(
+            f"{where}: speed must be > 0 m/s, got {value}", cause="parameters"
+        )
     if value > envelope.max_speed_mps:
         raise SafetyViolationError(
-            f"{where}: speed {value:.3f} m/s exceeds max_speed_mps {envelope.max_speed_mps:.3f}"
+            f"{where}: speed {value:.3f} m/s exceeds max_speed_mps {envelope.max_speed_mps:.3f}",
+            cause="parameters",
         )
     return value
 
@@ -121,13 +127,16 @@ def _duration(
         )
         return math.ceil(needed * 10.0 - 1e-9) / 10.0
     if value <= 0.0:
-        raise ValidationFailedError(f"{where}: duration must be > 0 s, got {value}")
+        raise ValidationFailedError(
+            f"{where}: duration must be > 0 s, got {value}", cause="parameters"
+        )
     for label, need in sorted(dmp_need.items()):
         if value < need:
             raise SafetyViolationError(
                 f"{where} [{label}]: the trajectory peaks at {need * speed / value:.3f} m/s over "
                 f"{value:.1f} s, above the step's max speed {speed:.3f} m/s; give a duration "
-                f"≥ {math.ceil(need * 10.0) / 10.0:.1f} s"
+                f"≥ {math.ceil(need * 10.0) / 10.0:.1f} s",
+                cause="parameters",
             )
     return value
 
@@ -156,7 +165,7 @@ def _compile_step(
     try:
         plan = planner.plan(labels, controllers)
     except ValidationFailedError as exc:
-        raise ValidationFailedError(f"{where}: {exc.message}") from None
+        raise ValidationFailedError(f"{where}: {exc.message}", cause="lifted_skill") from None
     _check_safety(plan, where, envelope)
     duration = _duration(duration_given, plan, speed, where, envelope)
     return ProgramStep(

@@ -72,12 +72,16 @@ def convert_parameters(lifted: LiftedSkill, assignment: ParameterAssignment) -> 
             + (", ".join(f"${n}" for n in declared) or "none")
         )
     if problems:
-        raise ValidationFailedError("parameters: " + "; ".join(problems))
+        raise ValidationFailedError("parameters: " + "; ".join(problems), cause="parameters")
     out: dict[str, SIValue] = {}
     for name in used:
         spec = lifted.spec(name)
         assert spec is not None  # LiftedSkill validates that used placeholders are declared
-        out[name] = rounded(to_si(given[name], spec.quantity, spec.shape, f"${name}"))
+        try:
+            out[name] = rounded(to_si(given[name], spec.quantity, spec.shape, f"${name}"))
+        except ValidationFailedError as exc:
+            exc.cause = "parameters"  # a unit or shape the Parameter Setter got wrong
+            raise
     return out
 
 
@@ -93,7 +97,8 @@ def check_field(lifted: LiftedSkill, where: str, field: str, placeholder: str) -
         wanted = f"a {quantity}" if quantity is not None else "a value"
         raise ValidationFailedError(
             f"{where}: {field} expects {wanted} ({' or '.join(sorted(shapes))}), but "
-            f"${placeholder} is declared as {spec.quantity} ({spec.shape})"
+            f"${placeholder} is declared as {spec.quantity} ({spec.shape})",
+            cause="lifted_skill",
         )
 
 
@@ -115,7 +120,9 @@ def ground_controller(
             f"{'.'.join(str(p) for p in error['loc']) or 'value'}: {error['msg']}"
             for error in exc.errors()
         )
-        raise ValidationFailedError(f"{where}: {controller.type} is invalid: {details}") from None
+        raise ValidationFailedError(
+            f"{where}: {controller.type} is invalid: {details}", cause="parameters"
+        ) from None
 
 
 def step_value(

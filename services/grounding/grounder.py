@@ -255,6 +255,7 @@ def ground_features(
             f"could not ground {len(errors)} feature(s): {listed}",
             hint="fix the feature names in the lifted skill, or correct the grounding with "
             "'gta2 edit RUN --stage grounding <feature>=x,y,z'",
+            cause="lifted_skill",
         )
     names = {str(f) for f in closure}
     grounding = Grounding(

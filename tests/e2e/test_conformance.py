@@ -14,10 +14,12 @@ from __future__ import annotations
 import copy
 import json
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
 
 from common.contracts.artifact import TaskRequest
+from common.contracts.messages import RunDetail
 from common.runtime.client import Gta2Client
 from services.agents.roles import ROLES
 from tests.common.lib.providers.dialects import DIALECTS, Dialect
@@ -51,6 +53,7 @@ class Cell:
     def serve(self, dialect: Dialect) -> ScriptedModel:
         """The scripted model for ``dialect``, with an agents service using it for every role."""
         if self.model is not None and self.model.dialect == dialect:
+            self.model.reset()
             return self.model
         self.close_agents()
         self.model = ScriptedModel(dialect).__enter__()
@@ -86,24 +89,31 @@ def cell(tmp_path_factory) -> Iterator[Cell]:
         deployment.stop_all()
 
 
+@contextmanager
+def finished_run(cell: Cell, scene: str) -> Iterator[tuple[Gta2Client, str, RunDetail]]:
+    """Submit ``scene``'s conformance instruction and wait until the run ends."""
+    instruction = conformance_skill(scene)["instruction"]
+    with cell.deployment.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(instruction=instruction, scene=scene, seed=SEED, condition=CONDITION)
+        run_id = client.submit(request)
+        yield client, run_id, client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
+
+
+def assert_succeeded(client: Gta2Client, run_id: str, detail: RunDetail) -> None:
+    assert detail.run.status == "completed", [e.summary() for e in detail.errors]
+    outcome = client.store.read(run_id, "evaluation").content
+    assert outcome.success, outcome.summary()
+
+
 @pytest.mark.parametrize(
     "scene, dialect", CASES, ids=[f"{scene}-{dialect.name}" for scene, dialect in CASES]
 )
 def test_conformance_task_succeeds_through_the_sdk(cell, scene, dialect):
-    skill = conformance_skill(scene)
     model = cell.serve(dialect)
-    model.queue_skill(skill)
-    with cell.deployment.bus() as bus:
-        client = Gta2Client(bus)
-        request = TaskRequest(
-            instruction=skill["instruction"], scene=scene, seed=SEED, condition=CONDITION
-        )
-        run_id = client.submit(request)
-        detail = client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
-        errors = [e.summary() for e in detail.errors]
-        assert detail.run.status == "completed", errors
-        outcome = client.store.read(run_id, "evaluation").content
-        assert outcome.success, outcome.summary()
+    model.queue_skill(conformance_skill(scene))
+    with finished_run(cell, scene) as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
         for spec in ROLES.values():
             provenance = client.store.read(run_id, spec.stage).provenance
             assert (provenance.provider, provenance.model) == (dialect.name, dialect.model)
@@ -126,15 +136,8 @@ def test_conformance_schema_faults_are_reasked_and_the_run_succeeds(cell):
     model.queue("decomposition", skill["decomposition"])
     model.queue("lifted_skill", truncated, skill["lifted_skill"])
     model.queue("parameters", parameters, skill["parameters"])
-    with cell.deployment.bus() as bus:
-        client = Gta2Client(bus)
-        request = TaskRequest(
-            instruction=skill["instruction"], scene="close_drawer", seed=SEED, condition=CONDITION
-        )
-        run_id = client.submit(request)
-        detail = client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
-        assert detail.run.status == "completed", [e.summary() for e in detail.errors]
-        assert client.store.read(run_id, "evaluation").content.success
+    with finished_run(cell, "close_drawer") as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
         lifted_calls = client.store.read(run_id, "lifted_skill").provenance.calls
         parameter_calls = client.store.read(run_id, "parameters").provenance.calls
     assert [c.error is None for c in lifted_calls] == [False, True]
@@ -142,3 +145,86 @@ def test_conformance_schema_faults_are_reasked_and_the_run_succeeds(cell):
     assert [c.error is None for c in parameter_calls] == [False, True]
     assert "push_force.unit" in parameter_calls[0].error
     assert model.pending() == {}
+
+
+def with_keypoint(lifted: dict, old: str, new: str) -> dict:
+    """``lifted`` with every mention of keypoint ``old`` renamed ``new``."""
+    return json.loads(json.dumps(lifted).replace(old, new))
+
+
+def test_conformance_grounding_error_goes_back_to_the_skill_generator(cell):
+    """The Skill Generator first names steps that are not the subtasks (re-asked at once),
+    then a part word the Vision Module rejects: grounding fails, its error goes back to the
+    Skill Generator as repair feedback, and the revised skill runs to success."""
+    skill = conformance_skill("close_drawer")
+    model = cell.serve(CASES[0][1])
+    renamed = copy.deepcopy(skill["lifted_skill"])
+    renamed["steps"][1]["subtask"] = "push_it"
+    knob = with_keypoint(skill["lifted_skill"], "drawer_front_center", "drawer_knob_center")
+    model.queue("decomposition", skill["decomposition"])
+    model.queue("lifted_skill", renamed, knob, skill["lifted_skill"])
+    model.always("parameters", skill["parameters"])
+    with finished_run(cell, "close_drawer") as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
+        (repair,) = detail.feedback
+        first = client.store.read(run_id, "lifted_skill", repair_source(detail, "lifted_skill"))
+    assert (repair.stage, repair.origin) == ("lifted_skill", "repair")
+    assert "unknown part or location 'knob'" in repair.text
+    assert [c.error is None for c in first.provenance.calls] == [False, True]
+    assert "steps that match no subtask: push_it" in first.provenance.calls[0].error
+    assert any(e.stage == "grounding" and e.cause == "lifted_skill" for e in detail.errors)
+    asked = dialect_texts(model, "LiftedSkill")[-1]
+    assert "unknown part or location 'knob'" in asked  # the model read the error
+    assert model.pending() == {}
+
+
+def test_conformance_compile_error_goes_back_to_the_parameter_setter(cell):
+    """A push force over the envelope fails the compiler; the error goes back to the
+    Parameter Setter alone (the skill is kept) and the revised values run to success."""
+    skill = conformance_skill("close_drawer")
+    model = cell.serve(CASES[0][1])
+    forceful = copy.deepcopy(skill["parameters"])
+    forceful["values"]["push_force"]["value"] = 80
+    model.queue("decomposition", skill["decomposition"])
+    model.queue("lifted_skill", skill["lifted_skill"])
+    model.queue("parameters", forceful, skill["parameters"])
+    with finished_run(cell, "close_drawer") as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
+        versions = {h.stage: h.version for h in detail.artifacts}
+    (repair,) = detail.feedback
+    assert (repair.stage, repair.origin) == ("parameters", "repair")
+    assert "exceeds max_force_n" in repair.text
+    assert versions["lifted_skill"] == 1 and versions["decomposition"] == 1
+    assert model.pending() == {}
+
+
+def test_conformance_repairs_are_bounded_and_then_the_run_fails(cell):
+    """A Skill Generator that keeps naming a part the Vision Module rejects gets
+    agents.max_repairs (2) rounds of repair; then the run ends with the grounding error."""
+    skill = conformance_skill("close_drawer")
+    model = cell.serve(CASES[0][1])
+    knob = with_keypoint(skill["lifted_skill"], "drawer_front_center", "drawer_knob_center")
+    model.queue("decomposition", skill["decomposition"])
+    model.always("lifted_skill", knob)
+    model.always("parameters", skill["parameters"])
+    with finished_run(cell, "close_drawer") as (_client, _run_id, detail):
+        assert detail.run.status == "error"
+    assert [(f.stage, f.origin) for f in detail.feedback] == [("lifted_skill", "repair")] * 2
+    assert model.asked.count("LiftedSkill") == 3
+    final = detail.errors[-1]
+    assert final.stage == "grounding" and "knob" in final.reason
+
+
+def repair_source(detail: RunDetail, stage: str) -> int:
+    """The version of ``stage`` the run's first repair feedback was about."""
+    return min(h.version for h in detail.artifacts if h.stage == stage)
+
+
+def dialect_texts(model: ScriptedModel, schema: str) -> list[str]:
+    """The text of every request for ``schema`` the model received, in order."""
+    texts = []
+    for received in model.api.received:
+        if model.dialect.schema(received.body).get("title") == schema:
+            turns = model.dialect.turns(received.body)
+            texts.append("\n".join(t for turn in turns for t in model.dialect.texts(turn)))
+    return texts

@@ -51,6 +51,8 @@ class ScriptedModel:
         self.dialect = dialect
         self.api = FakeApi(dialect.path, responder=self._respond)
         self.queues: dict[str, deque[Any]] = defaultdict(deque)
+        self.standing: dict[str, Any] = {}
+        """Per schema, the answer given whenever its queue is empty."""
         self.asked: list[str] = []
         """The schema of every request received, in order."""
         self._lock = threading.Lock()
@@ -67,6 +69,19 @@ class ScriptedModel:
         with self._lock:
             self.queues[SCHEMA_OF_STAGE[stage]].extend(answers)
 
+    def always(self, stage: str, answer: Any) -> None:
+        """Answer every request for ``stage``'s schema with ``answer`` once its queue is empty
+        (for a stage asked a number of times that depends on timing)."""
+        with self._lock:
+            self.standing[SCHEMA_OF_STAGE[stage]] = answer
+
+    def reset(self) -> None:
+        """Forget queued and standing answers and what was asked (between runs)."""
+        with self._lock:
+            self.queues.clear()
+            self.standing.clear()
+            self.asked.clear()
+
     def queue_skill(self, skill: dict[str, Any]) -> None:
         """Queue a conformance skill's three answers."""
         for stage in SCHEMA_OF_STAGE:
@@ -82,7 +97,7 @@ class ScriptedModel:
         with self._lock:
             self.asked.append(schema)
             queue = self.queues.get(schema)
-            answer = queue.popleft() if queue else None
+            answer = queue.popleft() if queue else self.standing.get(schema)
         if answer is None:
             message = f"no scripted answer for {schema!r}"
             return self.dialect.error(400, "invalid_request_error", message)
