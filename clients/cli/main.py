@@ -22,6 +22,7 @@ from typing import get_args
 from clients import viewer
 from clients.bench import cli as bench_cli
 from clients.cli import local_postgres, runs, security, supervisor, system
+from clients.cli.runs import PROMPT_ROLES
 from common.contracts.errors import Gta2Error
 from common.contracts.perturbations import PERTURBATIONS
 from common.contracts.robot import RegroundingMode, SensingCondition
@@ -110,6 +111,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--timing",
         action="store_true",
         help="where the run's time went, per stage: waited, read, compute, commit (ms)",
+    )
+
+    prompt = sub.add_parser(
+        "prompt", help="what a role's provider is sent for a run: text, schema, image hashes"
+    )
+    prompt.add_argument("role", choices=list(PROMPT_ROLES))
+    prompt.add_argument("run")
+    prompt.add_argument("--version", type=int, help="the role's output version (default: latest)")
+    prompt.add_argument(
+        "--body", action="store_true", help="also the JSON body the provider's SDK posts"
     )
 
     for name, help_text in (
@@ -208,6 +219,7 @@ CLIENT_COMMANDS = {
     "edit": runs.cmd_edit,
     "retry": runs.cmd_retry,
     "skills": runs.cmd_skills,
+    "prompt": runs.cmd_prompt,
 }
 
 

@@ -1,18 +1,22 @@
-"""``gta2 submit | runs | show | feedback | edit | retry | skills | reuse``."""
+"""``gta2 submit | runs | show | prompt | feedback | edit | retry | skills | reuse``."""
 
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable
 
 from common.contracts.artifact import Artifact, ErrorRecord, Feedback, TaskRequest
 from common.contracts.errors import ConfigError
-from common.contracts.messages import RunDetail, SkillSave
-from common.contracts.stages import stage_named
+from common.contracts.messages import PromptQuery, RunDetail, SkillSave
+from common.contracts.stages import AGENT_STAGES, stage_named
 from common.lib.timing import run_times, timing_table
 from common.runtime.client import Event, Gta2Client
 
 Out = Callable[[str], None]
+
+PROMPT_ROLES = tuple(spec.role for spec in AGENT_STAGES)
+"""The roles ``gta2 prompt`` shows, in pipeline order."""
 
 
 def parse_pairs(pairs: list[str], what: str) -> dict[str, str]:
@@ -170,4 +174,28 @@ def cmd_skills(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
     for skill in client.store.skills():
         steps = len(skill.lifted_skill.steps)
         out(f"{skill.name:<24} {steps} steps  from {skill.source_run}  {skill.instruction!r}")
+    return 0
+
+
+def cmd_prompt(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
+    """Print what ``args.role``'s provider is sent for ``args.run`` (asked of the agents
+    service hosting the role, which builds it exactly as for a completion)."""
+    query = PromptQuery(run_id=args.run, role=args.role, version=args.version)
+    reply = client.prompt(query)
+    inputs = ", ".join(f"{stage} v{version}" for stage, version in reply.inputs.items())
+    model = f" ({reply.model})" if reply.model else ""
+    out(f"{reply.role} via {reply.provider}{model}, from {inputs}")
+    out("\n=== system\n" + reply.system)
+    for role, parts in reply.messages:
+        out(f"\n=== {role}\n" + "\n".join(parts))
+    for image in reply.images:
+        size = f"{image.width}×{image.height} px, {image.png_bytes} B PNG"
+        out(f"\n[image sha256:{image.sha256}] {size}")
+    properties = ", ".join(reply.json_schema.get("properties", {}))
+    out(f"\n=== output schema {reply.schema_name} ({properties})")
+    if args.body:
+        if reply.body is None:
+            out(f"\n({reply.provider} posts no request body)")
+        else:
+            out("\n=== request body\n" + json.dumps(reply.body, indent=1, ensure_ascii=False))
     return 0

@@ -161,7 +161,7 @@ class Keys:
     def service_call(self, service: str, operation: str) -> str:
         """Queryable of a service's own work outside the stage pipeline: the Vision
         Module's ``reground`` and the compiler's ``compile`` (re-grounding while a program
-        runs)."""
+        runs), the agents' ``prompt`` (what a role's provider is sent for a run)."""
         operations = SERVICE_OPERATIONS.get(service, ())
         if operation not in operations:
             known = [f"{s}/{o}" for s, ops in SERVICE_OPERATIONS.items() for o in ops]
@@ -213,6 +213,7 @@ STORE_OPERATIONS = (
 SERVICE_OPERATIONS: dict[str, tuple[str, ...]] = {
     "grounding": ("reground",),
     "compiler": ("compile",),
+    "agents": ("prompt",),
 }
 ROBOT_OPERATIONS = ("observe", "reset", "step", "evaluate", "command", "state")
 

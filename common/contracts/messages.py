@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field
 
@@ -242,6 +242,43 @@ class ArtifactReply(Model):
     """An artifact read from the store."""
 
     artifact: Artifact
+
+
+class PromptQuery(Model):
+    """Operator → agents (``svc/agents/prompt``): what ``role``'s provider is sent for a run:
+    from the inputs of the role's output version ``version`` (latest when None), or, before
+    the role has answered, from the latest inputs."""
+
+    run_id: str
+    role: str = Field(description="task_decomposer, skill_generator or parameter_setter")
+    version: Version | None = None
+
+
+class PromptImage(Model):
+    """An image of a prompt, by reference (artifacts and replies never carry image bytes)."""
+
+    sha256: str
+    width: int
+    height: int
+    png_bytes: int
+
+
+class PromptReply(Model):
+    """A role's request exactly as built for its provider: the system text, each message's
+    parts (text, or ``[image sha256:…]`` where the image goes), the output schema, and the
+    request body the provider's SDK posts (images replaced by their references; None for a
+    provider that posts nothing, such as the heuristic)."""
+
+    role: str
+    provider: str
+    model: str = ""
+    inputs: dict[Stage, Version]
+    system: str
+    messages: list[tuple[str, list[str]]] = Field(description="(role, parts) per message")
+    images: list[PromptImage] = Field(default_factory=list)
+    schema_name: str
+    json_schema: dict[str, Any]
+    body: dict[str, Any] | None = None
 
 
 class RegroundRequest(Model):

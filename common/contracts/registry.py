@@ -58,6 +58,8 @@ _MODELS: tuple[type[Model], ...] = (
     messages.ArtifactReply,
     messages.FeedbackReply,
     messages.RegroundRequest,
+    messages.PromptQuery,
+    messages.PromptReply,
     messages.CompileRequest,
     messages.RobotQueue,
     messages.RobotQueues,

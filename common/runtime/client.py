@@ -12,9 +12,9 @@ from collections.abc import Callable
 
 from common.contracts.artifact import Artifact, ArtifactHeader, ErrorRecord, Feedback, TaskRequest
 from common.contracts.errors import Gta2Error
-from common.contracts.messages import RunDetail
+from common.contracts.messages import PromptQuery, PromptReply, RunDetail
 from common.runtime.bus import Bus
-from common.runtime.store_client import StoreClient
+from common.runtime.store_client import StoreClient, request_patiently
 
 Event = Artifact | ErrorRecord
 """What a follower reports: a newly committed artifact or error record."""
@@ -72,6 +72,13 @@ class Gta2Client:
                 )
             # Announcements wake us at once; the periodic re-read is a backstop only.
             changed.wait(timeout=min(remaining, 2.0))
+
+    def prompt(self, query: PromptQuery) -> PromptReply:
+        """What a role's provider is sent for a run, from the agents service hosting it."""
+        key = self.bus.keys.service_call("agents", "prompt")
+        return request_patiently(
+            self.bus, key, query, PromptReply, patience_s=self.store.patience_s
+        )
 
     def feedback(self, feedback: Feedback) -> Feedback:
         """Send targeted feedback (text, edit or retry) to one stage."""

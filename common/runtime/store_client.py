@@ -52,6 +52,31 @@ log = logging.getLogger(__name__)
 T = TypeVar("T")
 
 
+def request_patiently(
+    bus: Bus,
+    key: str,
+    message: Model,
+    reply_type: type[T],
+    *,
+    patience_s: float,
+    timeout_s: float | None = None,
+) -> T:
+    """``bus.request``, asked again with backoff while nobody answers, for up to
+    ``patience_s`` seconds: a peer restarting, or one a session just opened has not yet
+    discovered, answers a moment later."""
+    deadline = time.monotonic() + patience_s
+    delay = 0.05
+    while True:
+        try:
+            return bus.request(key, message, reply_type, timeout_s=timeout_s)
+        except PeerUnavailableError:
+            if time.monotonic() + delay > deadline:
+                raise
+            log.debug("nobody answers on %s, retrying in %.2f s", key, delay)
+            time.sleep(delay)  # backoff between attempts of a client call, not a test wait
+            delay = min(delay * 2, 1.0)
+
+
 class StoreClient:
     """The store's queryables as methods."""
 
@@ -72,17 +97,9 @@ class StoreClient:
         self._reading = threading.local()
 
     def _call(self, key: str, message: Model, reply_type: type[T]) -> T:
-        deadline = time.monotonic() + self.patience_s
-        delay = 0.05
-        while True:
-            try:
-                return self.bus.request(key, message, reply_type, timeout_s=self.timeout_s)
-            except PeerUnavailableError:
-                if time.monotonic() + delay > deadline:
-                    raise
-                log.debug("store unavailable on %s, retrying in %.2f s", key, delay)
-                time.sleep(delay)  # backoff between attempts of a client call, not a test wait
-                delay = min(delay * 2, 1.0)
+        return request_patiently(
+            self.bus, key, message, reply_type, patience_s=self.patience_s, timeout_s=self.timeout_s
+        )
 
     # --- runs and artifacts -------------------------------------------------------------
     def submit(self, request: TaskRequest) -> str:

@@ -19,12 +19,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Mapping
 
 from common.contracts.artifact import Feedback
-from common.contracts.base import Model
-from common.contracts.errors import ConfigError, did_you_mean
-from common.contracts.messages import ArtifactAnnouncement, RoleInfo, WorkItem
+from common.contracts.errors import ConfigError, NotFoundError, did_you_mean
+from common.contracts.messages import (
+    ArtifactAnnouncement,
+    PromptQuery,
+    PromptReply,
+    RoleInfo,
+    WorkItem,
+)
 from common.contracts.skill import LiftedSkill
+from common.contracts.stages import Stage
 from common.lib.edits import apply_edit
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
@@ -37,7 +44,7 @@ from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.agents.heuristic import HEURISTICS
-from services.agents.prompting import AgentInputs, build_request
+from services.agents.prompting import AgentInputs, build_request, render_prompt
 from services.agents.roles import ROLES, RoleSpec, role_provider
 
 
@@ -61,18 +68,22 @@ class AgentRole:
         self.service = service
         self.completions = 0  # provider completions made by this role (shown in health)
 
-    def _read(self, item: WorkItem, stage: str) -> Model:
-        return self.service.store.read(item.run_id, stage, item.inputs[stage]).content  # type: ignore[arg-type]
-
     def _inputs(self, item: WorkItem) -> AgentInputs:
-        view = self.service.views.get(item.run_id, item.inputs["observation"])
+        return self.inputs_at(item.run_id, item.request.instruction, item.inputs)
+
+    def inputs_at(
+        self, run_id: str, instruction: str, versions: Mapping[Stage, int]
+    ) -> AgentInputs:
+        """The role's inputs from the given versions of its input stages."""
+        store = self.service.store
+        view = self.service.views.get(run_id, versions["observation"])
         decomposition = lifted = None
-        if "decomposition" in item.inputs:
-            decomposition = self._read(item, "decomposition")
-        if "lifted_skill" in item.inputs:
-            lifted = self._read(item, "lifted_skill")
+        if "decomposition" in versions:
+            decomposition = store.read(run_id, "decomposition", versions["decomposition"]).content
+        if "lifted_skill" in versions:
+            lifted = store.read(run_id, "lifted_skill", versions["lifted_skill"]).content
         return AgentInputs(
-            instruction=item.request.instruction,
+            instruction=instruction,
             observation=view.observation,
             decomposition=decomposition,  # type: ignore[arg-type]
             lifted_skill=lifted,  # type: ignore[arg-type]
@@ -198,6 +209,48 @@ class AgentsService(Service):
 
     def roles(self) -> dict[str, RoleInfo]:
         return {role: hosted.provider.info() for role, hosted in self.hosted.items()}
+
+    def prompt(self, query: PromptQuery, _key: str) -> PromptReply:
+        """Handler of ``svc/agents/prompt``: the request a hosted role's provider is sent for
+        a run (see :class:`~common.contracts.messages.PromptQuery`)."""
+        hosted = self.hosted.get(query.role)
+        if hosted is None:
+            raise NotFoundError(
+                f"role {query.role!r} is not hosted by agents/{self.instance}"
+                + did_you_mean(query.role, self.hosted)
+            )
+        stage = hosted.spec.stage
+        detail = self.store.run(query.run_id)
+        chain = [h for h in detail.artifacts if h.reground is None]
+        all_answers = [h for h in chain if h.stage == stage]
+        answers = all_answers
+        if query.version is not None:
+            answers = [h for h in all_answers if h.version == query.version]
+            if not answers:
+                raise NotFoundError(f"run {query.run_id} has no {stage} v{query.version}")
+        latest = {h.stage: h.version for h in chain}
+        answer = answers[-1] if answers else None
+        versions = (
+            dict(answer.inputs)
+            if answer
+            else {s: latest[s] for s in hosted.spec.inputs if s in latest}
+        )
+        missing = [s for s in hosted.spec.inputs if s not in versions]
+        if missing:
+            raise NotFoundError(
+                f"run {query.run_id} has no {', '.join(missing)} yet: the {hosted.spec.title} "
+                "has nothing to be asked from"
+            )
+        instruction = self.store.read(query.run_id, "request").content.instruction
+        inputs = hosted.inputs_at(query.run_id, instruction, versions)
+        feedback = {f.id: f for f in detail.feedback}
+        refined = feedback.get(answer.feedback_id) if answer and answer.feedback_id else None
+        if refined is not None and refined.text:
+            before = [h.version for h in all_answers if h.version < answer.version]
+            if before:
+                previous = self.store.read(query.run_id, stage, before[-1]).content
+                inputs = dataclasses.replace(inputs, previous=previous, feedback=refined.text)
+        return render_prompt(build_request(hosted.spec.name, inputs), hosted.provider, versions)
 
     def health_detail(self) -> dict[str, str]:
         """``calls.<role>``: provider completions since start (edits make none)."""

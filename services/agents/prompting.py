@@ -22,16 +22,18 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from common.contracts.base import Model
 from common.contracts.errors import AgentError, ConfigError, did_you_mean
+from common.contracts.messages import PromptImage, PromptReply
 from common.contracts.observation import Observation
 from common.contracts.robot import SafetyEnvelope
 from common.contracts.skill import Decomposition, LiftedSkill
+from common.contracts.stages import Stage
 from common.contracts.units import UNIT_FACTORS
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
@@ -45,7 +47,9 @@ from common.lib.perception.keypoint_names import (
     TOOL_WORDS,
 )
 from common.lib.perception.pointcloud import SceneCloud
-from common.lib.providers.base import CompletionRequest, ImagePart, Message, TextPart
+from common.lib.providers.base import CompletionRequest, ImagePart, Message, Provider, TextPart
+from common.lib.providers.images import image_payloads, png_size, redact_images, sha256_hex
+from common.lib.providers.retry import ChatProvider
 from services.agents.roles import LIBRARY_FILE, RoleSpec, role_spec
 
 _MARKER = re.compile(r"^<!--\s*([a-z_]+)\s*-->\s*$", re.MULTILINE)
@@ -347,4 +351,39 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         schema=spec.schema,
         context=context,
         check=check,
+    )
+
+
+def render_prompt(
+    request: CompletionRequest[Any], provider: Provider, inputs: Mapping[Stage, int]
+) -> PromptReply:
+    """``request`` as ``provider`` would send it, images by reference (``gta2 prompt``)."""
+    images = [
+        PromptImage(sha256=sha256_hex(png), width=w, height=h, png_bytes=len(png))
+        for png in (image.png for image in request.images())
+        for w, h in [png_size(png)]
+    ]
+    messages = []
+    for message in request.messages:
+        parts = [
+            f"[image sha256:{sha256_hex(part.png)}]" if isinstance(part, ImagePart) else part.text
+            for part in message.parts
+        ]
+        messages.append((message.role, parts))
+    body = None
+    if isinstance(provider, ChatProvider):
+        payloads = image_payloads(image.png for image in request.images())
+        body = redact_images(provider.request_body(provider.start(request)), payloads)
+    info = provider.info()
+    return PromptReply(
+        role=request.role,
+        provider=info.provider,
+        model=info.model,
+        inputs=dict(inputs),
+        system=request.system,
+        messages=messages,
+        images=images,
+        schema_name=request.schema_name,
+        json_schema=request.json_schema(),
+        body=body,
     )

@@ -13,26 +13,26 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from collections.abc import Iterator
-from contextlib import contextmanager
 
 import pytest
 
-from common.contracts.artifact import TaskRequest
 from common.contracts.messages import RunDetail
+from common.lib.providers.images import sha256_hex
 from common.runtime.client import Gta2Client
 from services.agents.roles import ROLES
-from tests.common.lib.providers.dialects import DIALECTS, Dialect
-from tests.support.deployment import Deployment, ServiceProcess, wait_alive
-from tests.support.scripted_model import ScriptedModel, conformance_scenes, conformance_skill
+from tests.common.lib.providers.dialects import DIALECTS
+from tests.support.scripted_model import (
+    Cell,
+    ScriptedModel,
+    conformance_scenes,
+    conformance_skill,
+    finished_run,
+    started_cell,
+)
 
 pytestmark = pytest.mark.slow
-
-SEED = 3
-"""The scene seed of every conformance run (the skills are written for what it shows)."""
-CONDITION = "ideal"
-RUN_TIMEOUT_S = 600.0
-CELL = ("store", "grounding", "compiler", "executor")
 
 CASES = sorted(
     ((scene, DIALECTS[i % len(DIALECTS)]) for i, scene in enumerate(conformance_scenes())),
@@ -42,62 +42,10 @@ CASES = sorted(
 restarts once per dialect)."""
 
 
-class Cell:
-    """Every service of a deployment but the agents, which start per dialect."""
-
-    def __init__(self, deployment: Deployment) -> None:
-        self.deployment = deployment
-        self.agents: ServiceProcess | None = None
-        self.model: ScriptedModel | None = None
-
-    def serve(self, dialect: Dialect) -> ScriptedModel:
-        """The scripted model for ``dialect``, with an agents service using it for every role."""
-        if self.model is not None and self.model.dialect == dialect:
-            self.model.reset()
-            return self.model
-        self.close_agents()
-        self.model = ScriptedModel(dialect).__enter__()
-        self.agents = self.deployment.start("agents", env=self.model.environment())
-        with self.deployment.bus() as bus:
-            wait_alive(bus, "agents", timeout_s=60)
-        return self.model
-
-    def close_agents(self) -> None:
-        if self.agents is not None:
-            self.agents.stop()
-            self.agents = None
-        if self.model is not None:
-            self.model.__exit__()
-            self.model = None
-
-
 @pytest.fixture(scope="module")
 def cell(tmp_path_factory) -> Iterator[Cell]:
-    deployment = Deployment(data_dir=tmp_path_factory.mktemp("conformance") / "data")
-    cell = Cell(deployment)
-    try:
-        deployment.start_alive("router")
-        deployment.start("sim_robot", "--robot-id", "sim0")
-        for service in CELL:
-            deployment.start(service)
-        with deployment.bus() as bus:
-            for service in ("sim_robot", *CELL):
-                wait_alive(bus, service, timeout_s=120)
-        yield cell
-    finally:
-        cell.close_agents()
-        deployment.stop_all()
-
-
-@contextmanager
-def finished_run(cell: Cell, scene: str) -> Iterator[tuple[Gta2Client, str, RunDetail]]:
-    """Submit ``scene``'s conformance instruction and wait until the run ends."""
-    instruction = conformance_skill(scene)["instruction"]
-    with cell.deployment.bus() as bus:
-        client = Gta2Client(bus)
-        request = TaskRequest(instruction=instruction, scene=scene, seed=SEED, condition=CONDITION)
-        run_id = client.submit(request)
-        yield client, run_id, client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
+    with started_cell(tmp_path_factory.mktemp("conformance") / "data") as running:
+        yield running
 
 
 def assert_succeeded(client: Gta2Client, run_id: str, detail: RunDetail) -> None:
@@ -228,3 +176,29 @@ def dialect_texts(model: ScriptedModel, schema: str) -> list[str]:
             turns = model.dialect.turns(received.body)
             texts.append("\n".join(t for turn in turns for t in model.dialect.texts(turn)))
     return texts
+
+
+def test_gta2_prompt_prints_what_the_sdk_sent(cell):
+    """``gta2 prompt ROLE RUN --body`` shows the request the agents service built for the
+    role's provider: the same system text, schema and conversation the server received,
+    with the image as its hash."""
+    scene, dialect = CASES[0]
+    model = cell.serve(dialect)
+    model.queue_skill(conformance_skill(scene))
+    with finished_run(cell, scene) as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
+    shown = cell.deployment.cli("prompt", "skill_generator", run_id, "--body")
+    assert shown.returncode == 0, shown.stderr
+    text = shown.stdout
+    assert text.startswith(f"skill_generator via {dialect.name} ({dialect.model}), from ")
+    assert "=== output schema LiftedSkill (kind, steps, parameters)" in text
+    (image,) = re.findall(r"\[image sha256:([0-9a-f]{64})\] 640×480 px", text)
+    printed = json.loads(text.split("=== request body\n", 1)[1])
+    (received,) = [
+        r.body for r in model.api.received if dialect.schema(r.body).get("title") == "LiftedSkill"
+    ]
+    assert dialect.system_text(printed) == dialect.system_text(received)
+    assert dialect.schema(printed) == dialect.schema(received)
+    assert dialect.texts(dialect.turns(printed)[0]) == dialect.texts(dialect.turns(received)[0])
+    assert image in json.dumps(printed) and image not in json.dumps(received)
+    assert sha256_hex(dialect.images(dialect.turns(received)[0])[0]) == image

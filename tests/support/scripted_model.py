@@ -17,14 +17,27 @@ from __future__ import annotations
 import json
 import threading
 from collections import defaultdict, deque
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from common.contracts.artifact import TaskRequest
+from common.contracts.messages import RunDetail
+from common.contracts.robot import SensingCondition
+from common.runtime.client import Gta2Client
 from services.agents.roles import ROLES
 from tests.common.lib.providers.dialects import Dialect
 from tests.common.lib.providers.fake_api import FakeApi, Received, Scripted
+from tests.support.deployment import Deployment, ServiceProcess, wait_alive
 
 CONFORMANCE_DIR = Path(__file__).with_name("conformance")
+SEED = 3
+"""The scene seed of every conformance run (the skills are written for what it shows)."""
+CONDITION: SensingCondition = "ideal"
+RUN_TIMEOUT_S = 600.0
+CELL = ("store", "grounding", "compiler", "executor")
+"""The services a conformance cell runs besides the router, the robot and the agents."""
 SCHEMA_OF_STAGE = {spec.stage: spec.schema.__name__ for spec in ROLES.values()}
 """``decomposition`` → ``Decomposition``, … (the schema each agent stage answers with)."""
 
@@ -114,3 +127,65 @@ class ScriptedModel:
             for field in ("provider", "model", "base_url", "timeout_s", "max_retries"):
                 env[prefix + field.upper()] = str(getattr(settings, field))
         return env
+
+
+class Cell:
+    """Every service of a deployment but the agents, which start per dialect."""
+
+    def __init__(self, deployment: Deployment) -> None:
+        self.deployment = deployment
+        self.agents: ServiceProcess | None = None
+        self.model: ScriptedModel | None = None
+
+    def serve(self, dialect: Dialect) -> ScriptedModel:
+        """The scripted model for ``dialect``, with an agents service using it for every role."""
+        if self.model is not None and self.model.dialect == dialect:
+            self.model.reset()
+            return self.model
+        self.close_agents()
+        self.model = ScriptedModel(dialect).__enter__()
+        self.agents = self.deployment.start("agents", env=self.model.environment())
+        with self.deployment.bus() as bus:
+            wait_alive(bus, "agents", timeout_s=60)
+        return self.model
+
+    def close_agents(self) -> None:
+        if self.agents is not None:
+            self.agents.stop()
+            self.agents = None
+        if self.model is not None:
+            self.model.__exit__()
+            self.model = None
+
+
+@contextmanager
+def started_cell(data_dir: Path) -> Iterator[Cell]:
+    """Router, store, robot ``sim0``, grounding, compiler and executor processes on a private
+    deployment; the agents start per dialect (:meth:`Cell.serve`)."""
+    deployment = Deployment(data_dir=data_dir)
+    cell = Cell(deployment)
+    try:
+        deployment.start_alive("router")
+        deployment.start("sim_robot", "--robot-id", "sim0")
+        for service in CELL:
+            deployment.start(service)
+        with deployment.bus() as bus:
+            for service in ("sim_robot", *CELL):
+                wait_alive(bus, service, timeout_s=120)
+        yield cell
+    finally:
+        cell.close_agents()
+        deployment.stop_all()
+
+
+@contextmanager
+def finished_run(
+    cell: Cell, scene: str, *, seed: int = SEED, condition: SensingCondition = CONDITION
+) -> Iterator[tuple[Gta2Client, str, RunDetail]]:
+    """Submit ``scene``'s conformance instruction and wait until the run ends."""
+    instruction = conformance_skill(scene)["instruction"]
+    with cell.deployment.bus() as bus:
+        client = Gta2Client(bus)
+        request = TaskRequest(instruction=instruction, scene=scene, seed=seed, condition=condition)
+        run_id = client.submit(request)
+        yield client, run_id, client.wait(run_id, timeout_s=RUN_TIMEOUT_S)

@@ -13,7 +13,8 @@ from common.contracts.errors import AgentError, ConfigError
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.lib.control.controllers import CONTROLLERS
 from common.lib.providers.base import ImagePart, TextPart
-from common.lib.providers.images import observation_png
+from common.lib.providers.heuristic import HeuristicProvider
+from common.lib.providers.images import observation_png, sha256_hex
 from services.agents import prompting
 from services.agents.prompting import AgentInputs, build_request, fill
 from services.agents.roles import LIBRARY_FILE, ROLES
@@ -201,3 +202,16 @@ def test_skill_generator_answers_are_checked_against_the_subtasks():
     swapped.steps[0], swapped.steps[1] = swapped.steps[1], swapped.steps[0]
     assert "out of order" in request.check(swapped)
     assert build_request("parameter_setter", inputs()).check is None
+
+
+def test_a_rendered_prompt_names_its_image_and_a_heuristic_posts_no_body():
+    request = build_request("skill_generator", inputs())
+    provider = HeuristicProvider("skill_generator", lambda _request: None)
+    reply = prompting.render_prompt(request, provider, {"decomposition": 1, "observation": 1})
+    (image,) = reply.images
+    assert (image.width, image.height) == (64, 48)
+    assert image.sha256 == sha256_hex(observation_png(inputs().observation))
+    ((role, parts),) = reply.messages
+    assert role == "user" and f"[image sha256:{image.sha256}]" in parts
+    assert reply.system == request.system and reply.schema_name == "LiftedSkill"
+    assert reply.provider == "heuristic" and reply.body is None
