@@ -25,6 +25,13 @@ class SafetyEnvelope(Model):
     max_speed_mps: float = Field(default=0.5, gt=0)
     max_angular_speed_radps: float = Field(default=2.0, gt=0)
     max_grip_force_n: float = Field(default=60.0, gt=0)
+    max_step_turn_rad: float = Field(
+        default=3.2,
+        gt=0,
+        description="the most one step may turn the gripper through a waypoint list (rad): "
+        "the wrist turns about one turn either way from where a task starts, so a longer turn "
+        "is made in strokes, letting go and turning back between them",
+    )
 
     def contains(self, position_m: Vec3, margin_m: float = 0.0) -> bool:
         """True if ``position_m`` is inside the workspace box shrunk by ``margin_m``."""

@@ -35,8 +35,10 @@ from common.contracts.robot import SafetyEnvelope
 from common.contracts.skill import Decomposition, LiftedSkill
 from common.contracts.stages import Stage
 from common.contracts.units import UNIT_FACTORS
+from common.lib.control.controllers.axis_align import SIGN_CONVENTION
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
+from common.lib.control.features.state import HELD_CONVENTION, REFERENCE_CONVENTION
 from common.lib.perception.keypoint_names import (
     CENTER_WORDS,
     FILLER_WORDS,
@@ -162,12 +164,22 @@ def part_vocabulary() -> str:
     return "\n".join(lines)
 
 
+CONVENTIONS = (HELD_CONVENTION, REFERENCE_CONVENTION, SIGN_CONVENTION)
+"""How a skill is executed, as every prompt states it (each text lives beside its code)."""
+
+
+def conventions() -> str:
+    """The execution conventions as a bullet list."""
+    return "\n".join(f"- {text}" for text in CONVENTIONS)
+
+
 def library_sections() -> dict[str, str]:
     """The shared sections of ``prompts/library.md`` with their tables filled in."""
     tables = {
         "feature_table": feature_table(),
         "controller_table": controller_table(),
         "part_vocabulary": part_vocabulary(),
+        "conventions": conventions(),
     }
     return {
         name: fill(text, tables, where=str(LIBRARY_FILE))
@@ -235,7 +247,10 @@ def render_limits(safety: SafetyEnvelope) -> str:
         f"- contact force at most {safety.max_force_n:g} N, grip force at most "
         f"{safety.max_grip_force_n:g} N\n"
         f"- speed at most {safety.max_speed_mps:g} m/s, turning at most "
-        f"{safety.max_angular_speed_radps:g} rad/s"
+        f"{safety.max_angular_speed_radps:g} rad/s\n"
+        f"- one step turns the gripper through at most {safety.max_step_turn_rad:g} rad "
+        "(AxisWaypoint angles): turn further in strokes, opening the gripper and turning back "
+        "between them"
     )
 
 

@@ -78,6 +78,21 @@ def _check_controller(spec: ControllerBase, where: str, table: FeatureState) -> 
         )
 
 
+def _check_turn(spec: ControllerBase, where: str, envelope: SafetyEnvelope) -> None:
+    """A waypoint list may turn the gripper at most ``max_step_turn_rad`` within one step."""
+    angles = getattr(spec, "angles", None) if spec.type == "AxisWaypoint" else None
+    if not angles:
+        return
+    peak = max(abs(a) for a in angles)
+    if peak > envelope.max_step_turn_rad:
+        raise SafetyViolationError(
+            f"{where}: turning {peak:.2f} rad in one step exceeds max_step_turn_rad "
+            f"{envelope.max_step_turn_rad:.2f} rad (the wrist's range); turn in strokes of at "
+            "most that, opening the gripper and turning back between them",
+            cause="parameters",
+        )
+
+
 def _check_safety(plan: StepPlan, where: str, envelope: SafetyEnvelope) -> None:
     for label, force in plan.forces:
         if force > envelope.max_force_n:
@@ -156,6 +171,7 @@ def _compile_step(
         label = controller_label(number, spec)
         grounded = ground_controller(lifted, spec, values, f"{where} [{label}]")
         _check_controller(grounded, f"{where} [{label}]", planner.features)
+        _check_turn(grounded, f"{where} [{label}]", envelope)
         controllers.append(grounded)
         labels.append(label)
     speed = _speed(

@@ -52,7 +52,8 @@ class _Renderer:
         return (
             f"program: {len(self.program.steps)} steps; workspace {box} m; "
             f"max force {e.max_force_n:.1f} N; max speed {e.max_speed_mps:.2f} m/s; "
-            f"max angular speed {e.max_angular_speed_radps:.2f} rad/s"
+            f"max angular speed {e.max_angular_speed_radps:.2f} rad/s; "
+            f"max turn per step {e.max_step_turn_rad:.2f} rad"
         )
 
     def features(self) -> list[str]:

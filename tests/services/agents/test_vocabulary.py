@@ -15,7 +15,7 @@ import pytest
 
 from common.contracts.errors import GroundingError
 from common.lib.perception.keypoint_names import all_words, parse_part, split_keypoint
-from services.agents.prompting import AgentInputs, build_request, library_sections
+from services.agents.prompting import CONVENTIONS, AgentInputs, build_request, library_sections
 from services.agents.roles import ROLES
 from tests.support.samples import decomposition, lifted_skill, observation_sample
 
@@ -101,3 +101,12 @@ def test_every_word_the_grounder_accepts_is_in_the_prompts():
     assert missing == []
     for role in ROLES:
         assert vocabulary in build_request(role, sample_inputs()).system, role
+
+
+def test_every_execution_convention_and_the_turn_limit_reach_the_prompts():
+    for role in ROLES:
+        system = build_request(role, sample_inputs()).system
+        for convention in CONVENTIONS:
+            assert convention in system, (role, convention[:40])
+    limits = build_request("parameter_setter", sample_inputs()).system
+    assert "one step turns the gripper through at most 3.2 rad" in limits

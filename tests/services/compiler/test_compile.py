@@ -349,3 +349,33 @@ def test_the_program_bytes_do_not_depend_on_the_process_hash_seed():
     }
     here = hashlib.sha256(codec.encode(compile_with())[0]).hexdigest()
     assert digests == {here}
+
+
+@pytest.mark.parametrize(("turns", "allowed"), [(0.5, True), (2.25, False)])
+def test_one_step_turns_the_wrist_at_most_the_envelope_s_turn(turns, allowed):
+    lifted = copy.deepcopy(LIFTED)
+    lifted["steps"].append(
+        {
+            "subtask": "turn",
+            "controllers": [
+                {
+                    "type": "AxisWaypoint",
+                    "control": "eef_x",
+                    "reference": "eef_x",
+                    "about": "world_z",
+                    "angles": "$turn",
+                },
+                {"type": "AxisAlign", "control": "eef_z", "reference": "-world_z"},
+            ],
+            "duration": 6.0,
+        }
+    )
+    lifted["parameters"].append({"name": "turn", "quantity": "angle", "shape": "scalar_list"})
+    values = {**VALUES, "turn": {"value": [turns * 2 * math.pi], "unit": "rad"}}
+    if allowed:
+        assert compile_with(lifted=lifted, values=values).steps[-1].name == "turn"
+        return
+    with pytest.raises(SafetyViolationError, match=r"turning 14\.14 rad in one step") as caught:
+        compile_with(lifted=lifted, values=values)
+    assert "max_step_turn_rad 3.20" in caught.value.message and "strokes" in caught.value.message
+    assert caught.value.cause == "parameters"

@@ -52,6 +52,13 @@ def alignment_rotvec(control: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return axis / sine * angle
 
 
+SIGN_CONVENTION = (
+    "Angles turn by the right-hand rule about `about`: about `world_z`, a positive angle is "
+    "counter-clockwise seen from above."
+)
+"""The sign of AxisAlign's and AxisWaypoint's angles, as the prompts state it."""
+
+
 class AxisAlignController(ReferencedController):
     """Grounded :class:`AxisAlign` (see the module docstring)."""
 

@@ -251,6 +251,21 @@ class FeatureState:
         return moved
 
 
+HELD_CONVENTION = (
+    "Keypoints and axes of an object the gripper holds move with the gripper from the moment "
+    "it closes on it: to carry an object, close on it, then control its keypoint."
+)
+"""How a held object's features move (:meth:`FeatureState.moves_with_robot`), as the
+prompts state it."""
+
+REFERENCE_CONVENTION = (
+    "A reference that moves with the robot (`eef_tcp`, an eef axis, a feature of a held "
+    "object) is read once, at the step's start: `PosAlign(eef_tcp, eef_tcp, axis=world_z, "
+    "offset=0.1)` lifts the gripper 10 cm from where the step found it."
+)
+""":class:`Reference`'s rule, as the prompts state it."""
+
+
 class Reference:
     """A reference feature: read live, or once at the step's start if it moves with the robot.
 
