@@ -256,6 +256,23 @@ def render_limits(safety: SafetyEnvelope) -> str:
 
 # --- the request ------------------------------------------------------------------------------
 
+ANSWER_TOKENS = {"skill_generator": (500, 400), "parameter_setter": (300, 80)}
+"""Role → (base, per item) output tokens an answer needs, items being the subtasks (Skill
+Generator) or the placeholders (Parameter Setter): twice the largest per step (≈ 190) and
+per value (≈ 30) of the conformance skills' compact JSON, for indentation and wording."""
+
+
+def answer_tokens(role: str, inputs: AgentInputs) -> int:
+    """The output tokens ``role``'s answer needs for ``inputs`` (0: the setting decides)."""
+    if role not in ANSWER_TOKENS:
+        return 0
+    base, per_item = ANSWER_TOKENS[role]
+    if role == "skill_generator" and inputs.decomposition is not None:
+        return base + per_item * len(inputs.decomposition.subtasks)
+    if role == "parameter_setter" and inputs.lifted_skill is not None:
+        return base + per_item * len(inputs.lifted_skill.parameters)
+    return 0
+
 
 def steps_against_subtasks(decomposition: Decomposition) -> Callable[[LiftedSkill], str | None]:
     """The check of a Skill Generator answer: one step per subtask, same names, same order
@@ -366,6 +383,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         schema=spec.schema,
         context=context,
         check=check,
+        output_tokens=answer_tokens(spec.name, inputs),
     )
 
 

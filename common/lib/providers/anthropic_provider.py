@@ -70,6 +70,7 @@ class AnthropicConversation:
     system: str
     tool: dict[str, Any]
     messages: list[dict[str, Any]]
+    max_tokens: int
 
 
 def _tokens(body: dict[str, Any]) -> tuple[int, int]:
@@ -129,13 +130,16 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
             "input_schema": request.json_schema(),
         }
         return AnthropicConversation(
-            system=request.system, tool=tool, messages=[_message(m) for m in request.messages]
+            system=request.system,
+            tool=tool,
+            messages=[_message(m) for m in request.messages],
+            max_tokens=self.token_limit(request),
         )
 
     def request_body(self, conversation: AnthropicConversation) -> dict[str, Any]:
         body: dict[str, Any] = {
             "model": self.model,
-            "max_tokens": self.max_tokens,
+            "max_tokens": conversation.max_tokens,
             "messages": conversation.messages,
             "tools": [conversation.tool],
             "tool_choice": {"type": "tool", "name": conversation.tool["name"]},
@@ -152,7 +156,7 @@ class AnthropicProvider(ChatProvider[AnthropicConversation]):
             timeout_s=self.timeout_s,
             key_variable=self.key_variable,
         )
-        return parse_reply(payload, conversation.tool["name"], self.max_tokens)
+        return parse_reply(payload, conversation.tool["name"], conversation.max_tokens)
 
     def reask(self, conversation: AnthropicConversation, reply: Reply, text: str) -> None:
         use = reply.extra.get("tool_use")

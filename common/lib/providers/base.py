@@ -106,7 +106,8 @@ class CompletionRequest(Generic[T]):
     a non-LLM provider works from (LLM providers ignore it; it is never recorded verbatim);
     ``check`` finds what is wrong with an answer that fits the schema but not the request (a
     skill whose steps are not the subtasks asked for): its text is re-asked like a schema
-    violation.
+    violation. ``output_tokens`` is what the answer needs at least (its size grows with the
+    subtasks or placeholders asked for): a provider's token limit is raised to it.
     """
 
     role: str
@@ -115,6 +116,7 @@ class CompletionRequest(Generic[T]):
     schema: type[T]
     context: dict[str, Any] = field(default_factory=dict)
     check: Callable[[T], str | None] | None = None
+    output_tokens: int = 0
 
     def __post_init__(self) -> None:
         if not self.messages or self.messages[0].role != "user":

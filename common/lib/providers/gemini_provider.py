@@ -63,13 +63,14 @@ def _sdk_part(part: dict[str, Any], images: dict[str, bytes]) -> genai_types.Par
 
 @dataclass
 class GeminiConversation:
-    """One completion's state: the system text, the schema, the turns (REST form) and the
-    PNG bytes behind each base64 payload in them."""
+    """One completion's state: the system text, the schema, the turns (REST form), the PNG
+    bytes behind each base64 payload in them, and the answer's token limit."""
 
     system: str
     schema: dict[str, Any]
     contents: list[dict[str, Any]]
     images: dict[str, bytes]
+    max_tokens: int
 
 
 def parse_reply(body: Any, max_tokens: int) -> Reply:
@@ -125,13 +126,15 @@ class GeminiProvider(ChatProvider[GeminiConversation]):
             {"role": "model" if m.role == "assistant" else "user", "parts": _parts(m)}
             for m in request.messages
         ]
-        return GeminiConversation(request.system, request.json_schema(), contents, images)
+        return GeminiConversation(
+            request.system, request.json_schema(), contents, images, self.token_limit(request)
+        )
 
     def _generation_config(self, conversation: GeminiConversation) -> dict[str, Any]:
         return {
             "responseMimeType": JSON_MEDIA_TYPE,
             "responseJsonSchema": conversation.schema,
-            "maxOutputTokens": self.max_tokens,
+            "maxOutputTokens": conversation.max_tokens,
             "temperature": self.temperature,
         }
 
@@ -157,7 +160,7 @@ class GeminiProvider(ChatProvider[GeminiConversation]):
             system_instruction=conversation.system if conversation.system.strip() else None,
             response_mime_type=JSON_MEDIA_TYPE,
             response_json_schema=conversation.schema,
-            max_output_tokens=self.max_tokens,
+            max_output_tokens=conversation.max_tokens,
             temperature=self.temperature,
             should_return_http_response=True,
         )
@@ -182,7 +185,7 @@ class GeminiProvider(ChatProvider[GeminiConversation]):
             payload = json.loads(raw or "")
         except json.JSONDecodeError as exc:
             raise TransientError(f"response body is not JSON: {str(raw)[:200]!r}") from exc
-        return parse_reply(payload, self.max_tokens)
+        return parse_reply(payload, conversation.max_tokens)
 
     def reask(self, conversation: GeminiConversation, reply: Reply, text: str) -> None:
         said = reply.extra.get("text") or "(empty answer)"

@@ -55,6 +55,7 @@ class OpenAIConversation:
 
     response_format: dict[str, Any]
     messages: list[dict[str, Any]]
+    max_tokens: int
 
 
 def parse_reply(body: Any, max_tokens: int) -> Reply:
@@ -111,7 +112,11 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
                 "strict": False,
             },
         }
-        return OpenAIConversation(response_format=response_format, messages=messages)
+        return OpenAIConversation(
+            response_format=response_format,
+            messages=messages,
+            max_tokens=self.token_limit(request),
+        )
 
     def request_body(self, conversation: OpenAIConversation) -> dict[str, Any]:
         limit = "max_completion_tokens" if self.hosted else "max_tokens"
@@ -120,7 +125,7 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
             "messages": conversation.messages,
             "response_format": conversation.response_format,
             "temperature": self.temperature,
-            limit: self.max_tokens,
+            limit: conversation.max_tokens,
         }
 
     def send(self, conversation: OpenAIConversation) -> Reply:
@@ -131,7 +136,7 @@ class OpenAIProvider(ChatProvider[OpenAIConversation]):
             timeout_s=self.timeout_s,
             key_variable=self.key_variable,
         )
-        return parse_reply(payload, self.max_tokens)
+        return parse_reply(payload, conversation.max_tokens)
 
     def reask(self, conversation: OpenAIConversation, reply: Reply, text: str) -> None:
         said = reply.extra.get("text") or "(empty answer)"

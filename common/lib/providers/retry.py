@@ -223,6 +223,10 @@ class ChatProvider(Provider, Generic[C]):
         if self._client is not None:
             self._client.close()
 
+    def token_limit(self, request: CompletionRequest[Any]) -> int:
+        """The answer's token limit: the configured one, raised to what the request needs."""
+        return max(self.max_tokens, request.output_tokens)
+
     @abstractmethod
     def start(self, request: CompletionRequest[Any]) -> C:
         """The conversation that asks ``request``."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 
@@ -215,3 +216,16 @@ def test_a_rendered_prompt_names_its_image_and_a_heuristic_posts_no_body():
     assert role == "user" and f"[image sha256:{image.sha256}]" in parts
     assert reply.system == request.system and reply.schema_name == "LiftedSkill"
     assert reply.provider == "heuristic" and reply.body is None
+
+
+def test_the_answer_s_token_budget_grows_with_the_subtasks_and_the_placeholders():
+    skill_request = build_request("skill_generator", inputs())
+    assert skill_request.output_tokens == 500 + 400 * len(decomposition().subtasks)
+    many = Decomposition(
+        subtasks=[{"name": f"step_{i}", "description": "do it"} for i in range(30)]
+    )
+    more = dataclasses.replace(inputs(), decomposition=many)
+    assert build_request("skill_generator", more).output_tokens == 12500
+    setter = build_request("parameter_setter", inputs())
+    assert setter.output_tokens == 300 + 80 * len(lifted_skill().parameters)
+    assert build_request("task_decomposer", inputs()).output_tokens == 0

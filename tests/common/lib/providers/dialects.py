@@ -114,6 +114,10 @@ class Dialect:
         """The output JSON Schema the request carries."""
         raise NotImplementedError
 
+    def sent_max_tokens(self, body: dict[str, Any]) -> int:
+        """The answer's token limit the request carries."""
+        return body["max_tokens"]
+
 
 class AnthropicDialect(Dialect):
     provider_class = AnthropicProvider
@@ -215,6 +219,9 @@ class GeminiDialect(Dialect):
                 # the SDK sends bytes in the URL-safe alphabet, which the API accepts
                 found.append(base64.urlsafe_b64decode(blob["data"]))
         return found
+
+    def sent_max_tokens(self, body: dict[str, Any]) -> int:
+        return body["generationConfig"]["maxOutputTokens"]
 
     def schema(self, body: dict[str, Any]) -> dict[str, Any]:
         config = body["generationConfig"]

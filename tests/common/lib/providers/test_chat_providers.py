@@ -283,3 +283,18 @@ def test_any_pydantic_schema_works_not_only_stage_contents(dialect, api):
     assert completion.value == PointingAnswer(points=[Pixel(label="ball_body_center", u=12.5, v=4)])
     assert dialect.schema(api.received[0].body) == PointingAnswer.model_json_schema()
     assert "points.0.u: Input should be greater than or equal to 0" in completion.calls[0].error
+
+
+def test_the_token_limit_is_raised_to_what_the_request_needs(dialect, api):
+    big = CompletionRequest(
+        role=ROLE,
+        system=SYSTEM,
+        messages=request(scene_png()).messages,
+        schema=Decomposition,
+        output_tokens=9000,
+    )
+    api.enqueue(dialect.answer(GOOD, "Decomposition"), dialect.answer(GOOD, "Decomposition"))
+    with dialect.provider(ROLE, dialect.settings(api, max_tokens=4096)) as provider:
+        provider.complete(request(scene_png()))
+        provider.complete(big)
+    assert [dialect.sent_max_tokens(r.body) for r in api.received] == [4096, 9000]
