@@ -21,6 +21,7 @@ The request's ``context`` holds the same inputs as objects for the heuristic pro
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -28,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from common.contracts.base import Model
-from common.contracts.errors import AgentError, ConfigError, did_you_mean
+from common.contracts.errors import AgentError, ConfigError, GroundingError, did_you_mean
 from common.contracts.messages import PromptImage, PromptReply
 from common.contracts.observation import Observation
 from common.contracts.robot import SafetyEnvelope
@@ -39,6 +40,7 @@ from common.lib.control.controllers.axis_align import SIGN_CONVENTION
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
 from common.lib.control.features.state import HELD_CONVENTION, REFERENCE_CONVENTION
+from common.lib.perception.extents import NOT_RESTING, object_extents
 from common.lib.perception.keypoint_names import (
     CENTER_WORDS,
     FILLER_WORDS,
@@ -67,8 +69,8 @@ class AgentInputs:
     ``previous`` is the role's earlier output and ``feedback`` the user's text about it
     (refinement: give both). The Skill Generator needs ``decomposition``, the Parameter
     Setter ``lifted_skill``; ``safety`` is the envelope the Parameter Setter must respect.
-    ``scene`` is the observation's back-projection when the caller keeps one (the heuristic
-    roles measure from it; it reaches no prompt).
+    ``scene`` is the observation's back-projection when the caller keeps one: the heuristic
+    roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``).
     """
 
     instruction: str
@@ -201,6 +203,33 @@ def robot_summary(observation: Observation) -> str:
     x, y, z = state.tcp_pose.position
     width = state.gripper_width_m * 100
     return f"gripper (TCP) at x={x:.3f} m, y={y:.3f} m, z={z:.3f} m, finger opening {width:.1f} cm"
+
+
+def scene_facts(scene: SceneCloud | None, labels: list[str]) -> str:
+    """What depth says of each visible object, one line each (base frame): the measurements
+    the heuristic agents work from (:func:`common.lib.perception.extents.object_extents`),
+    so that every provider reads the same inputs."""
+    if scene is None:
+        return "(no depth measurements with this request)"
+    lines = []
+    for label in labels:
+        if label in NOT_RESTING:
+            continue
+        try:
+            extents = object_extents(scene, label)
+        except GroundingError as exc:
+            lines.append(f"- {label}: not measured ({exc.message})")
+            continue
+        x, y, z = extents.center
+        long_side = math.degrees(extents.width_yaw + math.pi / 2) % 180.0
+        lines.append(
+            f"- {label}: centre ({x:.3f}, {y:.3f}, {z:.3f}) m; footprint "
+            f"{extents.length_m * 100:.1f} × {extents.width_m * 100:.1f} cm, its long side "
+            f"{long_side:.0f}° from world_x towards world_y; top {extents.top_z:.3f} m, "
+            f"{extents.height_m * 100:.1f} cm above the surface it stands on (z "
+            f"{extents.support_z:.3f} m)"
+        )
+    return "\n".join(lines) if lines else "(no objects measured)"
 
 
 def render_decomposition(decomposition: Decomposition) -> str:
@@ -350,6 +379,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "instruction": inputs.instruction.strip(),
         "scene_labels": ", ".join(labels) or "(none)",
         "robot_state": robot_summary(inputs.observation),
+        "scene_facts": scene_facts(inputs.scene, labels),
         "image_size": f"{width}×{height}",
         **_role_slots(spec, inputs),
     }

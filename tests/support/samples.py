@@ -210,6 +210,17 @@ def decomposition() -> skill.Decomposition:
     )
 
 
+def lifted_skill_of(subtasks: skill.Decomposition) -> skill.LiftedSkill:
+    """:func:`lifted_skill`'s first steps named after ``subtasks``, one each (the answer a
+    Skill Generator asked for those subtasks must give)."""
+    sample = lifted_skill()
+    steps = [
+        step.model_copy(update={"subtask": subtask.name})
+        for step, subtask in zip(sample.steps, subtasks.subtasks, strict=False)
+    ]
+    return sample.model_copy(update={"steps": steps})
+
+
 def full_artifact() -> artifact.Artifact:
     return artifact.Artifact(**header().model_dump(), content=decomposition())
 

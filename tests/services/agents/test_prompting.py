@@ -13,13 +13,22 @@ from common.contracts.controllers import CONTROLLER_TYPES
 from common.contracts.errors import AgentError, ConfigError
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.lib.control.controllers import CONTROLLERS
+from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import ImagePart, TextPart
 from common.lib.providers.heuristic import HeuristicProvider
 from common.lib.providers.images import observation_png, sha256_hex
+from common.runtime.scene_views import as_seen
 from services.agents import prompting
 from services.agents.prompting import AgentInputs, build_request, fill
 from services.agents.roles import LIBRARY_FILE, ROLES
-from tests.support.samples import decomposition, lifted_skill, observation_sample
+from services.sim_robot.sim import SimRobot
+from tests.services.agents.scenes import render
+from tests.support.samples import (
+    decomposition,
+    lifted_skill,
+    lifted_skill_of,
+    observation_sample,
+)
 
 INSTRUCTION = "Put the ball into the basket"
 
@@ -185,12 +194,8 @@ def test_the_image_is_the_observation_rgb_exactly():
 def test_skill_generator_answers_are_checked_against_the_subtasks():
     request = build_request("skill_generator", inputs())
     wanted = [s.name for s in decomposition().subtasks]
-    steps = [
-        step.model_copy(update={"subtask": name})
-        for step, name in zip(lifted_skill().steps, wanted, strict=False)
-    ]
-    skill = lifted_skill().model_copy(update={"steps": steps})
-    assert len(steps) == len(wanted) >= 2
+    skill = lifted_skill_of(decomposition())
+    assert [step.subtask for step in skill.steps] == wanted
     assert request.check is not None and request.check(skill) is None
 
     renamed = skill.model_copy(deep=True)
@@ -229,3 +234,22 @@ def test_the_answer_s_token_budget_grows_with_the_subtasks_and_the_placeholders(
     setter = build_request("parameter_setter", inputs())
     assert setter.output_tokens == 300 + 80 * len(lifted_skill().parameters)
     assert build_request("task_decomposer", inputs()).output_tokens == 0
+
+
+def test_every_prompt_carries_what_depth_measures_of_each_object():
+    with SimRobot() as robot:
+        scene = render(robot, "ball_basket", seed=4)
+    truth = scene.truth.ground_truth_keypoints()["ball_body_center"]
+    observation = as_seen(scene.observation, 0.0)
+    measured = dataclasses.replace(inputs(), observation=observation, scene=SceneCloud(observation))
+    for role in ROLES:
+        user = "\n".join(
+            part.text
+            for part in build_request(role, measured).messages[0].parts
+            if isinstance(part, TextPart)
+        )
+        (ball,) = re.findall(r"- ball: centre \(([-\d.]+), ([-\d.]+), ([-\d.]+)\) m", user)
+        assert np.linalg.norm(np.array(ball, float) - truth) < 0.015, role
+        assert "- basket: centre (" in user and "- table" not in user
+    unmeasured = build_request("skill_generator", inputs()).messages[0].parts[0].text
+    assert "(no depth measurements with this request)" in unmeasured

@@ -18,7 +18,7 @@ from services.agents.prompting import AgentInputs, build_request
 from services.agents.roles import ROLES, role_for_stage, role_provider, role_spec
 from tests.common.lib.providers.dialects import OPENAI
 from tests.common.lib.providers.fake_api import FakeApi
-from tests.support.samples import decomposition, lifted_skill, observation_sample
+from tests.support.samples import decomposition, lifted_skill_of, observation_sample
 
 SETTINGS_FILE = """
 [agents.task_decomposer]
@@ -110,12 +110,12 @@ def test_skill_generator_request_through_the_openai_sdk(monkeypatch):
         AgentInputs("Put the ball into the basket", observation_sample(), decomposition()),
     )
     with FakeApi(OPENAI.path) as api:
-        answer = lifted_skill().model_dump(mode="json")
+        answer = lifted_skill_of(decomposition()).model_dump(mode="json")
         api.enqueue(OPENAI.answer(answer, "LiftedSkill"))
         with OPENAI.provider("skill_generator", OPENAI.settings(api)) as provider:
             completion = provider.complete(request)
 
-    assert completion.value == lifted_skill()
+    assert completion.value == lifted_skill_of(decomposition())
     body = api.received[0].body
     assert OPENAI.schema(body) == LiftedSkill.model_json_schema()
     assert "You are the Skill Generator" in OPENAI.system_text(body)
