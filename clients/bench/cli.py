@@ -32,8 +32,9 @@ from clients.bench.trials import (
 from common.contracts.errors import Gta2Error
 from common.contracts.messages import SkillSave
 from common.contracts.perturbations import SUITE
-from common.contracts.stages import PROVIDER_ROLES
+from common.contracts.stages import AGENT_STAGES, PROVIDER_ROLES
 from common.contracts.tasks import select_tasks
+from common.lib.providers.config import role_settings
 from common.runtime.bus import Bus
 from common.runtime.client import Gta2Client
 from common.runtime.settings import REPO_ROOT, Settings, load_settings
@@ -127,12 +128,28 @@ def _name(args: argparse.Namespace) -> str:
     return f"{tasks}_{conditions}_s{args.seeds}_t{args.trials}_r{args.refine}{variant}"
 
 
+def _overrides(args: argparse.Namespace) -> dict:
+    return role_overrides(args.model, "model", role_overrides(args.provider, "provider"))
+
+
+def agent_roles(args: argparse.Namespace) -> dict[str, str]:
+    """Each language role's provider as the bench's deployment runs it: ``provider (model)``
+    and the server's address where one is set (a local server, e.g. a scripted one)."""
+    settings = load_settings() if args.use_running else load_settings(**_overrides(args))
+    described = {}
+    for spec in AGENT_STAGES:
+        config = role_settings(settings, spec.role)
+        text = config.provider + (f" ({config.model})" if config.model else "")
+        described[spec.role] = text + (f" at {config.base_url}" if config.base_url else "")
+    return described
+
+
 @contextlib.contextmanager
 def _deployment(args: argparse.Namespace, out: Path) -> Iterator[Settings]:
     if args.use_running:
         yield load_settings()
         return
-    overrides = role_overrides(args.model, "model", role_overrides(args.provider, "provider"))
+    overrides = _overrides(args)
     with private_deployment(
         out / "deployment", args.parallel, overrides, secure=args.secure
     ) as settings:
@@ -214,6 +231,7 @@ def run(args: argparse.Namespace) -> int:
         rounds=args.refine,
         title=f"gta2 benchmark — {bench}",
         throughput=throughput,
+        roles=agent_roles(args),
     )
     print(report.read_text())
     print(

@@ -255,8 +255,9 @@ def markdown(
     perf: dict[str, Any],
     *,
     title: str,
+    roles: dict[str, str] | None = None,
 ) -> str:
-    """The report as Markdown."""
+    """The report as Markdown; ``roles``: each agent role's provider, as the runs used it."""
     conditions = list(dict.fromkeys(r.condition for r in rows)) or conditions_of(results)
     lines = [
         f"# {title}",
@@ -265,6 +266,8 @@ def markdown(
         "noisy camera with calibration error, D435-class depth, a detector, clutter).",
         "",
     ]
+    if roles:
+        lines += ["Agents: " + "; ".join(f"{r} {p}" for r, p in roles.items()) + ".", ""]
     if rows:
         lines += [
             *_success_table(rows, rounds),
@@ -494,9 +497,11 @@ def write_report(
     rounds: int,
     title: str,
     throughput: Throughput | None = None,
+    roles: dict[str, str] | None = None,
 ) -> Path:
     """``report.json``, ``report.md`` and ``success.png`` in ``out``; returns the Markdown path.
-    ``throughput``: what this invocation ran, when it ran any."""
+    ``throughput``: what this invocation ran, when it ran any; ``roles``: each agent role's
+    provider (see :func:`markdown`)."""
     rows = task_rows(results, rounds)
     perf = performance(results, throughput)
     out.mkdir(parents=True, exist_ok=True)
@@ -505,6 +510,7 @@ def write_report(
             {
                 "title": title,
                 "rounds": rounds,
+                "roles": roles or {},
                 "tasks": [asdict(r) for r in rows],
                 "performance": perf,
                 "grounding_error": grounding_error_rows(results),
@@ -518,5 +524,5 @@ def write_report(
     if rows:
         chart(rows, out / "success.png", title=title)
     path = out / "report.md"
-    path.write_text(markdown(rows, results, rounds, perf, title=title))
+    path.write_text(markdown(rows, results, rounds, perf, title=title, roles=roles))
     return path

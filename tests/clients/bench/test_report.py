@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 from datetime import timedelta
 
 import pytest
 from PIL import Image
 
 from clients.bench.attribution import attribute
+from clients.bench.cli import agent_roles
 from clients.bench.report import write_report
 from clients.bench.trials import (
     ResultLog,
@@ -212,3 +215,26 @@ def test_report_sets_the_modes_side_by_side_and_the_perturbations_apart(tmp_path
     assert "| basket_moved | ball_basket | 0 (1) | 100 (2) |" in text
     assert "| **all** | | **0.0** (1) | **100.0** (2) |" in text
     assert "median 0.30 s" in text and "6 points" in text
+
+
+def test_report_names_each_agent_role_s_provider(tmp_path, monkeypatch):
+    monkeypatch.setenv("GTA2_AGENTS__SKILL_GENERATOR__BASE_URL", "http://127.0.0.1:8123")
+    args = argparse.Namespace(
+        use_running=False,
+        provider=["skill_generator=anthropic"],
+        model=["skill_generator=claude-test"],
+    )
+    roles = agent_roles(args)
+    assert roles == {
+        "task_decomposer": "heuristic",
+        "skill_generator": "anthropic (claude-test) at http://127.0.0.1:8123",
+        "parameter_setter": "heuristic",
+    }
+    path = write_report(
+        [result("ball_basket", 1, True)], tmp_path, rounds=0, title="r", roles=roles
+    )
+    assert (
+        "Agents: task_decomposer heuristic; skill_generator anthropic (claude-test) at "
+        "http://127.0.0.1:8123; parameter_setter heuristic." in path.read_text()
+    )
+    assert json.loads((tmp_path / "report.json").read_text())["roles"] == roles
