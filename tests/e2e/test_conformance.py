@@ -29,6 +29,7 @@ from tests.support.scripted_model import (
     conformance_scenes,
     conformance_skill,
     finished_run,
+    skill_for,
     started_cell,
 )
 
@@ -202,3 +203,19 @@ def test_gta2_prompt_prints_what_the_sdk_sent(cell):
     assert dialect.texts(dialect.turns(printed)[0]) == dialect.texts(dialect.turns(received)[0])
     assert image in json.dumps(printed) and image not in json.dumps(received)
     assert sha256_hex(dialect.images(dialect.turns(received)[0])[0]) == image
+
+
+@pytest.mark.parametrize(
+    ("labels", "scene"),
+    [
+        ("ball, basket, robot, table", "ball_basket"),
+        ("ball, basket, robot, table, wall", "ball_basket_obstacle"),
+    ],
+)
+def test_the_conformance_server_tells_the_scene_from_the_request(labels, scene):
+    text = (
+        'Instruction: "Put the ball into the basket"\n\n'
+        f"Objects the camera's segmentation reports: {labels}.\n"
+    )
+    assert skill_for(text) == conformance_skill(scene)
+    assert skill_for("no instruction here") is None

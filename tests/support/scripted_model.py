@@ -14,7 +14,10 @@ values, in the prompts' vocabulary.
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import json
+import re
 import threading
 from collections import defaultdict, deque
 from collections.abc import Iterator
@@ -27,7 +30,7 @@ from common.contracts.messages import RunDetail
 from common.contracts.robot import SensingCondition
 from common.runtime.client import Gta2Client
 from services.agents.roles import ROLES
-from tests.common.lib.providers.dialects import Dialect
+from tests.common.lib.providers.dialects import DIALECTS, Dialect
 from tests.common.lib.providers.fake_api import FakeApi, Received, Scripted
 from tests.support.deployment import Deployment, ServiceProcess, wait_alive
 
@@ -60,9 +63,9 @@ def conformance_skill(scene: str) -> dict[str, Any]:
 class ScriptedModel:
     """One wire API's server answering every agent role from per-schema queues."""
 
-    def __init__(self, dialect: Dialect) -> None:
+    def __init__(self, dialect: Dialect, port: int = 0) -> None:
         self.dialect = dialect
-        self.api = FakeApi(dialect.path, responder=self._respond)
+        self.api = FakeApi(dialect.path, responder=self._respond, port=port)
         self.queues: dict[str, deque[Any]] = defaultdict(deque)
         self.standing: dict[str, Any] = {}
         """Per schema, the answer given whenever its queue is empty."""
@@ -189,3 +192,67 @@ def finished_run(
         request = TaskRequest(instruction=instruction, scene=scene, seed=seed, condition=condition)
         run_id = client.submit(request)
         yield client, run_id, client.wait(run_id, timeout_s=RUN_TIMEOUT_S)
+
+
+_INSTRUCTION = re.compile(r'Instruction: "(.*?)"')
+_LABELS = re.compile(r"Objects the camera's segmentation reports: (.*?)\.\n")
+
+
+def skill_for(text: str) -> dict[str, Any] | None:
+    """The conformance skill a request's user text asks for: the instruction's, and of two
+    with the same instruction the one using more of the objects the camera reports."""
+    instruction = _INSTRUCTION.search(text)
+    labels = _LABELS.search(text)
+    if instruction is None:
+        return None
+    seen = {label.replace(" ", "_") for label in (labels.group(1) if labels else "").split(", ")}
+    best, best_used = None, -1
+    for scene in conformance_scenes():
+        skill = conformance_skill(scene)
+        if skill["instruction"] != instruction.group(1):
+            continue
+        named = json.dumps(skill["lifted_skill"])
+        used = {label for label in seen if f'"{label}_' in named or f"({label}_" in named}
+        if all(f"{label}_" not in named for label in seen - used) and len(used) > best_used:
+            best, best_used = skill, len(used)
+    return best
+
+
+class ConformanceServer(ScriptedModel):
+    """A scripted model that answers any run of a conformance scene: each request gets the
+    part of the scene's skill its schema asks for, the scene told by the request's text."""
+
+    def _respond(self, received: Received) -> Scripted:
+        schema = self.dialect.schema(received.body).get("title", "")
+        stage = next((s for s, name in SCHEMA_OF_STAGE.items() if name == schema), None)
+        turns = self.dialect.turns(received.body)
+        text = "\n".join(t for t in self.dialect.texts(turns[0])) if turns else ""
+        skill = skill_for(text)
+        if stage is None or skill is None:
+            return self.dialect.error(400, "invalid_request_error", "no conformance skill asked")
+        with self._lock:
+            self.asked.append(schema)
+        return self.dialect.answer(skill[stage], schema)
+
+
+def main() -> int:
+    """Serve the conformance skills over one wire API until interrupted, for ``gta2 bench``
+    through the LLM path: ``python -m tests.support.scripted_model anthropic --port 8123``."""
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("dialect", choices=[d.name for d in DIALECTS])
+    parser.add_argument("--port", type=int, default=0, help="loopback port (default: any)")
+    args = parser.parse_args()
+    dialect = next(d for d in DIALECTS if d.name == args.dialect)
+    with ConformanceServer(dialect, port=args.port) as server:
+        print(
+            f"serving {dialect.name} at {server.api.base_url}{dialect.base_path} "
+            f"(model {dialect.model}; scenes {', '.join(conformance_scenes())})",
+            flush=True,
+        )
+        with contextlib.suppress(KeyboardInterrupt):
+            threading.Event().wait()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

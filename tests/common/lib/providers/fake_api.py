@@ -46,14 +46,14 @@ class FakeApi:
     """A threaded HTTP server on 127.0.0.1 answering POSTs from a script, or from a
     ``responder`` that chooses each reply from the request."""
 
-    def __init__(self, path: str, responder: Responder | None = None) -> None:
+    def __init__(self, path: str, responder: Responder | None = None, port: int = 0) -> None:
         self.path = path
         self.responder = responder
         self.script: deque[Scripted] = deque()
         self.received: list[Received] = []
         self.released = threading.Event()
         self._lock = threading.Lock()
-        self._server = ThreadingHTTPServer(("127.0.0.1", 0), self._handler_class())
+        self._server = ThreadingHTTPServer(("127.0.0.1", port), self._handler_class())
         self._server.daemon_threads = True
         self._thread = threading.Thread(
             target=self._server.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True
