@@ -112,6 +112,11 @@ class AgentsSettings(BaseModel):
     task_decomposer: RoleSettings = RoleSettings()
     skill_generator: RoleSettings = RoleSettings()
     parameter_setter: RoleSettings = RoleSettings()
+    skill_generator_requests: Literal["all", "per_subtask"] = Field(
+        default="all",
+        description="ask the Skill Generator for every subtask's step at once, or one request "
+        "per subtask (the paper's way: each sees the steps already written)",
+    )
     max_repairs: int = Field(
         default=2,
         ge=0,

@@ -36,6 +36,7 @@ from common.lib.edits import apply_edit
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
 from common.lib.providers.replay import CallSource
+from common.lib.providers.retry import ChatProvider
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.scene_views import SceneViews
@@ -44,7 +45,7 @@ from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.agents.heuristic import HEURISTICS
-from services.agents.prompting import AgentInputs, build_request, render_prompt
+from services.agents.prompting import AgentInputs, append_steps, build_request, render_prompt
 from services.agents.roles import ROLES, RoleSpec, role_provider
 
 
@@ -91,6 +92,33 @@ class AgentRole:
             scene=view.cloud,
         )
 
+    def asks_per_subtask(self) -> bool:
+        """True when this Skill Generator asks one request per subtask: set so, and on a
+        language model (rules write every step at once)."""
+        return (
+            self.spec.name == "skill_generator"
+            and self.service.settings.agents.skill_generator_requests == "per_subtask"
+            and isinstance(self.provider, ChatProvider)
+        )
+
+    def _per_subtask(self, inputs: AgentInputs) -> StageOutput:
+        """One request per subtask, each with the steps already written (the paper's way)."""
+        assert inputs.decomposition is not None
+        written: LiftedSkill | None = None
+        calls = []
+        for index in range(len(inputs.decomposition.subtasks)):
+            ask = dataclasses.replace(inputs, subtask=index, written=written)
+            self.completions += 1
+            completion = self.provider.complete(build_request(self.spec.name, ask))
+            calls.extend(completion.calls)
+            written = append_steps(written, completion.value)
+        return StageOutput(
+            content=written,
+            provider=completion.provider,
+            model=completion.model,
+            calls=calls,
+        )
+
     def process(self, item: WorkItem) -> StageOutput:
         """The stage output for one work item (see the module docstring)."""
         feedback = item.feedback
@@ -103,6 +131,8 @@ class AgentRole:
         if feedback is not None and feedback.text:
             previous = self.service.store.read(item.run_id, self.spec.stage).content
             inputs = dataclasses.replace(inputs, previous=previous, feedback=feedback.text)
+        elif self.asks_per_subtask():
+            return self._per_subtask(inputs)
         self.completions += 1
         completion = self.provider.complete(build_request(self.spec.name, inputs))
         return StageOutput(

@@ -69,6 +69,9 @@ class AgentInputs:
     ``previous`` is the role's earlier output and ``feedback`` the user's text about it
     (refinement: give both). The Skill Generator needs ``decomposition``, the Parameter
     Setter ``lifted_skill``; ``safety`` is the envelope the Parameter Setter must respect.
+    ``subtask`` (0-based) asks the Skill Generator for that subtask's step only, ``written``
+    being the steps already written for the earlier ones (``agents.skill_generator_requests
+    = "per_subtask"``).
     ``scene`` is the observation's back-projection when the caller keeps one: the heuristic
     roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``).
     """
@@ -81,6 +84,8 @@ class AgentInputs:
     feedback: str | None = None
     safety: SafetyEnvelope = field(default_factory=SafetyEnvelope)
     scene: SceneCloud | None = None
+    subtask: int | None = None
+    written: LiftedSkill | None = None
 
 
 def read_sections(path: Path) -> dict[str, str]:
@@ -297,21 +302,53 @@ def answer_tokens(role: str, inputs: AgentInputs) -> int:
         return 0
     base, per_item = ANSWER_TOKENS[role]
     if role == "skill_generator" and inputs.decomposition is not None:
-        return base + per_item * len(inputs.decomposition.subtasks)
+        steps = 1 if inputs.subtask is not None else len(inputs.decomposition.subtasks)
+        return base + per_item * steps
     if role == "parameter_setter" and inputs.lifted_skill is not None:
         return base + per_item * len(inputs.lifted_skill.parameters)
     return 0
 
 
-def steps_against_subtasks(decomposition: Decomposition) -> Callable[[LiftedSkill], str | None]:
-    """The check of a Skill Generator answer: one step per subtask, same names, same order
-    (the problem in words, or None)."""
+def conflicts(written: LiftedSkill, step: LiftedSkill) -> str | None:
+    """A placeholder ``step`` declares otherwise than the steps already ``written`` do."""
+    before = {p.name: p for p in written.parameters}
+    clashes = [
+        f"${p.name} is declared as {p.quantity} ({p.shape}) here but as "
+        f"{before[p.name].quantity} ({before[p.name].shape}) in an earlier step"
+        for p in step.parameters
+        if p.name in before
+        and (p.quantity, p.shape) != (before[p.name].quantity, before[p.name].shape)
+    ]
+    if not clashes:
+        return None
+    return "; ".join(clashes) + ": reuse a name only for the same quantity, or choose another"
+
+
+def append_steps(written: LiftedSkill | None, step: LiftedSkill) -> LiftedSkill:
+    """The steps ``written`` so far followed by ``step``'s, each placeholder declared once."""
+    if written is None:
+        return step
+    declared = {p.name for p in written.parameters}
+    return LiftedSkill(
+        steps=[*written.steps, *step.steps],
+        parameters=[*written.parameters, *(p for p in step.parameters if p.name not in declared)],
+    )
+
+
+def steps_against_subtasks(
+    decomposition: Decomposition, subtask: int | None = None, earlier: LiftedSkill | None = None
+) -> Callable[[LiftedSkill], str | None]:
+    """The check of a Skill Generator answer: one step per subtask asked for (all, or the
+    one ``subtask``), same names, same order, and no placeholder declared otherwise than in
+    the ``earlier`` steps (the problem in words, or None)."""
     wanted = [s.name for s in decomposition.subtasks]
+    if subtask is not None:
+        wanted = wanted[subtask : subtask + 1]
 
     def check(skill: LiftedSkill) -> str | None:
         written = [step.subtask for step in skill.steps]
         if written == wanted:
-            return None
+            return conflicts(earlier, skill) if earlier is not None else None
         unknown = [name for name in written if name not in wanted]
         missing = [name for name in wanted if name not in written]
         details = []
@@ -331,11 +368,35 @@ def steps_against_subtasks(decomposition: Decomposition) -> Callable[[LiftedSkil
     return check
 
 
+def what_to_write(inputs: AgentInputs) -> str:
+    """The Skill Generator's task: every step, or one subtask's step after those written."""
+    if inputs.subtask is None:
+        return "Write the lifted skill: one step per subtask, with the same names."
+    assert inputs.decomposition is not None
+    name = inputs.decomposition.subtasks[inputs.subtask].name
+    text = (
+        f"Write only the step of subtask {inputs.subtask + 1}, {name}: a lifted skill with that "
+        "one step and the placeholders it uses."
+    )
+    if inputs.written is not None and inputs.written.steps:
+        declared = ", ".join(f"${p.name} ({p.quantity})" for p in inputs.written.parameters)
+        text += (
+            " The steps of the earlier subtasks, already written:\n"
+            + render_lifted_skill(inputs.written)
+            + f"\nTheir placeholders: {declared or 'none'}. Reuse a placeholder's name where "
+            "your step means the same quantity, and declare it again as it is declared there."
+        )
+    return text
+
+
 def _role_slots(spec: RoleSpec, inputs: AgentInputs) -> dict[str, str]:
     if spec.name == "skill_generator":
         if inputs.decomposition is None:
             raise AgentError("the Skill Generator needs the decomposition; none was given")
-        return {"decomposition": render_decomposition(inputs.decomposition)}
+        return {
+            "decomposition": render_decomposition(inputs.decomposition),
+            "what_to_write": what_to_write(inputs),
+        }
     if spec.name == "parameter_setter":
         if inputs.lifted_skill is None:
             raise AgentError("the Parameter Setter needs the lifted skill; none was given")
@@ -403,7 +464,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
     }
     check = None
     if spec.name == "skill_generator" and inputs.decomposition is not None:
-        check = steps_against_subtasks(inputs.decomposition)
+        check = steps_against_subtasks(inputs.decomposition, inputs.subtask, inputs.written)
     return CompletionRequest(
         role=spec.name,
         system=system,

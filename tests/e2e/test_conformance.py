@@ -19,6 +19,7 @@ from collections.abc import Iterator
 import pytest
 
 from common.contracts.messages import RunDetail
+from common.contracts.skill import LiftedSkill
 from common.lib.providers.images import sha256_hex
 from common.runtime.client import Gta2Client
 from services.agents.roles import ROLES
@@ -219,3 +220,26 @@ def test_the_conformance_server_tells_the_scene_from_the_request(labels, scene):
     )
     assert skill_for(text) == conformance_skill(scene)
     assert skill_for("no instruction here") is None
+
+
+def test_conformance_skill_generator_asked_one_subtask_at_a_time(cell):
+    """With ``agents.skill_generator_requests = per_subtask`` the Skill Generator is asked
+    once per subtask, each request showing the steps already written; the joined skill is the
+    whole one and runs to success."""
+    scene, dialect = CASES[-1]
+    skill = conformance_skill(scene)
+    model = cell.serve(dialect, GTA2_AGENTS__SKILL_GENERATOR_REQUESTS="per_subtask")
+    model.queue("decomposition", skill["decomposition"])
+    model.always("lifted_skill", skill["lifted_skill"])
+    model.queue("parameters", skill["parameters"])
+    with finished_run(cell, scene) as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
+        joined = client.store.read(run_id, "lifted_skill")
+    steps = len(skill["decomposition"]["subtasks"])
+    assert model.asked.count("LiftedSkill") == len(joined.provenance.calls) == steps
+    whole = LiftedSkill.model_validate(skill["lifted_skill"])
+    assert joined.content.steps == whole.steps
+    assert {p.name for p in joined.content.parameters} == {p.name for p in whole.parameters}
+    asked = dialect_texts(model, "LiftedSkill")
+    assert f"Write only the step of subtask {steps}, " in asked[-1]
+    assert "already written" in asked[-1] and "already written" not in asked[0]

@@ -119,6 +119,10 @@ class ScriptedModel:
             return self.dialect.error(400, "invalid_request_error", message)
         if isinstance(answer, Scripted):
             return answer
+        turns = self.dialect.turns(received.body)
+        asked = _ONE_STEP.search("\n".join(self.dialect.texts(turns[0]))) if turns else None
+        if asked is not None and schema == "LiftedSkill":
+            answer = one_step(answer, asked.group(1))
         return self.dialect.answer(answer, schema)
 
     def environment(self, *, timeout_s: float = 30.0) -> dict[str, str]:
@@ -139,15 +143,19 @@ class Cell:
         self.deployment = deployment
         self.agents: ServiceProcess | None = None
         self.model: ScriptedModel | None = None
+        self.extra: dict[str, str] = {}
 
-    def serve(self, dialect: Dialect) -> ScriptedModel:
-        """The scripted model for ``dialect``, with an agents service using it for every role."""
-        if self.model is not None and self.model.dialect == dialect:
+    def serve(self, dialect: Dialect, **extra: str) -> ScriptedModel:
+        """The scripted model for ``dialect``, with an agents service using it for every role
+        (and the settings variables ``extra``)."""
+        if self.model is not None and self.model.dialect == dialect and self.extra == extra:
             self.model.reset()
             return self.model
         self.close_agents()
         self.model = ScriptedModel(dialect).__enter__()
-        self.agents = self.deployment.start("agents", env=self.model.environment())
+        self.extra = extra
+        env = self.model.environment() | extra
+        self.agents = self.deployment.start("agents", env=env)
         with self.deployment.bus() as bus:
             wait_alive(bus, "agents", timeout_s=60)
         return self.model
@@ -195,6 +203,20 @@ def finished_run(
 
 
 _INSTRUCTION = re.compile(r'Instruction: "(.*?)"')
+_ONE_STEP = re.compile(r"Write only the step of subtask \d+, ([a-z0-9_]+):")
+
+
+def one_step(lifted: dict[str, Any], subtask: str) -> dict[str, Any]:
+    """The part of a whole lifted skill (JSON) a per-subtask request asks for: that step and
+    the placeholders it uses."""
+    (step,) = [s for s in lifted["steps"] if s["subtask"] == subtask]
+    used = set(re.findall(r'"\$([a-z0-9_]+)"', json.dumps(step)))
+    return {
+        "steps": [step],
+        "parameters": [p for p in lifted["parameters"] if p["name"] in used],
+    }
+
+
 _LABELS = re.compile(r"Objects the camera's segmentation reports: (.*?)\.\n")
 
 

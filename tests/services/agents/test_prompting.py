@@ -253,3 +253,36 @@ def test_every_prompt_carries_what_depth_measures_of_each_object():
         assert "- basket: centre (" in user and "- table" not in user
     unmeasured = build_request("skill_generator", inputs()).messages[0].parts[0].text
     assert "(no depth measurements with this request)" in unmeasured
+
+
+def test_a_per_subtask_request_asks_one_step_after_those_written():
+    first = lifted_skill_of(decomposition()).model_copy(deep=True)
+    first.steps = first.steps[:1]
+    first.parameters = [p for p in first.parameters if p.name in first.placeholders()]
+    ask = dataclasses.replace(inputs(), subtask=1, written=first)
+    request = build_request("skill_generator", ask)
+    text = request.messages[0].parts[-1].text
+    assert "Write only the step of subtask 2, grasp_ball:" in text
+    assert "already written" in text and "1. approach_ball" in text
+    assert request.output_tokens == 500 + 400
+    second = lifted_skill_of(decomposition()).model_copy(deep=True)
+    second.steps = second.steps[1:2]
+    second.parameters = [p for p in second.parameters if p.name in second.placeholders()]
+    assert request.check(second) is None
+    assert "steps that match no subtask: approach_ball" in request.check(first)
+    joined = prompting.append_steps(first, second)
+    assert [s.subtask for s in joined.steps] == ["approach_ball", "grasp_ball"]
+    assert len({p.name for p in joined.parameters}) == len(joined.parameters)
+
+
+def test_a_per_subtask_answer_may_not_redeclare_a_placeholder_otherwise():
+    first = lifted_skill_of(decomposition()).model_copy(deep=True)
+    first.steps = first.steps[:1]
+    name = first.placeholders()[0]
+    first.parameters = [p for p in first.parameters if p.name == name]
+    clash = first.model_copy(deep=True)
+    clash.steps[0].subtask = "grasp_ball"
+    clash.parameters[0].quantity = "time" if clash.parameters[0].quantity != "time" else "force"
+    problem = prompting.conflicts(first, clash)
+    assert f"${name} is declared as {clash.parameters[0].quantity}" in problem
+    assert prompting.conflicts(first, first) is None
