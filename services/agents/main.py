@@ -45,6 +45,7 @@ from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
 from services.agents.heuristic import HEURISTICS
+from services.agents.heuristic.parameter_setter import naming_rule
 from services.agents.prompting import AgentInputs, append_steps, build_request, render_prompt
 from services.agents.roles import ROLES, RoleSpec, role_provider
 
@@ -84,6 +85,7 @@ class AgentRole:
         if "lifted_skill" in versions:
             lifted = store.read(run_id, "lifted_skill", versions["lifted_skill"]).content
         return AgentInputs(
+            naming=self.service.naming if self.spec.name == "skill_generator" else "",
             instruction=instruction,
             observation=view.observation,
             decomposition=decomposition,  # type: ignore[arg-type]
@@ -156,6 +158,10 @@ class AgentsService(Service):
         self.hosted: dict[str, AgentRole] = {}
         self.workers: dict[str, StageWorker] = {}
         self.providers: dict[str, Provider] = {}
+        setter = role_settings(settings, "parameter_setter").provider
+        self.naming = naming_rule() if setter == "heuristic" else ""
+        """The placeholder naming rule a rule-based Parameter Setter needs (see
+        :func:`services.agents.heuristic.parameter_setter.naming_rule`)."""
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -205,6 +211,7 @@ class AgentsService(Service):
                 store=self.store,
                 process=hosted.process,
                 producer=f"agents/{role}/{self.instance}",
+                max_repairs=self.settings.agents.max_repairs,
             )
             self.hosted[role] = hosted
             self.workers[role] = worker

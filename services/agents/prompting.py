@@ -71,7 +71,8 @@ class AgentInputs:
     Setter ``lifted_skill``; ``safety`` is the envelope the Parameter Setter must respect.
     ``subtask`` (0-based) asks the Skill Generator for that subtask's step only, ``written``
     being the steps already written for the earlier ones (``agents.skill_generator_requests
-    = "per_subtask"``).
+    = "per_subtask"``). ``naming`` is the rule the Parameter Setter's placeholder names must
+    follow, when it has one (a rule-based setter beside a language-model Skill Generator).
     ``scene`` is the observation's back-projection when the caller keeps one: the heuristic
     roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``).
     """
@@ -86,6 +87,7 @@ class AgentInputs:
     scene: SceneCloud | None = None
     subtask: int | None = None
     written: LiftedSkill | None = None
+    naming: str = ""
 
 
 def read_sections(path: Path) -> dict[str, str]:
@@ -370,8 +372,9 @@ def steps_against_subtasks(
 
 def what_to_write(inputs: AgentInputs) -> str:
     """The Skill Generator's task: every step, or one subtask's step after those written."""
+    naming = f"\n\n{inputs.naming}" if inputs.naming else ""
     if inputs.subtask is None:
-        return "Write the lifted skill: one step per subtask, with the same names."
+        return "Write the lifted skill: one step per subtask, with the same names." + naming
     assert inputs.decomposition is not None
     name = inputs.decomposition.subtasks[inputs.subtask].name
     text = (
@@ -386,7 +389,7 @@ def what_to_write(inputs: AgentInputs) -> str:
             + f"\nTheir placeholders: {declared or 'none'}. Reuse a placeholder's name where "
             "your step means the same quantity, and declare it again as it is declared there."
         )
-    return text
+    return text + naming
 
 
 def _role_slots(spec: RoleSpec, inputs: AgentInputs) -> dict[str, str]:

@@ -243,3 +243,26 @@ def test_conformance_skill_generator_asked_one_subtask_at_a_time(cell):
     asked = dialect_texts(model, "LiftedSkill")
     assert f"Write only the step of subtask {steps}, " in asked[-1]
     assert "already written" in asked[-1] and "already written" not in asked[0]
+
+
+def test_conformance_mixed_roles_agree_on_placeholder_names(cell):
+    """A language-model Skill Generator beside the rule-based Parameter Setter is told the
+    names that setter knows; a name it has no rule for goes back to the Skill Generator as
+    repair feedback, and the renamed skill runs to success with the rules' values."""
+    scene, dialect = CASES[0]
+    skill = conformance_skill(scene)
+    model = cell.serve(dialect, GTA2_AGENTS__PARAMETER_SETTER__PROVIDER="heuristic")
+    unknown = json.loads(json.dumps(skill["lifted_skill"]).replace("carry_height", "carry_gap"))
+    model.queue("decomposition", skill["decomposition"])
+    model.queue("lifted_skill", unknown, skill["lifted_skill"])
+    with finished_run(cell, scene) as (client, run_id, detail):
+        assert_succeeded(client, run_id, detail)
+        parameters = client.store.read(run_id, "parameters")
+    (repair,) = detail.feedback
+    assert (repair.stage, repair.origin) == ("lifted_skill", "repair")
+    assert "no rule for placeholder(s) $carry_gap" in repair.text
+    assert parameters.provenance.provider == "heuristic"
+    assert "ParameterAssignment" not in model.asked
+    first_request = dialect_texts(model, "LiftedSkill")[0]
+    assert "The Parameter Setter sets values by the placeholder's name" in first_request
+    assert "`approach_offset`" in first_request

@@ -97,6 +97,7 @@ class ScriptedModel:
             self.queues.clear()
             self.standing.clear()
             self.asked.clear()
+        self.api.forget()
 
     def queue_skill(self, skill: dict[str, Any]) -> None:
         """Queue a conformance skill's three answers."""

@@ -45,6 +45,18 @@ FALLBACKS: tuple[tuple[str, str, Any, str], ...] = (
 """(word in the name, quantity, default, unit) for placeholders no rule knows."""
 
 
+def naming_rule() -> str:
+    """The placeholder names this setter has values for, in words (for a Skill Generator
+    that is not rule-based writing for it)."""
+    defaults = ", ".join(f"`{word}` ({quantity})" for word, quantity, _v, _u in FALLBACKS)
+    return (
+        "The Parameter Setter sets values by the placeholder's name: use one of these stems, "
+        "or a stem followed by _<object> (`approach_offset_ball`): "
+        + ", ".join(f"`{stem}`" for stem in sorted(RULES))
+        + f". Another name gets a default only if it contains {defaults}."
+    )
+
+
 def stem_of(name: str) -> str | None:
     """The longest known stem that ``name`` is or starts with (``stem_…``)."""
     for stem in sorted(RULES, key=len, reverse=True):
@@ -119,6 +131,7 @@ def assign(
             + f"; it knows the stems {', '.join(sorted(RULES))} (a name may add _<object>) "
             "and defaults names containing " + ", ".join(sorted({f[0] for f in FALLBACKS})),
             hint=LLM_HINT.replace("{ROLE}", "PARAMETER_SETTER"),
+            cause="lifted_skill",  # the names are the Skill Generator's to change
         )
     return ParameterAssignment(
         values=values,

@@ -70,6 +70,12 @@ class FakeApi:
         with self._lock:
             self.script.extend(responses)
 
+    def forget(self) -> None:
+        """Drop the script and what was received so far."""
+        with self._lock:
+            self.script.clear()
+            self.received.clear()
+
     def bodies(self) -> list[Any]:
         """The JSON bodies received so far, in order."""
         with self._lock:
