@@ -41,6 +41,7 @@ from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
 from common.lib.control.features.state import HELD_CONVENTION, REFERENCE_CONVENTION
 from common.lib.perception.extents import NOT_RESTING, object_extents
+from common.lib.perception.held import held_label
 from common.lib.perception.keypoint_names import (
     CENTER_WORDS,
     FILLER_WORDS,
@@ -218,6 +219,7 @@ def scene_facts(scene: SceneCloud | None, labels: list[str]) -> str:
     so that every provider reads the same inputs."""
     if scene is None:
         return "(no depth measurements with this request)"
+    held = held_label(scene)
     lines = []
     for label in labels:
         if label in NOT_RESTING:
@@ -229,12 +231,17 @@ def scene_facts(scene: SceneCloud | None, labels: list[str]) -> str:
             continue
         x, y, z = extents.center
         long_side = math.degrees(extents.width_yaw + math.pi / 2) % 180.0
+        if label == held:
+            place = f"held in the gripper, its lowest point {extents.bottom_z:.3f} m up"
+        else:
+            place = (
+                f"{extents.height_m * 100:.1f} cm above the surface it stands on (z "
+                f"{extents.support_z:.3f} m)"
+            )
         lines.append(
             f"- {label}: centre ({x:.3f}, {y:.3f}, {z:.3f}) m; footprint "
             f"{extents.length_m * 100:.1f} × {extents.width_m * 100:.1f} cm, its long side "
-            f"{long_side:.0f}° from world_x towards world_y; top {extents.top_z:.3f} m, "
-            f"{extents.height_m * 100:.1f} cm above the surface it stands on (z "
-            f"{extents.support_z:.3f} m)"
+            f"{long_side:.0f}° from world_x towards world_y; top {extents.top_z:.3f} m, {place}"
         )
     return "\n".join(lines) if lines else "(no objects measured)"
 

@@ -286,3 +286,14 @@ def test_a_per_subtask_answer_may_not_redeclare_a_placeholder_otherwise():
     problem = prompting.conflicts(first, clash)
     assert f"${name} is declared as {clash.parameters[0].quantity}" in problem
     assert prompting.conflicts(first, first) is None
+
+
+def test_the_measured_facts_say_which_object_is_held():
+    with SimRobot() as robot:
+        scene = render(robot, "iron_tie", seed=4)
+    observation = as_seen(scene.observation, 0.0)
+    facts = prompting.scene_facts(SceneCloud(observation), prompting.scene_labels(observation))
+    (iron,) = [line for line in facts.splitlines() if line.startswith("- iron:")]
+    (tie,) = [line for line in facts.splitlines() if line.startswith("- tie:")]
+    assert "held in the gripper" in iron and "held" not in tie
+    assert "above the surface it stands on" in tie
