@@ -35,6 +35,7 @@ from common.contracts.stages import Stage
 from common.lib.edits import apply_edit
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
+from common.lib.providers.heuristic import HeuristicProvider
 from common.lib.providers.replay import CallSource
 from common.lib.providers.retry import ChatProvider
 from common.runtime.bus import Bus
@@ -86,6 +87,7 @@ class AgentRole:
             lifted = store.read(run_id, "lifted_skill", versions["lifted_skill"]).content
         return AgentInputs(
             naming=self.service.naming if self.spec.name == "skill_generator" else "",
+            measured=not isinstance(self.provider, HeuristicProvider),
             instruction=instruction,
             observation=view.observation,
             decomposition=decomposition,  # type: ignore[arg-type]

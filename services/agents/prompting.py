@@ -7,8 +7,11 @@ section is where the scene image goes. ``prompts/library.md`` supplies the share
 ``{{controller_library}}`` (Table II) and ``{{feature_vocabulary}}`` (Table I); their tables
 (``{{controller_table}}``, ``{{feature_table}}``) are built here from the rows each controller
 and feature kind declares (:mod:`common.lib.control.controllers`,
-:mod:`common.lib.control.features`), and ``{{part_vocabulary}}`` from the Vision Module's
-keypoint words (:mod:`common.lib.perception.keypoint_names`).
+:mod:`common.lib.control.features`), ``{{part_vocabulary}}`` from the Vision Module's
+keypoint words (:mod:`common.lib.perception.keypoint_names`) and ``{{conventions}}`` from
+:data:`CONVENTIONS`. The role sections' ``{{scene_facts}}`` is what depth measures of each
+object (:func:`scene_facts`); the Skill Generator's ``{{what_to_write}}`` asks for every step
+or one subtask's (:func:`what_to_write`).
 
 On refinement (``previous`` and ``feedback`` given) the refinement section is appended to the
 user message, carrying the role's previous output and the user's text feedback.
@@ -75,7 +78,9 @@ class AgentInputs:
     = "per_subtask"``). ``naming`` is the rule the Parameter Setter's placeholder names must
     follow, when it has one (a rule-based setter beside a language-model Skill Generator).
     ``scene`` is the observation's back-projection when the caller keeps one: the heuristic
-    roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``).
+    roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``)
+    unless ``measured`` is False (a provider that reads no prompt text skips their cost,
+    ≈ 60 ms per view).
     """
 
     instruction: str
@@ -89,6 +94,7 @@ class AgentInputs:
     subtask: int | None = None
     written: LiftedSkill | None = None
     naming: str = ""
+    measured: bool = True
 
 
 def read_sections(path: Path) -> dict[str, str]:
@@ -450,7 +456,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "instruction": inputs.instruction.strip(),
         "scene_labels": ", ".join(labels) or "(none)",
         "robot_state": robot_summary(inputs.observation),
-        "scene_facts": scene_facts(inputs.scene, labels),
+        "scene_facts": scene_facts(inputs.scene if inputs.measured else None, labels),
         "image_size": f"{width}×{height}",
         **_role_slots(spec, inputs),
     }
