@@ -111,20 +111,28 @@ class ScriptedModel:
 
     def _respond(self, received: Received) -> Scripted:
         schema = self.dialect.schema(received.body).get("title", "")
+        turns = self.dialect.turns(received.body)
+        text = "\n".join(self.dialect.texts(turns[0])) if turns else ""
         with self._lock:
             self.asked.append(schema)
-            queue = self.queues.get(schema)
-            answer = queue.popleft() if queue else self.standing.get(schema)
+        answer = self.pick(schema, text)
         if answer is None:
             message = f"no scripted answer for {schema!r}"
             return self.dialect.error(400, "invalid_request_error", message)
         if isinstance(answer, Scripted):
             return answer
-        turns = self.dialect.turns(received.body)
-        asked = _ONE_STEP.search("\n".join(self.dialect.texts(turns[0]))) if turns else None
+        asked = _ONE_STEP.search(text)
         if asked is not None and schema == "LiftedSkill":
             answer = one_step(answer, asked.group(1))
         return self.dialect.answer(answer, schema)
+
+    def pick(self, schema: str, text: str) -> Any:
+        """The answer to a request for ``schema`` whose user text is ``text``: the next
+        queued one, else the standing one (None: nothing scripted)."""
+        del text
+        with self._lock:
+            queue = self.queues.get(schema)
+            return queue.popleft() if queue else self.standing.get(schema)
 
     def environment(self, *, timeout_s: float = 30.0) -> dict[str, str]:
         """The variables that point every agent role of a service at this server."""
@@ -245,17 +253,10 @@ class ConformanceServer(ScriptedModel):
     """A scripted model that answers any run of a conformance scene: each request gets the
     part of the scene's skill its schema asks for, the scene told by the request's text."""
 
-    def _respond(self, received: Received) -> Scripted:
-        schema = self.dialect.schema(received.body).get("title", "")
+    def pick(self, schema: str, text: str) -> Any:
         stage = next((s for s, name in SCHEMA_OF_STAGE.items() if name == schema), None)
-        turns = self.dialect.turns(received.body)
-        text = "\n".join(t for t in self.dialect.texts(turns[0])) if turns else ""
         skill = skill_for(text)
-        if stage is None or skill is None:
-            return self.dialect.error(400, "invalid_request_error", "no conformance skill asked")
-        with self._lock:
-            self.asked.append(schema)
-        return self.dialect.answer(skill[stage], schema)
+        return skill[stage] if stage is not None and skill is not None else None
 
 
 def main() -> int:
