@@ -1,9 +1,9 @@
 """Artifacts: every stage's output, versioned and with lineage; errors and feedback.
 
-A run is a chain of artifacts ``request → observation → decomposition → lifted_skill →
-{parameters, grounding} → program → execution → evaluation``. Each artifact records the
-versions of the inputs it was computed from; a new version of a stage makes its downstream
-stale, upstream stays untouched.
+A run is a chain of artifacts ``request → observation → {scene_facts, decomposition} →
+lifted_skill → {parameters, grounding} → program → execution → evaluation``. Each artifact
+records the versions of the inputs it was computed from; a new version of a stage makes its
+downstream stale, upstream stays untouched.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from common.contracts.outcome import Evaluation, Execution
 from common.contracts.perturbations import perturbation
 from common.contracts.program import Program
 from common.contracts.robot import SEED_MAX, RegroundingMode, SensingCondition
+from common.contracts.scene import MeasuredScene
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.contracts.stages import Stage
 
@@ -77,6 +78,7 @@ class TaskRequest(Model):
 StageContent = Annotated[
     TaskRequest
     | Observation
+    | MeasuredScene
     | Decomposition
     | LiftedSkill
     | ParameterAssignment

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
-from common.contracts import artifact, messages, observation, outcome, program, robot, skill
+from common.contracts import (
+    artifact,
+    messages,
+    observation,
+    outcome,
+    program,
+    robot,
+    scene,
+    skill,
+)
 from common.contracts import grounding as grounding_schema
 from common.contracts.base import Model
 from common.contracts.errors import SchemaError, did_you_mean
@@ -21,6 +30,7 @@ _MODELS: tuple[type[Model], ...] = (
     artifact.ErrorRecord,
     artifact.Feedback,
     observation.Observation,
+    scene.MeasuredScene,
     skill.Decomposition,
     skill.LiftedSkill,
     skill.ParameterAssignment,

@@ -10,9 +10,12 @@ stage          service    role              inputs                       schema
 =============  =========  ================  ===========================  ===================
 request        store      client            —                            TaskRequest
 observation    sim_robot  robot             request                      Observation
+scene_facts    grounding  scene_measure     observation                  MeasuredScene
 decomposition  agents     task_decomposer   request, observation         Decomposition
-lifted_skill   agents     skill_generator   decomposition, observation   LiftedSkill
-parameters     agents     parameter_setter  lifted_skill, observation    ParameterAssignment
+lifted_skill   agents     skill_generator   decomposition, observation,  LiftedSkill
+                                            scene_facts
+parameters     agents     parameter_setter  lifted_skill, observation,   ParameterAssignment
+                                            scene_facts
 grounding      grounding  vision            lifted_skill, observation    Grounding
 program        compiler   compiler          lifted_skill, parameters,    Program
                                             grounding
@@ -21,7 +24,10 @@ evaluation     sim_robot  robot             execution                    Evaluat
 =============  =========  ================  ===========================  ===================
 
 The request is committed by the store when a client submits; observation and evaluation come
-from the robot driver (the simulator here).
+from the robot driver (the simulator here). The scene facts are the Vision Module's
+measurements of every visible object (:mod:`common.contracts.scene`), made while the Task
+Decomposer works: the Skill Generator and the Parameter Setter read the same ones whatever
+their provider.
 
 A new version of a stage makes every stage :func:`downstream` of it stale; upstream stages are
 kept. Roles with a swappable provider name where their provider settings live
@@ -40,6 +46,7 @@ from common.contracts.errors import ConfigError, did_you_mean
 Stage = Literal[
     "request",
     "observation",
+    "scene_facts",
     "decomposition",
     "lifted_skill",
     "parameters",
@@ -98,6 +105,15 @@ def _agent(
 STAGE_TABLE: tuple[StageSpec, ...] = (
     StageSpec("request", "store", "client", "Task request", (), "TaskRequest"),
     StageSpec("observation", "sim_robot", "robot", "Observation", ("request",), "Observation"),
+    StageSpec(
+        "scene_facts",
+        "grounding",
+        "scene_measure",
+        "Scene facts",
+        ("observation",),
+        "MeasuredScene",
+        aliases=("measured_scene",),
+    ),
     _agent(
         "decomposition",
         "task_decomposer",
@@ -109,14 +125,14 @@ STAGE_TABLE: tuple[StageSpec, ...] = (
         "lifted_skill",
         "skill_generator",
         "Skill Generator",
-        ("decomposition", "observation"),
+        ("decomposition", "observation", "scene_facts"),
         "LiftedSkill",
     ),
     _agent(
         "parameters",
         "parameter_setter",
         "Parameter Setter",
-        ("lifted_skill", "observation"),
+        ("lifted_skill", "observation", "scene_facts"),
         "ParameterAssignment",
     ),
     StageSpec(

@@ -38,7 +38,7 @@ from common.runtime.bus import Bus
 from common.runtime.lifetime import tie_to_parent
 from common.runtime.output import StageOutput
 from common.runtime.settings import Settings, load_settings, under_supervisor
-from common.runtime.stage_worker import StageWorker
+from common.runtime.stage_worker import Process, StageWorker
 from common.runtime.store_client import StoreClient
 
 LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s[%(process)d]: %(message)s"
@@ -224,11 +224,12 @@ class Service:
 
 
 class StageService(Service):
-    """A service that produces one stage of every run.
+    """A service that produces one stage of every run (or a few: :meth:`stage_processes`).
 
     Subclasses set ``stage`` and implement :meth:`process`; :meth:`prepare` builds what
-    ``process`` needs (providers, caches) before work starts. The :class:`StageWorker` finds
-    the work, commits outputs and error records, and catches up after a restart.
+    ``process`` needs (providers, caches) before work starts. A :class:`StageWorker` per
+    produced stage finds the work, commits outputs and error records, and catches up after a
+    restart.
     """
 
     stage: ClassVar[Stage]
@@ -236,6 +237,11 @@ class StageService(Service):
     def worker_options(self) -> dict[str, Any]:
         """Extra :class:`StageWorker` options (``partition``, ``robot_id``, ``attempts``…)."""
         return {}
+
+    def stage_processes(self) -> dict[Stage, Process]:
+        """Every stage this service produces → what makes one work item of it (by default
+        :attr:`stage`, made by :meth:`process`)."""
+        return {self.stage: self.process}
 
     def prepare(self, bus: Bus) -> None:
         """Build what :meth:`process` needs; ``self.store`` is ready."""
@@ -245,7 +251,7 @@ class StageService(Service):
         raise NotImplementedError
 
     def release(self) -> None:
-        """Free what :meth:`prepare` built (after the worker stopped)."""
+        """Free what :meth:`prepare` built (after the workers stopped)."""
 
     @property
     def producer(self) -> str:
@@ -255,39 +261,48 @@ class StageService(Service):
     def setup(self, bus: Bus) -> None:
         self.store = StoreClient(bus)
         self.prepare(bus)
-        self.worker = StageWorker(
-            stage=self.stage,
-            bus=bus,
-            store=self.store,
-            process=self.process,
-            producer=self.producer,
-            max_repairs=self.settings.agents.max_repairs,
-            **self.worker_options(),
-        )
-        self.worker.start()
+        self.workers = [
+            StageWorker(
+                stage=stage,
+                bus=bus,
+                store=self.store,
+                process=process,
+                producer=self.producer,
+                max_repairs=self.settings.agents.max_repairs,
+                **self.worker_options(),
+            )
+            for stage, process in self.stage_processes().items()
+        ]
+        for worker in self.workers:
+            worker.start()
 
     def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
         """Handler of ``run/*/*``: an input stage was committed (manifest ``subscribes``)."""
-        self.worker.on_announcement(announcement, key)
+        for worker in self.workers:
+            worker.on_announcement(announcement, key)
 
     def on_feedback(self, feedback: Feedback, key: str) -> None:
         """Handler of ``run/*/feedback/*``: feedback was committed (manifest ``subscribes``)."""
-        self.worker.on_feedback(feedback, key)
+        for worker in self.workers:
+            worker.on_feedback(feedback, key)
 
     def on_error(self, record: ErrorRecord, key: str) -> None:
         """Handler of ``run/*/error/*``: a stage failed (manifest ``subscribes``, where the
         stage's work waits for earlier runs)."""
-        self.worker.on_error(record, key)
+        for worker in self.workers:
+            worker.on_error(record, key)
 
     def catch_up(self) -> None:
-        self.worker.catch_up()
+        for worker in self.workers:
+            worker.catch_up()
 
     def teardown(self) -> None:
-        self.worker.stop()
+        for worker in self.workers:
+            worker.stop()
         self.release()
 
     def queue_depth(self) -> int:
-        return self.worker.queue_depth()
+        return sum(worker.queue_depth() for worker in self.workers)
 
 
 def run_service(service_cls: type[Service], argv: list[str] | None = None) -> int:

@@ -35,7 +35,6 @@ from common.contracts.stages import Stage
 from common.lib.edits import apply_edit
 from common.lib.providers.base import Provider
 from common.lib.providers.config import role_settings
-from common.lib.providers.heuristic import HeuristicProvider
 from common.lib.providers.replay import CallSource
 from common.lib.providers.retry import ChatProvider
 from common.runtime.bus import Bus
@@ -80,20 +79,22 @@ class AgentRole:
         """The role's inputs from the given versions of its input stages."""
         store = self.service.store
         view = self.service.views.get(run_id, versions["observation"])
-        decomposition = lifted = None
+        decomposition = lifted = facts = None
+        if "scene_facts" in versions:
+            facts = store.read(run_id, "scene_facts", versions["scene_facts"]).content
         if "decomposition" in versions:
             decomposition = store.read(run_id, "decomposition", versions["decomposition"]).content
         if "lifted_skill" in versions:
             lifted = store.read(run_id, "lifted_skill", versions["lifted_skill"]).content
         return AgentInputs(
             naming=self.service.naming if self.spec.name == "skill_generator" else "",
-            measured=not isinstance(self.provider, HeuristicProvider),
             instruction=instruction,
             observation=view.observation,
             decomposition=decomposition,  # type: ignore[arg-type]
             lifted_skill=lifted,  # type: ignore[arg-type]
             safety=self.service.settings.safety,
             scene=view.cloud,
+            scene_facts=facts,  # type: ignore[arg-type]
         )
 
     def asks_per_subtask(self) -> bool:

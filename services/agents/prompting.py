@@ -9,22 +9,23 @@ section is where the scene image goes. ``prompts/library.md`` supplies the share
 and feature kind declares (:mod:`common.lib.control.controllers`,
 :mod:`common.lib.control.features`), ``{{part_vocabulary}}`` from the Vision Module's
 keypoint words (:mod:`common.lib.perception.keypoint_names`) and ``{{conventions}}`` from
-:data:`CONVENTIONS`. The role sections' ``{{scene_facts}}`` is what depth measures of each
-object (:func:`scene_facts`); the Skill Generator's ``{{what_to_write}}`` asks for every step
-or one subtask's (:func:`what_to_write`).
+:data:`CONVENTIONS`. The Skill Generator's and the Parameter Setter's ``{{scene_facts}}`` is
+what depth measures of each object (the run's ``scene_facts`` artifact, :func:`scene_facts`);
+the Skill Generator's ``{{what_to_write}}`` asks for every step or one subtask's
+(:func:`what_to_write`).
 
 On refinement (``previous`` and ``feedback`` given) the refinement section is appended to the
 user message, carrying the role's previous output and the user's text feedback.
 
 The request's ``context`` holds the same inputs as objects for the heuristic provider:
 ``instruction`` (str), ``observation`` (Observation), ``labels`` (sorted visible labels),
-``decomposition``, ``lifted_skill``, ``previous`` (or None) and ``feedback`` (str or None).
+``decomposition``, ``lifted_skill``, ``previous`` (or None), ``feedback`` (str or None),
+``scene`` (the SceneCloud, or None) and ``scene_facts`` (the MeasuredScene, or None).
 """
 
 from __future__ import annotations
 
 import json
-import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -32,10 +33,11 @@ from pathlib import Path
 from typing import Any
 
 from common.contracts.base import Model
-from common.contracts.errors import AgentError, ConfigError, GroundingError, did_you_mean
+from common.contracts.errors import AgentError, ConfigError, did_you_mean
 from common.contracts.messages import PromptImage, PromptReply
 from common.contracts.observation import Observation
 from common.contracts.robot import SafetyEnvelope
+from common.contracts.scene import MeasuredScene
 from common.contracts.skill import Decomposition, LiftedSkill
 from common.contracts.stages import Stage
 from common.contracts.units import UNIT_FACTORS
@@ -43,8 +45,6 @@ from common.lib.control.controllers.axis_align import SIGN_CONVENTION
 from common.lib.control.controllers.registry import KINDS as CONTROLLER_KINDS
 from common.lib.control.features.registry import KINDS as FEATURE_KINDS
 from common.lib.control.features.state import HELD_CONVENTION, REFERENCE_CONVENTION
-from common.lib.perception.extents import NOT_RESTING, object_extents
-from common.lib.perception.held import held_label
 from common.lib.perception.keypoint_names import (
     CENTER_WORDS,
     FILLER_WORDS,
@@ -77,10 +77,10 @@ class AgentInputs:
     being the steps already written for the earlier ones (``agents.skill_generator_requests
     = "per_subtask"``). ``naming`` is the rule the Parameter Setter's placeholder names must
     follow, when it has one (a rule-based setter beside a language-model Skill Generator).
-    ``scene`` is the observation's back-projection when the caller keeps one: the heuristic
-    roles measure from it, and its measurements reach every prompt (``{{scene_facts}}``)
-    unless ``measured`` is False (a provider that reads no prompt text skips their cost,
-    ≈ 60 ms per view).
+    ``scene`` is the observation's back-projection when the caller keeps one (the heuristic
+    roles measure from it); ``scene_facts`` the Vision Module's measurements of every visible
+    object (the run's ``scene_facts`` artifact), shown to the Skill Generator and the
+    Parameter Setter (``{{scene_facts}}``) and read by their rules alike.
     """
 
     instruction: str
@@ -94,7 +94,7 @@ class AgentInputs:
     subtask: int | None = None
     written: LiftedSkill | None = None
     naming: str = ""
-    measured: bool = True
+    scene_facts: MeasuredScene | None = None
 
 
 def read_sections(path: Path) -> dict[str, str]:
@@ -219,37 +219,12 @@ def robot_summary(observation: Observation) -> str:
     return f"gripper (TCP) at x={x:.3f} m, y={y:.3f} m, z={z:.3f} m, finger opening {width:.1f} cm"
 
 
-def scene_facts(scene: SceneCloud | None, labels: list[str]) -> str:
-    """What depth says of each visible object, one line each (base frame): the measurements
-    the heuristic agents work from (:func:`common.lib.perception.extents.object_extents`),
-    so that every provider reads the same inputs."""
-    if scene is None:
+def scene_facts(facts: MeasuredScene | None) -> str:
+    """What depth says of each visible object, one line each (base frame): the run's
+    ``scene_facts`` artifact, the measurements the rule-based agents work from too."""
+    if facts is None:
         return "(no depth measurements with this request)"
-    held = held_label(scene)
-    lines = []
-    for label in labels:
-        if label in NOT_RESTING:
-            continue
-        try:
-            extents = object_extents(scene, label)
-        except GroundingError as exc:
-            lines.append(f"- {label}: not measured ({exc.message})")
-            continue
-        x, y, z = extents.center
-        long_side = math.degrees(extents.width_yaw + math.pi / 2) % 180.0
-        if label == held:
-            place = f"held in the gripper, its lowest point {extents.bottom_z:.3f} m up"
-        else:
-            place = (
-                f"{extents.height_m * 100:.1f} cm above the surface it stands on (z "
-                f"{extents.support_z:.3f} m)"
-            )
-        lines.append(
-            f"- {label}: centre ({x:.3f}, {y:.3f}, {z:.3f}) m; footprint "
-            f"{extents.length_m * 100:.1f} × {extents.width_m * 100:.1f} cm, its long side "
-            f"{long_side:.0f}° from world_x towards world_y; top {extents.top_z:.3f} m, {place}"
-        )
-    return "\n".join(lines) if lines else "(no objects measured)"
+    return facts.lines()
 
 
 def render_decomposition(decomposition: Decomposition) -> str:
@@ -456,7 +431,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "instruction": inputs.instruction.strip(),
         "scene_labels": ", ".join(labels) or "(none)",
         "robot_state": robot_summary(inputs.observation),
-        "scene_facts": scene_facts(inputs.scene if inputs.measured else None, labels),
+        "scene_facts": scene_facts(inputs.scene_facts),
         "image_size": f"{width}×{height}",
         **_role_slots(spec, inputs),
     }
@@ -477,6 +452,7 @@ def build_request(role: str, inputs: AgentInputs) -> CompletionRequest[Any]:
         "previous": inputs.previous,
         "feedback": inputs.feedback,
         "scene": inputs.scene,
+        "scene_facts": inputs.scene_facts,
     }
     check = None
     if spec.name == "skill_generator" and inputs.decomposition is not None:

@@ -1,10 +1,13 @@
 """Grounding service (the Vision Module, DESIGN §2–§3): lifted skill + observation → grounding.
 
-For every pending ``grounding`` work item it reads the run's lifted skill and its
-``observation`` artifact (the one every stage of the run shares; cached per run and version),
-grounds the requested features with the configured backend (``grounding.backend``:
-``geometric`` or ``vlm``), and commits the ``grounding`` artifact — or an error record naming
-the features that failed (unknown objects list the visible labels). Feedback addressed to the
+It produces two stages. ``scene_facts``: as soon as an observation is committed, every
+visible object measured from depth (:func:`common.lib.perception.scene_measure.
+measure_scene`), for the Skill Generator and the Parameter Setter. ``grounding``: for every
+pending work item it reads the run's lifted skill and its ``observation`` artifact (the one
+every stage of the run shares; cached per run and version), grounds the requested features
+with the configured backend (``grounding.backend``: ``geometric`` or ``vlm``), and commits
+the ``grounding`` artifact — or an error record naming the features that failed (unknown
+objects list the visible labels). Feedback addressed to the
 grounding stage is applied as described in :mod:`services.grounding.vision`.
 
 Keys: subscribes to ``run/*/*`` announcements and feedback through
@@ -24,6 +27,8 @@ from common.contracts.messages import (
     WorkItem,
 )
 from common.contracts.skill import Decomposition, Goal, LiftedSkill
+from common.contracts.stages import Stage
+from common.lib.perception.scene_measure import measure_scene
 from common.lib.providers.base import Provider
 from common.lib.providers.config import POINTING_ROLE
 from common.lib.providers.registry import make_provider
@@ -32,7 +37,7 @@ from common.runtime.lru import LruCache
 from common.runtime.output import StageOutput
 from common.runtime.scene_views import SceneViews
 from common.runtime.service import StageService, run_service
-from common.runtime.stage_worker import ProducerClock, commit_reground
+from common.runtime.stage_worker import Process, ProducerClock, commit_reground
 from common.runtime.store_client import StoreClient
 from services.grounding.grounder import GroundingContext
 from services.grounding.pointing import heuristic_pointing
@@ -75,6 +80,9 @@ class GroundingService(StageService):
             self.store, config.cache_observations, self.settings.robot.table_z_m
         )
         self.cache.views.warm()
+
+    def stage_processes(self) -> dict[Stage, Process]:
+        return {"scene_facts": self.measure, "grounding": self.process}
 
     def release(self) -> None:
         if self.vision.provider is not None:
@@ -170,6 +178,13 @@ class GroundingService(StageService):
         if previous.reground is None:
             return previous.inputs["observation"]
         return self.store.read(previous.run_id, "grounding").inputs["observation"]
+
+    def measure(self, item: WorkItem) -> StageOutput:
+        """The scene facts of one observation: every visible object's measurements."""
+        view = self.cache.views.get(item.run_id, item.inputs["observation"])
+        facts = measure_scene(view.cloud)
+        self.log.info("measured %s for %s", facts.summary(), item.run_id)
+        return StageOutput(content=facts, provider="geometric", model="object extents")
 
     def process(self, item: WorkItem) -> StageOutput:
         """Ground one work item (with its feedback, if any)."""

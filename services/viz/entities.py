@@ -6,6 +6,7 @@
     scene/camera/rgb|depth|segmentation
     scene/camera/keypoints/<name>   grounded keypoints projected on the image (px)
     scene/points                 point cloud from depth, base frame (m)
+    scene/objects                the scene facts: each measured object's box, base frame (m)
     grounding/keypoints/<name>   grounded keypoints, base frame (m)
     grounding/axes/<name>        grounded axes as arrows from their keypoint or the TCP
     robot/capture_tcp            TCP pose when the observation was taken
@@ -37,6 +38,7 @@ DEPTH = "scene/camera/depth"
 SEGMENTATION = "scene/camera/segmentation"
 IMAGE_KEYPOINTS = "scene/camera/keypoints"
 POINTS = "scene/points"
+OBJECTS = "scene/objects"
 KEYPOINTS = "grounding/keypoints"
 REGROUNDED = "grounding/regrounded"
 AXES = "grounding/axes"

@@ -29,6 +29,7 @@ from common.contracts.grounding import Grounding
 from common.contracts.messages import RunDetail, TelemetryBatch
 from common.contracts.observation import Observation
 from common.contracts.outcome import Evaluation, Execution, Trajectory
+from common.contracts.scene import MeasuredScene
 from common.contracts.stages import STAGES, Stage
 from common.runtime.recordings import newest_record_ns, partial_path, recording_path, to_ns
 from services.viz import documents, layout, scene, trajectory
@@ -148,6 +149,8 @@ class RunLogger:
             for path in set(self._grounding_entities) - set(logged):
                 self.rec.log(path, rr.Clear(recursive=False), static=True)
             self._grounding_entities = logged
+        elif isinstance(content, MeasuredScene) and latest:
+            scene.log_scene_facts(self.rec, content)
         elif isinstance(content, Execution):
             self._log_execution(artifact.version, content, record)
         elif isinstance(content, Evaluation):

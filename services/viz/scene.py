@@ -1,5 +1,5 @@
-"""The observation and the grounding as rerun entities: camera, images, point cloud,
-keypoints (3D and on the image) and axes.
+"""The observation, the scene facts and the grounding as rerun entities: camera, images,
+point cloud, measured objects' boxes, keypoints (3D and on the image) and axes.
 
 Frames: the camera pose is T_base_camera in the OpenCV optical convention (x right, y down,
 z forward); depth is metres along the optical axis, 0 where there is no return. Everything 3D
@@ -7,6 +7,8 @@ is logged in the robot base frame (= world, z up).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import rerun as rr
@@ -16,6 +18,7 @@ from common.contracts.errors import Gta2Error
 from common.contracts.features import parse_feature
 from common.contracts.grounding import Grounding
 from common.contracts.observation import Observation
+from common.contracts.scene import MeasuredScene
 from services.viz import entities as ent
 
 AXIS_ARROW_M = 0.1
@@ -169,3 +172,29 @@ def log_grounding(
         )
         logged.append(ent.axis(name))
     return logged
+
+
+def log_scene_facts(rec: rr.RecordingStream, facts: MeasuredScene) -> None:
+    """Each measured object as a box: its footprint rectangle from its underside to its top
+    (base frame, m), labelled."""
+    if not facts.objects:
+        rec.log(ent.OBJECTS, rr.Clear(recursive=False), static=True)
+        return
+    centers, halves, turns = [], [], []
+    for measured in facts.objects:
+        footprint = measured.footprint
+        x, y = footprint.center
+        centers.append((x, y, 0.5 * (measured.underside_z + measured.top_z)))
+        halves.append((*footprint.half, 0.5 * max(measured.top_z - measured.underside_z, 0.0)))
+        (ax, ay), _ = footprint.axes
+        turns.append(rr.RotationAxisAngle(axis=(0.0, 0.0, 1.0), radians=math.atan2(ay, ax)))
+    rec.log(
+        ent.OBJECTS,
+        rr.Boxes3D(
+            centers=centers,
+            half_sizes=halves,
+            rotation_axis_angles=turns,
+            labels=[m.label for m in facts.objects],
+        ),
+        static=True,
+    )

@@ -14,6 +14,7 @@ from common.contracts import (
     outcome,
     program,
     robot,
+    scene,
     skill,
 )
 from common.contracts import controllers as ctl
@@ -122,6 +123,28 @@ def lifted_skill() -> skill.LiftedSkill:
             skill.ParameterSpec(name="approach_time", quantity="time"),
             skill.ParameterSpec(name="force", quantity="force"),
         ],
+    )
+
+
+def scene_facts_sample() -> scene.MeasuredScene:
+    """A held sponge over a board, and a cup the view could not measure."""
+    footprint = scene.Footprint(center=(0.5, 0.1), axes=((1.0, 0.0), (0.0, 1.0)), half=(0.04, 0.03))
+    sponge = scene.MeasuredObject(
+        label="sponge",
+        top_z=0.12,
+        bottom_z=0.08,
+        support_z=0.0,
+        underside_z=0.08,
+        center=(0.5, 0.1, 0.1),
+        footprint=footprint,
+        width_m=0.06,
+        width_yaw=1.5708,
+        length_m=0.08,
+        n_points=420,
+        held=True,
+    )
+    return scene.MeasuredScene(
+        objects=[sponge], unmeasured={"cup": "too few points of 'cup'"}, held="sponge"
     )
 
 
@@ -324,6 +347,7 @@ def _samples() -> dict[str, Model]:
             }
         ),
         "Grounding": grounding_sample(),
+        "MeasuredScene": scene_facts_sample(),
         "Program": program_sample(),
         "Execution": execution,
         "Evaluation": evaluation,
@@ -414,6 +438,7 @@ def chain(until: str) -> list[tuple[str, Model]]:
     pipeline order (commit them with :func:`committed` to bring a run up to that stage)."""
     contents = {
         "observation": observation_sample(),
+        "scene_facts": scene_facts_sample(),
         "decomposition": decomposition(),
         "lifted_skill": lifted_skill(),
         "parameters": all_samples()["ParameterAssignment"],

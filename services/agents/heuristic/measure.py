@@ -7,8 +7,10 @@ world z, measured from world x (counter-clockwise seen from above).
 
 Object sizes are the perception library's (:func:`common.lib.perception.extents.
 object_extents`, the measurer the Vision Module uses too), and so is the tool in hand
-(:func:`common.lib.perception.held.held_label`); what is the agents' own is the question a
-grasp asks of the scene: what stands under the open fingers.
+(:func:`common.lib.perception.held.held_label`): given the run's ``scene_facts`` artifact,
+both are read from it, so the rules work from the measurements a language model is shown.
+What is the agents' own is the question a grasp asks of the scene: what stands under the
+open fingers.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ import numpy as np
 
 from common.contracts.errors import GroundingError
 from common.contracts.observation import Observation
+from common.contracts.scene import MeasuredScene
 from common.lib.perception.burst import MASK_SLACK_PX
 from common.lib.perception.extents import ObjectExtents, extent_along, object_extents
 from common.lib.perception.held import held_label, tool_frame, working_end
 from common.lib.perception.pointcloud import ABOVE_SUPPORT_NOISE_M, ObjectCloud, SceneCloud
+from common.lib.perception.scene_measure import extents_of
 
 PAD_HALF_M = (0.012, 0.016)
 """Half size of the area a finger pad sweeps when it comes down (along, across the pinch; m),
@@ -42,11 +46,19 @@ class SceneMeasure:
 
     ``cloud`` is the observation's back-projection when the caller has it already (the
     agents service shares one per observation among its roles; its memo keeps what they
-    derive from it)."""
+    derive from it); ``facts`` the Vision Module's measurements of it, when the run has them
+    (objects they do not cover, the table, are measured here)."""
 
-    def __init__(self, observation: Observation, cloud: SceneCloud | None = None) -> None:
+    def __init__(
+        self,
+        observation: Observation,
+        cloud: SceneCloud | None = None,
+        facts: MeasuredScene | None = None,
+    ) -> None:
         self.observation = observation
         self.cloud = cloud if cloud is not None else SceneCloud(observation)
+        self.facts = facts
+        self._extents: dict[str, ObjectExtents] = {}
 
     @cached_property
     def labels(self) -> tuple[str, ...]:
@@ -64,7 +76,17 @@ class SceneMeasure:
 
     def size(self, label: str) -> ObjectExtents:
         """The extents of ``label`` (top, support, underside, footprint, widths, centre)."""
-        return object_extents(self.cloud, label)
+        if label in self._extents:
+            return self._extents[label]
+        measured = self.facts.object(label) if self.facts is not None else None
+        if measured is not None:
+            extents = extents_of(measured)
+        elif self.facts is not None and label in self.facts.unmeasured:
+            raise GroundingError(self.facts.unmeasured[label])
+        else:
+            extents = object_extents(self.cloud, label)
+        self._extents[label] = extents
+        return extents
 
     def size_if_seen(self, label: str) -> ObjectExtents | None:
         """The extents of ``label``, or None if it is not visible enough to measure."""
@@ -107,6 +129,8 @@ class SceneMeasure:
 
     def in_hand(self) -> str | None:
         """The label of the object held by the gripper at capture (a tool in hand), or None."""
+        if self.facts is not None:
+            return self.facts.held
         return held_label(self.cloud)
 
     @cached_property

@@ -16,6 +16,7 @@ from typing import Any
 from common.contracts.errors import AgentError
 from common.contracts.features import ObjectKeypoint
 from common.contracts.observation import Observation
+from common.contracts.scene import MeasuredScene
 from common.contracts.skill import LiftedSkill, ParameterAssignment, ParameterSpec, ParameterValue
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest
@@ -101,10 +102,11 @@ def assign(
     observation: Observation,
     skill: LiftedSkill,
     cloud: SceneCloud | None = None,
+    facts: MeasuredScene | None = None,
 ) -> ParameterAssignment:
     """Values for every placeholder of ``skill`` in the scene of ``observation`` (``cloud``:
-    its back-projection, when the caller has it)."""
-    measure = SceneMeasure(observation, cloud)
+    its back-projection, when the caller has it; ``facts``: the run's scene facts)."""
+    measure = SceneMeasure(observation, cloud, facts)
     recognised = recognise(instruction, measure.labels, role="parameter_setter")
     facts = SceneFacts(
         measure=measure,
@@ -150,4 +152,10 @@ def parameter_setter(request: CompletionRequest[Any]) -> ParameterAssignment:
     if previous is not None and feedback:
         labels = sorted(set(context["observation"].labels.values()))
         return refine_parameters(previous, feedback, skill, labels)
-    return assign(context["instruction"], context["observation"], skill, context.get("scene"))
+    return assign(
+        context["instruction"],
+        context["observation"],
+        skill,
+        context.get("scene"),
+        context.get("scene_facts"),
+    )

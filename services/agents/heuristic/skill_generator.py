@@ -17,6 +17,7 @@ from typing import Any
 
 from common.contracts.errors import AgentError
 from common.contracts.observation import Observation
+from common.contracts.scene import MeasuredScene
 from common.contracts.skill import Decomposition, LiftedSkill
 from common.lib.perception.pointcloud import SceneCloud
 from common.lib.providers.base import CompletionRequest
@@ -122,9 +123,11 @@ def generate(
     observation: Observation,
     decomposition: Decomposition,
     cloud: SceneCloud | None = None,
+    facts: MeasuredScene | None = None,
 ) -> LiftedSkill:
     """The lifted skill for ``decomposition`` (see the module docstring; ``cloud``: the
-    observation's back-projection, when the caller has it)."""
+    observation's back-projection, when the caller has it; ``facts``: the run's scene
+    facts)."""
     labels = tuple(sorted(set(observation.labels.values())))
     recognised = recognise(instruction, labels, role="skill_generator")
     family = recognised.family.name
@@ -132,7 +135,7 @@ def generate(
         family=family,
         labels=labels,
         instruction=recognised.tokens,
-        tool=SceneMeasure(observation, cloud).in_hand(),
+        tool=SceneMeasure(observation, cloud, facts).in_hand(),
         handle_grasp=family == "pour" or "handle" in recognised.tokens,
     )
     templates = FAMILY_STEPS[family]
@@ -161,5 +164,9 @@ def skill_generator(request: CompletionRequest[Any]) -> LiftedSkill:
     if decomposition is None:
         raise AgentError("the Skill Generator needs the decomposition; none was given")
     return generate(
-        context["instruction"], context["observation"], decomposition, context.get("scene")
+        context["instruction"],
+        context["observation"],
+        decomposition,
+        context.get("scene"),
+        context.get("scene_facts"),
     )

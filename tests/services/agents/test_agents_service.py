@@ -6,6 +6,9 @@ import pytest
 
 from common.contracts.artifact import Feedback, TaskRequest
 from common.contracts.messages import Empty, Health
+from common.lib.perception.pointcloud import SceneCloud
+from common.lib.perception.scene_measure import measure_scene
+from common.runtime.scene_views import as_seen
 from common.runtime.store_client import StoreClient
 from services.sim_robot.sim import SimRobot
 from tests.services.agents.scenes import render
@@ -29,8 +32,11 @@ def versions(client: StoreClient, run_id: str) -> dict[str, list[int]]:
 
 
 def start_run(client: StoreClient, observation) -> str:
+    """A run with its observation and the scene facts the Vision Module measures of it."""
     run_id = client.submit(TaskRequest(instruction=INSTRUCTION, scene="ball_basket", seed=0))
     client.commit(samples.artifact_commit(run_id, "observation", {"request": 1}, observation))
+    facts = measure_scene(SceneCloud(as_seen(observation, 0.0)))
+    client.commit(samples.artifact_commit(run_id, "scene_facts", {"observation": 1}, facts))
     return run_id
 
 
@@ -51,12 +57,13 @@ def test_roles_produce_their_stages_and_feedback_revises_only_its_stage(deployme
         assert versions(client, run_id) == {
             "request": [1],
             "observation": [1],
+            "scene_facts": [1],
             "decomposition": [1],
             "lifted_skill": [1],
             "parameters": [1],
         }
         first = client.read(run_id, "parameters", 1)
-        assert first.inputs == {"lifted_skill": 1, "observation": 1}
+        assert first.inputs == {"lifted_skill": 1, "observation": 1, "scene_facts": 1}
         assert first.provenance.provider == "heuristic"
         assert first.provenance.calls and first.provenance.calls[0].role == "parameter_setter"
 

@@ -14,6 +14,7 @@ from common.contracts.errors import AgentError, ConfigError
 from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.lib.control.controllers import CONTROLLERS
 from common.lib.perception.pointcloud import SceneCloud
+from common.lib.perception.scene_measure import measure_scene
 from common.lib.providers.base import ImagePart, TextPart
 from common.lib.providers.heuristic import HeuristicProvider
 from common.lib.providers.images import observation_png, sha256_hex
@@ -178,8 +179,9 @@ def test_library_examples_are_valid_skill_json():
 def test_role_table_follows_the_pipeline():
     assert ROLES["task_decomposer"].schema is Decomposition
     assert ROLES["task_decomposer"].inputs == ("request", "observation")
-    assert ROLES["skill_generator"].inputs == ("decomposition", "observation")
+    assert ROLES["skill_generator"].inputs == ("decomposition", "observation", "scene_facts")
     assert ROLES["parameter_setter"].stage == "parameters"
+    assert "scene_facts" in ROLES["parameter_setter"].inputs
     assert all(spec.prompt_file.is_file() for spec in ROLES.values())
 
 
@@ -236,13 +238,14 @@ def test_the_answer_s_token_budget_grows_with_the_subtasks_and_the_placeholders(
     assert build_request("task_decomposer", inputs()).output_tokens == 0
 
 
-def test_every_prompt_carries_what_depth_measures_of_each_object():
+def test_the_skill_generator_and_the_parameter_setter_are_shown_the_scene_facts():
     with SimRobot() as robot:
         scene = render(robot, "ball_basket", seed=4)
     truth = scene.truth.ground_truth_keypoints()["ball_body_center"]
     observation = as_seen(scene.observation, 0.0)
-    measured = dataclasses.replace(inputs(), observation=observation, scene=SceneCloud(observation))
-    for role in ROLES:
+    facts = measure_scene(SceneCloud(observation))
+    measured = dataclasses.replace(inputs(), observation=observation, scene_facts=facts)
+    for role in ("skill_generator", "parameter_setter"):
         user = "\n".join(
             part.text
             for part in build_request(role, measured).messages[0].parts
@@ -251,6 +254,8 @@ def test_every_prompt_carries_what_depth_measures_of_each_object():
         (ball,) = re.findall(r"- ball: centre \(([-\d.]+), ([-\d.]+), ([-\d.]+)\) m", user)
         assert np.linalg.norm(np.array(ball, float) - truth) < 0.015, role
         assert "- basket: centre (" in user and "- table" not in user
+    decomposer = build_request("task_decomposer", measured).messages[0].parts[0].text
+    assert "- ball: centre" not in decomposer  # it works while the scene is measured
     unmeasured = build_request("skill_generator", inputs()).messages[0].parts[0].text
     assert "(no depth measurements with this request)" in unmeasured
 
@@ -292,7 +297,7 @@ def test_the_measured_facts_say_which_object_is_held():
     with SimRobot() as robot:
         scene = render(robot, "iron_tie", seed=4)
     observation = as_seen(scene.observation, 0.0)
-    facts = prompting.scene_facts(SceneCloud(observation), prompting.scene_labels(observation))
+    facts = prompting.scene_facts(measure_scene(SceneCloud(observation)))
     (iron,) = [line for line in facts.splitlines() if line.startswith("- iron:")]
     (tie,) = [line for line in facts.splitlines() if line.startswith("- tie:")]
     assert "held in the gripper" in iron and "held" not in tie

@@ -55,7 +55,7 @@ def test_version_bump_keeps_older_versions(db):
         db,
         run_id,
         "parameters",
-        {"lifted_skill": 1, "observation": 1},
+        dict.fromkeys(STAGE_INPUTS["parameters"], 1),
         samples.all_samples()["ParameterAssignment"],
     )
     feedback = db.add_feedback(Feedback(run_id=run_id, stage="parameters", text="higher"))
@@ -100,7 +100,11 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
     assert pending(db, run_id, "observation").inputs == {"request": 1}
     assert pending(db, run_id, "decomposition") is None  # no observation yet
     run_id = advance_to_lifted_skill(db)
-    assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 1, "observation": 1}
+    assert pending(db, run_id, "parameters").inputs == {
+        "lifted_skill": 1,
+        "observation": 1,
+        "scene_facts": 1,
+    }
     assert pending(db, run_id, "grounding") is not None
     assert pending(db, run_id, "program") is None
     assert pending(db, run_id, "decomposition") is None  # up to date
@@ -127,7 +131,7 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
         db,
         run_id,
         "parameters",
-        {"lifted_skill": 1, "observation": 1},
+        dict.fromkeys(STAGE_INPUTS["parameters"], 1),
         samples.all_samples()["ParameterAssignment"],
     )
     assert pending(db, run_id, "parameters") is None
@@ -136,11 +140,15 @@ def test_pending_follows_inputs_staleness_feedback_and_errors(db):
         db,
         run_id,
         "lifted_skill",
-        {"decomposition": 1, "observation": 1},
+        dict.fromkeys(STAGE_INPUTS["lifted_skill"], 1),
         samples.lifted_skill(),
         feedback.id,
     )
-    assert pending(db, run_id, "parameters").inputs == {"lifted_skill": 2, "observation": 1}
+    assert pending(db, run_id, "parameters").inputs == {
+        "lifted_skill": 2,
+        "observation": 1,
+        "scene_facts": 1,
+    }
 
 
 def test_a_stage_waits_for_an_input_that_is_due_to_be_recomputed(db):

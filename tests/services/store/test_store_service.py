@@ -70,9 +70,8 @@ def test_skill_submission_skips_the_language_stages(deployment, store):
         play_robot(bus)
         client = StoreClient(bus)
         run_id = client.submit(samples.request())
-        samples.committed(client, run_id, "observation", samples.observation_sample())
-        samples.committed(client, run_id, "decomposition", samples.decomposition())
-        samples.committed(client, run_id, "lifted_skill", samples.lifted_skill())
+        for stage, content in samples.chain("lifted_skill"):
+            samples.committed(client, run_id, stage, content)
         client.save_skill(SkillSave(run_id=run_id, name="ball-basket"))
         assert [s.name for s in client.skills()] == ["ball-basket"]
 
@@ -83,9 +82,12 @@ def test_skill_submission_skips_the_language_stages(deployment, store):
         assert headers["lifted_skill"].provenance.provider == "skill"
         samples.committed(client, reused, "observation", samples.observation_sample())
         assert client.pending("decomposition", run_id=reused) == []
+        assert client.pending("parameters", run_id=reused) == []  # the scene is not measured
+        samples.committed(client, reused, "scene_facts", samples.scene_facts_sample())
         assert client.pending("parameters", run_id=reused)[0].inputs == {
             "lifted_skill": 1,
             "observation": 1,
+            "scene_facts": 1,
         }
         with pytest.raises(RemoteError, match="unknown skill 'nope'; valid: ball-basket"):
             client.submit(TaskRequest(instruction="x", scene="ball_basket", skill="nope"))

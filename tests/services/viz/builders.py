@@ -190,8 +190,13 @@ def full_run(samples_per_execution: int = 50) -> RunBuilder:
     """A run through evaluation whose parameters were refined by feedback and re-executed."""
     run = RunBuilder()
     run.add("observation", table_observation(), {"request": 1})
+    run.add("scene_facts", samples.scene_facts_sample(), {"observation": 1})
     run.add("decomposition", samples.decomposition(), {"request": 1, "observation": 1})
-    run.add("lifted_skill", samples.lifted_skill(), {"decomposition": 1, "observation": 1})
+    run.add(
+        "lifted_skill",
+        samples.lifted_skill(),
+        {"decomposition": 1, "observation": 1, "scene_facts": 1},
+    )
     run.fail("grounding", "unknown object 'mug'; visible: ball, table")
     run.add("grounding", ball_grounding(), {"lifted_skill": 1, "observation": 1})
     run.add(

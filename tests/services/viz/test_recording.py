@@ -32,6 +32,7 @@ REQUIRED = [
     ent.DEPTH,
     ent.SEGMENTATION,
     ent.POINTS,
+    ent.OBJECTS,
     ent.keypoint("ball_body_center"),
     ent.image_keypoint("ball_body_center"),
     ent.axis("surface_normal(ball_body_center)"),
@@ -53,6 +54,7 @@ REQUIRED = [
         for stage in (
             "request",
             "observation",
+            "scene_facts",
             "decomposition",
             "lifted_skill",
             "grounding",

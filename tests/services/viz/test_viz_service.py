@@ -54,6 +54,7 @@ def test_recording_follows_the_store_and_catches_up_after_kill(deployment, store
         assert health.detail["recordings"] == str(directory)
 
         viz.kill(signal.SIGKILL)
+        samples.committed(client, run_id, "scene_facts", samples.scene_facts_sample())
         samples.committed(client, run_id, "lifted_skill", samples.lifted_skill())
         samples.committed(client, run_id, "grounding", ball_grounding())
         client.commit_error(
