@@ -7,7 +7,7 @@ stage                  when
 ``skill_generator``    the lifted skill failed, or the compiler found an unknown feature
 ``parameter_setter``   the parameters failed, or the compiler rejected a value (unit,
                        missing placeholder, outside the safety envelope)
-``vision``             the grounding failed
+``vision``             the scene facts or the grounding failed (the Vision Module)
 ``execution``          the program did not run to its end (a step timed out, the safety
                        envelope stopped it, the robot was lost)
 ``goal_not_reached``   the program ran cleanly but the task's predicate is false
@@ -35,10 +35,13 @@ CATEGORIES = (*BLAMED_ROLES, "execution", "goal_not_reached", "infrastructure")
 
 def stage_owner(stage: Stage) -> str:
     """The category a failure of ``stage`` falls in (the compiler's own failures aside)."""
-    role = stage_spec(stage).role
-    if role in BLAMED_ROLES:
-        return role
-    return "execution" if role == "executor" else "infrastructure"
+    spec = stage_spec(stage)
+    if spec.role in BLAMED_ROLES:
+        return spec.role
+    for other in STAGE_TABLE:  # a service's other stages: the scene facts of the Vision Module
+        if other.service == spec.service and other.role in BLAMED_ROLES:
+            return other.role
+    return "execution" if spec.role == "executor" else "infrastructure"
 
 
 @dataclass(frozen=True)

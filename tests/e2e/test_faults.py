@@ -77,7 +77,8 @@ def test_a_provider_that_hangs_fails_its_stage_with_a_stored_reason(deployment, 
             wait_alive(bus, "agents", timeout_s=60)
             client = Gta2Client(bus)
             run_id = client.submit(samples.request())
-            samples.committed(client.store, run_id, "observation", samples.observation_sample())
+            for stage, content in samples.chain("scene_facts"):  # the robot's and the vision's
+                samples.committed(client.store, run_id, stage, content)
             detail = client.wait(run_id, timeout_s=120)
             assert detail.run.status == "error"
             [error] = [e for e in detail.errors if e.stage == "decomposition"]

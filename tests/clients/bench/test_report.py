@@ -105,6 +105,8 @@ def test_attribution_follows_the_artifacts():
         run_id="r1", stage="grounding", code="grounding", reason="no object 'mug'", created_at=later
     )
     assert attribute(detail_with([grounding]), None, None).stage == "vision"
+    unmeasured = grounding.model_copy(update={"stage": "scene_facts", "code": "internal"})
+    assert attribute(detail_with([unmeasured]), None, None).stage == "vision"
     unsafe = ErrorRecord(
         run_id="r1",
         stage="program",
