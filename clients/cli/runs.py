@@ -134,6 +134,9 @@ def cmd_show(client: Gta2Client, args: argparse.Namespace, out: Out) -> int:
         out(artifact.summary(detail=args.detail).split(": ", 1)[1])
     for error in detail.errors:
         out("\n!! " + error.summary())
+    for repair in (f for f in detail.feedback if f.origin == "repair"):
+        how = "re-asked inside its answer" if repair.inline else "sent back to its agent"
+        out(f"\n<< {repair.stage} repair {repair.id}, {how}: {repair.text}")
     return 0
 
 

@@ -95,7 +95,9 @@ class ProviderCall(Model):
 
     Image bytes in ``request`` are replaced by ``{"image_sha256": …}`` to keep artifacts small.
     ``attempt`` numbers the calls of one completion from 1 (retries and re-asks included);
-    ``error`` says why a call's answer was not used; ``output`` is the JSON object a call
+    ``error`` says why a call's answer was not used, ``reasked`` what the model was then told
+    (the re-ask, None when the answer was used, the call failed in transport or no re-ask
+    was left); ``output`` is the JSON object a call
     produced when it validated (what the replay provider serves); ``role`` names the asking
     role (``task_decomposer``, ``pointing``…).
     """
@@ -111,6 +113,7 @@ class ProviderCall(Model):
     error: str | None = None
     role: str = ""
     output: Any = None
+    reasked: str | None = None
 
 
 class _ContentOfItsStage(Model):
@@ -269,6 +272,11 @@ class Feedback(Model):
         description="user: a person's; repair: a later stage's error sent back to the agent "
         "whose output caused it (at most agents.max_repairs rounds per stage and run)",
     )
+    inline: bool = Field(
+        default=False,
+        description="a repair asked inside the agent's own completion (a re-ask of an answer "
+        "that did not validate, at most the provider's max_reasks): recorded, never pending",
+    )
     id: str | None = None
     created_at: datetime | None = None
 
@@ -287,6 +295,8 @@ class Feedback(Model):
             raise ValueError(
                 f"give exactly one of text, edit, retry (got {', '.join(given) or 'none'})"
             )
-        if self.stage in ("request", "observation", "evaluation") and not self.retry:
+        if self.stage in ("request", "observation", "scene_facts", "evaluation") and not self.retry:
             raise ValueError(f"stage {self.stage!r} takes no text or edit feedback; only retry")
+        if self.inline and (self.origin != "repair" or not self.text):
+            raise ValueError("inline feedback is a repair's text (origin 'repair', text given)")
         return self

@@ -19,7 +19,7 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from common.contracts.artifact import (
@@ -28,6 +28,7 @@ from common.contracts.artifact import (
     ErrorRecord,
     Feedback,
     Provenance,
+    ProviderCall,
     RegroundMark,
     StageContent,
     StageTiming,
@@ -319,9 +320,11 @@ class StageWorker:
             output = self._process_with_retries(item)
         except Gta2Error as exc:
             self.request_repair(item, exc)
-            return self._commit_error(
+            record = self._commit_error(
                 item, exc.code, exc.message, exc.retryable, exc.hint, cause=exc.cause
             )
+            self.record_reasks(item, getattr(exc, "calls", ()))
+            return record
         except Exception as exc:
             log.exception("%s: processing %s failed", self.stage, item.run_id)
             return self._commit_error(
@@ -353,9 +356,29 @@ class StageWorker:
             item.run_id,
             latency,
         )
+        self.record_reasks(item, output.calls)
         if self.on_committed is not None:
             self.on_committed(item, reply)
         return reply
+
+    def record_reasks(self, item: WorkItem, calls: Iterable[ProviderCall]) -> None:
+        """Store each re-ask the agent was sent inside its completion as inline repair
+        feedback to this stage (after the output or error it led to, so it is never work)."""
+        for call in calls:
+            if call.reasked is None:
+                continue
+            try:
+                self.store.feedback(
+                    Feedback(
+                        run_id=item.run_id,
+                        stage=self.stage,
+                        text=call.reasked,
+                        origin="repair",
+                        inline=True,
+                    )
+                )
+            except Gta2Error as failure:
+                log.warning("%s: re-ask record for %s failed: %s", self.stage, item.run_id, failure)
 
     def request_repair(self, item: WorkItem, exc: Gta2Error) -> Feedback | None:
         """Send ``exc`` back, as repair feedback, to the agent whose output caused it.
@@ -378,7 +401,9 @@ class StageWorker:
         )
         if header is None or header.provenance.provider not in LANGUAGE_MODEL_PROVIDERS:
             return None
-        rounds = sum(1 for f in detail.feedback if f.stage == cause and f.origin == "repair")
+        rounds = sum(
+            1 for f in detail.feedback if f.stage == cause and f.origin == "repair" and not f.inline
+        )
         if rounds >= self.max_repairs:
             log.warning(
                 "%s of %s: %s still rejected after %d repair(s); the run fails",

@@ -4,7 +4,8 @@ A stage S of a run is *pending* when every input stage of S has a version and
 
 * S has no version yet, or
 * S's latest version is stale (one of the inputs it recorded has a newer version), or
-* feedback addressed to S has not been consumed (no artifact or error of S carries its id),
+* feedback addressed to S has not been consumed (no artifact or error of S carries its id;
+  a re-ask the agent was sent inside its own completion, ``inline``, is only a record),
 
 unless an error record of S already covers exactly these inputs and this feedback (a failed
 stage waits for ``gta2 retry`` or new inputs instead of failing again and again), or an
@@ -61,7 +62,10 @@ class RunRecords:
 def _unconsumed_feedback(records: RunRecords, stage: Stage) -> Feedback | None:
     used = {h.feedback_id for h in records.headers if h.stage == stage and h.feedback_id}
     used |= {e.feedback_id for e in records.errors if e.stage == stage and e.feedback_id}
-    return next((f for f in records.feedback if f.stage == stage and f.id not in used), None)
+    return next(
+        (f for f in records.feedback if f.stage == stage and f.id not in used and not f.inline),
+        None,
+    )
 
 
 @dataclass(frozen=True)

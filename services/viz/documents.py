@@ -103,6 +103,7 @@ def run_document(detail: RunDetail) -> str:
     if detail.feedback:
         lines += ["", "## feedback", ""]
         made = {h.feedback_id: f"{h.stage} v{h.version}" for h in detail.artifacts if h.feedback_id}
+        made |= {f.id: "re-asked inside its answer" for f in detail.feedback if f.inline}
         lines += [f"- {feedback_text(f)} → {made.get(f.id, 'pending')}" for f in detail.feedback]
     if detail.errors:
         lines += ["", "## failures", ""]

@@ -94,6 +94,16 @@ def test_conformance_schema_faults_are_reasked_and_the_run_succeeds(cell):
     assert "malformed JSON" in lifted_calls[0].error
     assert [c.error is None for c in parameter_calls] == [False, True]
     assert "push_force.unit" in parameter_calls[0].error
+    reasks = {f.stage: f for f in detail.feedback}  # each round is a feedback record
+    assert set(reasks) == {"lifted_skill", "parameters"}
+    assert all(f.origin == "repair" and f.inline for f in reasks.values())
+    assert reasks["lifted_skill"].text == lifted_calls[0].reasked
+    assert "malformed JSON" in reasks["lifted_skill"].text
+    assert "push_force.unit" in reasks["parameters"].text
+    shown = cell.deployment.cli("show", run_id)
+    assert shown.returncode == 0, shown.stderr
+    reask_line = f"<< lifted_skill repair {reasks['lifted_skill'].id}, re-asked inside its answer"
+    assert f"{reask_line}: Your previous answer could not be used: malformed JSON" in shown.stdout
     assert model.pending() == {}
 
 
@@ -116,10 +126,13 @@ def test_conformance_grounding_error_goes_back_to_the_skill_generator(cell):
     model.always("parameters", skill["parameters"])
     with finished_run(cell, "close_drawer") as (client, run_id, detail):
         assert_succeeded(client, run_id, detail)
-        (repair,) = detail.feedback
+        (reask,) = [f for f in detail.feedback if f.inline]
+        (repair,) = [f for f in detail.feedback if not f.inline]
         first = client.store.read(run_id, "lifted_skill", repair_source(detail, "lifted_skill"))
     assert (repair.stage, repair.origin) == ("lifted_skill", "repair")
     assert "unknown part or location 'knob'" in repair.text
+    assert (reask.stage, reask.origin) == ("lifted_skill", "repair")
+    assert "steps that match no subtask: push_it" in reask.text
     assert [c.error is None for c in first.provenance.calls] == [False, True]
     assert "steps that match no subtask: push_it" in first.provenance.calls[0].error
     assert any(e.stage == "grounding" and e.cause == "lifted_skill" for e in detail.errors)

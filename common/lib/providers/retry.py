@@ -252,7 +252,12 @@ class ChatProvider(Provider, Generic[C]):
         for ask in range(self.policy.max_reasks + 1):
             reply, body, latency_s = self._send_with_retries(conversation, recorder)
             value, problem = _judge(reply, request)
-            recorder.add(body, reply, latency_s, problem, output=reply.candidate)
+            correction = None
+            if value is None and ask < self.policy.max_reasks:
+                correction = reask_text(problem, request.schema_name)
+            recorder.add(
+                body, reply, latency_s, problem, output=reply.candidate, reasked=correction
+            )
             if value is not None:
                 return recorder.completion(value)
             log.warning(
@@ -263,8 +268,8 @@ class ChatProvider(Provider, Generic[C]):
                 self.policy.max_reasks + 1,
                 problem,
             )
-            if ask < self.policy.max_reasks:
-                self.reask(conversation, reply, reask_text(problem, request.schema_name))
+            if correction is not None:
+                self.reask(conversation, reply, correction)
         raise CompletionFailedError(
             f"{self.role}: {self.name} ({self.model}) gave no valid {request.schema_name} "
             f"in {self.policy.max_reasks + 1} answers; last problem: {problem}",
@@ -353,7 +358,14 @@ class _Recorder:
         )
 
     def add(
-        self, body: dict[str, Any], reply: Reply, latency_s: float, problem: str, output: Any
+        self,
+        body: dict[str, Any],
+        reply: Reply,
+        latency_s: float,
+        problem: str,
+        *,
+        output: Any,
+        reasked: str | None = None,
     ) -> None:
         self.calls.append(
             self._call(
@@ -364,6 +376,7 @@ class _Recorder:
                 tokens_out=reply.tokens_out,
                 error=problem or None,
                 output=None if problem else output,
+                reasked=reasked,
             )
         )
 

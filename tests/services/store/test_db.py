@@ -174,6 +174,19 @@ def test_a_stage_waits_for_an_input_that_is_due_to_be_recomputed(db):
     assert item is not None and item.inputs["grounding"] == 2 and item.inputs["parameters"] == 2
 
 
+def test_a_reask_recorded_as_inline_feedback_is_never_work(db):
+    run_id = advance_to_lifted_skill(db)
+    assert pending(db, run_id, "lifted_skill") is None
+    reask = Feedback(
+        run_id=run_id, stage="lifted_skill", text="malformed JSON", origin="repair", inline=True
+    )
+    db.add_feedback(reask)
+    assert pending(db, run_id, "lifted_skill") is None
+    assert [f.inline for f in db.feedback(run_id)] == [True]
+    with pytest.raises(ValueError, match="inline feedback is a repair's text"):
+        Feedback(run_id=run_id, stage="lifted_skill", text="x", inline=True)
+
+
 def test_feedback_needs_an_output_to_address(db):
     run_id, _ = db.create_run(samples.request())
     with pytest.raises(ConflictError, match="has no parameters output yet"):

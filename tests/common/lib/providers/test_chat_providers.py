@@ -178,6 +178,8 @@ def test_malformed_json_is_reasked_with_the_error(dialect, api):
     assert [m["role"] for m in reask] == ["user", "assistant", "user"]
     assert any('"approach_ball",' in text for text in dialect.texts(reask[1]))
     assert any("malformed JSON" in text for text in dialect.texts(reask[2]))
+    assert [call.reasked is not None for call in completion.calls] == [True, False]
+    assert completion.calls[0].reasked in dialect.texts(reask[2])  # the text it was sent
 
 
 def test_schema_violation_is_reasked_with_the_validation_error(dialect, api):
@@ -218,6 +220,7 @@ def test_reask_limit_reached_is_reported_naming_the_problem(dialect, api, kind):
     assert not caught.value.retryable
     assert [c.attempt for c in caught.value.calls] == [1, 2, 3]
     assert all(c.error and c.output is None for c in caught.value.calls)
+    assert [c.reasked is not None for c in caught.value.calls] == [True, True, False]
 
 
 def test_missing_api_key_is_a_config_error_naming_the_variable(dialect, api, monkeypatch):
