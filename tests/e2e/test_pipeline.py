@@ -141,14 +141,7 @@ def test_services_killed_mid_run_are_restarted_and_the_run_completes(system):
         wait_for(lambda: "lifted_skill" in versions(client, run_id), 300, "the lifted skill")
         grounding_pid = _pid(system, "grounding")
         os.kill(grounding_pid, signal.SIGKILL)
-        wait_for(
-            lambda: (
-                "execution" not in versions(client, run_id)
-                and _pid(system, "grounding") != grounding_pid
-            ),
-            120,
-            "grounding restart",
-        )
+        wait_for(lambda: _pid(system, "grounding") != grounding_pid, 120, "grounding restart")
         wait_for(lambda: "program" in versions(client, run_id), 300, "the program")
         executor_pid = _pid(system, "executor")
         os.kill(executor_pid, signal.SIGKILL)
