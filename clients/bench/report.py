@@ -114,6 +114,8 @@ def performance(results: list[TrialResult], throughput: Throughput | None = None
     reuse_program = [r.submit_to_program_s for r in reuse if r.submit_to_program_s is not None]
     rtf = [r.sim_time_s / r.execution_wall_s for r in results if r.execution_wall_s > 0]
     regrounding = [s for r in results for s in r.regrounding_latency_s]
+    splits = [split for r in results for split in r.regrounding_split_s]
+    parts = dict.fromkeys(part for split in splits for part in split)
     return {
         "submit_to_program_median_s": _median(program),
         "submit_to_program_p90_s": _quantile(program, 0.9),
@@ -127,6 +129,9 @@ def performance(results: list[TrialResult], throughput: Throughput | None = None
         "regroundings": len(regrounding),
         "regrounding_median_s": _median(regrounding),
         "regrounding_p95_s": _quantile(regrounding, 0.95),
+        "regrounding_split_median_s": {
+            part: _median([split.get(part, 0.0) for split in splits]) for part in parts
+        },
         "throughput": asdict(throughput) | {"per_hour": throughput.per_hour}
         if throughput is not None
         else None,
@@ -397,6 +402,11 @@ def _regrounding_line(perf: dict[str, Any]) -> list[str]:
         f"- re-grounding while the program runs (observe → new program): "
         f"{perf['regroundings']} points, median {_fmt(perf['regrounding_median_s'])}, "
         f"p95 {_fmt(perf['regrounding_p95_s'])}"
+        + "".join(
+            f"; {part} {_fmt(seconds)}"
+            for part, seconds in perf.get("regrounding_split_median_s", {}).items()
+        )
+        + (" (medians of each part)" if perf.get("regrounding_split_median_s") else "")
     ]
 
 

@@ -237,8 +237,8 @@ class BenchRunner:
             ).content
             result.sim_time_s = execution.sim_time_s
             result.execution_wall_s = execution.wall_time_s
-            result.regrounding_latency_s = [
-                r.latency_s for r in execution.regroundings if r.program
-            ]
+            produced = [r for r in execution.regroundings if r.program]
+            result.regrounding_latency_s = [r.latency_s for r in produced]
+            result.regrounding_split_s = [r.split_s for r in produced]
             result.regrounding_errors = [r.error for r in execution.regroundings if r.error]
         return result

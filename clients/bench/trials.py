@@ -82,6 +82,8 @@ class TrialResult:
     regrounding: RegroundingMode | None = None
     regrounding_latency_s: list[float] = field(default_factory=list)
     """Observe → new program of each re-observation point that produced one (s)."""
+    regrounding_split_s: list[dict[str, float]] = field(default_factory=list)
+    """Where the time of each of those points went: observe, commit, ground, compile (s)."""
     regrounding_errors: list[str] = field(default_factory=list)
 
     @property

@@ -202,6 +202,9 @@ def test_report_sets_the_modes_side_by_side_and_the_perturbations_apart(tmp_path
         made = result("ball_basket", seed, ok, condition="realistic")
         made.regrounding, made.perturbation = mode, disturbance
         made.regrounding_latency_s = [0.2, 0.4] if mode == "subtask" else []
+        made.regrounding_split_s = [
+            {"observe": 0.1, "ground": seconds / 2} for seconds in made.regrounding_latency_s
+        ]
         return made
 
     results = [
@@ -217,6 +220,7 @@ def test_report_sets_the_modes_side_by_side_and_the_perturbations_apart(tmp_path
     assert "| basket_moved | ball_basket | 0 (1) | 100 (2) |" in text
     assert "| **all** | | **0.0** (1) | **100.0** (2) |" in text
     assert "median 0.30 s" in text and "6 points" in text
+    assert "; observe 0.10 s; ground 0.15 s (medians of each part)" in text
 
 
 def test_report_names_each_agent_role_s_provider(tmp_path, monkeypatch):
