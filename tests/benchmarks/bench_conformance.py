@@ -3,9 +3,9 @@
 Each (scene, SDK) pair is one run on a private deployment (router, store, robot, grounding,
 compiler, executor, and an agents service whose three roles all talk to a local server
 speaking that SDK's API, answering with the scene's conformance skill). Prints each run's
-result and wall time, then per role the size of what a provider is sent and answers, with
-the tokens that size costs by each provider's published counting rule (an estimate: the
-local server does not count tokens).
+result and wall time (and why a run failed), then per role the size of what a provider is
+sent and answers, with the tokens that size costs by each provider's published counting
+rule (an estimate: the local server does not count tokens).
 
     MUJOCO_GL=egl .venv/bin/python tests/benchmarks/bench_conformance.py \
         [--scenes all] [--sdks anthropic,openai,gemini] [--seed 3] [--condition ideal]
@@ -73,9 +73,12 @@ def main() -> int:
                     run_id,
                     detail,
                 ):
-                    success = False
+                    success, why = False, ""
                     if detail.run.status == "completed":
-                        success = client.store.read(run_id, "evaluation").content.success
+                        evaluation = client.store.read(run_id, "evaluation").content
+                        success, why = evaluation.success, evaluation.summary()
+                    elif detail.errors:  # the first: what a repair would have had to mend
+                        why = detail.errors[0].summary()
                     for spec in ROLES.values():
                         if any(h.stage == spec.stage for h in detail.artifacts):
                             for call in client.store.read(run_id, spec.stage).provenance.calls:
@@ -84,7 +87,11 @@ def main() -> int:
                 wall = time.perf_counter() - run_started
                 results.append((scene, dialect.name, success, wall))
                 verdict = "SUCCESS" if success else f"FAILURE ({detail.run.status})"
-                print(f"{scene:22s} {dialect.name:9s} {verdict:18s} {wall:6.1f} s", flush=True)
+                because = "" if success else f"  {why[:160]}"
+                print(
+                    f"{scene:22s} {dialect.name:9s} {verdict:18s} {wall:6.1f} s{because}",
+                    flush=True,
+                )
     total = time.perf_counter() - started
     passed = sum(1 for r in results if r[2])
     print(
