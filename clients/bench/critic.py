@@ -18,7 +18,9 @@ anything else                          "slower"
 =====================================  ==========================================
 
 A clean execution that misses the goal gets "slower" (pushed or poured too fast is the
-commonest cause in the suite).
+commonest cause in the suite). The phrase follows the kind of failure (the attribution's
+``outcome``), not whom the evidence blames: a rule-based stage or the geometric grounder,
+retried on the same inputs, would give the same output again.
 """
 
 from __future__ import annotations
@@ -56,12 +58,12 @@ def rule_critic(
 ) -> Feedback | None:
     """Feedback for the blamed stage: a documented phrase, or a retry of that stage."""
     run_id = detail.run.run_id
-    if attribution.stage in BLAMED_ROLES:
+    if attribution.outcome == "error" and attribution.stage in BLAMED_ROLES:
         return Feedback(run_id=run_id, stage=ROLE_STAGES[attribution.stage], retry=True)
-    if attribution.stage == "execution":
+    if attribution.outcome == "execution" or attribution.stage == "execution":
         return Feedback(
             run_id=run_id, stage="parameters", text=execution_phrase(attribution.reason)
         )
-    if attribution.stage == "goal_not_reached":
+    if attribution.outcome == "goal_not_reached":
         return Feedback(run_id=run_id, stage="parameters", text=DEFAULT_PHRASE)
     return None

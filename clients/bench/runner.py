@@ -25,6 +25,7 @@ from common.contracts.outcome import (
     Evaluation,
     Execution,
 )
+from common.contracts.skill import Decomposition, LiftedSkill
 from common.lib.timing import first_times
 from common.runtime.client import Gta2Client
 
@@ -135,7 +136,7 @@ class BenchRunner:
         for number in range(1, self.refine_rounds + 1):
             if rounds[-1].success or self.critic is None:
                 break
-            attribution = attribute(detail, *self._outcome(detail))
+            attribution = attribute(detail, *self._outcome(detail), **self._skill(detail))
             if attribution is None:
                 break
             feedback = self.critic(trial.task, attribution, detail, self.client)
@@ -173,9 +174,20 @@ class BenchRunner:
             evaluation = self.client.store.read(run_id, "evaluation").content
         return execution, evaluation
 
+    def _skill(self, detail: RunDetail) -> dict[str, Decomposition | LiftedSkill | None]:
+        """The run's latest decomposition and lifted skill (None where it has none), for
+        judging a clean miss (:func:`~clients.bench.attribution.attribute`)."""
+        found: dict[str, Decomposition | LiftedSkill | None] = {}
+        for stage, name in (("decomposition", "decomposition"), ("lifted_skill", "lifted")):
+            header = _latest(detail, stage)
+            found[name] = None
+            if header is not None:
+                found[name] = self.client.store.read(detail.run.run_id, stage).content
+        return found
+
     def _round(self, number: int, detail: RunDetail, feedback: str) -> Round:
         execution, evaluation = self._outcome(detail)
-        attribution = attribute(detail, execution, evaluation)
+        attribution = attribute(detail, execution, evaluation, **self._skill(detail))
         success = evaluation is not None and evaluation.success and detail.run.status == "completed"
         versions = {h.stage: h.version for h in detail.artifacts if h.reground is None}
         return Round(
