@@ -253,6 +253,68 @@ def _attribution_table(rows: list[TaskRow]) -> list[str]:
     return lines
 
 
+def attribution_by_round(results: list[TrialResult], rounds: int) -> dict[str, list[Counter]]:
+    """Per report column, for each round 0..``rounds``: how many trials failed in that round,
+    by the stage blamed (the paper's attribution figure). A trial that succeeded earlier
+    has no later round and counts in none."""
+    tasks = [r for r in _unperturbed(results) if r.kind == "task"]
+    found: dict[str, list[Counter]] = {}
+    for column in conditions_of(tasks):
+        own = [r for r in tasks if r.column == column]
+        found[column] = [
+            Counter(
+                attempt.failure_stage or "infrastructure"
+                for r in own
+                for attempt in r.rounds
+                if attempt.round == k and not attempt.success
+            )
+            for k in range(rounds + 1)
+        ]
+    return found
+
+
+def _attribution_by_round_table(per_round: list[Counter]) -> list[str]:
+    lines = ["| round | " + " | ".join(CATEGORIES) + " |", "|---|" + "---:|" * len(CATEGORIES)]
+    for k, counts in enumerate(per_round):
+        name = "zero-shot" if k == 0 else f"after {k}"
+        lines.append(f"| {name} | " + " | ".join(str(counts.get(c, 0)) for c in CATEGORIES) + " |")
+    return lines
+
+
+def attribution_chart(by_round: dict[str, list[Counter]], path: Path, *, title: str) -> None:
+    """Stacked bars per round (one group per report column): failures by the stage blamed."""
+    columns = list(by_round)
+    rounds = len(next(iter(by_round.values())))
+    width = 0.8 / len(columns)
+    colours = plt.get_cmap("tab10")
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * rounds * len(columns) + 3), 4.5))
+    x = np.arange(rounds)
+    for i, column in enumerate(columns):
+        bottom = np.zeros(rounds)
+        for j, category in enumerate(CATEGORIES):
+            values = np.array([counts.get(category, 0) for counts in by_round[column]], float)
+            if not values.any():
+                continue
+            ax.bar(
+                x + (i - (len(columns) - 1) / 2) * width,
+                values,
+                width,
+                bottom=bottom,
+                color=colours(j % 10),
+                label=category if i == 0 else None,
+                edgecolor="white",
+            )
+            bottom += values
+    names = ["zero-shot", *(f"after {k}" for k in range(1, rounds))]
+    ax.set_xticks(x, names)
+    ax.set_ylabel("failed trials")
+    ax.set_title(title + (f" ({', '.join(columns)})" if len(columns) > 1 else ""))
+    ax.legend(fontsize=8, frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def markdown(
     rows: list[TaskRow],
     results: list[TrialResult],
@@ -295,6 +357,14 @@ def markdown(
             *([f"### {condition}", ""] if len(conditions) > 1 else []),
             *_attribution_table(own),
         ]
+    if rounds:
+        lines += ["", "## Failure attribution per feedback round (`attribution.png`)"]
+        for column, per_round in attribution_by_round(results, rounds).items():
+            lines += [
+                "",
+                *([f"### {column}", ""] if len(conditions) > 1 else []),
+                *_attribution_by_round_table(per_round),
+            ]
     failed = [r for r in results if r.kind == "task" and not r.zero_shot_success]
     if failed:
         lines += ["", "### Failed trials", ""]
@@ -509,11 +579,13 @@ def write_report(
     throughput: Throughput | None = None,
     roles: dict[str, str] | None = None,
 ) -> Path:
-    """``report.json``, ``report.md`` and ``success.png`` in ``out``; returns the Markdown path.
+    """``report.json``, ``report.md``, ``success.png`` and (with refinement rounds)
+    ``attribution.png`` in ``out``; returns the Markdown path.
     ``throughput``: what this invocation ran, when it ran any; ``roles``: each agent role's
     provider (see :func:`markdown`)."""
     rows = task_rows(results, rounds)
     perf = performance(results, throughput)
+    by_round = attribution_by_round(results, rounds)
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(
         json.dumps(
@@ -525,6 +597,10 @@ def write_report(
                 "performance": perf,
                 "grounding_error": grounding_error_rows(results),
                 "perturbations": perturbation_rows(results),
+                "attribution_by_round": {
+                    column: [dict(counts) for counts in per_round]
+                    for column, per_round in by_round.items()
+                },
                 "trials": [json.loads(r.to_json()) for r in results],
             },
             indent=2,
@@ -533,6 +609,8 @@ def write_report(
     )
     if rows:
         chart(rows, out / "success.png", title=title)
+    if rounds and by_round:
+        attribution_chart(by_round, out / "attribution.png", title=title)
     path = out / "report.md"
     path.write_text(markdown(rows, results, rounds, perf, title=title, roles=roles))
     return path

@@ -148,6 +148,13 @@ def test_report_has_the_table_attribution_chart_and_figures(tmp_path):
     with Image.open(tmp_path / "success.png") as image:
         assert image.size[0] > 600
     assert (tmp_path / "report.json").stat().st_size > 0
+    # the paper's attribution figure: failures per round by the stage blamed (reuse apart)
+    assert "| zero-shot | 0 | 0 | 0 | 0 | 0 | 2 | 0 |" in text
+    assert "| after 1 | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in text
+    with Image.open(tmp_path / "attribution.png") as image:
+        assert image.size[0] > 400
+    by_round = json.loads((tmp_path / "report.json").read_text())["attribution_by_round"]
+    assert by_round == {"ideal": [{"goal_not_reached": 2}, {"goal_not_reached": 1}]}
 
 
 def test_report_puts_the_two_conditions_side_by_side(tmp_path):
