@@ -3,6 +3,7 @@
 gta2 bench --tasks all --seeds 1000-1019 --parallel 2 --out data/bench/full
 gta2 bench --tasks all --seeds 1000-1019 --condition both   # realistic and ideal side by side
 gta2 bench --tasks ball_basket,close_drawer --seeds 1000-1001     # a smoke run
+gta2 bench --tasks all --seeds 1000-1019 --protocol one-success     # the paper's One-Success
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from tqdm import tqdm
 
 from clients.bench.critic import rule_critic
 from clients.bench.deployment import private_deployment, role_overrides
+from clients.bench.one_success import calibration_trials, run_protocol
 from clients.bench.report import Throughput, write_report
 from clients.bench.runner import BenchRunner
 from clients.bench.trials import (
@@ -94,6 +96,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="also re-ground each task's first successful skill on a new seed",
     )
     bench.add_argument(
+        "--protocol",
+        choices=("zero-shot", "one-success"),
+        default="zero-shot",
+        help="one-success: per task, refine a run on the calibration seed until it succeeds "
+        "(at most 3 rounds), save its skill, re-ground it on every seed (the paper's protocol; "
+        "the zero-shot runs of those seeds beside)",
+    )
+    bench.add_argument(
+        "--calibrate",
+        type=int,
+        metavar="SEED",
+        help="the one-success protocol's calibration seed (default: the seed before the "
+        "first of --seeds)",
+    )
+    bench.add_argument(
         "--provider",
         action="append",
         default=[],
@@ -125,6 +142,8 @@ def _name(args: argparse.Namespace) -> str:
     variant = ("_perturbed" if args.perturb else "") + (
         f"_reground-{args.regrounding.replace(',', '+')}" if args.regrounding else ""
     )
+    if args.protocol == "one-success":
+        variant += "_one-success" + (f"-c{args.calibrate}" if args.calibrate is not None else "")
     return f"{tasks}_{conditions}_s{args.seeds}_t{args.trials}_r{args.refine}{variant}"
 
 
@@ -198,6 +217,13 @@ def run(args: argparse.Namespace) -> int:
             + ", ".join(sorted({p.scene for p in SUITE}))
         )
         return 2
+    if args.protocol == "one-success" and args.perturb:
+        print("gta2 bench: the one-success protocol runs the tasks; leave out --perturb")
+        return 2
+    calibrate = args.calibrate if args.calibrate is not None else min(seeds) - 1
+    if args.protocol == "one-success" and calibrate in seeds:
+        print(f"gta2 bench: the calibration seed {calibrate} is one of --seeds; choose another")
+        return 2
     bench = _name(args)
     out = args.out or REPO_ROOT / "data" / "bench" / bench
     results_log = ResultLog(out / "trials.jsonl")
@@ -210,8 +236,13 @@ def run(args: argparse.Namespace) -> int:
     )
     started = time.monotonic()
     before = len(results_log.load())
-    if todo or args.reuse:
-        _run_trials(args, out, bench, trials, todo=todo, results_log=results_log)
+    calibration = (
+        calibration_trials(tasks, calibrate, conditions) if args.protocol == "one-success" else []
+    )
+    if todo or args.reuse or calibration:
+        _run_trials(
+            args, out, bench, trials, todo=todo, results_log=results_log, calibration=calibration
+        )
     finished = len(results_log.load()) - before
     throughput = (
         Throughput(trials=finished, wall_s=time.monotonic() - started, robots=args.parallel)
@@ -249,6 +280,7 @@ def _run_trials(
     *,
     todo: list[Trial],
     results_log: ResultLog,
+    calibration: list[Trial],
 ) -> None:
     with _deployment(args, out) as settings, Bus(settings.bus, name="bench") as bus:
         client = Gta2Client(bus)
@@ -273,6 +305,17 @@ def _run_trials(
                 on_result=progress,
             )
             runner.run(trials)
+            if calibration:
+                bar.total += len(calibration) + len(trials)
+                planned = run_protocol(
+                    runner,
+                    client,
+                    results_log,
+                    evaluation=trials,
+                    calibration=calibration,
+                    bench=bench,
+                )
+                bar.total -= len(calibration) + len(trials) - planned
             if args.reuse:
                 reuse = _reuse_trials(client, list(results_log.load().values()), bench)
                 skills = {trial.key: name for trial, name in reuse}

@@ -35,6 +35,9 @@ class TaskRow:
     after_rounds: list[float]
     failures: dict[str, int]
     condition: str = "realistic"
+    one_success: float | None = None
+    """Under the one-success protocol: the calibrated skill's success over the same seeds
+    (0 when its calibration never succeeded); None without the protocol."""
 
 
 def _pct(hits: int, total: int) -> float:
@@ -65,6 +68,10 @@ def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
             if not trials:
                 continue
             failures = Counter(r.rounds[0].failure_stage for r in trials if not r.zero_shot_success)
+            one_success = None
+            if any(r.kind == "calibration" for r in _of(results, scene, condition)):
+                reused = [r for r in _of(results, scene, condition) if r.kind == "one_success"]
+                one_success = _pct(sum(r.zero_shot_success for r in reused), len(trials))
             rows.append(
                 TaskRow(
                     task=scene,
@@ -76,9 +83,14 @@ def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
                     ],
                     failures={str(k): v for k, v in failures.items()},
                     condition=condition,
+                    one_success=one_success,
                 )
             )
     return rows
+
+
+def _of(results: list[TrialResult], task: str, column: str) -> list[TrialResult]:
+    return [r for r in results if r.task == task and r.column == column]
 
 
 def _median(values: list[float]) -> float | None:
@@ -200,25 +212,30 @@ def _success_table(rows: list[TaskRow], rounds: int) -> list[str]:
     by_key = {(r.condition, r.task): r for r in rows}
     tasks = [t for t in TASKS if any((c, t) in by_key for c in conditions)]
     prefix = (lambda c: f"{c} ") if len(conditions) > 1 else (lambda c: "")
+    protocol = any(r.one_success is not None for r in rows)
+    columns = 2 + rounds + protocol
     head = "| task"
     for condition in conditions:
         refine = "".join(
             f" | {prefix(condition)}after {k} round{'s' if k > 1 else ''}"
             for k in range(1, rounds + 1)
         )
-        head += f" | {prefix(condition)}trials | gta2 {prefix(condition)}zero-shot{refine}"
+        one = f" | gta2 {prefix(condition)}one-success" if protocol else ""
+        head += f" | {prefix(condition)}trials | gta2 {prefix(condition)}zero-shot{refine}{one}"
     lines = [
         head + " | paper zero-shot† | paper one-success† |",
-        "|---|" + ("---:|" * (2 + rounds)) * len(conditions) + "---:|---:|",
+        "|---|" + ("---:|" * columns) * len(conditions) + "---:|---:|",
     ]
     for task in tasks:
         spec, cells = TASKS[task], ""
         for condition in conditions:
             row = by_key.get((condition, task))
             if row is None:
-                cells += " | –" * (2 + rounds)
+                cells += " | –" * columns
                 continue
             refine = "".join(f" | {v:.0f}%" for v in row.after_rounds)
+            if protocol:
+                refine += " | –" if row.one_success is None else f" | {row.one_success:.0f}%"
             cells += f" | {row.trials} | {row.zero_shot:.0f}%{refine}"
         lines.append(
             f"| {spec.title}{cells} | {spec.paper_zero_shot:.0f}% | {spec.paper_one_success:.0f}% |"
@@ -230,11 +247,40 @@ def _success_table(rows: list[TaskRow], rounds: int) -> list[str]:
             refine = "".join(
                 f" | {statistics.mean(r.after_rounds[k] for r in own):.1f}%" for k in range(rounds)
             )
+            if protocol:
+                ones = [r.one_success for r in own if r.one_success is not None]
+                refine += f" | **{statistics.mean(ones):.1f}%**" if ones else " | –"
             average = statistics.mean(r.zero_shot for r in own)
             cells += f" | {sum(r.trials for r in own)} | **{average:.1f}%**{refine}"
         paper_zero = statistics.mean(TASKS[t].paper_zero_shot for t in tasks)
         paper_one = statistics.mean(TASKS[t].paper_one_success for t in tasks)
         lines.append(f"| **average**{cells} | {paper_zero:.1f}% | {paper_one:.1f}% |")
+    return lines
+
+
+def _calibration_table(calibrations: list[TrialResult]) -> list[str]:
+    """The one-success protocol's calibration runs: when each first succeeded, and the
+    feedback it took."""
+    lines = [
+        "## One-Success calibration (a task's skill is saved after its first success)",
+        "",
+        "| task | condition | seed | first success | feedback given |",
+        "|---|---|---:|---|---|",
+    ]
+    for result in sorted(calibrations, key=lambda r: (r.column, list(TASKS).index(r.task))):
+        first = next((a.round for a in result.rounds if a.success), None)
+        if first is None:
+            last = result.rounds[-1] if result.rounds else None
+            outcome = "never" + (f" ({last.failure_stage}: {last.failure_reason})" if last else "")
+        else:
+            outcome = (
+                "zero-shot" if first == 0 else f"after {first} round{'s' if first > 1 else ''}"
+            )
+        given = "; ".join(a.feedback for a in result.rounds if a.feedback) or "–"
+        lines.append(
+            f"| {TASKS[result.task].title} | {result.column} | {result.seed} | {outcome} "
+            f"| {given} |"
+        )
     return lines
 
 
@@ -344,6 +390,9 @@ def markdown(
             "one-success), shown for reference; ours are simulated.",
             "",
         ]
+    calibrations = [r for r in results if r.kind == "calibration"]
+    if calibrations:
+        lines += [*_calibration_table(calibrations), ""]
     perturbed = perturbation_rows(results)
     if perturbed:
         lines += [*_perturbation_table(perturbed), ""]
@@ -515,6 +564,15 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
                 None,
             )
         )
+        if any(r.one_success is not None for r in by_task.values()):
+            series.append(
+                (
+                    f"gta2 one-success, {condition} (sim)",
+                    [by_task[t].one_success or 0.0 if t in by_task else 0.0 for t in tasks],
+                    after,
+                    "..",
+                )
+            )
         rounds = next(iter(by_task.values())).after_rounds
         if rounds:
             series.append(
@@ -533,6 +591,15 @@ def chart(rows: list[TaskRow], path: Path, *, title: str) -> None:
             "//",
         )
     )
+    if any(r.one_success is not None for r in rows):
+        series.append(
+            (
+                "paper one-success (real robot)",
+                [TASKS[t].paper_one_success for t in tasks],
+                "#616161",
+                "xx",
+            )
+        )
     width = 0.8 / len(series)
     fig, ax = plt.subplots(figsize=(max(8, 0.5 * len(series) * len(tasks) + 3), 4.5))
     for i, (label, values, colour, hatch) in enumerate(series):

@@ -251,3 +251,29 @@ def test_report_names_each_agent_role_s_provider(tmp_path, monkeypatch):
         "http://127.0.0.1:8123; parameter_setter heuristic." in path.read_text()
     )
     assert json.loads((tmp_path / "report.json").read_text())["roles"] == roles
+
+
+def test_the_one_success_protocol_sets_its_column_beside_zero_shot(tmp_path):
+    def of(kind, task, seed, *outcomes):
+        made = result(task, seed, *outcomes, kind=kind, condition="realistic")
+        for attempt in made.rounds[1:]:
+            attempt.feedback = "parameters: slower"
+        return made
+
+    results = [
+        of("task", "ball_basket", 1, False),
+        of("task", "ball_basket", 2, True),
+        of("calibration", "ball_basket", 0, False, True),  # its first success after a round
+        of("one_success", "ball_basket", 1, True),
+        of("one_success", "ball_basket", 2, True),
+        of("task", "pour", 1, True),
+        of("task", "pour", 2, False),
+        of("calibration", "pour", 0, False, False, False, False),  # never: no skill saved
+    ]
+    text = write_report(results, tmp_path, rounds=0, title="one-success").read_text()
+    assert "| task | trials | gta2 zero-shot | gta2 one-success | paper zero-shot†" in text
+    assert "| Ball → basket | 2 | 50% | 100% | 85% | 90% |" in text
+    assert "| Pour | 2 | 50% | 0% | 55% | 80% |" in text
+    assert "| **average** | 4 | **50.0%** | **50.0%** |" in text
+    assert "| Ball → basket | realistic | 0 | after 1 round | parameters: slower |" in text
+    assert "| Pour | realistic | 0 | never (goal_not_reached: ) |" in text

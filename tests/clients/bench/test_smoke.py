@@ -136,3 +136,26 @@ def _alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+def test_the_one_success_protocol_calibrates_saves_the_skill_and_reuses_it(tmp_path):
+    out = tmp_path / "one-success"
+    done = bench(
+        out, "--tasks", "ball_basket", "--seeds", "93-94", "--parallel", "1",
+        "--protocol", "one-success",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    results = ResultLog(out / "trials.jsonl").load()
+    calibration = results["calibration:realistic:ball_basket/92/0"]  # the seed before 93
+    reused = sorted(k for k in results if k.startswith("one_success:"))
+    if calibration.success_within(3):
+        assert reused == [f"one_success:realistic:ball_basket/{s}/0" for s in (93, 94)]
+    else:
+        assert reused == []  # no skill to re-ground: the task's one-success is 0
+    assert "task:realistic:ball_basket/93/0" in results  # the zero-shot runs beside
+    text = (out / "report.md").read_text()
+    assert "gta2 one-success" in text and "## One-Success calibration" in text
+    refused = bench(
+        tmp_path / "x", "--seeds", "93-94", "--calibrate", "94", "--protocol", "one-success"
+    )
+    assert refused.returncode == 2 and "is one of --seeds" in refused.stdout
