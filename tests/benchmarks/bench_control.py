@@ -42,16 +42,12 @@ from common.lib.control.features import FeatureState
 from common.lib.control.step import StepRun
 from common.lib.geometry import arrays_to_pose
 from common.runtime.settings import ExecutorSettings, load_settings
-from services.agents.heuristic.decomposer import decompose
-from services.agents.heuristic.parameter_setter import assign
-from services.agents.heuristic.skill_generator import generate
 from services.compiler.compile import compile_program
 from services.executor.runner import ProgramRunner
-from services.grounding.grounder import GroundingContext
-from services.grounding.vision import VisionModule
 from services.sim_robot.sim import SimRobot
 from tests.services.executor.hybrid import hybrid_program
 from tests.support.deployment import remote_robot
+from tests.support.heuristic import heuristic_made
 
 SPECS = [
     ForceConstant(axis="-world_z", force=5.0),
@@ -134,15 +130,8 @@ def _report(where: str, executions: list[Execution]) -> None:
 
 def heuristic_program(sim: SimRobot, scene: str, seed: int) -> Program:
     """The program the heuristic pipeline makes for ``scene`` (ideal sensing), in process."""
-    settings = load_settings()
-    sim.reset(ResetRequest(scene=scene, seed=seed))
-    observation = sim.observe()
-    text = sim.scene.instructions[0]
-    decomposition = decompose(text, observation)
-    skill = generate(text, observation, decomposition)
-    parameters = assign(text, observation, skill)
-    grounding = VisionModule(settings.grounding).ground(skill, GroundingContext(observation))
-    return compile_program(skill, parameters, grounding.grounding, settings.safety)
+    made = heuristic_made(sim, scene, seed)
+    return compile_program(made.skill, made.parameters, made.grounding, load_settings().safety)
 
 
 def bench_runner(scene: str, seed: int, rounds: int) -> None:

@@ -4,39 +4,20 @@ wrong placeholder value and a missing step are each blamed on the stage that mad
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import pytest
 
 from clients.bench.attribution import Attribution, attribute
-from common.contracts.grounding import Grounding
 from common.contracts.messages import RunDetail, RunInfo
 from common.contracts.robot import ResetRequest
-from common.contracts.skill import Decomposition, LiftedSkill, ParameterAssignment
 from common.runtime.settings import load_settings
-from services.agents.heuristic.decomposer import decompose
-from services.agents.heuristic.parameter_setter import assign
-from services.agents.heuristic.skill_generator import generate
 from services.compiler.compile import compile_program
 from services.executor.runner import ProgramRunner
-from services.grounding.grounder import GroundingContext
-from services.grounding.vision import VisionModule
 from services.sim_robot.grounding_error import grounding_errors
 from services.sim_robot.sim import SimRobot
 from tests.support import samples
+from tests.support.heuristic import Made, heuristic_made
 
 SCENE, SEED = "ball_basket", 0
-
-
-@dataclass
-class Made:
-    """What the agents and the Vision Module made of the scene."""
-
-    instruction: str
-    decomposition: Decomposition
-    skill: LiftedSkill
-    parameters: ParameterAssignment
-    grounding: Grounding
 
 
 @pytest.fixture(scope="module")
@@ -47,14 +28,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def made(robot) -> Made:
-    robot.reset(ResetRequest(scene=SCENE, seed=SEED))
-    observation = robot.observe()
-    instruction = robot.scene.instructions[0]
-    decomposition = decompose(instruction, observation)
-    skill = generate(instruction, observation, decomposition)
-    parameters = assign(instruction, observation, skill)
-    grounding = VisionModule(load_settings().grounding).ground(skill, GroundingContext(observation))
-    return Made(instruction, decomposition, skill, parameters, grounding.grounding)
+    return heuristic_made(robot, SCENE, SEED)
 
 
 def blame(robot, made: Made, **changed) -> Attribution | None:
