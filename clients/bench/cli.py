@@ -221,8 +221,12 @@ def run(args: argparse.Namespace) -> int:
         print("gta2 bench: the one-success protocol runs the tasks; leave out --perturb")
         return 2
     calibrate = args.calibrate if args.calibrate is not None else min(seeds) - 1
-    if args.protocol == "one-success" and calibrate in seeds:
-        print(f"gta2 bench: the calibration seed {calibrate} is one of --seeds; choose another")
+    if args.protocol == "one-success" and (calibrate in seeds or calibrate < 0):
+        print(
+            f"gta2 bench: the calibration seed {calibrate} is "
+            + ("one of --seeds" if calibrate in seeds else "negative")
+            + "; choose another with --calibrate SEED"
+        )
         return 2
     bench = _name(args)
     out = args.out or REPO_ROOT / "data" / "bench" / bench
