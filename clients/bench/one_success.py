@@ -70,13 +70,14 @@ def run_protocol(
 ) -> int:
     """Calibrate, save, then run every evaluation trial of a calibrated task on its skill;
     returns the number of trials planned (calibrations and evaluations)."""
-    rounds, runner.refine_rounds = runner.refine_rounds, CALIBRATION_ROUNDS
+    rounds = runner.refine_rounds
     try:
+        runner.refine_rounds = CALIBRATION_ROUNDS
         runner.run(calibration, kind="calibration")
+        skills = save_calibrated(client, list(log.load().values()), bench)
+        calibrated = [t for t in evaluation if (t.condition, t.task) in skills]
+        runner.refine_rounds = 0  # a calibrated skill is judged as it is
+        runner.run(calibrated, kind="one_success", skill=lambda t: skills[(t.condition, t.task)])
     finally:
-        runner.refine_rounds = 0
-    skills = save_calibrated(client, list(log.load().values()), bench)
-    calibrated = [t for t in evaluation if (t.condition, t.task) in skills]
-    runner.run(calibrated, kind="one_success", skill=lambda t: skills[(t.condition, t.task)])
-    runner.refine_rounds = rounds
+        runner.refine_rounds = rounds
     return len(calibration) + len(calibrated)
