@@ -223,7 +223,42 @@ class Service:
         self.bus = None
 
 
-class StageService(Service):
+class WorkerHost(Service):
+    r"""A service whose :class:`StageWorker`\ s (``workers``, made in ``setup``) produce its
+    stages: the bus handlers and the health's queue depth are theirs."""
+
+    workers: list[StageWorker]
+
+    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
+        """Handler of ``run/*/*``: an input stage was committed (manifest ``subscribes``)."""
+        for worker in self.workers:
+            worker.on_announcement(announcement, key)
+
+    def on_feedback(self, feedback: Feedback, key: str) -> None:
+        """Handler of ``run/*/feedback/*``: feedback was committed (manifest ``subscribes``)."""
+        for worker in self.workers:
+            worker.on_feedback(feedback, key)
+
+    def on_error(self, record: ErrorRecord, key: str) -> None:
+        """Handler of ``run/*/error/*``: a stage failed (manifest ``subscribes``, where the
+        stage's work waits for earlier runs)."""
+        for worker in self.workers:
+            worker.on_error(record, key)
+
+    def catch_up(self) -> None:
+        for worker in self.workers:
+            worker.catch_up()
+
+    def stop_workers(self) -> None:
+        """Stop every worker after its current item."""
+        for worker in self.workers:
+            worker.stop()
+
+    def queue_depth(self) -> int:
+        return sum(worker.queue_depth() for worker in self.workers)
+
+
+class StageService(WorkerHost):
     """A service that produces one stage of every run (or a few: :meth:`stage_processes`).
 
     Subclasses set ``stage`` and implement :meth:`process`; :meth:`prepare` builds what
@@ -276,33 +311,9 @@ class StageService(Service):
         for worker in self.workers:
             worker.start()
 
-    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
-        """Handler of ``run/*/*``: an input stage was committed (manifest ``subscribes``)."""
-        for worker in self.workers:
-            worker.on_announcement(announcement, key)
-
-    def on_feedback(self, feedback: Feedback, key: str) -> None:
-        """Handler of ``run/*/feedback/*``: feedback was committed (manifest ``subscribes``)."""
-        for worker in self.workers:
-            worker.on_feedback(feedback, key)
-
-    def on_error(self, record: ErrorRecord, key: str) -> None:
-        """Handler of ``run/*/error/*``: a stage failed (manifest ``subscribes``, where the
-        stage's work waits for earlier runs)."""
-        for worker in self.workers:
-            worker.on_error(record, key)
-
-    def catch_up(self) -> None:
-        for worker in self.workers:
-            worker.catch_up()
-
     def teardown(self) -> None:
-        for worker in self.workers:
-            worker.stop()
+        self.stop_workers()
         self.release()
-
-    def queue_depth(self) -> int:
-        return sum(worker.queue_depth() for worker in self.workers)
 
 
 def run_service(service_cls: type[Service], argv: list[str] | None = None) -> int:

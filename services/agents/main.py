@@ -20,11 +20,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from collections.abc import Mapping
+from typing import Any
 
-from common.contracts.artifact import Feedback
 from common.contracts.errors import ConfigError, NotFoundError, did_you_mean
 from common.contracts.messages import (
-    ArtifactAnnouncement,
     PromptQuery,
     PromptReply,
     RoleInfo,
@@ -40,7 +39,7 @@ from common.lib.providers.retry import ChatProvider
 from common.runtime.bus import Bus
 from common.runtime.output import StageOutput
 from common.runtime.scene_views import SceneViews
-from common.runtime.service import Service, run_service
+from common.runtime.service import WorkerHost, run_service
 from common.runtime.settings import Settings
 from common.runtime.stage_worker import StageWorker
 from common.runtime.store_client import StoreClient
@@ -77,24 +76,22 @@ class AgentRole:
         self, run_id: str, instruction: str, versions: Mapping[Stage, int]
     ) -> AgentInputs:
         """The role's inputs from the given versions of its input stages."""
-        store = self.service.store
         view = self.service.views.get(run_id, versions["observation"])
-        decomposition = lifted = facts = None
-        if "scene_facts" in versions:
-            facts = store.read(run_id, "scene_facts", versions["scene_facts"]).content
-        if "decomposition" in versions:
-            decomposition = store.read(run_id, "decomposition", versions["decomposition"]).content
-        if "lifted_skill" in versions:
-            lifted = store.read(run_id, "lifted_skill", versions["lifted_skill"]).content
+
+        def read(stage: Stage) -> Any:
+            if stage not in versions:
+                return None
+            return self.service.store.read(run_id, stage, versions[stage]).content
+
         return AgentInputs(
             naming=self.service.naming if self.spec.name == "skill_generator" else "",
             instruction=instruction,
             observation=view.observation,
-            decomposition=decomposition,  # type: ignore[arg-type]
-            lifted_skill=lifted,  # type: ignore[arg-type]
+            decomposition=read("decomposition"),
+            lifted_skill=read("lifted_skill"),
             safety=self.service.settings.safety,
             scene=view.cloud,
-            scene_facts=facts,  # type: ignore[arg-type]
+            scene_facts=read("scene_facts"),
         )
 
     def asks_per_subtask(self) -> bool:
@@ -148,7 +145,7 @@ class AgentRole:
         )
 
 
-class AgentsService(Service):
+class AgentsService(WorkerHost):
     """Hosts the language-agent roles, each with its own provider."""
 
     name = "agents"
@@ -159,7 +156,7 @@ class AgentsService(Service):
         super().__init__(settings, instance)
         self.role_names = roles or tuple(ROLES)
         self.hosted: dict[str, AgentRole] = {}
-        self.workers: dict[str, StageWorker] = {}
+        self.workers: list[StageWorker] = []
         self.providers: dict[str, Provider] = {}
         setter = role_settings(settings, "parameter_setter").provider
         self.naming = naming_rule() if setter == "heuristic" else ""
@@ -217,35 +214,17 @@ class AgentsService(Service):
                 max_repairs=self.settings.agents.max_repairs,
             )
             self.hosted[role] = hosted
-            self.workers[role] = worker
+            self.workers.append(worker)
             worker.start()
         self.log.info(
             "hosting %s",
             ", ".join(f"{r} ({h.provider.info().provider})" for r, h in self.hosted.items()),
         )
 
-    def on_announcement(self, announcement: ArtifactAnnouncement, key: str) -> None:
-        """Handler of ``run/*/*`` (manifest): every hosted role's worker looks at it."""
-        for worker in self.workers.values():
-            worker.on_announcement(announcement, key)
-
-    def on_feedback(self, feedback: Feedback, key: str) -> None:
-        """Handler of ``run/*/feedback/*`` (manifest)."""
-        for worker in self.workers.values():
-            worker.on_feedback(feedback, key)
-
-    def catch_up(self) -> None:
-        for worker in self.workers.values():
-            worker.catch_up()
-
     def teardown(self) -> None:
-        for worker in self.workers.values():
-            worker.stop()
+        self.stop_workers()
         for hosted in self.hosted.values():
             hosted.provider.close()
-
-    def queue_depth(self) -> int:
-        return sum(worker.queue_depth() for worker in self.workers.values())
 
     def roles(self) -> dict[str, RoleInfo]:
         return {role: hosted.provider.info() for role, hosted in self.hosted.items()}
