@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import statistics
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -62,15 +63,14 @@ def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
     results = _unperturbed(results)
     for condition in conditions_of(results):
         for scene in TASKS:
-            trials = [
-                r for r in results if r.task == scene and r.kind == "task" and r.column == condition
-            ]
+            own = [r for r in results if r.task == scene and r.column == condition]
+            trials = [r for r in own if r.kind == "task"]
             if not trials:
                 continue
             failures = Counter(r.rounds[0].failure_stage for r in trials if not r.zero_shot_success)
             one_success = None
-            if any(r.kind == "calibration" for r in _of(results, scene, condition)):
-                reused = [r for r in _of(results, scene, condition) if r.kind == "one_success"]
+            if any(r.kind == "calibration" for r in own):
+                reused = [r for r in own if r.kind == "one_success"]
                 one_success = _pct(sum(r.zero_shot_success for r in reused), len(trials))
             rows.append(
                 TaskRow(
@@ -87,10 +87,6 @@ def task_rows(results: list[TrialResult], rounds: int) -> list[TaskRow]:
                 )
             )
     return rows
-
-
-def _of(results: list[TrialResult], task: str, column: str) -> list[TrialResult]:
-    return [r for r in results if r.task == task and r.column == column]
 
 
 def _median(values: list[float]) -> float | None:
@@ -284,19 +280,20 @@ def _calibration_table(calibrations: list[TrialResult]) -> list[str]:
     return lines
 
 
+def _category_table(first: str, rows: list[tuple[str, Mapping[str, int]]]) -> list[str]:
+    """A Markdown table of failure counts: one row per (name, counts), a column per category."""
+    lines = [f"| {first} | " + " | ".join(CATEGORIES) + " |", "|---|" + "---:|" * len(CATEGORIES)]
+    for name, counts in rows:
+        lines.append(f"| {name} | " + " | ".join(str(counts.get(c, 0)) for c in CATEGORIES) + " |")
+    return lines
+
+
 def _attribution_table(rows: list[TaskRow]) -> list[str]:
-    lines = ["| task | " + " | ".join(CATEGORIES) + " |", "|---|" + "---:|" * len(CATEGORIES)]
-    for row in rows:
-        lines.append(
-            f"| {TASKS[row.task].title} | "
-            + " | ".join(str(row.failures.get(c, 0)) for c in CATEGORIES)
-            + " |"
-        )
     totals: Counter[str] = Counter()
     for row in rows:
         totals.update(row.failures)
-    lines.append("| **total** | " + " | ".join(str(totals.get(c, 0)) for c in CATEGORIES) + " |")
-    return lines
+    named = [(TASKS[row.task].title, row.failures) for row in rows]
+    return _category_table("task", [*named, ("**total**", totals)])
 
 
 def attribution_by_round(results: list[TrialResult], rounds: int) -> dict[str, list[Counter]]:
@@ -319,12 +316,12 @@ def attribution_by_round(results: list[TrialResult], rounds: int) -> dict[str, l
     return found
 
 
+def _round_name(k: int) -> str:
+    return "zero-shot" if k == 0 else f"after {k}"
+
+
 def _attribution_by_round_table(per_round: list[Counter]) -> list[str]:
-    lines = ["| round | " + " | ".join(CATEGORIES) + " |", "|---|" + "---:|" * len(CATEGORIES)]
-    for k, counts in enumerate(per_round):
-        name = "zero-shot" if k == 0 else f"after {k}"
-        lines.append(f"| {name} | " + " | ".join(str(counts.get(c, 0)) for c in CATEGORIES) + " |")
-    return lines
+    return _category_table("round", [(_round_name(k), c) for k, c in enumerate(per_round)])
 
 
 def attribution_chart(by_round: dict[str, list[Counter]], path: Path, *, title: str) -> None:
@@ -351,8 +348,7 @@ def attribution_chart(by_round: dict[str, list[Counter]], path: Path, *, title: 
                 edgecolor="white",
             )
             bottom += values
-    names = ["zero-shot", *(f"after {k}" for k in range(1, rounds))]
-    ax.set_xticks(x, names)
+    ax.set_xticks(x, [_round_name(k) for k in range(rounds)])
     ax.set_ylabel("failed trials")
     ax.set_title(title + (f" ({', '.join(columns)})" if len(columns) > 1 else ""))
     ax.legend(fontsize=8, frameon=False)
@@ -369,8 +365,10 @@ def markdown(
     *,
     title: str,
     roles: dict[str, str] | None = None,
+    by_round: dict[str, list[Counter]] | None = None,
 ) -> str:
-    """The report as Markdown; ``roles``: each agent role's provider, as the runs used it."""
+    """The report as Markdown; ``roles``: each agent role's provider, as the runs used it;
+    ``by_round``: :func:`attribution_by_round` of the results (with refinement rounds)."""
     conditions = list(dict.fromkeys(r.condition for r in rows)) or conditions_of(results)
     lines = [
         f"# {title}",
@@ -408,7 +406,7 @@ def markdown(
         ]
     if rounds:
         lines += ["", "## Failure attribution per feedback round (`attribution.png`)"]
-        for column, per_round in attribution_by_round(results, rounds).items():
+        for column, per_round in (by_round or {}).items():
             lines += [
                 "",
                 *([f"### {column}", ""] if len(conditions) > 1 else []),
@@ -679,5 +677,7 @@ def write_report(
     if rounds and by_round:
         attribution_chart(by_round, out / "attribution.png", title=title)
     path = out / "report.md"
-    path.write_text(markdown(rows, results, rounds, perf, title=title, roles=roles))
+    path.write_text(
+        markdown(rows, results, rounds, perf, title=title, roles=roles, by_round=by_round)
+    )
     return path
