@@ -13,6 +13,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field
 from datetime import datetime
+from typing import Any
 
 from clients.bench.attribution import Attribution, attribute
 from clients.bench.trials import ResultLog, Round, Trial, TrialResult
@@ -25,7 +26,6 @@ from common.contracts.outcome import (
     Evaluation,
     Execution,
 )
-from common.contracts.skill import Decomposition, LiftedSkill
 from common.lib.timing import first_times
 from common.runtime.client import Gta2Client
 
@@ -132,12 +132,10 @@ class BenchRunner:
         )
         run_id = self.client.submit(request)
         detail = self._wait(run_id)
-        rounds = [self._round(0, detail, "")]
+        first, attribution = self._round(0, detail, "")
+        rounds = [first]
         for number in range(1, self.refine_rounds + 1):
-            if rounds[-1].success or self.critic is None:
-                break
-            attribution = attribute(detail, *self._outcome(detail), **self._skill(detail))
-            if attribution is None:
+            if rounds[-1].success or self.critic is None or attribution is None:
                 break
             feedback = self.critic(trial.task, attribution, detail, self.client)
             if feedback is None:
@@ -149,7 +147,8 @@ class BenchRunner:
                 break
             detail = self._wait(run_id, since=detail)
             described = feedback.text or (f"edit {feedback.edit}" if feedback.edit else "retry")
-            rounds.append(self._round(number, detail, f"{feedback.stage}: {described}"))
+            made, attribution = self._round(number, detail, f"{feedback.stage}: {described}")
+            rounds.append(made)
         return self._result(trial, robot, kind, run_id, detail, rounds=rounds)
 
     def _wait(self, run_id: str, since: RunDetail | None = None) -> RunDetail:
@@ -174,23 +173,27 @@ class BenchRunner:
             evaluation = self.client.store.read(run_id, "evaluation").content
         return execution, evaluation
 
-    def _skill(self, detail: RunDetail) -> dict[str, Decomposition | LiftedSkill | None]:
-        """The run's latest decomposition and lifted skill (None where it has none), for
-        judging a clean miss (:func:`~clients.bench.attribution.attribute`)."""
-        found: dict[str, Decomposition | LiftedSkill | None] = {}
-        for stage, name in (("decomposition", "decomposition"), ("lifted_skill", "lifted")):
-            header = _latest(detail, stage)
-            found[name] = None
-            if header is not None:
-                found[name] = self.client.store.read(detail.run.run_id, stage).content
-        return found
+    def _content(self, detail: RunDetail, stage: str) -> Any:
+        """The run's latest ``stage`` content, None where it has none."""
+        if _latest(detail, stage) is None:
+            return None
+        return self.client.store.read(detail.run.run_id, stage).content
 
-    def _round(self, number: int, detail: RunDetail, feedback: str) -> Round:
+    def _round(
+        self, number: int, detail: RunDetail, feedback: str
+    ) -> tuple[Round, Attribution | None]:
+        """The round's record, and whom its failure is attributed to (None: a success)."""
         execution, evaluation = self._outcome(detail)
-        attribution = attribute(detail, execution, evaluation, **self._skill(detail))
+        attribution = attribute(
+            detail,
+            execution,
+            evaluation,
+            decomposition=self._content(detail, "decomposition"),
+            lifted=self._content(detail, "lifted_skill"),
+        )
         success = evaluation is not None and evaluation.success and detail.run.status == "completed"
         versions = {h.stage: h.version for h in detail.artifacts if h.reground is None}
-        return Round(
+        made = Round(
             round=number,
             success=success,
             status=detail.run.status,
@@ -199,6 +202,7 @@ class BenchRunner:
             feedback=feedback,
             versions=versions,
         )
+        return made, attribution
 
     def _result(
         self,
